@@ -1,0 +1,105 @@
+cmake_minimum_required(VERSION 3.16)
+project(scanner CXX C)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp nodelet std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
+  message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(yaml-cpp REQUIRED)
+find_package(embree 3 REQUIRED)
+
+add_message_files(FILES
+  TriggerEvent.msg
+  LaserState.msg
+  FrameTruth.msg)
+generate_messages(DEPENDENCIES std_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES scanner_core scanner_sim
+  CATKIN_DEPENDS roscpp nodelet std_msgs sensor_msgs message_runtime
+  DEPENDS OpenCV)
+
+# --- ROS-free core: geometry, camera and port models, calibration file ---------------------------
+file(GLOB SCANNER_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+add_library(scanner_core ${SCANNER_CORE_SOURCES})
+target_include_directories(scanner_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(scanner_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
+
+# --- ROS-free simulator: scene, renderer, water and sensor models --------------------------------
+file(GLOB SCANNER_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
+add_library(scanner_sim ${SCANNER_SIM_SOURCES})
+target_include_directories(scanner_sim PRIVATE ${EMBREE_INCLUDE_DIRS})
+target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES})
+
+# --- ROS layer: conversions, parameters, node and nodelet classes ---------------------------------
+file(GLOB SCANNER_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
+add_library(scanner_ros ${SCANNER_ROS_SOURCES})
+target_include_directories(scanner_ros PUBLIC ${catkin_INCLUDE_DIRS})
+target_link_libraries(scanner_ros PUBLIC scanner_sim scanner_core ${catkin_LIBRARIES})
+add_dependencies(scanner_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
+# One thin main per node.
+foreach(node scanner_sim_node)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/src/nodes/${node}.cpp)  # TEMPORARY while the node is written
+  add_executable(${node} src/nodes/${node}.cpp)
+  target_link_libraries(${node} scanner_ros)
+  set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
+  endif()
+endforeach()
+
+# ROS-free command-line tools.
+foreach(tool render_frame sim_benchmark)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/tools/${tool}.cpp)  # TEMPORARY
+  add_executable(${tool} tools/${tool}.cpp)
+  target_link_libraries(${tool} scanner_sim)
+  target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
+endforeach()
+
+install(TARGETS scanner_core scanner_sim scanner_ros
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/scanner/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# --- Tests -----------------------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  # The real third-party data sets live beside the repository, never inside it.
+  get_filename_component(SCANNER_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+  set(SCANNER_TEST_DEFS
+    SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SCANNER_SHARED_DATA="${SCANNER_SHARED_DATA}")
+
+  # Core tests link the core library only.
+  file(GLOB CORE_TESTS CONFIGURE_DEPENDS test/core/*.cpp)
+  catkin_add_gtest(test_core ${CORE_TESTS})
+  target_link_libraries(test_core scanner_core)
+  target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
+
+  file(GLOB SIM_TESTS CONFIGURE_DEPENDS test/sim/*.cpp)
+  catkin_add_gtest(test_sim ${SIM_TESTS})
+  target_link_libraries(test_sim scanner_sim)
+  target_compile_definitions(test_sim PRIVATE ${SCANNER_TEST_DEFS})
+
+  find_package(rostest REQUIRED)
+  find_package(roslaunch REQUIRED)
+  file(GLOB LAUNCH_FILES CONFIGURE_DEPENDS launch/*.launch)
+  foreach(launch_file ${LAUNCH_FILES})
+    roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES)
+  endforeach()
+
+  if(EXISTS ${PROJECT_SOURCE_DIR}/test/ros/test_sim_node.cpp)  # TEMPORARY
+  add_rostest_gtest(test_sim_node test/ros/sim_node.test test/ros/test_sim_node.cpp)
+  target_link_libraries(test_sim_node scanner_ros)
+  endif()
+endif()

@@ -1,0 +1,52 @@
+// The calibration file (DESIGN.md, "The calibration file"): camera intrinsics and distortion, the
+// port model, every laser and its plane, the camera-to-rotor transform and the encoder offset.
+// Loaded and validated here and nowhere else.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scanner/core/camera_model.h"
+#include "scanner/core/geometry.h"
+
+namespace scanner {
+
+// One laser sheet of the projector. In cross-line mode one of the two lasers; in coded mode one
+// sheet of the pattern.
+struct Laser {
+  int id = 0;              // unique, >= 0; carried by LaserLine messages
+  std::string name;        // e.g. "laser_a"
+  std::string color;       // green | red | blue | cyan | magenta | yellow | white
+  double wavelength_nm = 0.0;
+  Plane plane;             // in camera_optical, metres
+};
+
+// The colours a laser may be given in the file.
+const std::vector<std::string>& laserColors();
+
+struct Calibration {
+  Intrinsics camera;
+  std::optional<FlatPort> port;  // absent: a pinhole calibrated in the medium it scans in
+  std::vector<Laser> lasers;
+  Rigid3 rotor_T_camera = Rigid3::Identity();  // camera_optical pose in scanner_rotor
+  // Encoder reading at the joint's zero: joint_angle_rad = encoder_rad - encoder_offset_rad.
+  double encoder_offset_rad = 0.0;
+
+  CameraModel cameraModel() const { return CameraModel(camera, port); }
+  // The laser with this id, or nullptr.
+  const Laser* laser(int id) const;
+};
+
+// Parses calibration YAML text; `source` names it in errors. Throws ConfigError naming the key
+// and what is wrong: a missing or unknown key, a non-unit normal, an impossible value.
+Calibration parseCalibration(const std::string& yaml_text, const std::string& source);
+// Loads and validates a calibration file (see parseCalibration).
+Calibration loadCalibration(const std::string& path);
+// The calibration as YAML text that parseCalibration reads back to the same values (17
+// significant digits).
+std::string calibrationToYaml(const Calibration& calibration);
+// Writes calibrationToYaml to `path`; throws ConfigError when it cannot.
+void saveCalibration(const Calibration& calibration, const std::string& path);
+
+}  // namespace scanner

@@ -1,0 +1,70 @@
+// Renders camera frames of the scanner under water by tracing each pixel's ray through the port
+// into the scene (DESIGN.md, "The simulator"), and applies the sensor model.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "scanner/core/camera_model.h"
+#include "scanner/sim/rig.h"
+#include "scanner/sim/scene.h"
+
+namespace scanner {
+namespace sim {
+
+enum class PixelFormat { kBgr8, kMono8, kBayerRggb8, kBgr16, kMono16, kBayerRggb16 };
+
+// The sensor_msgs/image_encodings name of a format ("bgr8", "mono16", "bayer_rggb8", ...).
+std::string encodingName(PixelFormat format);
+// The format of an encoding name; throws std::invalid_argument listing the supported ones.
+PixelFormat pixelFormatFromName(const std::string& name);
+
+struct FrameSpec {
+  double joint_angle_rad = 0.0;   // true joint angle during the exposure
+  std::vector<int> lasers_on;     // ids of the lasers that emit
+  std::vector<double> power_percent;  // per entry of lasers_on; empty: all at 100 %
+  double exposure_us = -1.0;      // <= 0: the rig's exposure
+};
+
+class Renderer {
+ public:
+  Renderer(Scene scene, RigConfig rig);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Expected photo-electrons per pixel (CV_32FC3, channels R, G, B) before any sensor noise:
+  // ambient light and the laser sheets on the surfaces seen, with shadows, incidence, albedo,
+  // Lambert-Beer attenuation on both paths, and backscatter. Deterministic.
+  cv::Mat renderElectrons(const FrameSpec& frame) const;
+
+  // As above, and the part of it that is laser light (surface and backscatter) in *laser.
+  cv::Mat renderElectrons(const FrameSpec& frame, cv::Mat* laser) const;
+
+  // The sensor: shot and read noise, gain, quantisation and saturation, in the requested format
+  // (16-bit formats hold 12-bit values scaled to the full 16 bits; mono is the luma of R, G, B;
+  // Bayer is RGGB). noise = false gives the expected image, rounded. Same seed, same image.
+  cv::Mat applySensor(const cv::Mat& electrons, PixelFormat format, uint64_t seed,
+                      bool noise = true) const;
+
+  // A whole frame: renderElectrons, laser speckle when the rig has it, then applySensor.
+  cv::Mat render(const FrameSpec& frame, PixelFormat format, uint64_t seed,
+                 bool noise = true) const;
+
+  const CameraModel& camera() const;
+  const RigConfig& rig() const;
+  const Scene& scene() const;
+  // camera_optical pose in scanner_base at the joint angle.
+  Rigid3 baseTCamera(double joint_angle_rad) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sim
+}  // namespace scanner

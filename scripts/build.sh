@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Builds the scanner package in a catkin workspace (default: build/ws inside the repository).
+#   scripts/build.sh [--tests] [WORKSPACE]
+# Uses Debian's ROS and /usr/bin/python3 (a pyenv python3 on PATH lacks the ROS modules).
+set -euo pipefail
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+targets=()
+if [ "${1:-}" = "--tests" ]; then targets=(tests); shift; fi
+ws=${1:-$repo/build/ws}
+export PATH=/usr/bin:$PATH
+mkdir -p "$ws/src"
+[ -e "$ws/src/scanner" ] || ln -s "$repo" "$ws/src/scanner"
+cd "$ws"
+catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release \
+  -DCATKIN_ENABLE_TESTING=ON -j"${SCANNER_JOBS:-2}" "${targets[@]}" all

@@ -1,0 +1,772 @@
+#include "scanner/sim/renderer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <opencv2/core/utility.hpp>
+
+#include "scanner/core/geometry.h"
+#include "scanner/sim/mesh_intersector.h"
+
+namespace scanner {
+namespace sim {
+namespace {
+
+constexpr double kPlanck = 6.62607015e-34;  // J s
+constexpr double kLightSpeed = 2.99792458e8;  // m/s
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kSqrt2Pi = 2.5066282746310002;
+constexpr int kTile = 16;
+// A sheet is looked for within this many sigmas of a surface point; exp(-18) is below 1e-7.
+constexpr double kSheetReachSigmas = 6.0;
+// Ambient attenuation is tabulated: exp() per pixel and channel would cost more than the ray.
+constexpr double kLutStepM = 0.001;
+constexpr double kLutRangeM = 60.0;
+// The longest stretch of a camera ray inside a sheet that backscatter integrates over.
+constexpr double kMaxSheetPathM = 1.0;
+
+// splitmix64: a small, fast generator with good statistics, seeded per image row so that a frame
+// is the same whatever the threading.
+struct Rng {
+  uint64_t state;
+  uint64_t next() {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  // Standard normal by Irwin-Hall: four 16-bit uniforms, centred and scaled to unit variance.
+  // Tails end at 3.46 sigma, which a sensor noise model can afford for the speed.
+  float gaussian() {
+    const uint64_t r = next();
+    const float sum = static_cast<float>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) +
+                                         ((r >> 32) & 0xFFFF) + (r >> 48));
+    return (sum * (1.0f / 65536.0f) - 2.0f + 2.0f / 65536.0f) * 1.7320508f;
+  }
+};
+
+// An object of the scene moved into camera_optical for one frame.
+struct Prim {
+  SceneObject::Type type;
+  int object;
+  Point3 center;       // plane: unused
+  Vector3 axis;        // plane normal, cylinder axis
+  double offset = 0;   // plane d
+  Eigen::Matrix3d camera_R_box;  // box only
+  Vector3 half;        // box half sizes
+  double radius = 0;
+  double half_length = 0;
+  bool bounded = true;  // planes are not
+  Point3 bound_center;
+  double bound_radius = 0;
+};
+
+struct Hit {
+  double t = kInf;
+  Vector3 normal = Vector3::UnitZ();  // unit, facing the ray's origin
+  int object = -1;
+};
+
+// A laser's sheet and its light for one frame, in camera_optical.
+struct FrameLaser {
+  const SimLaser* laser;
+  Vector3 normal, along;     // sheet normal and in-sheet direction across the fan
+  double d;
+  double tan_half_fan;
+  double sigma;
+  double beta;               // Lambert-Beer at its wavelength, 1/m
+  Rgb electrons_scale;       // C_kc of the derivation in renderElectrons
+  std::vector<double> albedo;  // reflectance of each scene object at its wavelength
+};
+
+bool intersectPrim(const Prim& p, const Point3& o, const Vector3& d, double t_max, Hit* hit) {
+  constexpr double kEps = 1e-9;
+  switch (p.type) {
+    case SceneObject::Type::kPlane: {
+      const double denom = p.axis.dot(d);
+      if (std::abs(denom) < 1e-15) return false;
+      const double t = -(p.axis.dot(o) + p.offset) / denom;
+      if (t <= kEps || t >= t_max) return false;
+      hit->t = t;
+      hit->normal = denom < 0 ? p.axis : Vector3(-p.axis);
+      return true;
+    }
+    case SceneObject::Type::kSphere: {
+      const Vector3 oc = o - p.center;
+      const double b = oc.dot(d);
+      const double disc = b * b - (oc.squaredNorm() - p.radius * p.radius);
+      if (disc < 0) return false;
+      const double root = std::sqrt(disc);
+      double t = -b - root;
+      if (t <= kEps) t = -b + root;
+      if (t <= kEps || t >= t_max) return false;
+      hit->t = t;
+      hit->normal = (o + t * d - p.center) / p.radius;
+      if (hit->normal.dot(d) > 0) hit->normal = -hit->normal;
+      return true;
+    }
+    case SceneObject::Type::kBox: {
+      const Vector3 ol = p.camera_R_box.transpose() * (o - p.center);
+      const Vector3 dl = p.camera_R_box.transpose() * d;
+      double t_near = -kInf, t_far = kInf;
+      int axis_near = -1, axis_far = -1;
+      for (int i = 0; i < 3; ++i) {
+        if (std::abs(dl[i]) < 1e-15) {
+          if (std::abs(ol[i]) > p.half[i]) return false;
+          continue;
+        }
+        double t0 = (-p.half[i] - ol[i]) / dl[i];
+        double t1 = (p.half[i] - ol[i]) / dl[i];
+        if (t0 > t1) std::swap(t0, t1);
+        if (t0 > t_near) { t_near = t0; axis_near = i; }
+        if (t1 < t_far) { t_far = t1; axis_far = i; }
+        if (t_near > t_far) return false;
+      }
+      double t = t_near;
+      int axis = axis_near;
+      if (t <= kEps) { t = t_far; axis = axis_far; }
+      if (t <= kEps || t >= t_max || axis < 0) return false;
+      Vector3 nl = Vector3::Zero();
+      nl[axis] = 1.0;
+      hit->t = t;
+      hit->normal = p.camera_R_box * nl;
+      if (hit->normal.dot(d) > 0) hit->normal = -hit->normal;
+      return true;
+    }
+    case SceneObject::Type::kCylinder: {
+      const Vector3 w = o - p.center;
+      const double wa = w.dot(p.axis), da = d.dot(p.axis);
+      const Vector3 wp = w - wa * p.axis, dp = d - da * p.axis;
+      double best = t_max;
+      Vector3 normal = Vector3::Zero();
+      const double a = dp.squaredNorm();
+      if (a > 1e-18) {
+        const double b = wp.dot(dp), c = wp.squaredNorm() - p.radius * p.radius;
+        const double disc = b * b - a * c;
+        if (disc >= 0) {
+          const double root = std::sqrt(disc);
+          for (double t : {(-b - root) / a, (-b + root) / a}) {
+            if (t > kEps && t < best && std::abs(wa + t * da) <= p.half_length) {
+              best = t;
+              normal = (wp + t * dp) / p.radius;
+              break;
+            }
+          }
+        }
+      }
+      if (std::abs(da) > 1e-15) {
+        for (double cap : {-p.half_length, p.half_length}) {
+          const double t = (cap - wa) / da;
+          if (t > kEps && t < best && (wp + t * dp).squaredNorm() <= p.radius * p.radius) {
+            best = t;
+            normal = cap > 0 ? p.axis : Vector3(-p.axis);
+          }
+        }
+      }
+      if (best >= t_max) return false;
+      hit->t = best;
+      hit->normal = normal.dot(d) > 0 ? Vector3(-normal) : normal;
+      return true;
+    }
+    case SceneObject::Type::kMesh:
+      return false;  // meshes are cast with Embree, see Impl::intersect
+  }
+  return false;
+}
+
+// Conservative test whether a bounding sphere can meet any ray of a cone of rays whose origins
+// lie within origin_radius of origin_center.
+bool sphereMeetsCone(const Point3& c, double r, const Point3& origin_center, double origin_radius,
+                     const Vector3& axis, double half_angle) {
+  const Vector3 v = c - origin_center;
+  const double dist = v.norm();
+  const double reach = r + origin_radius;
+  if (dist <= reach) return true;
+  const double angle = std::acos(std::clamp(v.dot(axis) / dist, -1.0, 1.0));
+  return angle <= half_angle + std::asin(reach / dist);
+}
+
+// Unpolarised Fresnel transmittance of an interface for the incidence cosine cos_i.
+double fresnelTransmittance(double cos_i, double n1, double n2) {
+  const double sin_t = n1 / n2 * std::sqrt(std::max(0.0, 1.0 - cos_i * cos_i));
+  if (sin_t >= 1.0) return 0.0;
+  const double cos_t = std::sqrt(1.0 - sin_t * sin_t);
+  const double rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
+  const double rp = (n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i);
+  return 1.0 - 0.5 * (rs * rs + rp * rp);
+}
+
+}  // namespace
+
+std::string encodingName(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kBgr8: return "bgr8";
+    case PixelFormat::kMono8: return "mono8";
+    case PixelFormat::kBayerRggb8: return "bayer_rggb8";
+    case PixelFormat::kBgr16: return "bgr16";
+    case PixelFormat::kMono16: return "mono16";
+    case PixelFormat::kBayerRggb16: return "bayer_rggb16";
+  }
+  return "";
+}
+
+PixelFormat pixelFormatFromName(const std::string& name) {
+  for (PixelFormat f : {PixelFormat::kBgr8, PixelFormat::kMono8, PixelFormat::kBayerRggb8,
+                        PixelFormat::kBgr16, PixelFormat::kMono16, PixelFormat::kBayerRggb16}) {
+    if (encodingName(f) == name) return f;
+  }
+  throw std::invalid_argument("unsupported image encoding '" + name +
+                              "'; use one of bgr8, mono8, bayer_rggb8, bgr16, mono16, "
+                              "bayer_rggb16");
+}
+
+struct Renderer::Impl {
+  Scene scene;
+  RigConfig rig;
+  CameraModel camera;
+  int width, height;
+  // Per pixel, in camera_optical: where its ray leaves the port and where it goes (water side),
+  // and the radiometric factor of the optics on its way (Fresnel at both port surfaces, the
+  // n^2 law of radiance across them, and cos^4 falloff).
+  std::vector<float> ray_origin, ray_direction, optics;
+  double optics_centre = 1.0;
+  struct Tile {
+    int u0, v0, u1, v1;
+    Point3 origin_center;
+    double origin_radius;
+    Vector3 axis;
+    double half_angle;
+  };
+  std::vector<Tile> tiles;
+  int tiles_x = 0;
+  std::unique_ptr<MeshIntersector> meshes;
+  std::vector<int> mesh_objects;  // scene object index of each mesh
+  std::vector<std::pair<Point3, double>> mesh_bounds;  // in scanner_base
+  std::array<std::vector<float>, 3> ambient_lut;
+
+  Impl(Scene s, RigConfig r)
+      : scene(std::move(s)),
+        rig(std::move(r)),
+        camera(rig.camera, [&] {
+          auto port = rig.port;
+          if (port) port->n_water = scene.medium.refractive_index;
+          return port;
+        }()),
+        width(rig.camera.width),
+        height(rig.camera.height) {
+    precomputeRays();
+    precomputeTiles();
+    std::vector<const Mesh*> mesh_list;
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      const SceneObject& o = scene.objects[i];
+      if (o.type != SceneObject::Type::kMesh) continue;
+      if (!o.mesh || o.mesh->triangles.empty()) continue;
+      mesh_list.push_back(o.mesh.get());
+      mesh_objects.push_back(static_cast<int>(i));
+      Eigen::Vector3f lo = o.mesh->vertices.front(), hi = lo;
+      for (const auto& v : o.mesh->vertices) {
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+      }
+      mesh_bounds.emplace_back(0.5 * (lo + hi).cast<double>(), 0.5 * (hi - lo).cast<double>().norm());
+    }
+    if (!mesh_list.empty()) meshes = std::make_unique<MeshIntersector>(mesh_list);
+    const int lut_size = static_cast<int>(kLutRangeM / kLutStepM) + 2;
+    for (int c = 0; c < 3; ++c) {
+      ambient_lut[c].resize(lut_size);
+      for (int i = 0; i < lut_size; ++i) {
+        ambient_lut[c][i] =
+            static_cast<float>(std::exp(-scene.medium.attenuation_per_m[c] * i * kLutStepM));
+      }
+    }
+  }
+
+  void precomputeRays() {
+    const size_t n = static_cast<size_t>(width) * height;
+    ray_origin.resize(3 * n);
+    ray_direction.resize(3 * n);
+    optics.resize(n);
+    const auto& port = camera.port();
+    cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& rows) {
+      for (int v = rows.start; v < rows.end; ++v) {
+        for (int u = 0; u < width; ++u) {
+          const size_t i = static_cast<size_t>(v) * width + u;
+          const Ray ray = camera.pixelToRay(Pixel(u, v));
+          const Eigen::Vector2d m = camera.undistortPixel(Pixel(u, v));
+          const Vector3 air = Vector3(m.x(), m.y(), 1.0).normalized();
+          double factor = std::pow(air.z(), 4);
+          if (port) {
+            const double cos_air = port->normal.dot(air);
+            const double sin_port = port->n_air / port->n_port * std::sqrt(1 - cos_air * cos_air);
+            const double cos_port = std::sqrt(1 - sin_port * sin_port);
+            factor *= fresnelTransmittance(cos_air, port->n_air, port->n_port) *
+                      fresnelTransmittance(cos_port, port->n_port, port->n_water) *
+                      std::pow(port->n_air / port->n_water, 2);
+          }
+          for (int k = 0; k < 3; ++k) {
+            ray_origin[3 * i + k] = static_cast<float>(ray.origin[k]);
+            ray_direction[3 * i + k] = static_cast<float>(ray.direction[k]);
+          }
+          optics[i] = static_cast<float>(factor);
+        }
+      }
+    });
+    optics_centre = optics[static_cast<size_t>(height / 2) * width + width / 2];
+  }
+
+  void precomputeTiles() {
+    tiles_x = (width + kTile - 1) / kTile;
+    const int tiles_y = (height + kTile - 1) / kTile;
+    for (int ty = 0; ty < tiles_y; ++ty) {
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        Tile t;
+        t.u0 = tx * kTile;
+        t.v0 = ty * kTile;
+        t.u1 = std::min(width, t.u0 + kTile);
+        t.v1 = std::min(height, t.v0 + kTile);
+        Vector3 axis = Vector3::Zero();
+        Point3 centre = Point3::Zero();
+        int count = 0;
+        for (int v = t.v0; v < t.v1; ++v) {
+          for (int u = t.u0; u < t.u1; ++u) {
+            axis += direction(u, v);
+            centre += origin(u, v);
+            ++count;
+          }
+        }
+        t.axis = axis.normalized();
+        t.origin_center = centre / count;
+        t.half_angle = 0.0;
+        t.origin_radius = 0.0;
+        for (int v = t.v0; v < t.v1; ++v) {
+          for (int u = t.u0; u < t.u1; ++u) {
+            t.half_angle = std::max(
+                t.half_angle, std::acos(std::clamp(t.axis.dot(direction(u, v)), -1.0, 1.0)));
+            t.origin_radius = std::max(t.origin_radius, (origin(u, v) - t.origin_center).norm());
+          }
+        }
+        // Float storage of the rays and the bilinear sub-pixel rays stay within this margin.
+        t.half_angle += 1e-3;
+        t.origin_radius += 1e-4;
+        tiles.push_back(t);
+      }
+    }
+  }
+
+  Vector3 direction(int u, int v) const {
+    const float* p = &ray_direction[3 * (static_cast<size_t>(v) * width + u)];
+    return Vector3(p[0], p[1], p[2]);
+  }
+  Point3 origin(int u, int v) const {
+    const float* p = &ray_origin[3 * (static_cast<size_t>(v) * width + u)];
+    return Point3(p[0], p[1], p[2]);
+  }
+
+  // The ray at a sub-pixel position, bilinear between the cached rays of the four pixels around
+  // it: the ray field is smooth at this scale, so this is exact to far below a micro-radian.
+  void subpixelRay(double u, double v, Point3* o, Vector3* d) const {
+    const double uc = std::clamp(u, 0.0, width - 1.0), vc = std::clamp(v, 0.0, height - 1.0);
+    const int u0 = std::min(static_cast<int>(uc), width - 2), v0 = std::min(static_cast<int>(vc), height - 2);
+    // Beyond the border the field is extrapolated linearly from the outermost pixels.
+    const double fu = u - u0, fv = v - v0;
+    *o = (1 - fv) * ((1 - fu) * origin(u0, v0) + fu * origin(u0 + 1, v0)) +
+         fv * ((1 - fu) * origin(u0, v0 + 1) + fu * origin(u0 + 1, v0 + 1));
+    *d = ((1 - fv) * ((1 - fu) * direction(u0, v0) + fu * direction(u0 + 1, v0)) +
+          fv * ((1 - fu) * direction(u0, v0 + 1) + fu * direction(u0 + 1, v0 + 1)))
+             .normalized();
+  }
+
+  struct Frame {
+    std::vector<Prim> prims;
+    std::vector<int> planes;  // indices of unbounded prims
+    std::vector<int> mesh_prims;
+    Rigid3 base_T_camera;
+    std::vector<FrameLaser> lasers;
+    double ambient_scale;  // electrons of a white surface under ambient 1.0, before optics
+  };
+
+  Frame prepare(const FrameSpec& spec) const {
+    Frame f;
+    f.base_T_camera = rotationAboutZ(spec.joint_angle_rad) * rig.rotor_T_camera;
+    const Rigid3 camera_T_base = f.base_T_camera.inverse();
+    const Eigen::Matrix3d& r = camera_T_base.linear();
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      const SceneObject& o = scene.objects[i];
+      Prim p;
+      p.type = o.type;
+      p.object = static_cast<int>(i);
+      p.center = camera_T_base * o.center;
+      p.axis = r * o.normal;
+      p.bound_center = p.center;
+      switch (o.type) {
+        case SceneObject::Type::kPlane:
+          p.offset = -p.axis.dot(p.center);
+          p.bounded = false;
+          break;
+        case SceneObject::Type::kSphere:
+          p.radius = o.radius;
+          p.bound_radius = o.radius;
+          break;
+        case SceneObject::Type::kBox:
+          p.camera_R_box = r * o.rotation;
+          p.half = 0.5 * o.size;
+          p.bound_radius = p.half.norm();
+          break;
+        case SceneObject::Type::kCylinder:
+          p.radius = o.radius;
+          p.half_length = 0.5 * o.length;
+          p.bound_radius = std::hypot(p.radius, p.half_length);
+          break;
+        case SceneObject::Type::kMesh: {
+          const auto it = std::find(mesh_objects.begin(), mesh_objects.end(), p.object);
+          if (it == mesh_objects.end()) continue;
+          const auto& bound = mesh_bounds[it - mesh_objects.begin()];
+          p.bound_center = camera_T_base * bound.first;
+          p.bound_radius = bound.second;
+          f.mesh_prims.push_back(static_cast<int>(f.prims.size()));
+          break;
+        }
+      }
+      if (!p.bounded) f.planes.push_back(static_cast<int>(f.prims.size()));
+      f.prims.push_back(p);
+    }
+
+    const SensorConfig& s = rig.sensor;
+    const double exposure_s = (spec.exposure_us > 0 ? spec.exposure_us : s.exposure_us) * 1e-6;
+    // Ambient 1.0 brings a white surface beside the camera to full well in 100 us.
+    f.ambient_scale = s.full_well_e * exposure_s / 100e-6;
+    const double pixel_area = s.pixel_pitch_m * s.pixel_pitch_m;
+    for (size_t k = 0; k < spec.lasers_on.size(); ++k) {
+      const auto it = std::find_if(rig.lasers.begin(), rig.lasers.end(), [&](const SimLaser& l) {
+        return l.laser.id == spec.lasers_on[k];
+      });
+      if (it == rig.lasers.end()) {
+        throw std::invalid_argument("Renderer: no laser with id " +
+                                    std::to_string(spec.lasers_on[k]) + " in the rig");
+      }
+      const double fraction = spec.power_percent.empty() ? 1.0 : spec.power_percent[k] / 100.0;
+      if (fraction <= 0.0) continue;
+      FrameLaser fl;
+      fl.laser = &*it;
+      fl.normal = it->laser.plane.normal;
+      fl.d = it->laser.plane.d;
+      fl.along = fl.normal.cross(it->central_direction).normalized();
+      fl.tan_half_fan = std::tan(0.5 * it->fan_angle_rad);
+      fl.sigma = it->sheet_sigma_m;
+      const Rgb& resp = it->channel_response;
+      fl.beta = scene.medium.attenuation_per_m.dot(resp) / resp.sum();
+      // Photo-electrons in channel c from radiance L: L pi/(4 N^2) A t QE_c lambda/(h c); the
+      // sheet's irradiance at range r is P / (r fan) G(s)/(sigma sqrt(2 pi)) and a Lambertian
+      // surface returns L = albedo/pi E cos(i). C_kc gathers what does not vary per point.
+      const double photon_energy = kPlanck * kLightSpeed / (it->laser.wavelength_nm * 1e-9);
+      const double c = it->power_w * fraction * pixel_area * exposure_s /
+                       (photon_energy * 4.0 * s.f_number * s.f_number * it->fan_angle_rad);
+      fl.electrons_scale = c * resp;
+      for (const SceneObject& o : scene.objects) fl.albedo.push_back(o.albedo.dot(resp) / resp.sum());
+      f.lasers.push_back(std::move(fl));
+    }
+    return f;
+  }
+
+  bool intersect(const Frame& f, const std::vector<int>& candidates, bool with_meshes,
+                 const Point3& o, const Vector3& d, double t_max, Hit* hit) const {
+    bool found = false;
+    Hit h;
+    for (int i : candidates) {
+      const Prim& p = f.prims[i];
+      if (p.type == SceneObject::Type::kMesh) continue;
+      if (intersectPrim(p, o, d, hit->t < t_max ? hit->t : t_max, &h)) {
+        *hit = h;
+        hit->object = p.object;
+        found = true;
+      }
+    }
+    if (with_meshes && meshes) {
+      const Ray base_ray{f.base_T_camera * o, f.base_T_camera.linear() * d};
+      int mesh_index = -1;
+      const auto mh = meshes->intersect(base_ray, 1e-9, hit->t < t_max ? hit->t : t_max, &mesh_index);
+      if (mh) {
+        hit->t = mh->t;
+        hit->normal = f.base_T_camera.linear().transpose() * mh->normal;
+        hit->object = mesh_objects[mesh_index];
+        found = true;
+      }
+    }
+    return found;
+  }
+
+  // True when something blocks the segment from p to q.
+  bool occluded(const Frame& f, const Point3& p, const Point3& q) const {
+    const Vector3 seg = q - p;
+    const double len = seg.norm();
+    const Vector3 d = seg / len;
+    Hit h;
+    for (const Prim& prim : f.prims) {
+      if (prim.type == SceneObject::Type::kMesh) continue;
+      if (prim.bounded) {
+        // Skip objects whose bounding sphere is far from the segment.
+        const double along = std::clamp((prim.bound_center - p).dot(d), 0.0, len);
+        if ((p + along * d - prim.bound_center).squaredNorm() > prim.bound_radius * prim.bound_radius)
+          continue;
+      }
+      if (intersectPrim(prim, p, d, len, &h)) return true;
+    }
+    if (meshes && !f.mesh_prims.empty()) {
+      const Ray base_ray{f.base_T_camera * p, f.base_T_camera.linear() * d};
+      if (meshes->occluded(base_ray, 0.0, len)) return true;
+    }
+    return false;
+  }
+
+  float ambientAttenuation(int c, double t) const {
+    const double x = std::min(t, kLutRangeM) / kLutStepM;
+    const int i = static_cast<int>(x);
+    const float frac = static_cast<float>(x - i);
+    return ambient_lut[c][i] * (1.0f - frac) + ambient_lut[c][i + 1] * frac;
+  }
+
+  // Electrons of one camera ray, all light and laser light apart; `optics` is its pixel's factor.
+  void shade(const Frame& f, const Point3& o, const Vector3& d, const Hit& hit, double optic,
+             Rgb* total, Rgb* laser_part) const {
+    Rgb all = Rgb::Zero(), laser = Rgb::Zero();
+    Point3 p = Point3::Zero();
+    if (hit.object >= 0) {
+      p = o + hit.t * d;
+      const Rgb& albedo = scene.objects[hit.object].albedo;
+      const double ambient_factor = f.ambient_scale * optic / optics_centre;
+      for (int c = 0; c < 3; ++c) {
+        all[c] = scene.ambient[c] * albedo[c] * ambientAttenuation(c, hit.t) * ambient_factor;
+      }
+    }
+    const double backscatter = scene.medium.backscatter;
+    for (const FrameLaser& fl : f.lasers) {
+      const SimLaser& sl = *fl.laser;
+      if (hit.object >= 0) {
+        const double s = fl.normal.dot(p) + fl.d;
+        if (std::abs(s) < kSheetReachSigmas * fl.sigma) {
+          const Vector3 v = p - sl.origin_camera;
+          const double ahead = v.dot(sl.central_direction);
+          const double across = v.dot(fl.along);
+          const double r_p = v.norm();
+          const double cos_i = -hit.normal.dot(v) / r_p;
+          if (ahead > 0 && std::abs(across) <= ahead * fl.tan_half_fan && cos_i > 0 &&
+              !occluded(f, p + 1e-6 * hit.normal, sl.origin_camera)) {
+            const double g = std::exp(-0.5 * s * s / (fl.sigma * fl.sigma)) / (fl.sigma * kSqrt2Pi);
+            const double e = fl.albedo[hit.object] * cos_i * g / r_p *
+                             std::exp(-fl.beta * (r_p + hit.t)) * optic;
+            laser += e * fl.electrons_scale;
+          }
+        }
+      }
+      if (backscatter > 0.0) {
+        // Light scattered back from where the ray crosses the sheet, integrated through its
+        // thickness: b/4 (in place of albedo G cos i) over the crossing's obliquity.
+        const double cos_g = fl.normal.dot(d);
+        if (std::abs(cos_g) > 1e-12) {
+          const double ts = -(fl.normal.dot(o) + fl.d) / cos_g;
+          if (ts > 0 && ts < hit.t) {
+            const Vector3 v = o + ts * d - sl.origin_camera;
+            const double ahead = v.dot(sl.central_direction);
+            if (ahead > 0 && std::abs(v.dot(fl.along)) <= ahead * fl.tan_half_fan) {
+              const double r_p = v.norm();
+              const double obliquity =
+                  std::max(std::abs(cos_g), fl.sigma * kSqrt2Pi / kMaxSheetPathM);
+              const double e = 0.25 * backscatter / (r_p * obliquity) *
+                               std::exp(-fl.beta * (r_p + ts)) * optic;
+              laser += e * fl.electrons_scale;
+            }
+          }
+        }
+      }
+    }
+    *total = all + laser;
+    *laser_part = laser;
+  }
+
+  void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out) const {
+    std::vector<int> candidates = f.planes;
+    bool with_meshes = false;
+    for (size_t i = 0; i < f.prims.size(); ++i) {
+      const Prim& p = f.prims[i];
+      if (!p.bounded) continue;
+      if (!sphereMeetsCone(p.bound_center, p.bound_radius, tile.origin_center, tile.origin_radius,
+                           tile.axis, tile.half_angle)) {
+        continue;
+      }
+      if (p.type == SceneObject::Type::kMesh) with_meshes = true; else candidates.push_back(static_cast<int>(i));
+    }
+    const int tw = tile.u1 - tile.u0, th = tile.v1 - tile.v0;
+    const size_t nl = f.lasers.size();
+    // Pass 1: what each pixel centre sees and its signed distance from every sheet.
+    std::array<Hit, kTile * kTile> hits;
+    std::vector<float> sheet(static_cast<size_t>(tw * th) * std::max<size_t>(nl, 1),
+                             std::numeric_limits<float>::quiet_NaN());
+    for (int v = tile.v0; v < tile.v1; ++v) {
+      for (int u = tile.u0; u < tile.u1; ++u) {
+        const int i = (v - tile.v0) * tw + (u - tile.u0);
+        Hit& h = hits[i];
+        h = Hit();
+        const Point3 o = origin(u, v);
+        const Vector3 d = direction(u, v);
+        intersect(f, candidates, with_meshes, o, d, kInf, &h);
+        if (h.object < 0) continue;
+        const Point3 p = o + h.t * d;
+        for (size_t k = 0; k < nl; ++k) {
+          sheet[i * nl + k] = static_cast<float>(f.lasers[k].normal.dot(p) + f.lasers[k].d);
+        }
+      }
+    }
+    // Pass 2: shade. Where a sheet may pass through the pixel (its distance, over the pixel and
+    // its neighbours, spans the sheet's reach) the pixel's area is sampled n x n times, so that
+    // the stripe's profile is the pixel-integrated one a real sensor records.
+    const int n = rig.supersampling;
+    for (int v = tile.v0; v < tile.v1; ++v) {
+      for (int u = tile.u0; u < tile.u1; ++u) {
+        const int lu = u - tile.u0, lv = v - tile.v0;
+        const int i = lv * tw + lu;
+        bool fine = false;
+        for (size_t k = 0; k < nl && n > 1 && !fine; ++k) {
+          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+          for (const auto& nb : {std::pair<int, int>{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}}) {
+            const int x = lu + nb.first, y = lv + nb.second;
+            if (x < 0 || y < 0 || x >= tw || y >= th) continue;
+            const float s = sheet[(y * tw + x) * nl + k];
+            if (std::isnan(s)) continue;
+            lo = std::min(lo, s);
+            hi = std::max(hi, s);
+          }
+          const float reach = static_cast<float>(kSheetReachSigmas * f.lasers[k].sigma);
+          fine = lo <= hi && lo < reach && hi > -reach;
+        }
+        const float optic = optics[static_cast<size_t>(v) * width + u];
+        Rgb total, laser;
+        if (!fine) {
+          shade(f, origin(u, v), direction(u, v), hits[i], optic, &total, &laser);
+        } else {
+          total.setZero();
+          laser.setZero();
+          for (int sy = 0; sy < n; ++sy) {
+            for (int sx = 0; sx < n; ++sx) {
+              Point3 o;
+              Vector3 d;
+              subpixelRay(u + (sx + 0.5) / n - 0.5, v + (sy + 0.5) / n - 0.5, &o, &d);
+              Hit h;
+              intersect(f, candidates, with_meshes, o, d, kInf, &h);
+              Rgb t_sample, l_sample;
+              shade(f, o, d, h, optic, &t_sample, &l_sample);
+              total += t_sample;
+              laser += l_sample;
+            }
+          }
+          total /= n * n;
+          laser /= n * n;
+        }
+        out.at<cv::Vec3f>(v, u) = cv::Vec3f(total[0], total[1], total[2]);
+        if (laser_out) laser_out->at<cv::Vec3f>(v, u) = cv::Vec3f(laser[0], laser[1], laser[2]);
+      }
+    }
+  }
+};
+
+Renderer::Renderer(Scene scene, RigConfig rig)
+    : impl_(std::make_unique<Impl>(std::move(scene), std::move(rig))) {}
+Renderer::~Renderer() = default;
+
+const CameraModel& Renderer::camera() const { return impl_->camera; }
+const RigConfig& Renderer::rig() const { return impl_->rig; }
+const Scene& Renderer::scene() const { return impl_->scene; }
+
+Rigid3 Renderer::baseTCamera(double joint_angle_rad) const {
+  return rotationAboutZ(joint_angle_rad) * impl_->rig.rotor_T_camera;
+}
+
+cv::Mat Renderer::renderElectrons(const FrameSpec& frame) const {
+  return renderElectrons(frame, nullptr);
+}
+
+cv::Mat Renderer::renderElectrons(const FrameSpec& spec, cv::Mat* laser) const {
+  const Impl::Frame f = impl_->prepare(spec);
+  cv::Mat out(impl_->height, impl_->width, CV_32FC3);
+  if (laser) laser->create(impl_->height, impl_->width, CV_32FC3);
+  cv::parallel_for_(cv::Range(0, static_cast<int>(impl_->tiles.size())), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) impl_->renderTile(f, impl_->tiles[i], out, laser);
+  });
+  return out;
+}
+
+cv::Mat Renderer::applySensor(const cv::Mat& electrons, PixelFormat format, uint64_t seed,
+                              bool noise) const {
+  CV_Assert(electrons.type() == CV_32FC3);
+  const SensorConfig& s = impl_->rig.sensor;
+  const bool wide = format == PixelFormat::kBgr16 || format == PixelFormat::kMono16 ||
+                    format == PixelFormat::kBayerRggb16;
+  const int channels = (format == PixelFormat::kBgr8 || format == PixelFormat::kBgr16) ? 3 : 1;
+  const float full_scale = static_cast<float>((1 << s.bit_depth) - 1);
+  const float dn_per_e =
+      static_cast<float>(std::pow(10.0, s.gain_db / 20.0) * full_scale / s.full_well_e);
+  const float read2 = static_cast<float>(s.read_noise_e * s.read_noise_e);
+  // 8-bit outputs of a 12-bit sensor keep the top 8 bits; 16-bit ones carry 12 bits in the MSBs.
+  const float out_scale = wide ? 65535.0f / full_scale : 255.0f / full_scale;
+  cv::Mat out(electrons.rows, electrons.cols, CV_MAKETYPE(wide ? CV_16U : CV_8U, channels));
+  cv::parallel_for_(cv::Range(0, electrons.rows), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      Rng rng{seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(v) * 0x9E3779B97F4A7C15ull};
+      const cv::Vec3f* in = electrons.ptr<cv::Vec3f>(v);
+      auto sample = [&](float e) {
+        if (noise) e += rng.gaussian() * std::sqrt(std::max(e, 0.0f) + read2);
+        const float dn = std::clamp(std::nearbyint(e * dn_per_e), 0.0f, full_scale);
+        return std::nearbyint(dn * out_scale);
+      };
+      for (int u = 0; u < electrons.cols; ++u) {
+        const cv::Vec3f& rgb = in[u];
+        if (channels == 3) {
+          const float b = sample(rgb[2]), g = sample(rgb[1]), r = sample(rgb[0]);
+          if (wide) {
+            out.ptr<cv::Vec3w>(v)[u] = cv::Vec3w(b, g, r);
+          } else {
+            out.ptr<cv::Vec3b>(v)[u] = cv::Vec3b(b, g, r);
+          }
+          continue;
+        }
+        float e;
+        if (format == PixelFormat::kMono8 || format == PixelFormat::kMono16) {
+          e = 0.299f * rgb[0] + 0.587f * rgb[1] + 0.114f * rgb[2];
+        } else {  // RGGB: R at even row and column, B at odd row and column
+          e = rgb[(v & 1) + (u & 1)];
+        }
+        const float value = sample(e);
+        if (wide) out.ptr<uint16_t>(v)[u] = static_cast<uint16_t>(value);
+        else out.ptr<uint8_t>(v)[u] = static_cast<uint8_t>(value);
+      }
+    }
+  });
+  return out;
+}
+
+cv::Mat Renderer::render(const FrameSpec& frame, PixelFormat format, uint64_t seed,
+                         bool noise) const {
+  const double contrast = impl_->rig.sensor.speckle_contrast;
+  if (!noise || contrast <= 0.0) return applySensor(renderElectrons(frame), format, seed, noise);
+  cv::Mat laser;
+  cv::Mat electrons = renderElectrons(frame, &laser);
+  // Speckle: the laser light times a unit-mean random factor of the given contrast, per pixel.
+  cv::parallel_for_(cv::Range(0, electrons.rows), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      Rng rng{~seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(v) * 0xD1B54A32D192ED03ull};
+      cv::Vec3f* e = electrons.ptr<cv::Vec3f>(v);
+      const cv::Vec3f* l = laser.ptr<cv::Vec3f>(v);
+      for (int u = 0; u < electrons.cols; ++u) {
+        if (l[u][0] + l[u][1] + l[u][2] <= 0.0f) continue;
+        const float factor = std::max(0.0f, 1.0f + static_cast<float>(contrast) * rng.gaussian());
+        e[u] += (factor - 1.0f) * l[u];
+      }
+    }
+  });
+  return applySensor(electrons, format, seed, noise);
+}
+
+}  // namespace sim
+}  // namespace scanner

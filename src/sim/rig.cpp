@@ -1,0 +1,180 @@
+#include "scanner/sim/rig.h"
+
+#include <cmath>
+#include <set>
+
+#include "scanner/core/yaml_strict.h"
+
+namespace scanner {
+namespace sim {
+namespace {
+
+Intrinsics readCamera(StrictMap m, double* f_number, double* pixel_pitch_m) {
+  Intrinsics c;
+  c.width = m.integer("width");
+  c.height = m.integer("height");
+  if (c.width <= 0 || c.height <= 0) m.fail("width", "width and height must be positive");
+  *pixel_pitch_m = m.positive("pixel_pitch_um") * 1e-6;
+  const double focal_m = m.positive("focal_length_mm") * 1e-3;
+  c.fx = c.fy = focal_m / *pixel_pitch_m;
+  Vector3 pp(0.5 * (c.width - 1), 0.5 * (c.height - 1), 0.0);
+  if (m.defined("principal_point")) {
+    const auto p = m.numbers("principal_point", 2);
+    pp = Vector3(p[0], p[1], 0.0);
+  }
+  c.cx = pp.x();
+  c.cy = pp.y();
+  const auto d = m.defined("distortion") ? m.numbers("distortion", 5) : std::vector<double>(5, 0.0);
+  for (size_t i = 0; i < 5; ++i) c.distortion[i] = d[i];
+  *f_number = m.inRange("f_number", 0.5, 64.0);
+  m.finish();
+  return c;
+}
+
+FlatPort readPort(StrictMap m) {
+  FlatPort p;
+  m.choice("type", {"flat"});
+  p.normal = m.unitVector3("normal");
+  if (p.normal.z() <= 0.0) m.fail("normal", "must point forward (positive z in camera_optical)");
+  p.distance_m = m.inRange("distance_m", 0.0, 1.0);
+  p.thickness_m = m.inRange("thickness_m", 0.0, 0.2);
+  p.n_air = m.inRange("refractive_index_air", 1.0, 3.0, 1.0);
+  p.n_port = m.inRange("refractive_index_port", 1.0, 3.0);
+  m.finish();
+  return p;
+}
+
+Rigid3 readMount(StrictMap m) {
+  const Vector3 position = m.vector3("camera_position_m");
+  const double tilt = degToRad(m.inRange("camera_tilt_deg", -90.0, 90.0));
+  const double yaw = degToRad(m.inRange("camera_yaw_deg", -180.0, 180.0, 0.0));
+  const double roll = degToRad(m.inRange("camera_roll_deg", -180.0, 180.0, 0.0));
+  m.finish();
+  // A level camera looks along the rotor's x: optical z = x, optical x = -y, optical y = -z.
+  Eigen::Matrix3d level;
+  level.col(0) = -Vector3::UnitY();
+  level.col(1) = -Vector3::UnitZ();
+  level.col(2) = Vector3::UnitX();
+  // Tilting down turns optical z towards -z of the rotor: a negative turn about optical x.
+  Rigid3 t = Rigid3::Identity();
+  t.linear() = Eigen::AngleAxisd(yaw, Vector3::UnitZ()).toRotationMatrix() * level *
+               Eigen::AngleAxisd(-tilt, Vector3::UnitX()).toRotationMatrix() *
+               Eigen::AngleAxisd(roll, Vector3::UnitZ()).toRotationMatrix();
+  t.translation() = position;
+  return t;
+}
+
+SimLaser readLaser(StrictMap m, const Point3& origin, const Point3& aim) {
+  SimLaser s;
+  s.laser.id = m.integer("id");
+  if (s.laser.id < 0) m.fail("id", "must be >= 0");
+  s.laser.name = m.text("name");
+  s.laser.color = m.choice("color", laserColors());
+  s.laser.wavelength_nm = m.inRange("wavelength_nm", 200.0, 2000.0);
+  const double line_angle = degToRad(m.inRange("line_angle_deg", -90.0, 90.0));
+  s.fan_angle_rad = degToRad(m.inRange("fan_angle_deg", 0.1, 170.0));
+  s.sheet_sigma_m = m.positive("sheet_sigma_mm") * 1e-3;
+  s.power_w = m.positive("power_mw") * 1e-3;
+  s.channel_response = m.vector3("channel_response");
+  if (s.channel_response.minCoeff() < 0.0 || s.channel_response.maxCoeff() > 1.0 ||
+      s.channel_response.sum() <= 0.0) {
+    m.fail("channel_response", "must be three quantum efficiencies in 0..1, not all zero");
+  }
+  m.finish();
+  s.origin_camera = origin;
+  s.central_direction = (aim - origin).normalized();
+  // The line runs at line_angle from the camera's vertical axis (y, down) as seen along the fan.
+  const Vector3 in_image(std::sin(line_angle), std::cos(line_angle), 0.0);
+  const Vector3& c = s.central_direction;
+  const Vector3 along = (in_image - in_image.dot(c) * c).normalized();
+  s.laser.plane = Plane::throughPoint(c.cross(along), origin);
+  return s;
+}
+
+}  // namespace
+
+RigConfig parseRig(const std::string& yaml_text, const std::string& source) {
+  StrictMap root(parseYaml(yaml_text, source), source, "");
+  RigConfig rig;
+  rig.camera = readCamera(root.map("camera"), &rig.sensor.f_number, &rig.sensor.pixel_pitch_m);
+  if (root.has("port")) {
+    rig.port = readPort(root.map("port"));
+  } else if (root.defined("port")) {
+    root.node("port");
+  }
+  rig.rotor_T_camera = readMount(root.map("mount"));
+
+  StrictMap projector = root.map("projector");
+  const Point3 origin = projector.vector3("position_m");
+  const Point3 aim = projector.vector3("aim_point_m");
+  if ((aim - origin).norm() < 1e-3) projector.fail("aim_point_m", "must differ from position_m");
+  std::set<int> ids;
+  for (auto& laser : projector.listOfMaps("lasers")) {
+    rig.lasers.push_back(readLaser(laser, origin, aim));
+    if (!ids.insert(rig.lasers.back().laser.id).second) {
+      projector.fail("lasers", "laser ids must be unique; " +
+                                   std::to_string(rig.lasers.back().laser.id) + " repeats");
+    }
+  }
+  if (rig.lasers.empty()) projector.fail("lasers", "must list at least one laser");
+  projector.finish();
+
+  StrictMap sensor = root.map("sensor");
+  rig.sensor.exposure_us = sensor.positive("exposure_us");
+  rig.sensor.gain_db = sensor.inRange("gain_db", 0.0, 48.0);
+  rig.sensor.full_well_e = sensor.positive("full_well_e");
+  rig.sensor.read_noise_e = sensor.nonNegative("read_noise_e", 0.0);
+  rig.sensor.bit_depth = sensor.integer("bit_depth");
+  if (rig.sensor.bit_depth != 8 && rig.sensor.bit_depth != 12) {
+    sensor.fail("bit_depth", "must be 8 or 12");
+  }
+  rig.sensor.speckle_contrast = sensor.inRange("speckle_contrast", 0.0, 1.0, 0.0);
+  sensor.finish();
+
+  StrictMap encoder = root.map("encoder");
+  rig.encoder.bits = encoder.integer("bits");
+  if (rig.encoder.bits < 4 || rig.encoder.bits > 24) encoder.fail("bits", "must lie in 4..24");
+  rig.encoder.noise_rad = encoder.nonNegative("noise_rad", 0.0);
+  rig.encoder.latency_s = encoder.inRange("latency_s", 0.0, 1.0, 0.0);
+  rig.encoder.rate_hz = encoder.inRange("rate_hz", 1.0, 10000.0);
+  rig.encoder.offset_rad = encoder.inRange("offset_rad", -2.0 * kPi, 2.0 * kPi, 0.0);
+  encoder.finish();
+
+  if (root.defined("render")) {
+    StrictMap render = root.map("render");
+    rig.supersampling = render.integer("supersampling", rig.supersampling);
+    if (rig.supersampling < 1 || rig.supersampling > 16) {
+      render.fail("supersampling", "must lie in 1..16");
+    }
+    render.finish();
+  }
+  root.finish();
+  return rig;
+}
+
+RigConfig loadRig(const std::string& path) {
+  return parseRig(readTextFile(path, "rig file"), path);
+}
+
+Calibration trueCalibration(const RigConfig& rig, const Medium& medium) {
+  Calibration cal;
+  cal.camera = rig.camera;
+  cal.port = rig.port;
+  if (cal.port) cal.port->n_water = medium.refractive_index;
+  for (const SimLaser& s : rig.lasers) cal.lasers.push_back(s.laser);
+  cal.rotor_T_camera = rig.rotor_T_camera;
+  cal.encoder_offset_rad = rig.encoder.offset_rad;
+  return cal;
+}
+
+double encoderReading(const EncoderConfig& encoder, double true_angle_rad, double gaussian) {
+  const double counts_per_rev = std::ldexp(1.0, encoder.bits);
+  const double step = 2.0 * kPi / counts_per_rev;
+  const double raw = true_angle_rad + encoder.noise_rad * gaussian + encoder.offset_rad;
+  double counts = std::fmod(std::round(raw / step), counts_per_rev);
+  if (counts < 0) counts += counts_per_rev;
+  return counts * step;
+}
+
+}  // namespace sim
+}  // namespace scanner

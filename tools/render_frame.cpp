@@ -1,0 +1,85 @@
+// Renders one simulated camera frame to an image file, with the true calibration beside it.
+//   render_frame [--scene FILE] [--rig FILE] [--angle-deg A] [--lasers 0,1] [--encoding E]
+//                [--no-noise] [--seed N] [--calibration-out FILE] --out IMAGE.png
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "scanner/core/calibration.h"
+#include "scanner/core/geometry.h"
+#include "scanner/core/yaml_strict.h"
+#include "scanner/sim/renderer.h"
+
+namespace {
+
+int usage(const std::string& error) {
+  if (!error.empty()) std::cerr << "render_frame: " << error << "\n";
+  std::cerr << "usage: render_frame [--scene FILE] [--rig FILE] [--angle-deg A] [--lasers 0,1]\n"
+               "                    [--encoding bgr8|mono8|bayer_rggb8|bgr16|mono16|bayer_rggb16]\n"
+               "                    [--no-noise] [--seed N] [--calibration-out FILE] --out IMAGE\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace scanner;
+  std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
+  std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
+  std::string out, calibration_out, encoding = "bgr8", lasers = "0";
+  double angle_deg = 0.0;
+  bool noise = true;
+  uint64_t seed = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+      return argv[++i];
+    };
+    try {
+      if (a == "--scene") scene_path = value();
+      else if (a == "--rig") rig_path = value();
+      else if (a == "--angle-deg") angle_deg = std::stod(value());
+      else if (a == "--lasers") lasers = value();
+      else if (a == "--encoding") encoding = value();
+      else if (a == "--no-noise") noise = false;
+      else if (a == "--seed") seed = std::stoull(value());
+      else if (a == "--calibration-out") calibration_out = value();
+      else if (a == "--out") out = value();
+      else if (a == "-h" || a == "--help") return usage("");
+      else return usage("unknown option '" + a + "'");
+    } catch (const std::exception& e) {
+      return usage(std::string("bad value for ") + a + ": " + e.what());
+    }
+  }
+  if (out.empty()) return usage("--out is required");
+  try {
+    const sim::Scene scene = sim::loadScene(scene_path);
+    const sim::RigConfig rig = sim::loadRig(rig_path);
+    const sim::PixelFormat format = sim::pixelFormatFromName(encoding);
+    sim::Renderer renderer(scene, rig);
+    sim::FrameSpec frame;
+    frame.joint_angle_rad = degToRad(angle_deg);
+    std::stringstream ids(lasers);
+    for (std::string id; std::getline(ids, id, ',');) {
+      if (!id.empty()) frame.lasers_on.push_back(std::stoi(id));
+    }
+    const cv::Mat image = renderer.render(frame, format, seed, noise);
+    if (!cv::imwrite(out, image)) {
+      std::cerr << "render_frame: cannot write " << out << "\n";
+      return 1;
+    }
+    if (!calibration_out.empty()) {
+      saveCalibration(sim::trueCalibration(rig, scene.medium), calibration_out);
+    }
+    std::cout << "wrote " << out << " (" << image.cols << "x" << image.rows << " " << encoding
+              << ")\n";
+  } catch (const std::exception& e) {
+    std::cerr << "render_frame: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

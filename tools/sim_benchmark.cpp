@@ -1,0 +1,69 @@
+// Benchmark (prints JSON; not a test): milliseconds to render a full frame of a scene on one
+// core, median over several frames spread over a revolution, with the sensor model apart.
+//   sim_benchmark [--scene FILE] [--rig FILE] [--frames N] [--threads N]
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/utility.hpp>
+
+#include "scanner/core/geometry.h"
+#include "scanner/sim/renderer.h"
+
+int main(int argc, char** argv) {
+  using namespace scanner;
+  using Clock = std::chrono::steady_clock;
+  std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
+  std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
+  int frames = 12, threads = 1;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--scene") scene_path = argv[i + 1];
+    else if (a == "--rig") rig_path = argv[i + 1];
+    else if (a == "--frames") frames = std::max(1, std::stoi(argv[i + 1]));
+    else if (a == "--threads") threads = std::max(1, std::stoi(argv[i + 1]));
+    else {
+      std::cerr << "sim_benchmark: unknown option " << a << "\n";
+      return 2;
+    }
+  }
+  cv::setNumThreads(threads);
+  try {
+    const auto t0 = Clock::now();
+    sim::Renderer renderer(sim::loadScene(scene_path), sim::loadRig(rig_path));
+    const double setup_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    std::vector<double> render_ms, sensor_ms, total_ms;
+    for (int i = 0; i < frames; ++i) {
+      sim::FrameSpec frame;
+      frame.joint_angle_rad = 2.0 * kPi * i / frames;
+      frame.lasers_on = {i % 2};
+      const auto a = Clock::now();
+      const cv::Mat electrons = renderer.renderElectrons(frame);
+      const auto b = Clock::now();
+      const cv::Mat image = renderer.applySensor(electrons, sim::PixelFormat::kBgr8, i);
+      const auto c = Clock::now();
+      render_ms.push_back(std::chrono::duration<double, std::milli>(b - a).count());
+      sensor_ms.push_back(std::chrono::duration<double, std::milli>(c - b).count());
+      total_ms.push_back(std::chrono::duration<double, std::milli>(c - a).count());
+    }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    const auto& cam = renderer.rig().camera;
+    std::cout << "{\"benchmark\": \"sim_render_frame\", \"scene\": \"" << scene_path
+              << "\", \"width\": " << cam.width << ", \"height\": " << cam.height
+              << ", \"threads\": " << threads << ", \"frames\": " << frames
+              << ", \"setup_ms\": " << setup_ms
+              << ", \"median_render_ms\": " << median(render_ms)
+              << ", \"median_sensor_ms\": " << median(sensor_ms)
+              << ", \"median_total_ms\": " << median(total_ms)
+              << ", \"target_total_ms\": 150}\n";
+  } catch (const std::exception& e) {
+    std::cerr << "sim_benchmark: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
