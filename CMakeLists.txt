@@ -9,10 +9,10 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp nodelet std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
+  roscpp nodelet pluginlib std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
   message_generation)
 find_package(Eigen3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
 find_package(embree 3 REQUIRED)
 
@@ -49,23 +49,19 @@ add_dependencies(scanner_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPO
 
 # One thin main per node.
 foreach(node scanner_sim_node)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/src/nodes/${node}.cpp)  # TEMPORARY while the node is written
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
-  set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
-  endif()
 endforeach()
+set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/tools/${tool}.cpp)  # TEMPORARY
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  endif()
 endforeach()
 
-install(TARGETS scanner_core scanner_sim scanner_ros
+install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node render_frame sim_benchmark
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -83,12 +79,12 @@ if(CATKIN_ENABLE_TESTING)
   # Core tests link the core library only.
   file(GLOB CORE_TESTS CONFIGURE_DEPENDS test/core/*.cpp)
   catkin_add_gtest(test_core ${CORE_TESTS})
-  target_link_libraries(test_core scanner_core)
+  target_link_libraries(test_core scanner_core gtest_main)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
 
   file(GLOB SIM_TESTS CONFIGURE_DEPENDS test/sim/*.cpp)
   catkin_add_gtest(test_sim ${SIM_TESTS})
-  target_link_libraries(test_sim scanner_sim)
+  target_link_libraries(test_sim scanner_sim gtest_main)
   target_compile_definitions(test_sim PRIVATE ${SCANNER_TEST_DEFS})
 
   find_package(rostest REQUIRED)
@@ -98,8 +94,9 @@ if(CATKIN_ENABLE_TESTING)
     roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES)
   endforeach()
 
-  if(EXISTS ${PROJECT_SOURCE_DIR}/test/ros/test_sim_node.cpp)  # TEMPORARY
   add_rostest_gtest(test_sim_node test/ros/sim_node.test test/ros/test_sim_node.cpp)
   target_link_libraries(test_sim_node scanner_ros)
-  endif()
+
+  catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
+  target_link_libraries(test_ros_conversions scanner_ros gtest_main)
 endif()

@@ -17,6 +17,7 @@
 
   <depend>roscpp</depend>
   <depend>nodelet</depend>
+  <depend>pluginlib</depend>
   <depend>std_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>rosgraph_msgs</depend>

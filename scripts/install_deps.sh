@@ -11,7 +11,7 @@ PACKAGES=(
   ros-base-dev catkin ros-message-generation ros-environment
   libroscpp-dev libtf2-ros-dev libtf2-eigen-dev libtf2-geometry-msgs-dev
   libpcl-ros-dev libpcl-conversions-dev libcv-bridge-dev libimage-transport-dev
-  librosbag-dev libnodelet-dev libdiagnostic-updater-dev libmessage-filters-dev
+  librosbag-dev libnodelet-dev pluginlib-dev libdiagnostic-updater-dev libmessage-filters-dev
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   libsensor-msgs-dev libstd-msgs-dev python3-rostest python3-roslaunch rosbash rviz
   # libraries

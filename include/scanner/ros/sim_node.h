@@ -1,0 +1,90 @@
+// The scanner simulator as a ROS node (and nodelet): it owns simulated time (/clock), turns the
+// joint, renders the frame each trigger asks for with the lasers that are on, and publishes the
+// image, camera_info, the encoder's joint state, what the lasers emitted and the ground truth.
+#pragma once
+
+#include <atomic>
+#include <deque>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include <image_transport/image_transport.h>
+#include <ros/ros.h>
+
+#include "scanner/TriggerEvent.h"
+#include "scanner/core/calibration.h"
+
+namespace scanner {
+
+namespace sim {
+class Renderer;
+}
+
+struct SimNodeOptions {
+  std::string scene_path;            // required: scene YAML
+  std::string rig_path;              // required: rig YAML
+  std::string encoding = "bgr8";     // image encoding (bgr8, mono8, bayer_rggb8, ...16)
+  std::string trigger_mode = "internal";  // internal: drives itself; external: waits for triggers
+  double frame_rate_hz = 20.0;       // internal mode, in simulated time
+  double speed_deg_s = 10.0;         // joint speed
+  double start_angle_deg = 0.0;
+  double revolutions = 1.0;          // then stop turning; 0: turn for ever
+  double start_delay_s = 1.0;        // simulated seconds at rest before the joint starts
+  double clock_step_s = 0.001;       // /clock resolution
+  double max_real_time_factor = 1.0; // simulated time never runs faster than this; 0: no limit
+  double image_latency_s = 0.015;    // readout and transfer: image stamp = exposure end + this
+  bool noise = true;
+  int seed = 1;
+  std::string truth_dir;             // "": no files; else calibration.yaml and frames.csv there
+  std::string frames_dir;            // "": no files; else every frame as PNG there
+  bool shutdown_when_done = false;   // node only: exit once the revolutions are done
+  std::string camera_frame = "camera_optical";
+};
+
+// Reads and validates the private parameters; throws std::invalid_argument naming the parameter.
+SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh);
+
+class SimNode {
+ public:
+  // Loads scene and rig (throws ConfigError naming the file and key) and starts the clock thread.
+  SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOptions& options);
+  ~SimNode();
+  SimNode(const SimNode&) = delete;
+  SimNode& operator=(const SimNode&) = delete;
+
+  bool done() const { return done_; }
+
+ private:
+  void loop();
+  void onTrigger(const TriggerEvent::ConstPtr& trigger);
+  double jointAngleAt(double t) const;
+  void publishEncoder(double t);
+  void renderAndPublish(uint64_t sequence, double exposure_start, double exposure_s,
+                        const std::vector<int>& lasers);
+
+  SimNodeOptions options_;
+  ros::NodeHandle nh_;
+  std::unique_ptr<sim::Renderer> renderer_;
+  Calibration truth_;
+  std::string frame_stem_;
+  image_transport::ImageTransport it_;
+  image_transport::Publisher image_pub_;
+  ros::Publisher info_pub_, joint_pub_, clock_pub_, laser_pub_, truth_pub_, trigger_pub_;
+  ros::Subscriber trigger_sub_;
+  std::ofstream truth_csv_;
+
+  // Triggers from the callback threads, consumed by the clock thread.
+  std::mutex trigger_mutex_;
+  std::deque<TriggerEvent::ConstPtr> triggers_;
+
+  double t_end_ = 0.0;  // simulated time at which the joint stops
+  uint64_t frames_ = 0;
+  std::atomic<bool> done_{false};
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace scanner

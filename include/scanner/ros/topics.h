@@ -1,0 +1,17 @@
+// Default topic names, relative so that a namespace or remap moves them all, in one place.
+#pragma once
+
+namespace scanner {
+namespace topics {
+
+constexpr char kImage[] = "camera/image_raw";          // sensor_msgs/Image
+constexpr char kCameraInfo[] = "camera/camera_info";   // sensor_msgs/CameraInfo
+constexpr char kJointStates[] = "joint_states";        // sensor_msgs/JointState, the encoder
+constexpr char kTriggerEvents[] = "trigger_events";    // scanner/TriggerEvent
+constexpr char kLaserState[] = "laser_state";          // scanner/LaserState
+constexpr char kFrameTruth[] = "sim/frame_truth";      // scanner/FrameTruth
+
+constexpr char kJointName[] = "scanner_joint";
+
+}  // namespace topics
+}  // namespace scanner

@@ -1,0 +1,296 @@
+#include "scanner/ros/sim_node.h"
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <random>
+#include <sys/stat.h>
+
+#include <cv_bridge/cv_bridge.h>
+#include <opencv2/imgcodecs.hpp>
+#include <rosgraph_msgs/Clock.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/JointState.h>
+
+#include "scanner/FrameTruth.h"
+#include "scanner/LaserState.h"
+#include "scanner/core/geometry.h"
+#include "scanner/ros/conversions.h"
+#include "scanner/ros/params.h"
+#include "scanner/ros/topics.h"
+#include "scanner/sim/renderer.h"
+
+namespace scanner {
+namespace {
+
+constexpr double kStartTime_s = 1.0;  // simulated time starts here; ROS takes 0 as "unset"
+
+void makeDirectory(const std::string& dir) {
+  if (dir.empty()) return;
+  std::string partial;
+  for (size_t i = 0; i <= dir.size(); ++i) {
+    if (i == dir.size() || dir[i] == '/') {
+      if (!partial.empty()) ::mkdir(partial.c_str(), 0755);
+    }
+    if (i < dir.size()) partial += dir[i];
+  }
+  struct stat st;
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    throw std::invalid_argument("cannot create the folder '" + dir + "'; check the path");
+  }
+}
+
+}  // namespace
+
+SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
+  ParamReader p(private_nh);
+  SimNodeOptions o;
+  o.scene_path = p.required<std::string>("scene");
+  o.rig_path = p.required<std::string>("rig");
+  o.encoding = p.optional<std::string>("encoding", o.encoding);
+  sim::pixelFormatFromName(o.encoding);  // throws, listing the supported encodings
+  o.trigger_mode = p.optional<std::string>("trigger_mode", o.trigger_mode);
+  if (o.trigger_mode != "internal" && o.trigger_mode != "external") {
+    throw std::invalid_argument("parameter 'trigger_mode' is '" + o.trigger_mode +
+                                "'; use internal (the simulator triggers itself) or external "
+                                "(it waits for " + std::string(topics::kTriggerEvents) + ")");
+  }
+  o.frame_rate_hz = p.inRange("frame_rate_hz", o.frame_rate_hz, 0.1, 200.0);
+  o.speed_deg_s = p.inRange("speed_deg_s", o.speed_deg_s, -360.0, 360.0);
+  o.start_angle_deg = p.inRange("start_angle_deg", o.start_angle_deg, -360.0, 360.0);
+  o.revolutions = p.inRange("revolutions", o.revolutions, 0.0, 1000.0);
+  if (o.revolutions > 0 && o.speed_deg_s == 0.0) {
+    throw std::invalid_argument("parameter 'speed_deg_s' is 0 but 'revolutions' is " +
+                                std::to_string(o.revolutions) + "; the joint would never finish");
+  }
+  o.start_delay_s = p.inRange("start_delay_s", o.start_delay_s, 0.0, 3600.0);
+  o.clock_step_s = p.inRange("clock_step_s", o.clock_step_s, 1e-5, 0.01);
+  o.max_real_time_factor = p.inRange("max_real_time_factor", o.max_real_time_factor, 0.0, 1000.0);
+  o.image_latency_s = p.inRange("image_latency_s", o.image_latency_s, 0.0, 1.0);
+  o.noise = p.optional<bool>("noise", o.noise);
+  o.seed = p.optional<int>("seed", o.seed);
+  o.truth_dir = p.optional<std::string>("truth_dir", o.truth_dir);
+  o.frames_dir = p.optional<std::string>("frames_dir", o.frames_dir);
+  o.shutdown_when_done = p.optional<bool>("shutdown_when_done", o.shutdown_when_done);
+  o.camera_frame = p.optional<std::string>("camera_frame", o.camera_frame);
+  if (o.camera_frame.empty() || o.camera_frame[0] == '/') {
+    throw std::invalid_argument("parameter 'camera_frame' must be a frame id without a leading /");
+  }
+  p.rejectUnknown();
+  return o;
+}
+
+SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOptions& options)
+    : options_(options), nh_(nh), it_(nh) {
+  (void)private_nh;
+  const sim::Scene scene = sim::loadScene(options_.scene_path);
+  const sim::RigConfig rig = sim::loadRig(options_.rig_path);
+  truth_ = sim::trueCalibration(rig, scene.medium);
+  renderer_ = std::make_unique<sim::Renderer>(scene, rig);
+
+  const double start = kStartTime_s + options_.start_delay_s;
+  t_end_ = options_.revolutions > 0
+               ? start + options_.revolutions * 360.0 / std::abs(options_.speed_deg_s)
+               : std::numeric_limits<double>::infinity();
+
+  if (!options_.truth_dir.empty()) {
+    makeDirectory(options_.truth_dir);
+    saveCalibration(truth_, options_.truth_dir + "/calibration.yaml");
+    truth_csv_.open(options_.truth_dir + "/frames.csv");
+    if (!truth_csv_) {
+      throw std::invalid_argument("cannot write " + options_.truth_dir + "/frames.csv");
+    }
+    truth_csv_ << "sequence,exposure_start_s,exposure_s,joint_angle_rad,encoder_angle_rad,"
+                  "lasers_on\n";
+    truth_csv_ << std::setprecision(12);
+  }
+  makeDirectory(options_.frames_dir);
+
+  image_pub_ = it_.advertise(topics::kImage, 4);
+  info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>(topics::kCameraInfo, 4);
+  joint_pub_ = nh_.advertise<sensor_msgs::JointState>(topics::kJointStates, 100);
+  laser_pub_ = nh_.advertise<LaserState>(topics::kLaserState, 10);
+  truth_pub_ = nh_.advertise<FrameTruth>(topics::kFrameTruth, 10);
+  clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  if (options_.trigger_mode == "external") {
+    trigger_sub_ = nh_.subscribe(topics::kTriggerEvents, 100, &SimNode::onTrigger, this);
+  } else {
+    trigger_pub_ = nh_.advertise<TriggerEvent>(topics::kTriggerEvents, 100);
+  }
+  ROS_INFO_STREAM("scanner_sim: " << options_.scene_path << " with " << options_.rig_path << ", "
+                                  << options_.trigger_mode << " trigger, "
+                                  << options_.revolutions << " revolution(s) at "
+                                  << options_.speed_deg_s << " deg/s");
+  thread_ = std::thread(&SimNode::loop, this);
+}
+
+SimNode::~SimNode() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+double SimNode::jointAngleAt(double t) const {
+  const double start = kStartTime_s + options_.start_delay_s;
+  const double moving = std::clamp(t, start, t_end_) - start;
+  return degToRad(options_.start_angle_deg + options_.speed_deg_s * moving);
+}
+
+void SimNode::onTrigger(const TriggerEvent::ConstPtr& trigger) {
+  // note: called from the spinner's threads; the clock thread drains the queue.
+  std::lock_guard<std::mutex> lock(trigger_mutex_);
+  triggers_.push_back(trigger);
+}
+
+void SimNode::publishEncoder(double t) {
+  // The seed is fixed per sample time so a run is repeatable.
+  std::mt19937_64 rng(static_cast<uint64_t>(options_.seed) * 1000003u +
+                      static_cast<uint64_t>(std::llround(t * 1e6)));
+  std::normal_distribution<double> gaussian;
+  const auto& encoder = renderer_->rig().encoder;
+  sensor_msgs::JointState js;
+  js.header.stamp = ros::Time(t);
+  js.name = {topics::kJointName};
+  js.position = {sim::encoderReading(encoder, jointAngleAt(t - encoder.latency_s),
+                                     options_.noise ? gaussian(rng) : 0.0)};
+  const bool moving = t >= kStartTime_s + options_.start_delay_s && t <= t_end_;
+  js.velocity = {moving ? degToRad(options_.speed_deg_s) : 0.0};
+  joint_pub_.publish(js);
+}
+
+void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double exposure_s,
+                               const std::vector<int>& lasers) {
+  const double mid = exposure_start + 0.5 * exposure_s;
+  sim::FrameSpec frame;
+  frame.joint_angle_rad = jointAngleAt(mid);
+  frame.lasers_on = lasers;
+  frame.exposure_us = exposure_s * 1e6;
+  const sim::PixelFormat format = sim::pixelFormatFromName(options_.encoding);
+  const cv::Mat image =
+      renderer_->render(frame, format, static_cast<uint64_t>(options_.seed) * 7919u + sequence,
+                        options_.noise);
+
+  // A camera driver stamps the frame when it arrives, not when it was exposed.
+  std_msgs::Header header;
+  header.stamp = ros::Time(exposure_start + exposure_s + options_.image_latency_s);
+  header.frame_id = options_.camera_frame;
+  header.seq = static_cast<uint32_t>(sequence);
+  image_pub_.publish(cv_bridge::CvImage(header, options_.encoding, image).toImageMsg());
+  info_pub_.publish(toCameraInfo(truth_.camera, options_.camera_frame, header.stamp));
+
+  LaserState state;
+  state.header.stamp = ros::Time(exposure_start);
+  state.sequence = sequence;
+  for (const Laser& l : truth_.lasers) {
+    state.laser_ids.push_back(l.id);
+    const bool on = std::find(lasers.begin(), lasers.end(), l.id) != lasers.end();
+    state.on.push_back(on);
+    state.power_percent.push_back(on ? 100.0f : 0.0f);
+  }
+  laser_pub_.publish(state);
+
+  const auto& encoder = renderer_->rig().encoder;
+  FrameTruth truth;
+  truth.header.stamp = ros::Time(exposure_start);
+  truth.sequence = sequence;
+  truth.joint_angle_rad = frame.joint_angle_rad;
+  truth.encoder_angle_rad = sim::encoderReading(encoder, jointAngleAt(mid - encoder.latency_s), 0);
+  truth.laser_ids_on = lasers;
+  truth_pub_.publish(truth);
+
+  if (truth_csv_.is_open()) {
+    truth_csv_ << sequence << "," << exposure_start << "," << exposure_s << ","
+               << frame.joint_angle_rad << "," << truth.encoder_angle_rad << ",";
+    for (size_t i = 0; i < lasers.size(); ++i) truth_csv_ << (i ? ";" : "") << lasers[i];
+    truth_csv_ << "\n";
+    truth_csv_.flush();  // an interrupted run keeps every frame it rendered
+  }
+  if (!options_.frames_dir.empty()) {
+    std::ostringstream name;
+    name << options_.frames_dir << "/frame_" << std::setw(6) << std::setfill('0') << sequence
+         << ".png";
+    if (!cv::imwrite(name.str(), image)) ROS_WARN_STREAM("scanner_sim: cannot write " << name.str());
+  }
+  ++frames_;
+}
+
+void SimNode::loop() {
+  using WallClock = std::chrono::steady_clock;
+  const auto& rig = renderer_->rig();
+  const double exposure_s = rig.sensor.exposure_us * 1e-6;
+  const double encoder_period = 1.0 / rig.encoder.rate_hz;
+  const double frame_period = 1.0 / options_.frame_rate_hz;
+  const double first_frame = kStartTime_s + options_.start_delay_s;
+  std::vector<int> laser_ids;
+  for (const auto& l : rig.lasers) laser_ids.push_back(l.laser.id);
+
+  double t = kStartTime_s;
+  double next_encoder = t;
+  uint64_t next_frame = 0;
+  auto wall_ref = WallClock::now();
+  double sim_ref = t;
+  while (ros::ok() && !stop_) {
+    t += options_.clock_step_s;
+    rosgraph_msgs::Clock clock;
+    clock.clock = ros::Time(t);
+    clock_pub_.publish(clock);
+    while (next_encoder <= t) {
+      publishEncoder(next_encoder);
+      next_encoder += encoder_period;
+    }
+
+    if (options_.trigger_mode == "internal") {
+      const double start = first_frame + next_frame * frame_period;
+      if (start <= t_end_ && start + exposure_s + options_.image_latency_s <= t) {
+        // The cross-line schedule: one laser per frame, in turn.
+        const std::vector<int> lasers = {laser_ids[next_frame % laser_ids.size()]};
+        TriggerEvent trigger;
+        trigger.header.stamp = ros::Time(start);
+        trigger.sequence = next_frame;
+        trigger.exposure_s = exposure_s;
+        trigger.laser_ids = lasers;
+        trigger_pub_.publish(trigger);
+        renderAndPublish(next_frame, start, exposure_s, lasers);
+        ++next_frame;
+      }
+    } else {
+      std::deque<TriggerEvent::ConstPtr> ready;
+      {
+        std::lock_guard<std::mutex> lock(trigger_mutex_);
+        while (!triggers_.empty() && triggers_.front()->header.stamp.toSec() +
+                                             triggers_.front()->exposure_s <= t) {
+          ready.push_back(triggers_.front());
+          triggers_.pop_front();
+        }
+      }
+      for (const auto& trig : ready) {
+        renderAndPublish(trig->sequence, trig->header.stamp.toSec(), trig->exposure_s,
+                         trig->laser_ids);
+      }
+    }
+
+    if (!done_ && t > t_end_ + 0.5) {
+      done_ = true;
+      ROS_INFO_STREAM("scanner_sim: joint finished " << options_.revolutions
+                                                     << " revolution(s); rendered " << frames_
+                                                     << " frames");
+      if (options_.shutdown_when_done) ros::requestShutdown();
+    }
+
+    if (options_.max_real_time_factor > 0) {
+      // Never run ahead of real time times the factor; after a slow render, start afresh
+      // rather than rush to catch up.
+      const auto due = wall_ref + std::chrono::duration_cast<WallClock::duration>(
+                                      std::chrono::duration<double>(
+                                          (t - sim_ref) / options_.max_real_time_factor));
+      const auto now = WallClock::now();
+      if (due > now) {
+        std::this_thread::sleep_until(due);
+      } else if (now - due > std::chrono::milliseconds(50)) {
+        wall_ref = now;
+        sim_ref = t;
+      }
+    }
+  }
+}
+
+}  // namespace scanner
