@@ -14,6 +14,14 @@ std::string lineOf(const YAML::Node& node) {
   return " (line " + std::to_string(mark.line + 1) + ")";
 }
 
+// std::to_string would print 1e-9 as "0.000000", which reads as a contradiction next to "must
+// be positive".
+std::string formatNumber(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
 }  // namespace
 
 YAML::Node StrictMap::child(const std::string& key) const {
@@ -84,7 +92,7 @@ double StrictMap::number(const std::string& key, double fallback) {
 
 double StrictMap::positive(const std::string& key) {
   const double v = number(key);
-  if (!(v > 0.0)) fail(key, "must be positive, not " + std::to_string(v));
+  if (!(v > 0.0)) fail(key, "must be positive, not " + formatNumber(v));
   return v;
 }
 
@@ -94,7 +102,7 @@ double StrictMap::positive(const std::string& key, double fallback) {
 
 double StrictMap::nonNegative(const std::string& key, double fallback) {
   const double v = number(key, fallback);
-  if (v < 0.0) fail(key, "must not be negative, not " + std::to_string(v));
+  if (v < 0.0) fail(key, "must not be negative, not " + formatNumber(v));
   return v;
 }
 
@@ -196,8 +204,16 @@ Vector3 StrictMap::unitVector3(const std::string& key) {
 
 void StrictMap::finish() const {
   std::string unknown;
+  std::vector<std::string> seen;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string key = it->first.as<std::string>();
+    // yaml-cpp keeps duplicate keys and lookups return the first, so a second copy (often a
+    // forgotten edit) would otherwise be ignored without a word.
+    if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+      throw ConfigError(source_ + ": '" + keyPath(key) + "'" + lineOf(it->first) +
+                        " appears a second time in the same mapping; keep only one");
+    }
+    seen.push_back(key);
     if (std::find(used_.begin(), used_.end(), key) == used_.end()) {
       unknown += (unknown.empty() ? "'" : ", '") + keyPath(key) + "'" + lineOf(it->first);
     }
