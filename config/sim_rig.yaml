@@ -31,7 +31,7 @@ projector:                    # cross-line projector at the other end of the bar
       line_angle_deg: 45       # the line's angle from the camera's vertical axis
       fan_angle_deg: 32        # in water
       sheet_sigma_mm: 0.6      # Gaussian sigma of the sheet's thickness
-      power_mw: 200
+      power_mw: 500
       channel_response: [0.04, 0.65, 0.18]   # IMX249 R, G, B quantum efficiency at 525 nm
     - id: 1
       name: laser_b
@@ -40,7 +40,7 @@ projector:                    # cross-line projector at the other end of the bar
       line_angle_deg: -45
       fan_angle_deg: 32
       sheet_sigma_mm: 0.6
-      power_mw: 200
+      power_mw: 500
       channel_response: [0.04, 0.65, 0.18]
 sensor:
   exposure_us: 400

@@ -1,13 +1,12 @@
 #!/usr/bin/env bash
-# Builds the scanner package in a catkin workspace (default: build/ws inside the repository).
+# Builds the scanner package in a catkin workspace (default: see scripts/workspace.sh).
 #   scripts/build.sh [--tests] [WORKSPACE]
 # Uses Debian's ROS and /usr/bin/python3 (a pyenv python3 on PATH lacks the ROS modules).
 set -euo pipefail
-repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
 targets=()
 if [ "${1:-}" = "--tests" ]; then targets=(tests); shift; fi
-ws=${1:-$repo/build/ws}
-export PATH=/usr/bin:$PATH
+ws=${1:-$ws}
 mkdir -p "$ws/src"
 [ -e "$ws/src/scanner" ] || ln -s "$repo" "$ws/src/scanner"
 cd "$ws"

@@ -3,11 +3,9 @@
 # for the nodes, and the launch-file checks. Exits non-zero when a test fails or none ran.
 #   sudo scripts/test.sh            (installs what is missing first; quick when all is there)
 set -euo pipefail
-repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-export PATH=/usr/bin:$PATH  # Debian's python3 has the ROS modules; a pyenv one does not
+source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
 
 bash "$repo/scripts/install_deps.sh"
-ws=${SCANNER_WS:-$repo/build/ws}
 "$repo/scripts/build.sh" --tests "$ws"
 
 cd "$ws"

@@ -90,7 +90,9 @@ TEST_F(SimNodeTest, PublishesFramesEncoderAndTruthInSimulatedTime) {
     const double dt = (truths_[i]->header.stamp - truths_[i - 1]->header.stamp).toSec();
     EXPECT_NEAR(dt, 0.1, 1e-6);
     const double dangle = truths_[i]->joint_angle_rad - truths_[i - 1]->joint_angle_rad;
-    if (truths_[i - 1]->header.stamp.toSec() > 1.3) EXPECT_NEAR(dangle, degToRad(30.0) * dt, 1e-9);
+    if (truths_[i - 1]->header.stamp.toSec() > 1.3) {
+      EXPECT_NEAR(dangle, degToRad(30.0) * dt, 1e-9);
+    }
     // The encoder is within a count and its noise of the truth.
     EXPECT_NEAR(truths_[i]->encoder_angle_rad,
                 std::fmod(truths_[i]->joint_angle_rad, 2 * kPi), 2 * kPi / 4096 + 0.002);
