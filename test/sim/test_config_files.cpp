@@ -1,0 +1,116 @@
+// Every file under config/ is loaded by its loader here, and the shipped truth calibration is the
+// one the simulator derives from the shipped rig.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "scanner/core/geometry.h"
+#include "scanner/core/yaml_strict.h"
+#include "scanner/sim/rig.h"
+#include "scanner/sim/scene.h"
+
+namespace scanner {
+namespace sim {
+namespace {
+
+const std::string kConfig = std::string(SCANNER_SOURCE_DIR) + "/config";
+
+TEST(ConfigFiles, EveryShippedYamlLoads) {
+  int loaded = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(kConfig)) {
+    if (entry.path().extension() != ".yaml") continue;
+    const std::string path = entry.path().string();
+    const YAML::Node root = loadYamlFile(path);
+    SCOPED_TRACE(path);
+    if (root["objects"]) {
+      EXPECT_NO_THROW(loadScene(path));
+    } else if (root["projector"]) {
+      EXPECT_NO_THROW(loadRig(path));
+    } else if (root["lasers"] && root["camera"]) {
+      EXPECT_NO_THROW(loadCalibration(path));
+    } else {
+      ADD_FAILURE() << "a config file of no known kind: add its loader to this test";
+    }
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 5);
+}
+
+TEST(ConfigFiles, TruthCalibrationMatchesTheRig) {
+  const RigConfig rig = loadRig(kConfig + "/sim_rig.yaml");
+  const Scene scene = loadScene(kConfig + "/scenes/tank_clear.yaml");
+  const Calibration derived = trueCalibration(rig, scene.medium);
+  const Calibration shipped = loadCalibration(kConfig + "/calibration_sim_truth.yaml");
+  EXPECT_EQ(shipped.camera.fx, derived.camera.fx);
+  EXPECT_EQ(shipped.camera.cx, derived.camera.cx);
+  ASSERT_TRUE(shipped.port && derived.port);
+  EXPECT_EQ(shipped.port->n_water, derived.port->n_water);
+  EXPECT_EQ(shipped.port->distance_m, derived.port->distance_m);
+  ASSERT_EQ(shipped.lasers.size(), derived.lasers.size());
+  for (size_t i = 0; i < shipped.lasers.size(); ++i) {
+    EXPECT_LT((shipped.lasers[i].plane.normal - derived.lasers[i].plane.normal).norm(), 1e-15);
+    EXPECT_NEAR(shipped.lasers[i].plane.d, derived.lasers[i].plane.d, 1e-15);
+  }
+  EXPECT_TRUE(shipped.rotor_T_camera.isApprox(derived.rotor_T_camera, 1e-15));
+}
+
+TEST(Rig, ReferenceUnitGeometry) {
+  const RigConfig rig = loadRig(kConfig + "/sim_rig.yaml");
+  // 12.5 mm over 5.86 um pixels.
+  EXPECT_NEAR(rig.camera.fx, 12.5e-3 / 5.86e-6, 1e-9);
+  ASSERT_EQ(rig.lasers.size(), 2u);
+  for (const SimLaser& l : rig.lasers) {
+    // On the 0.5 m bar beside the camera, and each sheet passes through its fan's apex.
+    EXPECT_NEAR(l.origin_camera.norm(), 0.5, 1e-12);
+    EXPECT_NEAR(l.laser.plane.signedDistance(l.origin_camera), 0.0, 1e-12);
+    EXPECT_NEAR(l.laser.plane.normal.dot(l.central_direction), 0.0, 1e-12);
+    EXPECT_NEAR(radToDeg(l.fan_angle_rad), 32.0, 1e-12);
+    // The line it draws on a wall facing the camera runs at 45 degrees to the image's vertical:
+    // the sheet meets the plane z = 2 along a line whose direction is n x z.
+    const Vector3 line = l.laser.plane.normal.cross(Vector3::UnitZ()).normalized();
+    EXPECT_NEAR(std::abs(radToDeg(std::atan2(line.x(), line.y()))), 45.0, 0.5);
+  }
+  // The two sheets cross: their lines are perpendicular on the wall.
+  const Vector3 a = rig.lasers[0].laser.plane.normal.cross(Vector3::UnitZ()).normalized();
+  const Vector3 b = rig.lasers[1].laser.plane.normal.cross(Vector3::UnitZ()).normalized();
+  EXPECT_NEAR(a.dot(b), 0.0, 0.02);
+  // The camera looks along the rotor's x, 15 degrees down.
+  const Vector3 optical_axis = rig.rotor_T_camera.linear() * Vector3::UnitZ();
+  EXPECT_NEAR(optical_axis.z(), -std::sin(degToRad(15.0)), 1e-12);
+  EXPECT_NEAR(optical_axis.y(), 0.0, 1e-12);
+  EXPECT_GT(optical_axis.x(), 0.9);
+  // Image down (optical y) points mostly down the joint axis.
+  EXPECT_LT((rig.rotor_T_camera.linear() * Vector3::UnitY()).z(), -0.9);
+}
+
+TEST(Rig, RejectsBadValuesByName) {
+  const std::string text = readTextFile(kConfig + "/sim_rig.yaml", "rig");
+  auto error = [&](const std::string& from, const std::string& to) -> std::string {
+    std::string edited = text;
+    const size_t at = edited.find(from);
+    if (at == std::string::npos) return "edit does not apply: " + from;
+    edited.replace(at, from.size(), to);
+    try {
+      parseRig(edited, "rig.yaml");
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error("bit_depth: 8", "bit_depth: 10").find("'sensor.bit_depth'"), std::string::npos);
+  EXPECT_NE(error("bits: 12", "bits: 2").find("'encoder.bits'"), std::string::npos);
+  EXPECT_NE(error("exposure_us: 400", "exposure_us: 400\n  exposure_ms: 1").find("exposure_ms"),
+            std::string::npos);
+  EXPECT_NE(error("      fan_angle_deg: 32", "      fan_angle_deg: 0")
+                .find("'projector.lasers[0].fan_angle_deg'"),
+            std::string::npos);
+  EXPECT_NE(error("channel_response: [0.04", "channel_response: [1.04")
+                .find("channel_response"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace sim
+}  // namespace scanner
