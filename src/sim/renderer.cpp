@@ -713,7 +713,10 @@ cv::Mat Renderer::applySensor(const cv::Mat& electrons, PixelFormat format, uint
   cv::Mat out(electrons.rows, electrons.cols, CV_MAKETYPE(wide ? CV_16U : CV_8U, channels));
   cv::parallel_for_(cv::Range(0, electrons.rows), [&](const cv::Range& rows) {
     for (int v = rows.start; v < rows.end; ++v) {
-      Rng rng{seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(v) * 0x9E3779B97F4A7C15ull};
+      // The row's start state is hashed: splitmix64 steps its state by 0x9E3779B97F4A7C15, so
+      // rows started v times that constant apart replay each other's draws one pixel shifted.
+      Rng rng{Rng{seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(v) * 0x9E3779B97F4A7C15ull}
+                  .next()};
       const cv::Vec3f* in = electrons.ptr<cv::Vec3f>(v);
       auto sample = [&](float e) {
         if (noise) e += rng.gaussian() * std::sqrt(std::max(e, 0.0f) + read2);
