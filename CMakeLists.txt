@@ -39,6 +39,9 @@ file(GLOB SCANNER_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(scanner_sim ${SCANNER_SIM_SOURCES})
 target_include_directories(scanner_sim PRIVATE ${EMBREE_INCLUDE_DIRS})
 target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES})
+# Nothing reads errno after maths; without it sqrt and friends inline and the sensor loops
+# vectorise.
+target_compile_options(scanner_sim PRIVATE -fno-math-errno)
 
 # --- ROS layer: conversions, parameters, node and nodelet classes ---------------------------------
 file(GLOB SCANNER_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
   std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
   std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  int frames = 12, threads = 1;
+  int frames = 24, threads = 1;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--scene") scene_path = argv[i + 1];
@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
     const auto t0 = Clock::now();
     sim::Renderer renderer(sim::loadScene(scene_path), sim::loadRig(rig_path));
     const double setup_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    std::vector<double> render_ms, sensor_ms, total_ms;
+    std::vector<double> render_ms, sensor_ms, total_ms, baseline_ms;
     for (int i = 0; i < frames; ++i) {
       sim::FrameSpec frame;
       frame.joint_angle_rad = 2.0 * kPi * i / frames;
@@ -47,11 +47,19 @@ int main(int argc, char** argv) {
       render_ms.push_back(std::chrono::duration<double, std::milli>(b - a).count());
       sensor_ms.push_back(std::chrono::duration<double, std::milli>(c - b).count());
       total_ms.push_back(std::chrono::duration<double, std::milli>(c - a).count());
+      // Baseline, interleaved so that it sees the same machine load: OpenCV's own Gaussian
+      // random fill of a frame-sized float image, the cheapest thing a noise model can be.
+      cv::Mat noise_image(image.rows, image.cols, CV_32FC3);
+      const auto d = Clock::now();
+      cv::randn(noise_image, 0.0, 1.0);
+      baseline_ms.push_back(
+          std::chrono::duration<double, std::milli>(Clock::now() - d).count());
     }
     auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());
       return v[v.size() / 2];
     };
+    auto minimum = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
     const auto& cam = renderer.rig().camera;
     std::cout << "{\"benchmark\": \"sim_render_frame\", \"scene\": \"" << scene_path
               << "\", \"width\": " << cam.width << ", \"height\": " << cam.height
@@ -60,6 +68,8 @@ int main(int argc, char** argv) {
               << ", \"median_render_ms\": " << median(render_ms)
               << ", \"median_sensor_ms\": " << median(sensor_ms)
               << ", \"median_total_ms\": " << median(total_ms)
+              << ", \"min_total_ms\": " << minimum(total_ms)
+              << ", \"baseline_cv_randn_frame_ms\": " << median(baseline_ms)
               << ", \"target_total_ms\": 150}\n";
   } catch (const std::exception& e) {
     std::cerr << "sim_benchmark: " << e.what() << "\n";

@@ -28,23 +28,49 @@ constexpr double kLutRangeM = 60.0;
 // The longest stretch of a camera ray inside a sheet that backscatter integrates over.
 constexpr double kMaxSheetPathM = 1.0;
 
+// 65536 quantiles of the standard normal distribution, at (i + 0.5) / 65536: a 16-bit uniform
+// indexes one, so a 64-bit draw gives four normal deviates with exact quantiles out to 4.3 sigma.
+const std::array<float, 65536>& normalQuantiles() {
+  static const std::array<float, 65536> table = [] {
+    std::array<float, 65536> t{};
+    for (int i = 0; i < 65536; ++i) {
+      const double p = (i + 0.5) / 65536.0;
+      // Bisection on Phi(z) = p: slow but safe in the tails, and done once per process.
+      double lo = -9.0, hi = 9.0;
+      for (int k = 0; k < 40; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+      }
+      t[i] = static_cast<float>(0.5 * (lo + hi));
+    }
+    return t;
+  }();
+  return table;
+}
+
 // splitmix64: a small, fast generator with good statistics, seeded per image row so that a frame
-// is the same whatever the threading.
+// is the same whatever the threading. Normal deviates come four to a draw.
 struct Rng {
+  explicit Rng(uint64_t seed) : state(seed), quantiles(normalQuantiles().data()) {}
   uint64_t state;
+  const float* quantiles;
+  uint64_t pending = 0;
+  int left = 0;
   uint64_t next() {
     uint64_t z = (state += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
   }
-  // Standard normal by Irwin-Hall: four 16-bit uniforms, centred and scaled to unit variance.
-  // Tails end at 3.46 sigma, which a sensor noise model can afford for the speed.
   float gaussian() {
-    const uint64_t r = next();
-    const float sum = static_cast<float>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) +
-                                         ((r >> 32) & 0xFFFF) + (r >> 48));
-    return (sum * (1.0f / 65536.0f) - 2.0f + 2.0f / 65536.0f) * 1.7320508f;
+    if (left == 0) {
+      pending = next();
+      left = 4;
+    }
+    --left;
+    const float z = quantiles[pending & 0xFFFF];
+    pending >>= 16;
+    return z;
   }
 };
 
@@ -73,6 +99,7 @@ struct Hit {
 // A laser's sheet and its light for one frame, in camera_optical.
 struct FrameLaser {
   const SimLaser* laser;
+  size_t rig_index;          // into RigConfig::lasers
   Vector3 normal, along;     // sheet normal and in-sheet direction across the fan
   double d;
   double tan_half_fan;
@@ -82,7 +109,9 @@ struct FrameLaser {
   std::vector<double> albedo;  // reflectance of each scene object at its wavelength
 };
 
-bool intersectPrim(const Prim& p, const Point3& o, const Vector3& d, double t_max, Hit* hit) {
+// Inlined: it is the innermost call of the renderer, once per ray and candidate.
+__attribute__((always_inline)) inline bool intersectPrim(const Prim& p, const Point3& o,
+                                                         const Vector3& d, double t_max, Hit* hit) {
   constexpr double kEps = 1e-9;
   switch (p.type) {
     case SceneObject::Type::kPlane: {
@@ -177,6 +206,40 @@ bool intersectPrim(const Prim& p, const Point3& o, const Vector3& d, double t_ma
   return false;
 }
 
+// Backscatter of a camera ray from a sheet at unit power and unit electrons_scale, before the
+// optics: b/4 (in place of albedo G cos i) over the obliquity of the crossing, times the light
+// lost on both paths. 0 when the ray does not cross the sheet inside the fan; *crossing_t is
+// where it crosses (infinity if nowhere).
+double backscatterAt(const SimLaser& sl, double beta, double backscatter, const Point3& o,
+                     const Vector3& d, double* crossing_t) {
+  *crossing_t = kInf;
+  const Vector3& n = sl.laser.plane.normal;
+  const double cos_g = n.dot(d);
+  if (std::abs(cos_g) < 1e-12) return 0.0;
+  const double ts = -(n.dot(o) + sl.laser.plane.d) / cos_g;
+  if (ts <= 0) return 0.0;
+  const Vector3 v = o + ts * d - sl.origin_camera;
+  const double ahead = v.dot(sl.central_direction);
+  const Vector3 along = n.cross(sl.central_direction).normalized();
+  if (ahead <= 0 || std::abs(v.dot(along)) > ahead * std::tan(0.5 * sl.fan_angle_rad)) return 0.0;
+  *crossing_t = ts;
+  const double r_p = v.norm();
+  // Integrated through the sheet's thickness; along a ray nearly inside the sheet the path is
+  // bounded by the fan's extent rather than infinite.
+  const double obliquity = std::max(std::abs(cos_g), sl.sheet_sigma_m * kSqrt2Pi / kMaxSheetPathM);
+  return 0.25 * backscatter / (r_p * obliquity) * std::exp(-beta * (r_p + ts));
+}
+
+// Whether a plane n . X + offset = 0 can be met by a ray of the cone (apex near origin_center):
+// some direction within half_angle of axis must point towards it.
+bool planeMeetsCone(const Vector3& n, double offset, const Point3& origin_center,
+                    const Vector3& axis, double half_angle) {
+  const double side = n.dot(origin_center) + offset;
+  const Vector3 towards = side > 0 ? Vector3(-n) : n;
+  const double angle = std::acos(std::clamp(axis.dot(towards), -1.0, 1.0));
+  return angle < 0.5 * kPi + half_angle;
+}
+
 // Conservative test whether a bounding sphere can meet any ray of a cone of rays whose origins
 // lie within origin_radius of origin_center.
 bool sphereMeetsCone(const Point3& c, double r, const Point3& origin_center, double origin_radius,
@@ -245,7 +308,13 @@ struct Renderer::Impl {
   std::unique_ptr<MeshIntersector> meshes;
   std::vector<int> mesh_objects;  // scene object index of each mesh
   std::vector<std::pair<Point3, double>> mesh_bounds;  // in scanner_base
-  std::array<std::vector<float>, 3> ambient_lut;
+  std::vector<float> ambient_lut;  // exp(-beta_c x) at x = i * kLutStepM, 3 channels a row
+  // Backscatter is fixed in camera_optical (rays and sheets both are), so for a few lasers it is
+  // tabulated per pixel: where each pixel's ray crosses each sheet and what it gathers there.
+  // Many-sheet projectors compute it per ray instead, to keep memory in bounds.
+  static constexpr size_t kMaxTabulatedLasers = 8;
+  std::vector<std::vector<float>> backscatter_t, backscatter_value;
+  std::vector<double> laser_beta;  // per rig laser
 
   Impl(Scene s, RigConfig r)
       : scene(std::move(s)),
@@ -274,11 +343,18 @@ struct Renderer::Impl {
       mesh_bounds.emplace_back(0.5 * (lo + hi).cast<double>(), 0.5 * (hi - lo).cast<double>().norm());
     }
     if (!mesh_list.empty()) meshes = std::make_unique<MeshIntersector>(mesh_list);
+    for (const SimLaser& l : rig.lasers) {
+      laser_beta.push_back(scene.medium.attenuation_per_m.dot(l.channel_response) /
+                           l.channel_response.sum());
+    }
+    if (scene.medium.backscatter > 0 && rig.lasers.size() <= kMaxTabulatedLasers) {
+      precomputeBackscatter();
+    }
     const int lut_size = static_cast<int>(kLutRangeM / kLutStepM) + 2;
-    for (int c = 0; c < 3; ++c) {
-      ambient_lut[c].resize(lut_size);
-      for (int i = 0; i < lut_size; ++i) {
-        ambient_lut[c][i] =
+    ambient_lut.resize(3 * static_cast<size_t>(lut_size));
+    for (int i = 0; i < lut_size; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        ambient_lut[3 * i + c] =
             static_cast<float>(std::exp(-scene.medium.attenuation_per_m[c] * i * kLutStepM));
       }
     }
@@ -315,6 +391,26 @@ struct Renderer::Impl {
       }
     });
     optics_centre = optics[static_cast<size_t>(height / 2) * width + width / 2];
+  }
+
+  void precomputeBackscatter() {
+    const size_t n = static_cast<size_t>(width) * height;
+    backscatter_t.assign(rig.lasers.size(), std::vector<float>(n));
+    backscatter_value.assign(rig.lasers.size(), std::vector<float>(n));
+    cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& rows) {
+      for (int v = rows.start; v < rows.end; ++v) {
+        for (int u = 0; u < width; ++u) {
+          const size_t i = static_cast<size_t>(v) * width + u;
+          for (size_t k = 0; k < rig.lasers.size(); ++k) {
+            double ts;
+            backscatter_value[k][i] = static_cast<float>(backscatterAt(
+                rig.lasers[k], laser_beta[k], scene.medium.backscatter, origin(u, v),
+                direction(u, v), &ts));
+            backscatter_t[k][i] = static_cast<float>(ts);
+          }
+        }
+      }
+    });
   }
 
   void precomputeTiles() {
@@ -381,7 +477,6 @@ struct Renderer::Impl {
 
   struct Frame {
     std::vector<Prim> prims;
-    std::vector<int> planes;  // indices of unbounded prims
     std::vector<int> mesh_prims;
     Rigid3 base_T_camera;
     std::vector<FrameLaser> lasers;
@@ -430,7 +525,6 @@ struct Renderer::Impl {
           break;
         }
       }
-      if (!p.bounded) f.planes.push_back(static_cast<int>(f.prims.size()));
       f.prims.push_back(p);
     }
 
@@ -451,13 +545,14 @@ struct Renderer::Impl {
       if (fraction <= 0.0) continue;
       FrameLaser fl;
       fl.laser = &*it;
+      fl.rig_index = static_cast<size_t>(it - rig.lasers.begin());
       fl.normal = it->laser.plane.normal;
       fl.d = it->laser.plane.d;
       fl.along = fl.normal.cross(it->central_direction).normalized();
       fl.tan_half_fan = std::tan(0.5 * it->fan_angle_rad);
       fl.sigma = it->sheet_sigma_m;
       const Rgb& resp = it->channel_response;
-      fl.beta = scene.medium.attenuation_per_m.dot(resp) / resp.sum();
+      fl.beta = laser_beta[fl.rig_index];
       // Photo-electrons in channel c from radiance L: L pi/(4 N^2) A t QE_c lambda/(h c); the
       // sheet's irradiance at range r is P / (r fan) G(s)/(sigma sqrt(2 pi)) and a Lambertian
       // surface returns L = albedo/pi E cos(i). C_kc gathers what does not vary per point.
@@ -521,89 +616,106 @@ struct Renderer::Impl {
     return false;
   }
 
-  float ambientAttenuation(int c, double t) const {
-    const double x = std::min(t, kLutRangeM) / kLutStepM;
+  // Ambient light of the surface a ray meets (zero when it meets none).
+  Rgb ambientElectrons(const Frame& f, const Hit& hit, double optic) const {
+    if (hit.object < 0) return Rgb::Zero();
+    const double x = std::min(hit.t, kLutRangeM) * (1.0 / kLutStepM);
     const int i = static_cast<int>(x);
     const float frac = static_cast<float>(x - i);
-    return ambient_lut[c][i] * (1.0f - frac) + ambient_lut[c][i + 1] * frac;
+    const float* lut = &ambient_lut[3 * static_cast<size_t>(i)];
+    const Rgb& albedo = scene.objects[hit.object].albedo;
+    const double scale = f.ambient_scale * optic / optics_centre;
+    Rgb e;
+    for (int c = 0; c < 3; ++c) {
+      e[c] = scene.ambient[c] * albedo[c] * (lut[c] + frac * (lut[3 + c] - lut[c])) * scale;
+    }
+    return e;
   }
 
-  // Electrons of one camera ray, all light and laser light apart; `optics` is its pixel's factor.
-  void shade(const Frame& f, const Point3& o, const Vector3& d, const Hit& hit, double optic,
-             Rgb* total, Rgb* laser_part) const {
-    Rgb all = Rgb::Zero(), laser = Rgb::Zero();
-    Point3 p = Point3::Zero();
-    if (hit.object >= 0) {
-      p = o + hit.t * d;
-      const Rgb& albedo = scene.objects[hit.object].albedo;
-      const double ambient_factor = f.ambient_scale * optic / optics_centre;
-      for (int c = 0; c < 3; ++c) {
-        all[c] = scene.ambient[c] * albedo[c] * ambientAttenuation(c, hit.t) * ambient_factor;
-      }
-    }
+  // Laser light scattered back to a ray from the sheets it crosses before its surface. Sub-pixel
+  // rays share their pixel's tabulated value: it varies far less than across a pixel.
+  Rgb backscatterElectrons(const Frame& f, size_t pixel, const Point3& o, const Vector3& d,
+                           const Hit& hit, double optic) const {
+    Rgb e = Rgb::Zero();
     const double backscatter = scene.medium.backscatter;
+    if (backscatter <= 0.0) return e;
+    for (const FrameLaser& fl : f.lasers) {
+      double ts, value;
+      if (!backscatter_value.empty()) {
+        ts = backscatter_t[fl.rig_index][pixel];
+        value = backscatter_value[fl.rig_index][pixel];
+      } else {
+        value = backscatterAt(*fl.laser, fl.beta, backscatter, o, d, &ts);
+      }
+      if (value > 0 && ts < hit.t) e += value * optic * fl.electrons_scale;
+    }
+    return e;
+  }
+
+  // Laser light reflected by the surface a ray meets: the sheet's Gaussian profile at the
+  // surface point, inside the fan, facing the projector and not in shadow.
+  Rgb surfaceLaserElectrons(const Frame& f, const Point3& o, const Vector3& d, const Hit& hit,
+                            double optic) const {
+    Rgb e = Rgb::Zero();
+    if (hit.object < 0) return e;
+    const Point3 p = o + hit.t * d;
     for (const FrameLaser& fl : f.lasers) {
       const SimLaser& sl = *fl.laser;
-      if (hit.object >= 0) {
-        const double s = fl.normal.dot(p) + fl.d;
-        if (std::abs(s) < kSheetReachSigmas * fl.sigma) {
-          const Vector3 v = p - sl.origin_camera;
-          const double ahead = v.dot(sl.central_direction);
-          const double across = v.dot(fl.along);
-          const double r_p = v.norm();
-          const double cos_i = -hit.normal.dot(v) / r_p;
-          if (ahead > 0 && std::abs(across) <= ahead * fl.tan_half_fan && cos_i > 0 &&
-              !occluded(f, p + 1e-6 * hit.normal, sl.origin_camera)) {
-            const double g = std::exp(-0.5 * s * s / (fl.sigma * fl.sigma)) / (fl.sigma * kSqrt2Pi);
-            const double e = fl.albedo[hit.object] * cos_i * g / r_p *
-                             std::exp(-fl.beta * (r_p + hit.t)) * optic;
-            laser += e * fl.electrons_scale;
-          }
-        }
+      const double s = fl.normal.dot(p) + fl.d;
+      if (std::abs(s) >= kSheetReachSigmas * fl.sigma) continue;
+      const Vector3 v = p - sl.origin_camera;
+      const double ahead = v.dot(sl.central_direction);
+      const double r_p = v.norm();
+      const double cos_i = -hit.normal.dot(v) / r_p;
+      if (ahead <= 0 || std::abs(v.dot(fl.along)) > ahead * fl.tan_half_fan || cos_i <= 0 ||
+          occluded(f, p + 1e-6 * hit.normal, sl.origin_camera)) {
+        continue;
       }
-      if (backscatter > 0.0) {
-        // Light scattered back from where the ray crosses the sheet, integrated through its
-        // thickness: b/4 (in place of albedo G cos i) over the crossing's obliquity.
-        const double cos_g = fl.normal.dot(d);
-        if (std::abs(cos_g) > 1e-12) {
-          const double ts = -(fl.normal.dot(o) + fl.d) / cos_g;
-          if (ts > 0 && ts < hit.t) {
-            const Vector3 v = o + ts * d - sl.origin_camera;
-            const double ahead = v.dot(sl.central_direction);
-            if (ahead > 0 && std::abs(v.dot(fl.along)) <= ahead * fl.tan_half_fan) {
-              const double r_p = v.norm();
-              const double obliquity =
-                  std::max(std::abs(cos_g), fl.sigma * kSqrt2Pi / kMaxSheetPathM);
-              const double e = 0.25 * backscatter / (r_p * obliquity) *
-                               std::exp(-fl.beta * (r_p + ts)) * optic;
-              laser += e * fl.electrons_scale;
-            }
-          }
-        }
-      }
+      const double g = std::exp(-0.5 * s * s / (fl.sigma * fl.sigma)) / (fl.sigma * kSqrt2Pi);
+      e += fl.albedo[hit.object] * cos_i * g / r_p * std::exp(-fl.beta * (r_p + hit.t)) * optic *
+           fl.electrons_scale;
     }
-    *total = all + laser;
-    *laser_part = laser;
+    return e;
   }
 
-  void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out) const {
-    std::vector<int> candidates = f.planes;
+  // Scratch space of renderTile, one per worker's range of tiles so that tiles do not allocate.
+  // (Not thread_local: from a shared library GCC recomputes such an address inside loops.)
+  struct Scratch {
+    std::vector<int> candidates;
+    std::array<Hit, kTile * kTile> hits;
+    std::vector<float> sheet;  // signed distance of each pixel's surface point from each sheet
+  };
+
+  void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out,
+                  Scratch& scratch) const {
+    std::vector<int>& candidates = scratch.candidates;
+    candidates.clear();
     bool with_meshes = false;
     for (size_t i = 0; i < f.prims.size(); ++i) {
       const Prim& p = f.prims[i];
-      if (!p.bounded) continue;
+      if (!p.bounded) {
+        if (planeMeetsCone(p.axis, p.offset, tile.origin_center, tile.axis, tile.half_angle)) {
+          candidates.push_back(static_cast<int>(i));
+        }
+        continue;
+      }
       if (!sphereMeetsCone(p.bound_center, p.bound_radius, tile.origin_center, tile.origin_radius,
                            tile.axis, tile.half_angle)) {
         continue;
       }
-      if (p.type == SceneObject::Type::kMesh) with_meshes = true; else candidates.push_back(static_cast<int>(i));
+      if (p.type == SceneObject::Type::kMesh) {
+        with_meshes = true;
+      } else {
+        candidates.push_back(static_cast<int>(i));
+      }
     }
     const int tw = tile.u1 - tile.u0, th = tile.v1 - tile.v0;
     const size_t nl = f.lasers.size();
+    std::array<Hit, kTile * kTile>& hits = scratch.hits;
+    std::vector<float>& sheet = scratch.sheet;
+    sheet.assign(static_cast<size_t>(tw * th) * std::max<size_t>(nl, 1),
+                 std::numeric_limits<float>::quiet_NaN());
     // Pass 1: what each pixel centre sees and its signed distance from every sheet.
-    std::array<Hit, kTile * kTile> hits;
-    std::vector<float> sheet(static_cast<size_t>(tw * th) * std::max<size_t>(nl, 1),
-                             std::numeric_limits<float>::quiet_NaN());
     for (int v = tile.v0; v < tile.v1; ++v) {
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int i = (v - tile.v0) * tw + (u - tile.u0);
@@ -621,51 +733,68 @@ struct Renderer::Impl {
     }
     // Pass 2: shade. Where a sheet may pass through the pixel (its distance, over the pixel and
     // its neighbours, spans the sheet's reach) the pixel's area is sampled n x n times, so that
-    // the stripe's profile is the pixel-integrated one a real sensor records.
+    // the stripe's profile is the pixel-integrated one a real sensor records. Elsewhere no sheet
+    // lights the pixel's surface and only ambient light and backscatter remain.
     const int n = rig.supersampling;
     for (int v = tile.v0; v < tile.v1; ++v) {
+      cv::Vec3f* out_row = out.ptr<cv::Vec3f>(v);
+      cv::Vec3f* laser_row = laser_out ? laser_out->ptr<cv::Vec3f>(v) : nullptr;
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int lu = u - tile.u0, lv = v - tile.v0;
         const int i = lv * tw + lu;
-        bool fine = false;
-        for (size_t k = 0; k < nl && n > 1 && !fine; ++k) {
-          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-          for (const auto& nb : {std::pair<int, int>{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}}) {
-            const int x = lu + nb.first, y = lv + nb.second;
-            if (x < 0 || y < 0 || x >= tw || y >= th) continue;
-            const float s = sheet[(y * tw + x) * nl + k];
-            if (std::isnan(s)) continue;
-            lo = std::min(lo, s);
-            hi = std::max(hi, s);
-          }
+        bool lit = false;
+        for (size_t k = 0; k < nl && !lit; ++k) {
           const float reach = static_cast<float>(kSheetReachSigmas * f.lasers[k].sigma);
-          fine = lo <= hi && lo < reach && hi > -reach;
+          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+          auto take = [&](int x, int y) {
+            const float s = sheet[(y * tw + x) * nl + k];
+            if (s < lo) lo = s;  // NaN (no surface) compares false and is skipped
+            if (s > hi) hi = s;
+          };
+          take(lu, lv);
+          if (lu > 0) take(lu - 1, lv);
+          if (lu + 1 < tw) take(lu + 1, lv);
+          if (lv > 0) take(lu, lv - 1);
+          if (lv + 1 < th) take(lu, lv + 1);
+          lit = lo <= hi && lo < reach && hi > -reach;
         }
-        const float optic = optics[static_cast<size_t>(v) * width + u];
+        const size_t pixel = static_cast<size_t>(v) * width + u;
+        const double optic = optics[pixel];
         Rgb total, laser;
-        if (!fine) {
-          shade(f, origin(u, v), direction(u, v), hits[i], optic, &total, &laser);
+        if (!lit) {
+          const Point3 o = origin(u, v);
+          const Vector3 d = direction(u, v);
+          laser = backscatterElectrons(f, pixel, o, d, hits[i], optic);
+          total = ambientElectrons(f, hits[i], optic) + laser;
         } else {
+          const int samples = n > 1 ? n : 1;
           total.setZero();
           laser.setZero();
-          for (int sy = 0; sy < n; ++sy) {
-            for (int sx = 0; sx < n; ++sx) {
+          for (int sy = 0; sy < samples; ++sy) {
+            for (int sx = 0; sx < samples; ++sx) {
               Point3 o;
               Vector3 d;
-              subpixelRay(u + (sx + 0.5) / n - 0.5, v + (sy + 0.5) / n - 0.5, &o, &d);
               Hit h;
-              intersect(f, candidates, with_meshes, o, d, kInf, &h);
-              Rgb t_sample, l_sample;
-              shade(f, o, d, h, optic, &t_sample, &l_sample);
-              total += t_sample;
-              laser += l_sample;
+              if (samples == 1) {
+                o = origin(u, v);
+                d = direction(u, v);
+                h = hits[i];
+              } else {
+                subpixelRay(u + (sx + 0.5) / samples - 0.5, v + (sy + 0.5) / samples - 0.5, &o,
+                            &d);
+                intersect(f, candidates, with_meshes, o, d, kInf, &h);
+              }
+              const Rgb l = surfaceLaserElectrons(f, o, d, h, optic) +
+                            backscatterElectrons(f, pixel, o, d, h, optic);
+              total += ambientElectrons(f, h, optic) + l;
+              laser += l;
             }
           }
-          total /= n * n;
-          laser /= n * n;
+          total /= samples * samples;
+          laser /= samples * samples;
         }
-        out.at<cv::Vec3f>(v, u) = cv::Vec3f(total[0], total[1], total[2]);
-        if (laser_out) laser_out->at<cv::Vec3f>(v, u) = cv::Vec3f(laser[0], laser[1], laser[2]);
+        out_row[u] = cv::Vec3f(total[0], total[1], total[2]);
+        if (laser_row) laser_row[u] = cv::Vec3f(laser[0], laser[1], laser[2]);
       }
     }
   }
@@ -692,7 +821,8 @@ cv::Mat Renderer::renderElectrons(const FrameSpec& spec, cv::Mat* laser) const {
   cv::Mat out(impl_->height, impl_->width, CV_32FC3);
   if (laser) laser->create(impl_->height, impl_->width, CV_32FC3);
   cv::parallel_for_(cv::Range(0, static_cast<int>(impl_->tiles.size())), [&](const cv::Range& r) {
-    for (int i = r.start; i < r.end; ++i) impl_->renderTile(f, impl_->tiles[i], out, laser);
+    Impl::Scratch scratch;
+    for (int i = r.start; i < r.end; ++i) impl_->renderTile(f, impl_->tiles[i], out, laser, scratch);
   });
   return out;
 }
@@ -711,38 +841,46 @@ cv::Mat Renderer::applySensor(const cv::Mat& electrons, PixelFormat format, uint
   // 8-bit outputs of a 12-bit sensor keep the top 8 bits; 16-bit ones carry 12 bits in the MSBs.
   const float out_scale = wide ? 65535.0f / full_scale : 255.0f / full_scale;
   cv::Mat out(electrons.rows, electrons.cols, CV_MAKETYPE(wide ? CV_16U : CV_8U, channels));
+  const bool mono = format == PixelFormat::kMono8 || format == PixelFormat::kMono16;
+  const int n = electrons.cols * channels;
   cv::parallel_for_(cv::Range(0, electrons.rows), [&](const cv::Range& rows) {
+    // Per row: electrons in output order, then noise, gain and quantisation in one tight loop
+    // the compiler vectorises, then the narrowing store.
+    std::vector<float> e(n), z(noise ? n + 3 : 0);
     for (int v = rows.start; v < rows.end; ++v) {
-      // The row's start state is hashed: splitmix64 steps its state by 0x9E3779B97F4A7C15, so
-      // rows started v times that constant apart replay each other's draws one pixel shifted.
-      Rng rng{Rng{seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(v) * 0x9E3779B97F4A7C15ull}
-                  .next()};
       const cv::Vec3f* in = electrons.ptr<cv::Vec3f>(v);
-      auto sample = [&](float e) {
-        if (noise) e += rng.gaussian() * std::sqrt(std::max(e, 0.0f) + read2);
-        const float dn = std::clamp(std::nearbyint(e * dn_per_e), 0.0f, full_scale);
-        return std::nearbyint(dn * out_scale);
-      };
-      for (int u = 0; u < electrons.cols; ++u) {
-        const cv::Vec3f& rgb = in[u];
-        if (channels == 3) {
-          const float b = sample(rgb[2]), g = sample(rgb[1]), r = sample(rgb[0]);
-          if (wide) {
-            out.ptr<cv::Vec3w>(v)[u] = cv::Vec3w(b, g, r);
-          } else {
-            out.ptr<cv::Vec3b>(v)[u] = cv::Vec3b(b, g, r);
-          }
-          continue;
+      if (channels == 3) {
+        for (int u = 0; u < electrons.cols; ++u) {
+          e[3 * u] = in[u][2];
+          e[3 * u + 1] = in[u][1];
+          e[3 * u + 2] = in[u][0];
         }
-        float e;
-        if (format == PixelFormat::kMono8 || format == PixelFormat::kMono16) {
-          e = 0.299f * rgb[0] + 0.587f * rgb[1] + 0.114f * rgb[2];
-        } else {  // RGGB: R at even row and column, B at odd row and column
-          e = rgb[(v & 1) + (u & 1)];
-        }
-        const float value = sample(e);
-        if (wide) out.ptr<uint16_t>(v)[u] = static_cast<uint16_t>(value);
-        else out.ptr<uint8_t>(v)[u] = static_cast<uint8_t>(value);
+      } else if (mono) {
+        for (int u = 0; u < n; ++u) e[u] = 0.299f * in[u][0] + 0.587f * in[u][1] + 0.114f * in[u][2];
+      } else {  // RGGB: R at even row and column, B at odd row and column
+        for (int u = 0; u < n; ++u) e[u] = in[u][(v & 1) + (u & 1)];
+      }
+      if (noise) {
+        // The row's start state is hashed: splitmix64 steps its state by 0x9E3779B97F4A7C15, so
+        // rows started v times that constant apart would replay each other's draws.
+        Rng rng(Rng(seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(v) * 0x9E3779B97F4A7C15ull)
+                    .next());
+        for (int i = 0; i < n; ++i) z[i] = rng.gaussian();
+        for (int i = 0; i < n; ++i) e[i] += z[i] * std::sqrt(std::max(e[i], 0.0f) + read2);
+      }
+      for (int i = 0; i < n; ++i) {
+        // Rounding of non-negative values as truncation of x + 0.5, which vectorises.
+        const float dn = std::min(
+            static_cast<float>(static_cast<int>(std::max(e[i] * dn_per_e, 0.0f) + 0.5f)),
+            full_scale);
+        e[i] = static_cast<float>(static_cast<int>(dn * out_scale + 0.5f));
+      }
+      if (wide) {
+        uint16_t* o = out.ptr<uint16_t>(v);
+        for (int i = 0; i < n; ++i) o[i] = static_cast<uint16_t>(e[i]);
+      } else {
+        uint8_t* o = out.ptr<uint8_t>(v);
+        for (int i = 0; i < n; ++i) o[i] = static_cast<uint8_t>(e[i]);
       }
     }
   });
@@ -758,7 +896,7 @@ cv::Mat Renderer::render(const FrameSpec& frame, PixelFormat format, uint64_t se
   // Speckle: the laser light times a unit-mean random factor of the given contrast, per pixel.
   cv::parallel_for_(cv::Range(0, electrons.rows), [&](const cv::Range& rows) {
     for (int v = rows.start; v < rows.end; ++v) {
-      Rng rng{~seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(v) * 0xD1B54A32D192ED03ull};
+      Rng rng(~seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(v) * 0xD1B54A32D192ED03ull);
       cv::Vec3f* e = electrons.ptr<cv::Vec3f>(v);
       const cv::Vec3f* l = laser.ptr<cv::Vec3f>(v);
       for (int u = 0; u < electrons.cols; ++u) {
