@@ -99,6 +99,8 @@ if(CATKIN_ENABLE_TESTING)
 
   add_rostest_gtest(test_sim_node test/ros/sim_node.test test/ros/test_sim_node.cpp)
   target_link_libraries(test_sim_node scanner_ros)
+  add_rostest_gtest(test_sim_external test/ros/sim_external.test test/ros/test_sim_external.cpp)
+  target_link_libraries(test_sim_external scanner_ros)
 
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)
