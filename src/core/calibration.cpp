@@ -44,20 +44,6 @@ Intrinsics readCamera(StrictMap m) {
   return c;
 }
 
-FlatPort readPort(StrictMap m) {
-  FlatPort p;
-  m.choice("type", {"flat"});
-  p.normal = m.unitVector3("normal");
-  if (p.normal.z() <= 0.0) m.fail("normal", "must point forward (positive z in camera_optical)");
-  p.distance_m = m.inRange("distance_m", 0.0, 1.0);
-  p.thickness_m = m.inRange("thickness_m", 0.0, 0.2);
-  p.n_air = m.inRange("refractive_index_air", 1.0, 3.0);
-  p.n_port = m.inRange("refractive_index_port", 1.0, 3.0);
-  p.n_water = m.inRange("refractive_index_water", 1.0, 3.0);
-  m.finish();
-  return p;
-}
-
 Laser readLaser(StrictMap m) {
   Laser l;
   l.id = m.integer("id");
@@ -96,15 +82,30 @@ void writeVector(std::ostream& out, const double* v, int n) {
 
 }  // namespace
 
+std::optional<FlatPort> readOptionalFlatPort(StrictMap& parent, bool with_water_index) {
+  if (!parent.has("port")) {
+    if (parent.defined("port")) parent.node("port");  // `port: ~` says "no port" explicitly
+    return std::nullopt;
+  }
+  StrictMap m = parent.map("port");
+  FlatPort p;
+  m.choice("type", {"flat"});
+  p.normal = m.unitVector3("normal");
+  if (p.normal.z() <= 0.0) m.fail("normal", "must point forward (positive z in camera_optical)");
+  p.distance_m = m.inRange("distance_m", 0.0, 1.0);
+  p.thickness_m = m.inRange("thickness_m", 0.0, 0.2);
+  p.n_air = m.inRange("refractive_index_air", 1.0, 3.0);
+  p.n_port = m.inRange("refractive_index_port", 1.0, 3.0);
+  if (with_water_index) p.n_water = m.inRange("refractive_index_water", 1.0, 3.0);
+  m.finish();
+  return p;
+}
+
 Calibration parseCalibration(const std::string& yaml_text, const std::string& source) {
   StrictMap root(parseYaml(yaml_text, source), source, "");
   Calibration cal;
   cal.camera = readCamera(root.map("camera"));
-  if (root.has("port")) {
-    cal.port = readPort(root.map("port"));
-  } else if (root.defined("port")) {
-    root.node("port");  // `port: ~` says "no port" explicitly
-  }
+  cal.port = readOptionalFlatPort(root, true);
   std::set<int> ids;
   for (auto& laser_map : root.listOfMaps("lasers")) {
     const int index = static_cast<int>(cal.lasers.size());

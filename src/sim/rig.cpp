@@ -31,19 +31,6 @@ Intrinsics readCamera(StrictMap m, double* f_number, double* pixel_pitch_m) {
   return c;
 }
 
-FlatPort readPort(StrictMap m) {
-  FlatPort p;
-  m.choice("type", {"flat"});
-  p.normal = m.unitVector3("normal");
-  if (p.normal.z() <= 0.0) m.fail("normal", "must point forward (positive z in camera_optical)");
-  p.distance_m = m.inRange("distance_m", 0.0, 1.0);
-  p.thickness_m = m.inRange("thickness_m", 0.0, 0.2);
-  p.n_air = m.inRange("refractive_index_air", 1.0, 3.0, 1.0);
-  p.n_port = m.inRange("refractive_index_port", 1.0, 3.0);
-  m.finish();
-  return p;
-}
-
 Rigid3 readMount(StrictMap m) {
   const Vector3 position = m.vector3("camera_position_m");
   const double tilt = degToRad(m.inRange("camera_tilt_deg", -90.0, 90.0));
@@ -97,11 +84,7 @@ RigConfig parseRig(const std::string& yaml_text, const std::string& source) {
   StrictMap root(parseYaml(yaml_text, source), source, "");
   RigConfig rig;
   rig.camera = readCamera(root.map("camera"), &rig.sensor.f_number, &rig.sensor.pixel_pitch_m);
-  if (root.has("port")) {
-    rig.port = readPort(root.map("port"));
-  } else if (root.defined("port")) {
-    root.node("port");
-  }
+  rig.port = readOptionalFlatPort(root, false);  // the water's index is the scene's
   rig.rotor_T_camera = readMount(root.map("mount"));
 
   StrictMap projector = root.map("projector");

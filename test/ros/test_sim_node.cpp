@@ -80,7 +80,6 @@ TEST_F(SimNodeTest, PublishesFramesEncoderAndTruthInSimulatedTime) {
   EXPECT_GT(brightest, 60);
 
   // Trigger events and truth: one per frame, lasers alternating, images stamped later.
-  ASSERT_GE(triggers_.size(), images_.size());
   ASSERT_GE(truths_.size(), 8u);
   for (size_t i = 1; i < truths_.size(); ++i) {
     EXPECT_EQ(truths_[i]->sequence, truths_[i - 1]->sequence + 1);
@@ -97,9 +96,16 @@ TEST_F(SimNodeTest, PublishesFramesEncoderAndTruthInSimulatedTime) {
     EXPECT_NEAR(truths_[i]->encoder_angle_rad,
                 std::fmod(truths_[i]->joint_angle_rad, 2 * kPi), 2 * kPi / 4096 + 0.002);
   }
-  for (size_t i = 0; i < std::min(images_.size(), triggers_.size()); ++i) {
-    EXPECT_GT(images_[i]->header.stamp, triggers_[i]->header.stamp);
+  // Subscriptions connect at different moments, so frames and triggers are paired by sequence.
+  int paired = 0;
+  for (const auto& image : images_) {
+    for (const auto& trigger : triggers_) {
+      if (trigger->sequence != image->header.seq) continue;
+      EXPECT_GT(image->header.stamp, trigger->header.stamp);
+      ++paired;
+    }
   }
+  EXPECT_GE(paired, 5);
 
   // Joint states at 200 Hz of simulated time, quantised to 12-bit counts.
   ASSERT_GT(joints_.size(), 100u);

@@ -12,6 +12,8 @@
 
 namespace scanner {
 
+class StrictMap;
+
 // One laser sheet of the projector. In cross-line mode one of the two lasers; in coded mode one
 // sheet of the pattern.
 struct Laser {
@@ -46,6 +48,10 @@ Calibration loadCalibration(const std::string& path);
 // The calibration as YAML text that parseCalibration reads back to the same values (17
 // significant digits).
 std::string calibrationToYaml(const Calibration& calibration);
+// The optional `port` key of a calibration or rig file: absent or `~` for no port. The
+// simulator's rig leaves out refractive_index_water (with_water_index = false): its scene's
+// medium gives it. Throws ConfigError naming the key.
+std::optional<FlatPort> readOptionalFlatPort(StrictMap& parent, bool with_water_index);
 // Writes calibrationToYaml to `path`; throws ConfigError when it cannot.
 void saveCalibration(const Calibration& calibration, const std::string& path);
 
