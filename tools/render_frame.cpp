@@ -1,12 +1,16 @@
 // Renders one simulated camera frame to an image file, with the true calibration beside it.
 //   render_frame [--scene FILE] [--rig FILE] [--angle-deg A] [--lasers 0,1] [--encoding E]
-//                [--no-noise] [--seed N] [--calibration-out FILE] --out IMAGE.png
+//                [--no-noise] [--seed N] [--calibration-out FILE] [--overlay FILE.png]
+//                --out IMAGE.png
+// --overlay writes the frame brightened, with the laser lines traced from the projector's side
+// drawn over it as red dots where the camera sees them: the line must lie under the dots.
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "scanner/core/calibration.h"
 #include "scanner/core/geometry.h"
@@ -19,8 +23,31 @@ int usage(const std::string& error) {
   if (!error.empty()) std::cerr << "render_frame: " << error << "\n";
   std::cerr << "usage: render_frame [--scene FILE] [--rig FILE] [--angle-deg A] [--lasers 0,1]\n"
                "                    [--encoding bgr8|mono8|bayer_rggb8|bgr16|mono16|bayer_rggb16]\n"
-               "                    [--no-noise] [--seed N] [--calibration-out FILE] --out IMAGE\n";
+               "                    [--no-noise] [--seed N] [--calibration-out FILE]\n"
+               "                    [--overlay FILE.png] --out IMAGE\n";
   return 2;
+}
+
+// The frame as 8-bit colour, brightened, with red dots where the camera sees the traced lines.
+void writeOverlay(const scanner::sim::Renderer& renderer, const scanner::sim::FrameSpec& frame,
+                  const cv::Mat& image, const std::string& path) {
+  cv::Mat shown;
+  image.convertTo(shown, CV_8U, image.depth() == CV_16U ? 4.0 / 257.0 : 4.0);
+  if (shown.channels() == 1) cv::cvtColor(shown, shown, cv::COLOR_GRAY2BGR);
+  const scanner::CameraModel& camera = renderer.camera();
+  for (int id : frame.lasers_on) {
+    for (const scanner::Point3& p : renderer.laserLineOnScene(frame.joint_angle_rad, id, 4000)) {
+      const auto px = camera.project(p);
+      if (!px || !camera.inImage(*px)) continue;
+      // Visible when the pixel's own ray reaches this point and nothing nearer.
+      const scanner::Ray ray = camera.pixelToRay(*px);
+      const auto t = renderer.firstHit(frame.joint_angle_rad, ray);
+      if (!t || *t < (p - ray.origin).norm() - 1e-4) continue;
+      // One pixel, so that the rendered line stays visible beside and under the dots.
+      shown.at<cv::Vec3b>(cvRound(px->y()), cvRound(px->x())) = cv::Vec3b(0, 0, 255);
+    }
+  }
+  if (!cv::imwrite(path, shown)) throw std::runtime_error("cannot write " + path);
 }
 
 }  // namespace
@@ -29,7 +56,7 @@ int main(int argc, char** argv) {
   using namespace scanner;
   std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
   std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  std::string out, calibration_out, encoding = "bgr8", lasers = "0";
+  std::string out, calibration_out, overlay, encoding = "bgr8", lasers = "0";
   double angle_deg = 0.0;
   bool noise = true;
   uint64_t seed = 1;
@@ -49,6 +76,7 @@ int main(int argc, char** argv) {
       else if (a == "--seed") seed = std::stoull(value());
       else if (a == "--calibration-out") calibration_out = value();
       else if (a == "--out") out = value();
+      else if (a == "--overlay") overlay = value();
       else if (a == "-h" || a == "--help") return usage("");
       else return usage("unknown option '" + a + "'");
     } catch (const std::exception& e) {
@@ -72,6 +100,7 @@ int main(int argc, char** argv) {
       std::cerr << "render_frame: cannot write " << out << "\n";
       return 1;
     }
+    if (!overlay.empty()) writeOverlay(renderer, frame, image, overlay);
     if (!calibration_out.empty()) {
       saveCalibration(sim::trueCalibration(rig, scene.medium), calibration_out);
     }

@@ -812,6 +812,37 @@ Rigid3 Renderer::baseTCamera(double joint_angle_rad) const {
   return rotationAboutZ(joint_angle_rad) * impl_->rig.rotor_T_camera;
 }
 
+std::optional<double> Renderer::firstHit(double joint_angle_rad, const Ray& ray) const {
+  FrameSpec spec;
+  spec.joint_angle_rad = joint_angle_rad;
+  const Impl::Frame f = impl_->prepare(spec);
+  std::vector<int> all(f.prims.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  Hit hit;
+  if (!impl_->intersect(f, all, !f.mesh_prims.empty(), ray.origin, ray.direction, kInf, &hit)) {
+    return std::nullopt;
+  }
+  return hit.t;
+}
+
+std::vector<Point3> Renderer::laserLineOnScene(double joint_angle_rad, int laser_id,
+                                               int samples) const {
+  const auto it = std::find_if(impl_->rig.lasers.begin(), impl_->rig.lasers.end(),
+                               [&](const SimLaser& l) { return l.laser.id == laser_id; });
+  if (it == impl_->rig.lasers.end()) {
+    throw std::invalid_argument("Renderer: no laser with id " + std::to_string(laser_id));
+  }
+  const Vector3 along = it->laser.plane.normal.cross(it->central_direction).normalized();
+  std::vector<Point3> points;
+  for (int i = 0; i < samples; ++i) {
+    const double angle = it->fan_angle_rad * ((i + 0.5) / samples - 0.5);
+    const Ray ray{it->origin_camera,
+                  std::cos(angle) * it->central_direction + std::sin(angle) * along};
+    if (const auto t = firstHit(joint_angle_rad, ray)) points.push_back(ray.at(*t));
+  }
+  return points;
+}
+
 cv::Mat Renderer::renderElectrons(const FrameSpec& frame) const {
   return renderElectrons(frame, nullptr);
 }

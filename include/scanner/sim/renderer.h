@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,15 @@ class Renderer {
   const Scene& scene() const;
   // camera_optical pose in scanner_base at the joint angle.
   Rigid3 baseTCamera(double joint_angle_rad) const;
+
+  // Distance along a ray (camera_optical, metres) to the first surface at this joint angle.
+  std::optional<double> firstHit(double joint_angle_rad, const Ray& ray_camera) const;
+
+  // Where the projector's sheet `laser_id` meets the scene at this joint angle, traced from the
+  // projector's side: `samples` rays spread over the fan, each to its first surface, in
+  // camera_optical. Points the camera cannot see are included; project() and compare with a
+  // camera ray to test that. An independent check of where a frame's line must appear.
+  std::vector<Point3> laserLineOnScene(double joint_angle_rad, int laser_id, int samples) const;
 
  private:
   struct Impl;
