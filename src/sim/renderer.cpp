@@ -683,7 +683,8 @@ struct Renderer::Impl {
   struct Scratch {
     std::vector<int> candidates;
     std::array<Hit, kTile * kTile> hits;
-    std::vector<float> sheet;  // signed distance of each pixel's surface point from each sheet
+    // Where each pixel's surface point lies from each sheet: a bit of kNear, kAhead, kBehind.
+    std::vector<uint8_t> sheet;
   };
 
   void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out,
@@ -712,9 +713,11 @@ struct Renderer::Impl {
     const int tw = tile.u1 - tile.u0, th = tile.v1 - tile.v0;
     const size_t nl = f.lasers.size();
     std::array<Hit, kTile * kTile>& hits = scratch.hits;
-    std::vector<float>& sheet = scratch.sheet;
-    sheet.assign(static_cast<size_t>(tw * th) * std::max<size_t>(nl, 1),
-                 std::numeric_limits<float>::quiet_NaN());
+    // Pass 1 classifies each pixel's distance from each sheet: within its reach, or beyond it on
+    // either side (no surface: none of them).
+    constexpr uint8_t kNear = 1, kAhead = 2, kBehind = 4;
+    scratch.sheet.assign(static_cast<size_t>(tw * th) * std::max<size_t>(nl, 1), 0);
+    uint8_t* sheet = scratch.sheet.data();
     // Pass 1: what each pixel centre sees and its signed distance from every sheet.
     for (int v = tile.v0; v < tile.v1; ++v) {
       for (int u = tile.u0; u < tile.u1; ++u) {
@@ -727,7 +730,9 @@ struct Renderer::Impl {
         if (h.object < 0) continue;
         const Point3 p = o + h.t * d;
         for (size_t k = 0; k < nl; ++k) {
-          sheet[i * nl + k] = static_cast<float>(f.lasers[k].normal.dot(p) + f.lasers[k].d);
+          const double dist = f.lasers[k].normal.dot(p) + f.lasers[k].d;
+          const double reach = kSheetReachSigmas * f.lasers[k].sigma;
+          sheet[i * nl + k] = dist >= reach ? kAhead : dist <= -reach ? kBehind : kNear;
         }
       }
     }
@@ -742,21 +747,15 @@ struct Renderer::Impl {
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int lu = u - tile.u0, lv = v - tile.v0;
         const int i = lv * tw + lu;
+        // Lit when a sheet is within reach of the pixel or a neighbour, or passes between them.
         bool lit = false;
         for (size_t k = 0; k < nl && !lit; ++k) {
-          const float reach = static_cast<float>(kSheetReachSigmas * f.lasers[k].sigma);
-          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-          auto take = [&](int x, int y) {
-            const float s = sheet[(y * tw + x) * nl + k];
-            if (s < lo) lo = s;  // NaN (no surface) compares false and is skipped
-            if (s > hi) hi = s;
-          };
-          take(lu, lv);
-          if (lu > 0) take(lu - 1, lv);
-          if (lu + 1 < tw) take(lu + 1, lv);
-          if (lv > 0) take(lu, lv - 1);
-          if (lv + 1 < th) take(lu, lv + 1);
-          lit = lo <= hi && lo < reach && hi > -reach;
+          uint8_t seen = sheet[i * nl + k];
+          if (lu > 0) seen |= sheet[(i - 1) * nl + k];
+          if (lu + 1 < tw) seen |= sheet[(i + 1) * nl + k];
+          if (lv > 0) seen |= sheet[(i - tw) * nl + k];
+          if (lv + 1 < th) seen |= sheet[(i + tw) * nl + k];
+          lit = (seen & kNear) || (seen & (kAhead | kBehind)) == (kAhead | kBehind);
         }
         const size_t pixel = static_cast<size_t>(v) * width + u;
         const double optic = optics[pixel];
