@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <vector>
 
@@ -65,6 +66,7 @@ TEST_F(CameraModelTest, ProjectionWithoutPortMatchesOpenCv) {
     ASSERT_TRUE(px.has_value());
     worst = std::max(worst, (*px - Pixel(expected[i].x, expected[i].y)).norm());
   }
+  std::cout << "[ measure  ] projection vs cv::projectPoints: worst " << worst << " px\n";
   EXPECT_LT(worst, 1e-9) << "worst difference from cv::projectPoints, px";
 }
 
@@ -93,12 +95,15 @@ TEST_F(CameraModelTest, PortRoundTripPixelRayPointPixel) {
       worst = std::max(worst, (*back - pixel).norm());
     }
   }
+  std::cout << "[ measure  ] pixel -> ray -> point -> pixel through the port: worst " << worst
+            << " px\n";
   EXPECT_LT(worst, 1e-6) << "worst round-trip error, px";
 }
 
 TEST_F(CameraModelTest, PortRaysObeySnellsLawAtBothSurfaces) {
   const FlatPort port = referencePort();
   const CameraModel camera(referenceIntrinsics(), port);
+  double worst_snell = 0.0;
   for (const Pixel& pixel : {Pixel(0, 0), Pixel(1919, 1199), Pixel(960, 600), Pixel(100, 1000)}) {
     const Eigen::Vector2d m = camera.undistortPixel(pixel);
     const Vector3 air = Vector3(m.x(), m.y(), 1.0).normalized();
@@ -110,8 +115,10 @@ TEST_F(CameraModelTest, PortRaysObeySnellsLawAtBothSurfaces) {
     const double sin_air = air.cross(port.normal).norm();
     const double sin_water = ray.direction.cross(port.normal).norm();
     EXPECT_NEAR(port.n_air * sin_air, port.n_water * sin_water, 1e-12);
+    worst_snell = std::max(worst_snell, std::abs(port.n_air * sin_air - port.n_water * sin_water));
     EXPECT_NEAR(ray.direction.dot(air.cross(port.normal)), 0.0, 1e-12);
   }
+  std::cout << "[ measure  ] |n_air sin(air) - n_water sin(water)|: worst " << worst_snell << "\n";
 }
 
 TEST_F(CameraModelTest, PortProjectionIsConsistentWithTheTracedRay) {
