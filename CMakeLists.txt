@@ -58,13 +58,14 @@ endforeach()
 set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
 
 # ROS-free command-line tools.
-foreach(tool render_frame sim_benchmark)
+foreach(tool render_frame sim_benchmark bench_extraction)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node render_frame sim_benchmark
+  bench_extraction
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

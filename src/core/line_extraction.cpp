@@ -1,0 +1,530 @@
+#include "scanner/core/line_extraction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <opencv2/imgproc.hpp>
+
+namespace scanner {
+namespace {
+
+constexpr int kRoiTile = 16;  // segmentation marks tiles of this size, px
+
+// How to read the laser signal out of one image: the channel layout of its encoding.
+struct SignalSource {
+  cv::Mat image;          // 8U or 16U, 1, 3 or 4 channels (Bayer already demosaiced)
+  int laser = -1;         // channel index of the laser colour; -1: brightness (white or mono)
+  int others[2] = {0, 0}; // the two other colour channels
+  float scale = 1.0f;     // to 8-bit grey levels
+};
+
+// Channel order of a colour encoding: index of R, G, B.
+struct ChannelOrder {
+  int r, g, b;
+};
+
+SignalSource makeSource(const cv::Mat& image, const std::string& encoding, LaserColor color) {
+  if (image.empty()) throw std::invalid_argument("empty image");
+  auto expect = [&](int type) {
+    if (image.type() != type) {
+      throw std::invalid_argument("image of encoding '" + encoding + "' must have OpenCV type " +
+                                  std::to_string(type) + ", not " + std::to_string(image.type()));
+    }
+  };
+  SignalSource s;
+  ChannelOrder order{0, 0, 0};
+  bool colour = false;
+  if (encoding == "mono8") {
+    expect(CV_8UC1);
+    s.image = image;
+  } else if (encoding == "mono16") {
+    expect(CV_16UC1);
+    s.image = image;
+  } else if (encoding == "bgr8" || encoding == "rgb8" || encoding == "bgra8" ||
+             encoding == "rgba8" || encoding == "bgr16" || encoding == "rgb16") {
+    const bool wide = encoding.find("16") != std::string::npos;
+    const int channels = encoding.find('a') != std::string::npos ? 4 : 3;
+    expect(CV_MAKETYPE(wide ? CV_16U : CV_8U, channels));
+    s.image = image;
+    order = encoding[0] == 'b' ? ChannelOrder{2, 1, 0} : ChannelOrder{0, 1, 2};
+    colour = true;
+  } else if (encoding.rfind("bayer_", 0) == 0) {
+    static const std::vector<std::pair<std::string, int>> codes = {
+        {"rggb", cv::COLOR_BayerBG2BGR}, {"bggr", cv::COLOR_BayerRG2BGR},
+        {"gbrg", cv::COLOR_BayerGR2BGR}, {"grbg", cv::COLOR_BayerGB2BGR}};
+    const std::string pattern = encoding.substr(6, 4);
+    const std::string depth = encoding.substr(10);
+    const auto it = std::find_if(codes.begin(), codes.end(),
+                                 [&](const auto& c) { return c.first == pattern; });
+    if (it == codes.end() || (depth != "8" && depth != "16")) {
+      throw std::invalid_argument("unsupported Bayer encoding '" + encoding + "'");
+    }
+    expect(depth == "8" ? CV_8UC1 : CV_16UC1);
+    cv::cvtColor(image, s.image, it->second);
+    order = ChannelOrder{2, 1, 0};
+    colour = true;
+  } else {
+    throw std::invalid_argument("unsupported image encoding '" + encoding +
+                                "'; use mono8, mono16, bgr8, rgb8, bgra8, rgba8, bgr16, rgb16 "
+                                "or bayer_{rggb,bggr,gbrg,grbg}{8,16}");
+  }
+  s.scale = s.image.depth() == CV_16U ? 1.0f / 257.0f : 1.0f;
+  if (colour && color != LaserColor::kWhite) {
+    const int r = order.r, g = order.g, b = order.b;
+    switch (color) {
+      case LaserColor::kGreen: s.laser = g; s.others[0] = r; s.others[1] = b; break;
+      case LaserColor::kRed: s.laser = r; s.others[0] = g; s.others[1] = b; break;
+      case LaserColor::kBlue: s.laser = b; s.others[0] = r; s.others[1] = g; break;
+      case LaserColor::kWhite: break;
+    }
+  }
+  return s;
+}
+
+// The laser signal of one pixel: the laser channel minus the mean of the others, not below 0;
+// or the brightness.
+template <typename T>
+inline float pixelSignal(const T* px, int channels, const SignalSource& s) {
+  if (channels == 1) return px[0] * s.scale;
+  if (s.laser < 0) return (px[0] + px[1] + px[2]) * (s.scale / 3.0f);
+  const float v = px[s.laser] - 0.5f * (px[s.others[0]] + px[s.others[1]]);
+  return v > 0 ? v * s.scale : 0.0f;
+}
+
+// The signal of a rectangle of the source, as CV_32F.
+cv::Mat signalOf(const SignalSource& s, const cv::Rect& rect) {
+  cv::Mat out(rect.height, rect.width, CV_32F);
+  const int channels = s.image.channels();
+  for (int y = 0; y < rect.height; ++y) {
+    float* o = out.ptr<float>(y);
+    if (s.image.depth() == CV_8U) {
+      const uint8_t* in = s.image.ptr<uint8_t>(rect.y + y) + rect.x * channels;
+      for (int x = 0; x < rect.width; ++x) o[x] = pixelSignal(in + x * channels, channels, s);
+    } else {
+      const uint16_t* in = s.image.ptr<uint16_t>(rect.y + y) + rect.x * channels;
+      for (int x = 0; x < rect.width; ++x) o[x] = pixelSignal(in + x * channels, channels, s);
+    }
+  }
+  return out;
+}
+
+// Regions of interest from marked tiles: grown by one tile, merged into runs along each row of
+// tiles.
+std::vector<cv::Rect> regionsFromTiles(cv::Mat marked, const cv::Size& size) {
+  cv::dilate(marked, marked, cv::Mat::ones(3, 3, CV_8U));
+  std::vector<cv::Rect> regions;
+  for (int ty = 0; ty < marked.rows; ++ty) {
+    const uint8_t* mark = marked.ptr<uint8_t>(ty);
+    for (int tx = 0; tx < marked.cols;) {
+      if (!mark[tx]) {
+        ++tx;
+        continue;
+      }
+      const int start = tx;
+      while (tx < marked.cols && mark[tx]) ++tx;
+      const cv::Rect r(start * kRoiTile, ty * kRoiTile, (tx - start) * kRoiTile, kRoiTile);
+      regions.push_back(r & cv::Rect(0, 0, size.width, size.height));
+    }
+  }
+  return regions;
+}
+
+cv::Mat emptyTiles(const cv::Size& size) {
+  return cv::Mat::zeros((size.height + kRoiTile - 1) / kRoiTile,
+                        (size.width + kRoiTile - 1) / kRoiTile, CV_8U);
+}
+
+// Tiles holding a sampled pixel whose (optionally high-passed) signal reaches the threshold.
+std::vector<cv::Rect> segment(const std::function<cv::Mat(int step)>& sampled_signal,
+                              const cv::Size& size, const SegmentationOptions& seg) {
+  const int step = std::max(1, seg.sample_step);
+  cv::Mat sampled = sampled_signal(step);
+  if (seg.high_pass_sigma_px > 0) {
+    cv::Mat blur;
+    cv::GaussianBlur(sampled, blur, cv::Size(), seg.high_pass_sigma_px / step);
+    sampled -= blur;
+  }
+  cv::Mat marked = emptyTiles(size);
+  const float threshold = static_cast<float>(seg.min_signal);
+  // The tile of each sampled column, looked up rather than divided per pixel.
+  std::vector<int> tile_of(sampled.cols);
+  for (int x = 0; x < sampled.cols; ++x) tile_of[x] = x * step / kRoiTile;
+  for (int y = 0; y < sampled.rows; ++y) {
+    const float* row = sampled.ptr<float>(y);
+    uint8_t* mark = marked.ptr<uint8_t>(y * step / kRoiTile);
+    for (int x = 0; x < sampled.cols; ++x) {
+      if (row[x] >= threshold) mark[tile_of[x]] = 1;
+    }
+  }
+  return regionsFromTiles(marked, size);
+}
+
+// The same for 8-bit colour without high-pass, straight from the pixels in integers: this is the
+// one pass over the whole frame, so it does no more than it must.
+std::vector<cv::Rect> segmentColour8(const SignalSource& s, const SegmentationOptions& seg) {
+  const cv::Size size = s.image.size();
+  const int step = std::max(1, seg.sample_step);
+  const int threshold2 = static_cast<int>(std::ceil(2.0 * seg.min_signal));
+  const int l = s.laser, a = s.others[0], b = s.others[1];
+  cv::Mat marked = emptyTiles(size);
+  for (int ty = 0; ty < marked.rows; ++ty) {
+    uint8_t* mark = marked.ptr<uint8_t>(ty);
+    const int y_end = std::min(size.height, (ty + 1) * kRoiTile);
+    for (int tx = 0; tx < marked.cols; ++tx) {
+      const int x0 = tx * kRoiTile, x_end = std::min(size.width, x0 + kRoiTile);
+      int hit = 0;
+      for (int y = ty * kRoiTile; y < y_end && !hit; y += step) {
+        const uint8_t* px = s.image.ptr<uint8_t>(y) + 3 * x0;
+        for (int x = x0; x < x_end; x += step, px += 3 * step) {
+          hit |= 2 * px[l] - px[a] - px[b] >= threshold2;
+        }
+      }
+      mark[tx] = static_cast<uint8_t>(hit);
+    }
+  }
+  return regionsFromTiles(marked, size);
+}
+
+struct Kernels {
+  cv::Mat g, g1, g2;  // Gaussian and its first and second derivatives, column vectors
+  int radius;
+};
+
+// cv::filter2D correlates: dst(x) = sum_j k(j) src(x + j). The correlation kernels of the
+// derivatives of a Gaussian are therefore k1(j) = -g'(j) = j g(j) / s^2 and k2(j) = g''(j).
+// Each is normalised so that the discrete filter is exact on the polynomial it measures: g sums
+// to 1; k1 gives 1 on a unit ramp; k2 has no response to a constant and 1 on x^2 / 2.
+Kernels gaussianKernels(double sigma) {
+  Kernels k;
+  k.radius = static_cast<int>(std::ceil(3.5 * sigma));
+  const int n = 2 * k.radius + 1;
+  std::vector<double> g(n), k1(n), k2(n);
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = i - k.radius;
+    g[i] = std::exp(-0.5 * x * x / (sigma * sigma));
+    sum += g[i];
+  }
+  double ramp = 0, dc = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = i - k.radius;
+    g[i] /= sum;
+    k1[i] = x / (sigma * sigma) * g[i];
+    k2[i] = (x * x / (sigma * sigma) - 1.0) / (sigma * sigma) * g[i];
+    ramp += x * k1[i];
+    dc += k2[i];
+  }
+  double parabola = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = i - k.radius;
+    k2[i] -= dc * g[i];
+    parabola += 0.5 * x * x * k2[i];
+  }
+  k.g.create(n, 1, CV_32F);
+  k.g1.create(n, 1, CV_32F);
+  k.g2.create(n, 1, CV_32F);
+  for (int i = 0; i < n; ++i) {
+    k.g.at<float>(i) = static_cast<float>(g[i]);
+    k.g1.at<float>(i) = static_cast<float>(k1[i] / ramp);
+    k.g2.at<float>(i) = static_cast<float>(k2[i] / parabola);
+  }
+  return k;
+}
+
+// Steger's test at every pixel of `core` (within `rect`, whose signal is given): a centre where
+// the gradient along the Hessian's strongest (negative) curvature direction vanishes within
+// the pixel.
+void stegerInRegion(const cv::Mat& signal, const cv::Rect& rect, const cv::Rect& core,
+                    const Kernels& k, double sigma, const StegerOptions& opt,
+                    std::vector<LinePoint>* points) {
+  cv::Mat row_g, row_g1, row_g2, r, rx, ry, rxx, ryy, rxy;
+  const cv::Mat kt_g = k.g.t(), kt_g1 = k.g1.t(), kt_g2 = k.g2.t();
+  const cv::Point anchor(-1, -1);
+  cv::filter2D(signal, row_g, CV_32F, kt_g, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(signal, row_g1, CV_32F, kt_g1, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(signal, row_g2, CV_32F, kt_g2, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(row_g, r, CV_32F, k.g, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(row_g1, rx, CV_32F, k.g, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(row_g, ry, CV_32F, k.g1, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(row_g2, rxx, CV_32F, k.g, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(row_g, ryy, CV_32F, k.g2, anchor, 0, cv::BORDER_REPLICATE);
+  cv::filter2D(row_g1, rxy, CV_32F, k.g1, anchor, 0, cv::BORDER_REPLICATE);
+  const float min_strength = static_cast<float>(opt.min_strength);
+  const float anisotropy = static_cast<float>(opt.min_anisotropy);
+  const float sigma2 = static_cast<float>(sigma * sigma);
+  const float trace_limit = -min_strength * (1.0f - 1.0f / anisotropy);
+  for (int y = core.y; y < core.y + core.height; ++y) {
+    const int ly = y - rect.y;
+    const float* pr = r.ptr<float>(ly);
+    const float* px = rx.ptr<float>(ly);
+    const float* py = ry.ptr<float>(ly);
+    const float* pxx = rxx.ptr<float>(ly);
+    const float* pyy = ryy.ptr<float>(ly);
+    const float* pxy = rxy.ptr<float>(ly);
+    for (int x = core.x; x < core.x + core.width; ++x) {
+      const int lx = x - rect.x;
+      const float a = pxx[lx], b = pxy[lx], c = pyy[lx];
+      // A ridge has lambda <= -min_strength and |other| <= -lambda / anisotropy, so its trace
+      // a + c is at most -min_strength (1 - 1 / anisotropy): most pixels stop here, sqrt-free.
+      if (a + c > trace_limit) continue;
+      // Eigenvalues of [[a b][b c]]; the most negative one is the curvature across the line.
+      const float mean = 0.5f * (a + c);
+      const float root = std::sqrt(0.25f * (a - c) * (a - c) + b * b);
+      const float lambda = mean - root;  // the smaller (most negative)
+      if (-lambda < min_strength) continue;
+      const float other = mean + root;
+      if (std::abs(other) * anisotropy > -lambda) continue;
+      // Its eigenvector: (b, lambda - a) or (lambda - c, b), whichever is better conditioned.
+      float nx, ny;
+      if (std::abs(a - lambda) > std::abs(c - lambda)) {
+        nx = b;
+        ny = lambda - a;
+      } else {
+        nx = lambda - c;
+        ny = b;
+      }
+      const float norm = std::sqrt(nx * nx + ny * ny);
+      if (norm < 1e-12f) continue;
+      nx /= norm;
+      ny /= norm;
+      const float grad = px[lx] * nx + py[lx] * ny;
+      const float t = -grad / lambda;
+      const float ox = t * nx, oy = t * ny;
+      if (std::abs(ox) > 0.5f || std::abs(oy) > 0.5f) continue;
+      LinePoint p;
+      p.u = static_cast<float>(x) + ox;
+      p.v = static_cast<float>(y) + oy;
+      p.strength = -lambda;
+      // For a Gaussian profile of sigma w smoothed by sigma s, value / curvature at the peak is
+      // -(w^2 + s^2); the peak value is the pixel's plus the parabola's rise to the centre.
+      const float peak = pr[lx] + 0.5f * grad * t;
+      p.width = std::sqrt(std::max(0.0f, -peak / lambda - sigma2));
+      p.normal_u = nx;
+      p.normal_v = ny;
+      points->push_back(p);
+    }
+  }
+}
+
+// Links centres into polylines: from the strongest unused centre, walk both ways along the line
+// to the best next centre within reach whose normal turns little.
+std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::Size& size,
+                               const StegerOptions& opt) {
+  std::vector<LinePolyline> lines;
+  if (points.empty()) return lines;
+  // One centre per pixel (the strongest), found by its rounded position. Sparse: a frame holds a
+  // few thousand centres, and a full-frame grid would cost more than the detection.
+  std::unordered_map<int64_t, int> grid;
+  grid.reserve(points.size() * 2);
+  auto key = [&](int x, int y) { return static_cast<int64_t>(y) * size.width + x; };
+  for (size_t i = 0; i < points.size(); ++i) {
+    const int x = std::clamp(static_cast<int>(std::lround(points[i].u)), 0, size.width - 1);
+    const int y = std::clamp(static_cast<int>(std::lround(points[i].v)), 0, size.height - 1);
+    auto it = grid.emplace(key(x, y), static_cast<int>(i)).first;
+    if (points[it->second].strength < points[i].strength) it->second = static_cast<int>(i);
+  }
+  std::vector<int> order;
+  order.reserve(grid.size());
+  for (const auto& cell : grid) order.push_back(cell.second);
+  // Strongest first; ties broken by index so that the result does not depend on hashing.
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return points[a].strength != points[b].strength ? points[a].strength > points[b].strength
+                                                    : a < b;
+  });
+  std::vector<uint8_t> used(points.size(), 0);
+  const double reach = opt.max_link_distance_px;
+  const int radius = static_cast<int>(std::ceil(reach));
+  const double min_cos = std::cos(opt.max_link_angle_deg * 3.14159265358979323846 / 180.0);
+
+  auto walk = [&](int start, double dir_u, double dir_v, std::vector<int>* out) {
+    int current = start;
+    for (;;) {
+      const LinePoint& p = points[current];
+      int best = -1;
+      double best_cost = 1e30, best_du = 0, best_dv = 0;
+      const int cx = static_cast<int>(std::lround(p.u)), cy = static_cast<int>(std::lround(p.v));
+      for (int y = std::max(0, cy - radius); y <= std::min(size.height - 1, cy + radius); ++y) {
+        for (int x = std::max(0, cx - radius); x <= std::min(size.width - 1, cx + radius); ++x) {
+          const auto cell = grid.find(key(x, y));
+          if (cell == grid.end()) continue;
+          const int q = cell->second;
+          if (used[q]) continue;
+          const double wu = points[q].u - p.u, wv = points[q].v - p.v;
+          const double dist = std::sqrt(wu * wu + wv * wv);
+          if (dist > reach || dist < 1e-6) continue;
+          const double ahead = (wu * dir_u + wv * dir_v) / dist;
+          if (ahead < 0.5) continue;  // within 60 degrees of the line's direction
+          const double turn =
+              std::abs(points[q].normal_u * p.normal_u + points[q].normal_v * p.normal_v);
+          if (turn < min_cos) continue;
+          const double cost = dist + 2.0 * (1.0 - turn) + (1.0 - ahead);
+          if (cost < best_cost) {
+            best_cost = cost;
+            best = q;
+            best_du = wu / dist;
+            best_dv = wv / dist;
+          }
+        }
+      }
+      if (best < 0) return;
+      used[best] = 1;
+      out->push_back(best);
+      // Continue along the new centre's own direction, oriented the way we are going.
+      double du = -points[best].normal_v, dv = points[best].normal_u;
+      if (du * best_du + dv * best_dv < 0) {
+        du = -du;
+        dv = -dv;
+      }
+      dir_u = du;
+      dir_v = dv;
+      current = best;
+    }
+  };
+
+  for (int seed : order) {
+    if (used[seed]) continue;
+    used[seed] = 1;
+    const LinePoint& s = points[seed];
+    std::vector<int> forward, backward;
+    walk(seed, -s.normal_v, s.normal_u, &forward);
+    walk(seed, s.normal_v, -s.normal_u, &backward);
+    if (static_cast<int>(forward.size() + backward.size() + 1) < opt.min_points) continue;
+    LinePolyline line;
+    line.points.reserve(forward.size() + backward.size() + 1);
+    for (auto it = backward.rbegin(); it != backward.rend(); ++it) line.points.push_back(points[*it]);
+    line.points.push_back(s);
+    for (int i : forward) line.points.push_back(points[i]);
+    lines.push_back(std::move(line));
+  }
+  return lines;
+}
+
+void validate(const StegerOptions& s) {
+  if (!(s.sigma_px >= 0.5 && s.sigma_px <= 20.0)) {
+    throw std::invalid_argument("steger sigma_px must lie in [0.5, 20], not " +
+                                std::to_string(s.sigma_px));
+  }
+  if (!(s.min_strength > 0)) throw std::invalid_argument("steger min_strength must be positive");
+  if (!(s.min_anisotropy >= 1.0)) throw std::invalid_argument("steger min_anisotropy must be >= 1");
+  if (!(s.max_link_distance_px >= 1.0 && s.max_link_distance_px <= 10.0)) {
+    throw std::invalid_argument("steger max_link_distance_px must lie in [1, 10]");
+  }
+  if (!(s.max_link_angle_deg > 0 && s.max_link_angle_deg <= 90)) {
+    throw std::invalid_argument("steger max_link_angle_deg must lie in (0, 90]");
+  }
+  if (s.min_points < 1) throw std::invalid_argument("steger min_points must be >= 1");
+}
+
+// Steger in every region, each region's signal computed once with a margin for the filters.
+LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
+                      const cv::Size& size, std::vector<cv::Rect> regions,
+                      const StegerOptions& opt) {
+  const Kernels k = gaussianKernels(opt.sigma_px);
+  std::vector<LinePoint> points;
+  const cv::Rect frame(0, 0, size.width, size.height);
+  for (const cv::Rect& core : regions) {
+    const cv::Rect rect =
+        cv::Rect(core.x - k.radius, core.y - k.radius, core.width + 2 * k.radius,
+                 core.height + 2 * k.radius) & frame;
+    stegerInRegion(signal_of(rect), rect, core, k, opt.sigma_px, opt, &points);
+  }
+  LineDetections d;
+  d.lines = link(points, size, opt);
+  d.regions = std::move(regions);
+  return d;
+}
+
+}  // namespace
+
+LaserColor laserColorFromName(const std::string& name) {
+  if (name == "green") return LaserColor::kGreen;
+  if (name == "red") return LaserColor::kRed;
+  if (name == "blue") return LaserColor::kBlue;
+  if (name == "white") return LaserColor::kWhite;
+  throw std::invalid_argument("unknown laser colour '" + name +
+                              "'; use green, red, blue or white");
+}
+
+std::string laserColorName(LaserColor color) {
+  switch (color) {
+    case LaserColor::kGreen: return "green";
+    case LaserColor::kRed: return "red";
+    case LaserColor::kBlue: return "blue";
+    case LaserColor::kWhite: return "white";
+  }
+  return "";
+}
+
+size_t LineDetections::points() const {
+  size_t n = 0;
+  for (const auto& l : lines) n += l.points.size();
+  return n;
+}
+
+LineExtractor::LineExtractor(const LineExtractorOptions& options) : options_(options) {
+  validate(options_.steger);
+  const SegmentationOptions& s = options_.segmentation;
+  if (!(s.min_signal > 0)) throw std::invalid_argument("segmentation min_signal must be positive");
+  if (s.high_pass_sigma_px < 0) {
+    throw std::invalid_argument("segmentation high_pass_sigma_px must not be negative");
+  }
+  if (s.sample_step < 1 || s.sample_step > 8) {
+    throw std::invalid_argument("segmentation sample_step must lie in 1..8");
+  }
+}
+
+cv::Mat laserSignal(const cv::Mat& image, const std::string& encoding, LaserColor color) {
+  const SignalSource s = makeSource(image, encoding, color);
+  return signalOf(s, cv::Rect(0, 0, s.image.cols, s.image.rows));
+}
+
+LineDetections LineExtractor::extract(const cv::Mat& image, const std::string& encoding) const {
+  const SignalSource source = makeSource(image, encoding, options_.segmentation.color);
+  const cv::Size size = source.image.size();
+  const int channels = source.image.channels();
+  auto sampled = [&](int step) {
+    cv::Mat out((size.height + step - 1) / step, (size.width + step - 1) / step, CV_32F);
+    for (int y = 0; y < out.rows; ++y) {
+      float* o = out.ptr<float>(y);
+      if (source.image.depth() == CV_8U) {
+        const uint8_t* in = source.image.ptr<uint8_t>(y * step);
+        for (int x = 0; x < out.cols; ++x) o[x] = pixelSignal(in + x * step * channels, channels, source);
+      } else {
+        const uint16_t* in = source.image.ptr<uint16_t>(y * step);
+        for (int x = 0; x < out.cols; ++x) o[x] = pixelSignal(in + x * step * channels, channels, source);
+      }
+    }
+    return out;
+  };
+  const bool fast = source.image.type() == CV_8UC3 && source.laser >= 0 &&
+                    options_.segmentation.high_pass_sigma_px <= 0;
+  std::vector<cv::Rect> regions = fast ? segmentColour8(source, options_.segmentation)
+                                       : segment(sampled, size, options_.segmentation);
+  return detect([&](const cv::Rect& r) { return signalOf(source, r); }, size, std::move(regions),
+                options_.steger);
+}
+
+LineDetections LineExtractor::extractFromSignal(const cv::Mat& signal) const {
+  CV_Assert(signal.type() == CV_32F);
+  auto sampled = [&](int step) {
+    cv::Mat out;
+    cv::resize(signal, out, cv::Size((signal.cols + step - 1) / step, (signal.rows + step - 1) / step),
+               0, 0, cv::INTER_NEAREST);
+    return out;
+  };
+  std::vector<cv::Rect> regions = segment(sampled, signal.size(), options_.segmentation);
+  return detect([&](const cv::Rect& r) { return signal(r).clone(); }, signal.size(),
+                std::move(regions), options_.steger);
+}
+
+LineDetections extractFullFrame(const cv::Mat& signal, const StegerOptions& options) {
+  CV_Assert(signal.type() == CV_32F);
+  validate(options);
+  return detect([&](const cv::Rect& r) { return signal(r).clone(); }, signal.size(),
+                {cv::Rect(0, 0, signal.cols, signal.rows)}, options);
+}
+
+}  // namespace scanner
