@@ -80,9 +80,8 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   return o;
 }
 
-SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOptions& options)
+SimNode::SimNode(ros::NodeHandle nh, const SimNodeOptions& options)
     : options_(options), nh_(nh), it_(nh) {
-  (void)private_nh;
   const sim::Scene scene = sim::loadScene(options_.scene_path);
   const sim::RigConfig rig = sim::loadRig(options_.rig_path);
   truth_ = sim::trueCalibration(rig, scene.medium);

@@ -50,7 +50,7 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh);
 class SimNode {
  public:
   // Loads scene and rig (throws ConfigError naming the file and key) and starts the clock thread.
-  SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOptions& options);
+  SimNode(ros::NodeHandle nh, const SimNodeOptions& options);
   ~SimNode();
   SimNode(const SimNode&) = delete;
   SimNode& operator=(const SimNode&) = delete;
