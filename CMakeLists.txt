@@ -10,7 +10,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp nodelet pluginlib std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
-  message_generation)
+  message_generation dynamic_reconfigure)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
@@ -19,13 +19,16 @@ find_package(embree 3 REQUIRED)
 add_message_files(FILES
   TriggerEvent.msg
   LaserState.msg
-  FrameTruth.msg)
+  FrameTruth.msg
+  LaserLine.msg)
 generate_messages(DEPENDENCIES std_msgs)
+# Run-time tunables; the .cfg is its own generator (#!/usr/bin/env python3, executable).
+generate_dynamic_reconfigure_options(cfg/LineExtractor.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES scanner_core scanner_sim
-  CATKIN_DEPENDS roscpp nodelet std_msgs sensor_msgs message_runtime
+  CATKIN_DEPENDS roscpp nodelet std_msgs sensor_msgs message_runtime dynamic_reconfigure
   DEPENDS OpenCV)
 
 # --- ROS-free core: geometry, camera and port models, calibration file ---------------------------
@@ -49,13 +52,15 @@ add_library(scanner_ros ${SCANNER_ROS_SOURCES})
 target_include_directories(scanner_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(scanner_ros PUBLIC scanner_sim scanner_core ${catkin_LIBRARIES})
 add_dependencies(scanner_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 
 # One thin main per node.
-foreach(node scanner_sim_node)
+foreach(node scanner_sim_node line_extractor_node)
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
 endforeach()
 set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
+set_target_properties(line_extractor_node PROPERTIES OUTPUT_NAME line_extractor)
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction)
@@ -64,7 +69,8 @@ foreach(tool render_frame sim_benchmark bench_extraction)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 
-install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node render_frame sim_benchmark
+install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
+  render_frame sim_benchmark
   bench_extraction
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -102,6 +108,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_sim_node scanner_ros)
   add_rostest_gtest(test_sim_external test/ros/sim_external.test test/ros/test_sim_external.cpp)
   target_link_libraries(test_sim_external scanner_ros)
+  add_rostest_gtest(test_line_extractor test/ros/line_extractor.test
+    test/ros/test_line_extractor.cpp)
+  target_link_libraries(test_line_extractor scanner_ros)
 
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)

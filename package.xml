@@ -23,6 +23,7 @@
   <depend>rosgraph_msgs</depend>
   <depend>image_transport</depend>
   <depend>cv_bridge</depend>
+  <depend>dynamic_reconfigure</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
   <depend>libopencv-dev</depend>

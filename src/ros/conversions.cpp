@@ -39,4 +39,58 @@ Intrinsics toIntrinsics(const sensor_msgs::CameraInfo& info) {
   return in;
 }
 
+LaserLine toLaserLineMsg(const LineDetections& detections, const std_msgs::Header& header,
+                         uint64_t sequence, int32_t laser_id, const cv::Size& image_size) {
+  LaserLine msg;
+  msg.header = header;
+  msg.sequence = sequence;
+  msg.laser_id = laser_id;
+  msg.image_width = static_cast<uint32_t>(image_size.width);
+  msg.image_height = static_cast<uint32_t>(image_size.height);
+  size_t n = 0;
+  for (const LinePolyline& line : detections.lines) n += line.points.size();
+  msg.u.reserve(n);
+  msg.v.reserve(n);
+  msg.strength.reserve(n);
+  msg.width.reserve(n);
+  msg.line_index.reserve(n);
+  uint32_t index = 0;
+  for (const LinePolyline& line : detections.lines) {
+    if (line.points.empty()) continue;
+    for (const LinePoint& p : line.points) {
+      msg.u.push_back(p.u);
+      msg.v.push_back(p.v);
+      msg.strength.push_back(p.strength);
+      msg.width.push_back(p.width);
+      msg.line_index.push_back(index);
+    }
+    ++index;
+  }
+  return msg;
+}
+
+std::vector<LinePolyline> fromLaserLineMsg(const LaserLine& msg) {
+  const size_t n = msg.u.size();
+  if (msg.v.size() != n || msg.strength.size() != n || msg.width.size() != n ||
+      msg.line_index.size() != n) {
+    throw std::invalid_argument("LaserLine: u, v, strength, width and line_index must have the "
+                                "same length (see msg/LaserLine.msg)");
+  }
+  std::vector<LinePolyline> lines;
+  for (size_t i = 0; i < n; ++i) {
+    if (i > 0 && msg.line_index[i] < msg.line_index[i - 1]) {
+      throw std::invalid_argument("LaserLine: line_index must not decrease; the points of one "
+                                  "polyline are consecutive (see msg/LaserLine.msg)");
+    }
+    if (lines.empty() || msg.line_index[i] != msg.line_index[i - 1]) lines.emplace_back();
+    LinePoint p;
+    p.u = msg.u[i];
+    p.v = msg.v[i];
+    p.strength = msg.strength[i];
+    p.width = msg.width[i];
+    lines.back().points.push_back(p);
+  }
+  return lines;
+}
+
 }  // namespace scanner

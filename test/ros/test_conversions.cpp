@@ -37,5 +37,58 @@ TEST(Conversions, RejectsOtherDistortionModels) {
   EXPECT_THROW(toIntrinsics(info), std::invalid_argument);
 }
 
+TEST(Conversions, LaserLineRoundTrip) {
+  LineDetections detections;
+  for (int l = 0; l < 3; ++l) {
+    LinePolyline line;
+    for (int i = 0; i < 5 + 7 * l; ++i) {
+      LinePoint p;
+      p.u = 100.25f + i + 0.1f * l;
+      p.v = 50.5f - 0.3f * i + 200.0f * l;
+      p.strength = 10.0f + i;
+      p.width = 1.5f + 0.01f * i;
+      p.normal_u = 0.6f;
+      p.normal_v = 0.8f;
+      line.points.push_back(p);
+    }
+    detections.lines.push_back(line);
+    if (l == 0) detections.lines.emplace_back();  // an empty polyline is left out
+  }
+  std_msgs::Header header;
+  header.stamp = ros::Time(12, 345678901);
+  header.frame_id = "camera_optical";
+  const LaserLine msg = toLaserLineMsg(detections, header, 77, 1, cv::Size(1920, 1200));
+  EXPECT_EQ(msg.header.stamp, header.stamp);
+  EXPECT_EQ(msg.header.frame_id, "camera_optical");
+  EXPECT_EQ(msg.sequence, 77u);
+  EXPECT_EQ(msg.laser_id, 1);
+  EXPECT_EQ(msg.image_width, 1920u);
+  EXPECT_EQ(msg.image_height, 1200u);
+  ASSERT_EQ(msg.u.size(), 5u + 12u + 19u);
+  EXPECT_EQ(msg.line_index.back(), 2u);
+
+  const std::vector<LinePolyline> back = fromLaserLineMsg(msg);
+  ASSERT_EQ(back.size(), 3u);
+  size_t expected_line = 0;
+  for (const LinePolyline& original : detections.lines) {
+    if (original.points.empty()) continue;
+    const LinePolyline& line = back[expected_line++];
+    ASSERT_EQ(line.points.size(), original.points.size());
+    for (size_t i = 0; i < line.points.size(); ++i) {
+      EXPECT_EQ(line.points[i].u, original.points[i].u);
+      EXPECT_EQ(line.points[i].v, original.points[i].v);
+      EXPECT_EQ(line.points[i].strength, original.points[i].strength);
+      EXPECT_EQ(line.points[i].width, original.points[i].width);
+    }
+  }
+
+  LaserLine broken = msg;
+  broken.width.pop_back();
+  EXPECT_THROW(fromLaserLineMsg(broken), std::invalid_argument);
+  broken = msg;
+  std::swap(broken.line_index.front(), broken.line_index.back());
+  EXPECT_THROW(fromLaserLineMsg(broken), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace scanner

@@ -10,6 +10,9 @@ constexpr char kJointStates[] = "joint_states";        // sensor_msgs/JointState
 constexpr char kTriggerEvents[] = "trigger_events";    // scanner/TriggerEvent
 constexpr char kLaserState[] = "laser_state";          // scanner/LaserState
 constexpr char kFrameTruth[] = "sim/frame_truth";      // scanner/FrameTruth
+constexpr char kLaserLines[] = "laser_lines";          // scanner/LaserLine, one per frame
+// sensor_msgs/Image bgr8: the frame with the detected lines drawn, computed only when subscribed
+constexpr char kLineExtractorDebugImage[] = "line_extractor/debug_image";
 
 constexpr char kJointName[] = "scanner_joint";
 

@@ -1,0 +1,136 @@
+// line_extractor as a ROS node (and nodelet): camera images in, one scanner/LaserLine per frame
+// out, with the laser id and exposure stamp of the trigger event that exposed the frame (paired
+// by stamp, include/scanner/core/frame_pairing.h), and a lazily computed debug image.
+//
+// Topics (relative, include/scanner/ros/topics.h): subscribes camera/image_raw (image_transport)
+// and trigger_events; publishes laser_lines and line_extractor/debug_image. The tunables are in
+// dynamic_reconfigure (cfg/LineExtractor.cfg) under the node's private namespace.
+//
+// Threading: the image, trigger, timer and reconfigure callbacks may run on different threads
+// (a nodelet manager's pool; the plain node spins on one thread). The pairing state is guarded
+// by pairing_mutex_, the current extractor by extractor_mutex_ (reconfigure swaps in a new one,
+// a frame keeps the one it started with), and process_mutex_ makes extraction and publishing one
+// frame at a time, in frame order.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <dynamic_reconfigure/server.h>
+#include <image_transport/image_transport.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Image.h>
+
+#include "scanner/LineExtractorConfig.h"
+#include "scanner/TriggerEvent.h"
+#include "scanner/core/frame_pairing.h"
+#include "scanner/core/line_extraction.h"
+
+namespace scanner {
+
+struct LineExtractorNodeOptions {
+  LineExtractorOptions extractor;   // colour, segmentation and Steger (defaults: the core's)
+  FramePairingOptions pairing;      // max_latency_s, max_wait_s, queue sizes
+  int image_queue_size = 4;         // ROS subscriber queue of images
+  std::string image_transport = "raw";
+};
+
+// Reads and validates the private parameters (names: cfg/LineExtractor.cfg, plus color,
+// max_latency_s, max_wait_s, trigger_queue_size, frame_queue_size, image_queue_size,
+// image_transport); throws std::invalid_argument naming the parameter, also for unknown ones.
+LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh);
+
+// Applies the constraints between tunables that their ranges cannot express; returns what it
+// changed ("" when nothing), for the log.
+std::string coerceTunables(LineExtractorOptions* options);
+
+// Rate-limits one kind of warning on the wall clock. ROS's _THROTTLE macros use ros::Time, which
+// in simulated time starts near 0 and would swallow every warning of the first period.
+class WarnThrottle {
+ public:
+  explicit WarnThrottle(double period_s) : period_(std::chrono::duration<double>(period_s)) {}
+  // True when the warning is to be logged now; then *suppressed is how many were held back since
+  // the last one logged. Thread-safe.
+  bool due(uint64_t* suppressed);
+
+ private:
+  std::mutex mutex_;
+  const std::chrono::duration<double> period_;
+  bool logged_ = false;
+  std::chrono::steady_clock::time_point last_;
+  uint64_t held_back_ = 0;
+};
+
+class LineExtractorNode {
+ public:
+  // Builds the extractor (throws std::invalid_argument for impossible options), subscribes and
+  // advertises.
+  LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
+                    const LineExtractorNodeOptions& options);
+  ~LineExtractorNode();
+  LineExtractorNode(const LineExtractorNode&) = delete;
+  LineExtractorNode& operator=(const LineExtractorNode&) = delete;
+
+  // Pairing counts since start, plus the frames the node itself decided or dropped.
+  struct Stats {
+    FramePairingStats pairing;
+    uint64_t no_trigger_source = 0;  // frames passed on at once: nobody publishes triggers
+    uint64_t bad_images = 0;         // dropped: unreadable encoding or size
+    uint64_t published = 0;          // LaserLine messages
+  };
+  Stats stats() const;
+
+ private:
+  struct Ready {
+    sensor_msgs::ImageConstPtr image;
+    TriggerEvent::ConstPtr trigger;  // null: unknown
+  };
+
+  void onImage(const sensor_msgs::ImageConstPtr& image);
+  void onTrigger(const TriggerEvent::ConstPtr& trigger);
+  void onTimer(const ros::TimerEvent& event);
+  void onReconfigure(LineExtractorConfig& config, uint32_t level);
+  // Under pairing_mutex_: moves decided frames, with their trigger messages, to ready_.
+  void takeDecided(const std::vector<PairedFrame>& decided);
+  // Extracts and publishes every ready frame, in order.
+  void processReady();
+  void process(const Ready& frame, const LineExtractor& extractor);
+  void publishDebug(const sensor_msgs::Image& image, const LineDetections& detections,
+                    int32_t laser_id);
+
+  const LineExtractorNodeOptions options_;
+  ros::NodeHandle nh_, private_nh_;
+  image_transport::ImageTransport it_;
+  image_transport::Subscriber image_sub_;
+  image_transport::Publisher debug_pub_;
+  ros::Subscriber trigger_sub_;
+  ros::Publisher lines_pub_;
+  ros::Timer timer_;
+
+  std::mutex extractor_mutex_;
+  std::shared_ptr<const LineExtractor> extractor_;  // guarded by extractor_mutex_
+  LineExtractorOptions tunables_;                   // the last good options, likewise
+  std::unique_ptr<dynamic_reconfigure::Server<LineExtractorConfig>> reconfigure_;
+
+  mutable std::mutex pairing_mutex_;  // guards everything down to stats_
+  FramePairing pairing_;
+  std::map<uint64_t, sensor_msgs::ImageConstPtr> waiting_images_;  // by FrameRecord::id
+  std::deque<TriggerEvent::ConstPtr> recent_triggers_;  // TriggerRecord ids first_trigger_id_..
+  uint64_t first_trigger_id_ = 0;
+  uint64_t next_frame_id_ = 0;
+  std::deque<Ready> ready_;
+  Stats stats_;
+
+  std::mutex process_mutex_;
+
+  WarnThrottle warn_bad_image_{5.0}, warn_bad_encoding_{5.0}, warn_unpaired_{5.0};
+  WarnThrottle warn_no_source_{30.0}, warn_debug_{30.0};
+};
+
+}  // namespace scanner

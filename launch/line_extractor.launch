@@ -1,0 +1,48 @@
+<!-- Laser line extraction: camera frames in, one scanner/LaserLine per frame on laser_lines, with
+     the laser id and exposure stamp of the matching event on trigger_events; the frame with the
+     detections drawn on line_extractor/debug_image (computed only while someone subscribes).
+     The thresholds and sigma can be changed while it runs:
+       rosrun rqt_reconfigure rqt_reconfigure -->
+<launch>
+  <arg name="manager" default="" doc="nodelet manager to load into (shares the camera's frames
+       without a copy); empty: run as a plain node"/>
+  <arg name="image" default="camera/image_raw" doc="the camera's image topic"/>
+  <arg name="color" default="green" doc="laser colour: green, red, blue or white (brightness)"/>
+  <arg name="min_signal" default="25.0" doc="least laser signal, 8-bit grey levels"/>
+  <arg name="high_pass_sigma_px" default="0.0"
+       doc="sigma of the background removal before the threshold, px; 0: off"/>
+  <arg name="sigma_px" default="1.5" doc="Steger's Gaussian scale, about line width / sqrt(3)"/>
+  <arg name="min_strength" default="2.0" doc="least ridge strength, 8-bit grey levels / px^2"/>
+  <arg name="min_points" default="10" doc="shorter polylines are dropped"/>
+  <arg name="max_latency_s" default="0.05"
+       doc="longest image stamp minus exposure start (exposure + readout) for pairing triggers"/>
+  <arg name="max_wait_s" default="0.5" doc="longest a frame waits for its trigger event"/>
+
+  <group if="$(eval manager == '')">
+    <node pkg="scanner" type="line_extractor" name="line_extractor" output="screen">
+      <remap from="camera/image_raw" to="$(arg image)"/>
+      <param name="color" value="$(arg color)"/>
+      <param name="min_signal" value="$(arg min_signal)"/>
+      <param name="high_pass_sigma_px" value="$(arg high_pass_sigma_px)"/>
+      <param name="sigma_px" value="$(arg sigma_px)"/>
+      <param name="min_strength" value="$(arg min_strength)"/>
+      <param name="min_points" value="$(arg min_points)"/>
+      <param name="max_latency_s" value="$(arg max_latency_s)"/>
+      <param name="max_wait_s" value="$(arg max_wait_s)"/>
+    </node>
+  </group>
+  <group unless="$(eval manager == '')">
+    <node pkg="nodelet" type="nodelet" name="line_extractor" output="screen"
+          args="load scanner/LineExtractorNodelet $(arg manager)">
+      <remap from="camera/image_raw" to="$(arg image)"/>
+      <param name="color" value="$(arg color)"/>
+      <param name="min_signal" value="$(arg min_signal)"/>
+      <param name="high_pass_sigma_px" value="$(arg high_pass_sigma_px)"/>
+      <param name="sigma_px" value="$(arg sigma_px)"/>
+      <param name="min_strength" value="$(arg min_strength)"/>
+      <param name="min_points" value="$(arg min_points)"/>
+      <param name="max_latency_s" value="$(arg max_latency_s)"/>
+      <param name="max_wait_s" value="$(arg max_wait_s)"/>
+    </node>
+  </group>
+</launch>

@@ -1,0 +1,440 @@
+#include "scanner/ros/line_extractor_node.h"
+
+#include <algorithm>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include <boost/make_shared.hpp>
+#include <cv_bridge/cv_bridge.h>
+#include <opencv2/imgproc.hpp>
+#include <sensor_msgs/image_encodings.h>
+
+#include "scanner/LaserLine.h"
+#include "scanner/ros/conversions.h"
+#include "scanner/ros/params.h"
+#include "scanner/ros/topics.h"
+
+namespace scanner {
+namespace {
+
+int intInRange(ParamReader* p, const ros::NodeHandle& nh, const std::string& name, int fallback,
+               int lo, int hi) {
+  const int value = p->optional<int>(name, fallback);
+  if (value < lo || value > hi) {
+    throw std::invalid_argument("parameter '" + nh.resolveName(name) + "' is " +
+                                std::to_string(value) + "; it must lie in [" + std::to_string(lo) +
+                                ", " + std::to_string(hi) + "]");
+  }
+  return value;
+}
+
+// The tunables of the options as a dynamic_reconfigure config, and back.
+void toConfig(const LineExtractorOptions& o, LineExtractorConfig* c) {
+  c->min_signal = o.segmentation.min_signal;
+  c->high_pass_sigma_px = o.segmentation.high_pass_sigma_px;
+  c->sample_step = o.segmentation.sample_step;
+  c->sigma_px = o.steger.sigma_px;
+  c->min_strength = o.steger.min_strength;
+  c->min_anisotropy = o.steger.min_anisotropy;
+  c->max_link_distance_px = o.steger.max_link_distance_px;
+  c->max_link_angle_deg = o.steger.max_link_angle_deg;
+  c->min_points = o.steger.min_points;
+}
+
+void fromConfig(const LineExtractorConfig& c, LineExtractorOptions* o) {
+  o->segmentation.min_signal = c.min_signal;
+  o->segmentation.high_pass_sigma_px = c.high_pass_sigma_px;
+  o->segmentation.sample_step = c.sample_step;
+  o->steger.sigma_px = c.sigma_px;
+  o->steger.min_strength = c.min_strength;
+  o->steger.min_anisotropy = c.min_anisotropy;
+  o->steger.max_link_distance_px = c.max_link_distance_px;
+  o->steger.max_link_angle_deg = c.max_link_angle_deg;
+  o->steger.min_points = c.min_points;
+}
+
+// Why an image message cannot be read as the matrix it claims to be; "" when it can.
+std::string imageProblem(const sensor_msgs::Image& image) {
+  if (image.width == 0 || image.height == 0) return "it is empty";
+  int type = 0;
+  try {
+    type = cv_bridge::getCvType(image.encoding);
+  } catch (const cv_bridge::Exception&) {
+    return "its encoding '" + image.encoding +
+           "' is unknown; set the camera driver to mono8, mono16, bgr8, rgb8, bgra8, rgba8, "
+           "bgr16, rgb16 or a bayer_*8 / bayer_*16 encoding";
+  }
+  const size_t row_bytes = static_cast<size_t>(image.width) * CV_ELEM_SIZE(type);
+  std::ostringstream why;
+  if (image.step < row_bytes) {
+    why << "its step " << image.step << " is less than width " << image.width << " times "
+        << CV_ELEM_SIZE(type) << " bytes per " << image.encoding
+        << " pixel; the camera driver fills the message wrongly";
+  } else if (image.data.size() < static_cast<size_t>(image.step) * image.height) {
+    why << "it holds " << image.data.size() << " bytes, but " << image.height << " rows of step "
+        << image.step << " need " << static_cast<size_t>(image.step) * image.height
+        << "; the camera driver fills the message wrongly";
+  }
+  return why.str();
+}
+
+// The message's pixels as a matrix, without a copy unless the byte order must be swapped. The
+// matrix is only read (extract() takes it const).
+cv::Mat imageMatrix(const sensor_msgs::Image& image) {
+  const int type = cv_bridge::getCvType(image.encoding);
+  const cv::Mat view(static_cast<int>(image.height), static_cast<int>(image.width), type,
+                     const_cast<uint8_t*>(image.data.data()), image.step);
+  const bool host_big = __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__;
+  if (CV_ELEM_SIZE1(type) != 2 || static_cast<bool>(image.is_bigendian) == host_big) return view;
+  cv::Mat swapped = view.clone();
+  for (int y = 0; y < swapped.rows; ++y) {
+    uint16_t* row = swapped.ptr<uint16_t>(y);
+    for (int x = 0; x < swapped.cols * swapped.channels(); ++x) {
+      row[x] = static_cast<uint16_t>((row[x] >> 8) | (row[x] << 8));
+    }
+  }
+  return swapped;
+}
+
+// " (N more like it since the last)" when warnings were held back, else "".
+std::string heldBack(uint64_t n) {
+  return n == 0 ? "" : " (" + std::to_string(n) + " more like it since the last)";
+}
+
+}  // namespace
+
+bool WarnThrottle::due(uint64_t* suppressed) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto now = std::chrono::steady_clock::now();
+  if (logged_ && now - last_ < period_) {
+    ++held_back_;
+    return false;
+  }
+  logged_ = true;
+  last_ = now;
+  *suppressed = held_back_;
+  held_back_ = 0;
+  return true;
+}
+
+LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh) {
+  ParamReader p(private_nh);
+  LineExtractorNodeOptions o;
+  SegmentationOptions& seg = o.extractor.segmentation;
+  StegerOptions& st = o.extractor.steger;
+  const std::string color = p.optional<std::string>("color", laserColorName(seg.color));
+  try {
+    seg.color = laserColorFromName(color);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("parameter '" + private_nh.resolveName("color") + "': " +
+                                e.what());
+  }
+  // The tunables' ranges are the ones dynamic_reconfigure enforces (cfg/LineExtractor.cfg).
+  const LineExtractorConfig& lo = LineExtractorConfig::__getMin__();
+  const LineExtractorConfig& hi = LineExtractorConfig::__getMax__();
+  seg.min_signal = p.inRange("min_signal", seg.min_signal, lo.min_signal, hi.min_signal);
+  seg.high_pass_sigma_px = p.inRange("high_pass_sigma_px", seg.high_pass_sigma_px,
+                                     lo.high_pass_sigma_px, hi.high_pass_sigma_px);
+  seg.sample_step =
+      intInRange(&p, private_nh, "sample_step", seg.sample_step, lo.sample_step, hi.sample_step);
+  st.sigma_px = p.inRange("sigma_px", st.sigma_px, lo.sigma_px, hi.sigma_px);
+  st.min_strength = p.inRange("min_strength", st.min_strength, lo.min_strength, hi.min_strength);
+  st.min_anisotropy =
+      p.inRange("min_anisotropy", st.min_anisotropy, lo.min_anisotropy, hi.min_anisotropy);
+  st.max_link_distance_px = p.inRange("max_link_distance_px", st.max_link_distance_px,
+                                      lo.max_link_distance_px, hi.max_link_distance_px);
+  st.max_link_angle_deg = p.inRange("max_link_angle_deg", st.max_link_angle_deg,
+                                    lo.max_link_angle_deg, hi.max_link_angle_deg);
+  st.min_points =
+      intInRange(&p, private_nh, "min_points", st.min_points, lo.min_points, hi.min_points);
+
+  FramePairingOptions& pair = o.pairing;
+  pair.max_latency_s = p.inRange("max_latency_s", pair.max_latency_s, 0.001, 2.0);
+  pair.max_wait_s = p.inRange("max_wait_s", pair.max_wait_s, 0.0, 10.0);
+  pair.max_triggers = static_cast<size_t>(intInRange(
+      &p, private_nh, "trigger_queue_size", static_cast<int>(pair.max_triggers), 1, 10000));
+  pair.max_frames = static_cast<size_t>(intInRange(
+      &p, private_nh, "frame_queue_size", static_cast<int>(pair.max_frames), 1, 100));
+  o.image_queue_size =
+      intInRange(&p, private_nh, "image_queue_size", o.image_queue_size, 1, 100);
+  // image_transport reads this one itself from the private namespace; it is ours to check.
+  o.image_transport = p.optional<std::string>("image_transport", o.image_transport);
+  p.rejectUnknown();
+  LineExtractor check(o.extractor);  // throws, naming the option the core rejects
+  FramePairing check_pairing(o.pairing);
+  return o;
+}
+
+std::string coerceTunables(LineExtractorOptions* options) {
+  SegmentationOptions& seg = options->segmentation;
+  // A high-pass blur of sigma h keeps 1 - w / sqrt(w^2 + h^2) of the peak of a Gaussian line of
+  // sigma w (about sqrt(3) sigma_px); h >= 3 sigma_px keeps at least half of it for the threshold.
+  const double least = 3.0 * options->steger.sigma_px;
+  if (seg.high_pass_sigma_px > 0 && seg.high_pass_sigma_px < least) {
+    std::ostringstream what;
+    what << "high_pass_sigma_px raised from " << seg.high_pass_sigma_px << " to " << least
+         << " (3 sigma_px): a narrower blur holds most of the line, and the high-pass would "
+            "remove the line from the segmentation";
+    seg.high_pass_sigma_px = least;
+    return what.str();
+  }
+  return "";
+}
+
+LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
+                                     const LineExtractorNodeOptions& options)
+    : options_(options),
+      nh_(nh),
+      private_nh_(private_nh),
+      it_(nh),
+      extractor_(std::make_shared<const LineExtractor>(options.extractor)),
+      tunables_(options.extractor),
+      pairing_(options.pairing) {
+  lines_pub_ = nh_.advertise<LaserLine>(topics::kLaserLines, 10);
+  debug_pub_ = it_.advertise(topics::kLineExtractorDebugImage, 1);
+  // The server starts from the private parameters, or its own defaults where none is set: put
+  // the values in force there first. It then calls back at once with them.
+  LineExtractorConfig start = LineExtractorConfig::__getDefault__();
+  toConfig(tunables_, &start);
+  start.__toServer__(private_nh_);
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<LineExtractorConfig>>(private_nh_);
+  reconfigure_->setCallback(
+      [this](LineExtractorConfig& config, uint32_t level) { onReconfigure(config, level); });
+
+  trigger_sub_ = nh_.subscribe(topics::kTriggerEvents, static_cast<uint32_t>(
+                                   options_.pairing.max_triggers), &LineExtractorNode::onTrigger,
+                               this);
+  image_sub_ = it_.subscribe(topics::kImage, static_cast<uint32_t>(options_.image_queue_size),
+                             &LineExtractorNode::onImage, this,
+                             image_transport::TransportHints(options_.image_transport));
+  // Waiting frames are expired often enough that none waits much past max_wait_s.
+  const double period = std::clamp(0.25 * options_.pairing.max_wait_s, 0.01, 0.1);
+  timer_ = nh_.createTimer(ros::Duration(period), &LineExtractorNode::onTimer, this);
+  ROS_INFO_STREAM("line_extractor: " << laserColorName(options_.extractor.segmentation.color)
+                                     << " lines in " << image_sub_.getTopic() << " -> "
+                                     << lines_pub_.getTopic() << ", laser ids from "
+                                     << trigger_sub_.getTopic() << " (max latency "
+                                     << options_.pairing.max_latency_s << " s)");
+}
+
+LineExtractorNode::~LineExtractorNode() {
+  // Shutting the callbacks down first waits for those under way (roscpp removes them from the
+  // queue under their lock), so none runs on a half-destroyed node.
+  image_sub_.shutdown();
+  trigger_sub_.shutdown();
+  timer_.stop();
+  reconfigure_.reset();
+  const Stats s = stats();
+  ROS_INFO_STREAM("line_extractor: " << s.published << " LaserLine(s); " << s.pairing.frames
+                                     << " frame(s) paired by stamp: " << s.pairing.paired
+                                     << " with a trigger, " << s.pairing.unknown << " without, "
+                                     << s.pairing.triggers_unmatched
+                                     << " trigger(s) without a frame; " << s.no_trigger_source
+                                     << " frame(s) with no trigger source, " << s.bad_images
+                                     << " bad image(s)");
+}
+
+LineExtractorNode::Stats LineExtractorNode::stats() const {
+  std::lock_guard<std::mutex> lock(pairing_mutex_);
+  Stats s = stats_;
+  s.pairing = pairing_.stats();
+  return s;
+}
+
+void LineExtractorNode::onReconfigure(LineExtractorConfig& config, uint32_t level) {
+  (void)level;  // every tunable rebuilds the extractor
+  std::lock_guard<std::mutex> lock(extractor_mutex_);
+  LineExtractorOptions wanted = tunables_;  // the colour stays as read at start-up
+  fromConfig(config, &wanted);
+  const std::string coerced = coerceTunables(&wanted);
+  if (!coerced.empty()) ROS_WARN_STREAM("line_extractor: " << coerced);
+  try {
+    extractor_ = std::make_shared<const LineExtractor>(wanted);
+    tunables_ = wanted;
+  } catch (const std::invalid_argument& e) {
+    ROS_WARN_STREAM("line_extractor: new settings rejected (" << e.what()
+                                                               << "); the previous ones stay");
+  }
+  toConfig(tunables_, &config);  // the server publishes what is in force
+}
+
+void LineExtractorNode::takeDecided(const std::vector<PairedFrame>& decided) {
+  for (const PairedFrame& d : decided) {
+    const auto image = waiting_images_.find(d.frame.id);
+    if (image == waiting_images_.end()) continue;
+    Ready ready{image->second, nullptr};
+    waiting_images_.erase(image);
+    // The pairing holds at most max_triggers triggers, and recent_triggers_ the last that many.
+    if (d.trigger && d.trigger->id >= first_trigger_id_ &&
+        d.trigger->id - first_trigger_id_ < recent_triggers_.size()) {
+      ready.trigger = recent_triggers_[d.trigger->id - first_trigger_id_];
+    }
+    ready_.push_back(std::move(ready));
+  }
+}
+
+void LineExtractorNode::onTrigger(const TriggerEvent::ConstPtr& trigger) {
+  {
+    std::lock_guard<std::mutex> lock(pairing_mutex_);
+    const uint64_t id = first_trigger_id_ + recent_triggers_.size();
+    recent_triggers_.push_back(trigger);
+    while (recent_triggers_.size() > options_.pairing.max_triggers) {
+      recent_triggers_.pop_front();
+      ++first_trigger_id_;
+    }
+    takeDecided(pairing_.addTrigger(
+        TriggerRecord{id, trigger->header.stamp.toSec(), trigger->sequence}));
+  }
+  processReady();
+}
+
+void LineExtractorNode::onImage(const sensor_msgs::ImageConstPtr& image) {
+  const std::string problem = imageProblem(*image);
+  if (!problem.empty()) {
+    uint64_t held = 0;
+    if (warn_bad_image_.due(&held)) {
+      ROS_WARN_STREAM("line_extractor: dropped an image on " << image_sub_.getTopic() << ": "
+                                                             << problem << heldBack(held));
+    }
+    std::lock_guard<std::mutex> lock(pairing_mutex_);
+    ++stats_.bad_images;
+    return;
+  }
+  const double now_s = ros::Time::now().toSec();
+  {
+    std::lock_guard<std::mutex> lock(pairing_mutex_);
+    if (trigger_sub_.getNumPublishers() == 0 && pairing_.waitingFrames() == 0 &&
+        pairing_.queuedTriggers() == 0) {
+      // Nobody publishes trigger events: waiting for one would only delay the frame.
+      ready_.push_back(Ready{image, nullptr});
+      ++stats_.no_trigger_source;
+      uint64_t held = 0;
+      if (warn_no_source_.due(&held)) {
+        ROS_WARN_STREAM("line_extractor: nothing publishes "
+                        << trigger_sub_.getTopic()
+                        << ", so the lines' laser_id is -1 (unknown) and their stamp the image's; "
+                           "start the trigger node" << heldBack(held));
+      }
+    } else {
+      const uint64_t id = next_frame_id_++;
+      waiting_images_.emplace(id, image);
+      takeDecided(pairing_.addFrame(FrameRecord{id, image->header.stamp.toSec(), now_s}));
+      takeDecided(pairing_.expire(now_s));
+    }
+  }
+  processReady();
+}
+
+void LineExtractorNode::onTimer(const ros::TimerEvent& event) {
+  (void)event;
+  {
+    std::lock_guard<std::mutex> lock(pairing_mutex_);
+    takeDecided(pairing_.expire(ros::Time::now().toSec()));
+  }
+  processReady();
+}
+
+void LineExtractorNode::processReady() {
+  std::lock_guard<std::mutex> order(process_mutex_);
+  for (;;) {
+    Ready frame;
+    {
+      std::lock_guard<std::mutex> lock(pairing_mutex_);
+      if (ready_.empty()) return;
+      frame = std::move(ready_.front());
+      ready_.pop_front();
+    }
+    std::shared_ptr<const LineExtractor> extractor;
+    {
+      std::lock_guard<std::mutex> lock(extractor_mutex_);
+      extractor = extractor_;
+    }
+    process(frame, *extractor);
+  }
+}
+
+void LineExtractorNode::process(const Ready& frame, const LineExtractor& extractor) {
+  const sensor_msgs::Image& image = *frame.image;
+  LineDetections detections;
+  try {
+    detections = extractor.extract(imageMatrix(image), image.encoding);
+  } catch (const std::invalid_argument& e) {
+    uint64_t held = 0;
+    if (warn_bad_encoding_.due(&held)) {
+      ROS_WARN_STREAM("line_extractor: dropped an image on "
+                      << image_sub_.getTopic() << ": " << e.what()
+                      << "; set the camera driver to one of those" << heldBack(held));
+    }
+    std::lock_guard<std::mutex> lock(pairing_mutex_);
+    ++stats_.bad_images;
+    return;
+  }
+
+  std_msgs::Header header;
+  header.frame_id = image.header.frame_id;
+  header.stamp = image.header.stamp;
+  uint64_t sequence = 0;
+  int32_t laser_id = -1;
+  if (frame.trigger) {
+    header.stamp = frame.trigger->header.stamp;
+    sequence = frame.trigger->sequence;
+    // Several lasers in one exposure (coded mode) or none: the line's laser is not known here.
+    if (frame.trigger->laser_ids.size() == 1) laser_id = frame.trigger->laser_ids[0];
+  } else if (trigger_sub_.getNumPublishers() > 0) {
+    uint64_t held = 0;
+    if (warn_unpaired_.due(&held)) {
+      ROS_WARN_STREAM("line_extractor: a frame stamped "
+                      << image.header.stamp << " has no trigger on " << trigger_sub_.getTopic()
+                      << " that started within max_latency_s " << options_.pairing.max_latency_s
+                      << " s before it; its laser_id is -1. Raise max_latency_s to cover "
+                         "exposure plus image latency, or check the trigger node"
+                      << heldBack(held));
+    }
+  }
+  lines_pub_.publish(boost::make_shared<LaserLine>(toLaserLineMsg(
+      detections, header, sequence, laser_id, cv::Size(image.width, image.height))));
+  {
+    std::lock_guard<std::mutex> lock(pairing_mutex_);
+    ++stats_.published;
+  }
+  if (debug_pub_.getNumSubscribers() > 0) publishDebug(image, detections, laser_id);
+}
+
+void LineExtractorNode::publishDebug(const sensor_msgs::Image& image,
+                                     const LineDetections& detections, int32_t laser_id) {
+  cv_bridge::CvImagePtr canvas;
+  try {
+    canvas = cv_bridge::toCvCopy(image, sensor_msgs::image_encodings::BGR8);
+  } catch (const cv_bridge::Exception& e) {
+    uint64_t held = 0;
+    if (warn_debug_.due(&held)) {
+      ROS_WARN_STREAM("line_extractor: no debug image for encoding " << image.encoding << ": "
+                                                                     << e.what() << heldBack(held));
+    }
+    return;
+  }
+  cv::Mat& bgr = canvas->image;
+  for (const cv::Rect& region : detections.regions) {
+    cv::rectangle(bgr, region, cv::Scalar(160, 80, 0), 1);
+  }
+  // Sub-pixel drawing: coordinates in 1/16 px. Magenta stands out against every laser colour.
+  constexpr int kShift = 4;
+  std::vector<cv::Point> points;
+  for (const LinePolyline& line : detections.lines) {
+    points.clear();
+    for (const LinePoint& p : line.points) {
+      points.emplace_back(cvRound(p.u * (1 << kShift)), cvRound(p.v * (1 << kShift)));
+    }
+    cv::polylines(bgr, points, false, cv::Scalar(255, 0, 255), 1, cv::LINE_AA, kShift);
+  }
+  std::ostringstream label;
+  label << "laser " << laser_id << ": " << detections.lines.size() << " line(s), "
+        << detections.points() << " points";
+  cv::putText(bgr, label.str(), cv::Point(20, 40), cv::FONT_HERSHEY_SIMPLEX, 1.0,
+              cv::Scalar(255, 255, 255), 2);
+  debug_pub_.publish(canvas->toImageMsg());
+}
+
+}  // namespace scanner

@@ -1,0 +1,23 @@
+// line_extractor as a nodelet, so that camera frames reach it without a copy.
+#include <memory>
+
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+
+#include "scanner/ros/line_extractor_node.h"
+
+namespace scanner {
+
+class LineExtractorNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    // getNodeHandle() serialises this nodelet's callbacks; the node is safe without that too.
+    const LineExtractorNodeOptions options = readLineExtractorNodeOptions(getPrivateNodeHandle());
+    node_ = std::make_unique<LineExtractorNode>(getNodeHandle(), getPrivateNodeHandle(), options);
+  }
+  std::unique_ptr<LineExtractorNode> node_;
+};
+
+}  // namespace scanner
+
+PLUGINLIB_EXPORT_CLASS(scanner::LineExtractorNodelet, nodelet::Nodelet)
