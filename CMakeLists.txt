@@ -63,7 +63,7 @@ set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
 set_target_properties(line_extractor_node PROPERTIES OUTPUT_NAME line_extractor)
 
 # ROS-free command-line tools.
-foreach(tool render_frame sim_benchmark bench_extraction)
+foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
