@@ -234,31 +234,146 @@ Kernels gaussianKernels(double sigma) {
   return k;
 }
 
+// The Gaussian derivative images the per-pixel test needs.
+struct Filtered {
+  cv::Mat rx, ry, rxx, ryy, rxy;
+  Filtered view(const cv::Rect& r) const { return {rx(r), ry(r), rxx(r), ryy(r), rxy(r)}; }
+};
+
+Filtered filterAll(const cv::Mat& signal, const Kernels& k) {
+  cv::Mat row_g, row_g1, row_g2;
+  Filtered f;
+  const cv::Mat kt_g = k.g.t(), kt_g1 = k.g1.t(), kt_g2 = k.g2.t();
+  const cv::Point anchor(-1, -1);
+  const int border = cv::BORDER_REPLICATE;
+  cv::filter2D(signal, row_g, CV_32F, kt_g, anchor, 0, border);
+  cv::filter2D(signal, row_g1, CV_32F, kt_g1, anchor, 0, border);
+  cv::filter2D(signal, row_g2, CV_32F, kt_g2, anchor, 0, border);
+  cv::filter2D(row_g1, f.rx, CV_32F, k.g, anchor, 0, border);
+  cv::filter2D(row_g, f.ry, CV_32F, k.g1, anchor, 0, border);
+  cv::filter2D(row_g2, f.rxx, CV_32F, k.g, anchor, 0, border);
+  cv::filter2D(row_g, f.ryy, CV_32F, k.g2, anchor, 0, border);
+  cv::filter2D(row_g1, f.rxy, CV_32F, k.g1, anchor, 0, border);
+  return f;
+}
+
+// The Gaussian derivatives of the signal at one point.
+struct Derivatives {
+  double r, rx, ry, rxx, rxy, ryy;
+  double rxxx, rxxy, rxyy, ryyy;  // for the line's curvature
+};
+
+// The 1-D weights G(z) and its first three derivatives at z = x - i for the 2 * radius + 2
+// pixels i from floor(x) - radius: the continuous kernels, by a recurrence of three exp calls.
+void axisWeights(double x, double sigma, int radius, int* first, double* g, double* g1,
+                 double* g2, double* g3) {
+  *first = static_cast<int>(std::floor(x)) - radius;
+  const double s2 = sigma * sigma;
+  const double z0 = x - *first;  // z_k = z0 - k
+  const double c = std::exp(-0.5 / s2);
+  double term = std::exp(-0.5 * z0 * z0 / s2) / (std::sqrt(2.0 * 3.14159265358979323846) * sigma);
+  double factor = std::exp(z0 / s2) * c;  // term_{k+1} / term_k = exp((2 z0 - 2k - 1) / 2 s2)
+  const double c2 = c * c;
+  for (int k = 0; k < 2 * radius + 2; ++k) {
+    const double z = z0 - k;
+    g[k] = term;
+    g1[k] = -z / s2 * term;
+    g2[k] = (z * z / s2 - 1.0) / s2 * term;
+    g3[k] = (3.0 - z * z / s2) * z / (s2 * s2) * term;
+    term *= factor;
+    factor *= c2;
+  }
+}
+
+// Derivatives at a sub-pixel point (coordinates of `signal`), evaluating the continuous
+// kernels there: exact anywhere, where the filtered images are exact only at pixel centres.
+// Pixels beyond the signal's border repeat the border.
+Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigma, int radius) {
+  constexpr int kMaxTaps = 2 * 70 + 2;  // sigma_px up to 20
+  double gx[kMaxTaps], g1x[kMaxTaps], g2x[kMaxTaps], g3x[kMaxTaps];
+  double gy[kMaxTaps], g1y[kMaxTaps], g2y[kMaxTaps], g3y[kMaxTaps];
+  int x0, y0;
+  axisWeights(x, sigma, radius, &x0, gx, g1x, g2x, g3x);
+  axisWeights(y, sigma, radius, &y0, gy, g1y, g2y, g3y);
+  const int n = 2 * radius + 2;
+  // The four x-weights of a pixel side by side, so that each pixel is one 4-wide multiply-add.
+  float wx[kMaxTaps][4];
+  for (int i = 0; i < n; ++i) {
+    wx[i][0] = static_cast<float>(gx[i]);
+    wx[i][1] = static_cast<float>(g1x[i]);
+    wx[i][2] = static_cast<float>(g2x[i]);
+    wx[i][3] = static_cast<float>(g3x[i]);
+  }
+  const bool inside = x0 >= 0 && x0 + n <= signal.cols;
+  float values[kMaxTaps];
+  Derivatives d{};
+  for (int j = 0; j < n; ++j) {
+    const float* row = signal.ptr<float>(std::clamp(y0 + j, 0, signal.rows - 1));
+    const float* v = row + x0;
+    if (!inside) {
+      for (int i = 0; i < n; ++i) values[i] = row[std::clamp(x0 + i, 0, signal.cols - 1)];
+      v = values;
+    }
+    float sum[4] = {0, 0, 0, 0};
+    for (int i = 0; i < n; ++i) {
+      for (int c = 0; c < 4; ++c) sum[c] += v[i] * wx[i][c];
+    }
+    const double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
+    d.r += s0 * gy[j];
+    d.rx += s1 * gy[j];
+    d.ry += s0 * g1y[j];
+    d.rxx += s2 * gy[j];
+    d.rxy += s1 * g1y[j];
+    d.ryy += s0 * g2y[j];
+    d.rxxx += s3 * gy[j];
+    d.rxxy += s2 * g1y[j];
+    d.rxyy += s1 * g2y[j];
+    d.ryyy += s0 * g3y[j];
+  }
+  return d;
+}
+
+// The curvature across the line (the most negative Hessian eigenvalue) and its unit direction.
+// False when the Hessian has no negative eigenvalue.
+bool ridgeDirection(double a, double b, double c, double* lambda, double* other, double* nx,
+                    double* ny) {
+  const double mean = 0.5 * (a + c);
+  const double root = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+  *lambda = mean - root;
+  *other = mean + root;
+  if (*lambda >= 0) return false;
+  // Its eigenvector: (b, lambda - a) or (lambda - c, b), whichever is better conditioned.
+  double x, y;
+  if (std::abs(a - *lambda) > std::abs(c - *lambda)) {
+    x = b;
+    y = *lambda - a;
+  } else {
+    x = *lambda - c;
+    y = b;
+  }
+  const double norm = std::sqrt(x * x + y * y);
+  if (norm < 1e-300) return false;
+  *nx = x / norm;
+  *ny = y / norm;
+  return true;
+}
+
 // Steger's test at every pixel of `core` (within `rect`, whose signal is given): a centre where
 // the gradient along the Hessian's strongest (negative) curvature direction vanishes within
 // the pixel.
-void stegerInRegion(const cv::Mat& signal, const cv::Rect& rect, const cv::Rect& core,
-                    const Kernels& k, double sigma, const StegerOptions& opt,
+void stegerInRegion(const cv::Mat& signal, const Filtered& f, const cv::Rect& rect,
+                    const cv::Rect& core, double sigma, const StegerOptions& opt,
                     std::vector<LinePoint>* points) {
-  cv::Mat row_g, row_g1, row_g2, r, rx, ry, rxx, ryy, rxy;
-  const cv::Mat kt_g = k.g.t(), kt_g1 = k.g1.t(), kt_g2 = k.g2.t();
-  const cv::Point anchor(-1, -1);
-  cv::filter2D(signal, row_g, CV_32F, kt_g, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(signal, row_g1, CV_32F, kt_g1, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(signal, row_g2, CV_32F, kt_g2, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(row_g, r, CV_32F, k.g, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(row_g1, rx, CV_32F, k.g, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(row_g, ry, CV_32F, k.g1, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(row_g2, rxx, CV_32F, k.g, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(row_g, ryy, CV_32F, k.g2, anchor, 0, cv::BORDER_REPLICATE);
-  cv::filter2D(row_g1, rxy, CV_32F, k.g1, anchor, 0, cv::BORDER_REPLICATE);
+  const cv::Mat &rx = f.rx, &ry = f.ry, &rxx = f.rxx, &ryy = f.ryy, &rxy = f.rxy;
   const float min_strength = static_cast<float>(opt.min_strength);
   const float anisotropy = static_cast<float>(opt.min_anisotropy);
   const float sigma2 = static_cast<float>(sigma * sigma);
   const float trace_limit = -min_strength * (1.0f - 1.0f / anisotropy);
+  const int refine_radius = static_cast<int>(std::ceil(3.5 * sigma));
+  // A centre exactly on a pixel border belongs to both neighbours; rounding must not drop it.
+  constexpr double kHalfPixel = 0.5 + 1e-6;
   for (int y = core.y; y < core.y + core.height; ++y) {
     const int ly = y - rect.y;
-    const float* pr = r.ptr<float>(ly);
     const float* px = rx.ptr<float>(ly);
     const float* py = ry.ptr<float>(ly);
     const float* pxx = rxx.ptr<float>(ly);
@@ -266,44 +381,58 @@ void stegerInRegion(const cv::Mat& signal, const cv::Rect& rect, const cv::Rect&
     const float* pxy = rxy.ptr<float>(ly);
     for (int x = core.x; x < core.x + core.width; ++x) {
       const int lx = x - rect.x;
-      const float a = pxx[lx], b = pxy[lx], c = pyy[lx];
+      const float a = pxx[lx], b = pxy[lx], c = pyy[lx];  // the Hessian at the pixel
       // A ridge has lambda <= -min_strength and |other| <= -lambda / anisotropy, so its trace
       // a + c is at most -min_strength (1 - 1 / anisotropy): most pixels stop here, sqrt-free.
       if (a + c > trace_limit) continue;
-      // Eigenvalues of [[a b][b c]]; the most negative one is the curvature across the line.
-      const float mean = 0.5f * (a + c);
-      const float root = std::sqrt(0.25f * (a - c) * (a - c) + b * b);
-      const float lambda = mean - root;  // the smaller (most negative)
-      if (-lambda < min_strength) continue;
-      const float other = mean + root;
-      if (std::abs(other) * anisotropy > -lambda) continue;
-      // Its eigenvector: (b, lambda - a) or (lambda - c, b), whichever is better conditioned.
-      float nx, ny;
-      if (std::abs(a - lambda) > std::abs(c - lambda)) {
-        nx = b;
-        ny = lambda - a;
-      } else {
-        nx = lambda - c;
-        ny = b;
+      double lambda, other, nx, ny;
+      if (!ridgeDirection(a, b, c, &lambda, &other, &nx, &ny)) continue;
+      if (-lambda < min_strength || std::abs(other) * anisotropy > -lambda) continue;
+      double t = -(px[lx] * nx + py[lx] * ny) / lambda;
+      // Candidates whose first step lands near the pixel; the step is a Taylor estimate, biased
+      // by t^3 / sigma^2 (0.2 px at t = 0.7 for a 1 px line), so it is refined by Newton steps
+      // on derivatives evaluated exactly at the point reached.
+      if (std::abs(t * nx) > 0.65 || std::abs(t * ny) > 0.65) continue;
+      double cu = lx + t * nx, cv = ly + t * ny;
+      Derivatives d{};
+      bool ridge = true;
+      // Two steps at most: the Taylor estimate is within 0.25 px, and Newton's method converges
+      // cubically here (the error after a step of t is about t^3 / sigma^2), so a step below
+      // 0.02 px leaves under 1e-5 px and needs no successor.
+      for (int iter = 0; iter < 2; ++iter) {
+        d = derivativesAt(signal, cu, cv, sigma, refine_radius);
+        if (!ridgeDirection(d.rxx, d.rxy, d.ryy, &lambda, &other, &nx, &ny)) {
+          ridge = false;
+          break;
+        }
+        t = -(d.rx * nx + d.ry * ny) / lambda;
+        cu += t * nx;
+        cv += t * ny;
+        // A centre that leaves the pixel is another pixel's to find.
+        if (std::abs(t) < 0.02 || std::abs(cu - lx) > 0.6 || std::abs(cv - ly) > 0.6) break;
       }
-      const float norm = std::sqrt(nx * nx + ny * ny);
-      if (norm < 1e-12f) continue;
-      nx /= norm;
-      ny /= norm;
-      const float grad = px[lx] * nx + py[lx] * ny;
-      const float t = -grad / lambda;
-      const float ox = t * nx, oy = t * ny;
-      if (std::abs(ox) > 0.5f || std::abs(oy) > 0.5f) continue;
+      // Smoothing along a curved line moves its ridge towards the centre of curvature by
+      // kappa sigma^2 / 2 (the mean of kappa s^2 / 2 over the kernel). kappa comes from the third
+      // derivative: r = F(n - kappa s^2 / 2) gives r_nss = -kappa r_nn.
+      const double tx = -ny, ty = nx;
+      const double r_nss = nx * (tx * tx * d.rxxx + 2 * tx * ty * d.rxxy + ty * ty * d.rxyy) +
+                           ny * (tx * tx * d.rxxy + 2 * tx * ty * d.rxyy + ty * ty * d.ryyy);
+      const double kappa = -r_nss / lambda;
+      cu -= 0.5 * sigma * sigma * kappa * nx;
+      cv -= 0.5 * sigma * sigma * kappa * ny;
+      // Each pixel keeps the centre that falls inside it, so a crossing is found once per pixel.
+      if (!ridge || std::abs(cu - lx) > kHalfPixel || std::abs(cv - ly) > kHalfPixel) continue;
+      if (-lambda < min_strength) continue;
       LinePoint p;
-      p.u = static_cast<float>(x) + ox;
-      p.v = static_cast<float>(y) + oy;
-      p.strength = -lambda;
+      p.u = static_cast<float>(rect.x + cu);
+      p.v = static_cast<float>(rect.y + cv);
+      p.strength = static_cast<float>(-lambda);
       // For a Gaussian profile of sigma w smoothed by sigma s, value / curvature at the peak is
-      // -(w^2 + s^2); the peak value is the pixel's plus the parabola's rise to the centre.
-      const float peak = pr[lx] + 0.5f * grad * t;
-      p.width = std::sqrt(std::max(0.0f, -peak / lambda - sigma2));
-      p.normal_u = nx;
-      p.normal_v = ny;
+      // -(w^2 + s^2); the peak value is the point's plus the parabola's rise over the last step.
+      const double peak = d.r + 0.5 * (d.rx * nx + d.ry * ny) * t;
+      p.width = static_cast<float>(std::sqrt(std::max(0.0, -peak / lambda - sigma2)));
+      p.normal_u = static_cast<float>(nx);
+      p.normal_v = static_cast<float>(ny);
       points->push_back(p);
     }
   }
@@ -320,12 +449,35 @@ std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::S
   std::unordered_map<int64_t, int> grid;
   grid.reserve(points.size() * 2);
   auto key = [&](int x, int y) { return static_cast<int64_t>(y) * size.width + x; };
+  auto cellOf = [&](const LinePoint& p, int* x, int* y) {
+    *x = std::clamp(static_cast<int>(std::lround(p.u)), 0, size.width - 1);
+    *y = std::clamp(static_cast<int>(std::lround(p.v)), 0, size.height - 1);
+  };
   for (size_t i = 0; i < points.size(); ++i) {
-    const int x = std::clamp(static_cast<int>(std::lround(points[i].u)), 0, size.width - 1);
-    const int y = std::clamp(static_cast<int>(std::lround(points[i].v)), 0, size.height - 1);
+    int x, y;
+    cellOf(points[i], &x, &y);
     auto it = grid.emplace(key(x, y), static_cast<int>(i)).first;
     if (points[it->second].strength < points[i].strength) it->second = static_cast<int>(i);
   }
+  // A centre on a pixel border is found from both sides, and rounding may put the twins into
+  // neighbouring cells: keep one.
+  std::vector<int64_t> twins;
+  for (const auto& cell : grid) {
+    const LinePoint& p = points[cell.second];
+    int x, y;
+    cellOf(p, &x, &y);
+    for (const auto& [dx, dy] : {std::pair<int, int>{1, 0}, {0, 1}, {1, 1}, {1, -1}}) {
+      const auto other = grid.find(key(x + dx, y + dy));
+      if (other == grid.end() || x + dx >= size.width || y + dy < 0 || y + dy >= size.height) {
+        continue;
+      }
+      const LinePoint& q = points[other->second];
+      if (std::abs(p.u - q.u) < 0.05f && std::abs(p.v - q.v) < 0.05f) {
+        twins.push_back(q.strength <= p.strength ? other->first : cell.first);
+      }
+    }
+  }
+  for (int64_t t : twins) grid.erase(t);
   std::vector<int> order;
   order.reserve(grid.size());
   for (const auto& cell : grid) order.push_back(cell.second);
@@ -423,13 +575,39 @@ LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
                       const cv::Size& size, std::vector<cv::Rect> regions,
                       const StegerOptions& opt) {
   const Kernels k = gaussianKernels(opt.sigma_px);
-  std::vector<LinePoint> points;
   const cv::Rect frame(0, 0, size.width, size.height);
+  // Every region, with a margin for the filters and for the refinement's window around a centre
+  // up to a pixel outside it, stacked into one canvas so that the filters run once: per call,
+  // OpenCV's set-up costs more than small regions' arithmetic. Each core is a margin away from
+  // its neighbours in the canvas, so nothing leaks between them.
+  const int margin = k.radius + 2;
+  std::vector<cv::Rect> rects;
+  int width = 0, height = 0;
   for (const cv::Rect& core : regions) {
-    const cv::Rect rect =
-        cv::Rect(core.x - k.radius, core.y - k.radius, core.width + 2 * k.radius,
-                 core.height + 2 * k.radius) & frame;
-    stegerInRegion(signal_of(rect), rect, core, k, opt.sigma_px, opt, &points);
+    // Unclipped: beyond the frame the canvas repeats the border, as a full-frame filter does.
+    rects.emplace_back(core.x - margin, core.y - margin, core.width + 2 * margin,
+                       core.height + 2 * margin);
+    width = std::max(width, rects.back().width);
+    height += rects.back().height;
+  }
+  std::vector<LinePoint> points;
+  if (!rects.empty()) {
+    cv::Mat canvas = cv::Mat::zeros(height, width, CV_32F);
+    std::vector<cv::Rect> places;
+    int y = 0;
+    for (const cv::Rect& r : rects) {
+      places.emplace_back(0, y, r.width, r.height);
+      const cv::Rect inside = r & frame;
+      cv::copyMakeBorder(signal_of(inside), canvas(places.back()), inside.y - r.y,
+                         r.br().y - inside.br().y, inside.x - r.x, r.br().x - inside.br().x,
+                         cv::BORDER_REPLICATE);
+      y += r.height;
+    }
+    const Filtered f = filterAll(canvas, k);
+    for (size_t i = 0; i < rects.size(); ++i) {
+      stegerInRegion(canvas(places[i]), f.view(places[i]), rects[i], regions[i], opt.sigma_px,
+                     opt, &points);
+    }
   }
   LineDetections d;
   d.lines = link(points, size, opt);
