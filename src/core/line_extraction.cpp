@@ -371,7 +371,7 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const cv::Rect& re
   const float trace_limit = -min_strength * (1.0f - 1.0f / anisotropy);
   const int refine_radius = static_cast<int>(std::ceil(3.5 * sigma));
   // A centre exactly on a pixel border belongs to both neighbours; rounding must not drop it.
-  constexpr double kHalfPixel = 0.5 + 1e-6;
+  constexpr double kHalfPixel = 0.5 + 1e-4;  // the refined centre is good to about 1e-5 px
   for (int y = core.y; y < core.y + core.height; ++y) {
     const int ly = y - rect.y;
     const float* px = rx.ptr<float>(ly);
