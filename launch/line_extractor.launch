@@ -11,7 +11,8 @@
   <arg name="min_signal" default="25.0" doc="least laser signal, 8-bit grey levels"/>
   <arg name="high_pass_sigma_px" default="0.0"
        doc="sigma of the background removal before the threshold, px; 0: off"/>
-  <arg name="sigma_px" default="1.5" doc="Steger's Gaussian scale, about line width / sqrt(3)"/>
+  <arg name="sigma_px" default="1.5"
+       doc="Steger's Gaussian scale, px: about max(1, the line profile's sigma)"/>
   <arg name="min_strength" default="2.0" doc="least ridge strength, 8-bit grey levels / px^2"/>
   <arg name="min_points" default="10" doc="shorter polylines are dropped"/>
   <arg name="max_latency_s" default="0.05"

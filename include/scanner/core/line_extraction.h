@@ -44,7 +44,9 @@ struct SegmentationOptions {
 };
 
 struct StegerOptions {
-  double sigma_px = 1.5;         // scale of the Gaussian derivatives; about width / sqrt(3)
+  // Scale of the Gaussian derivatives, px: best about max(1, the line profile's sigma) (measured
+  // by bench_line_accuracy; width / sqrt(3) is Steger's rule for flat-topped lines, not these).
+  double sigma_px = 1.5;
   double min_strength = 2.0;     // least -(second derivative) at a centre, 8-bit units / px^2
   // Ridges only: the larger-magnitude Hessian eigenvalue must exceed the other by this factor,
   // which rejects blobs, corners and saddles.
