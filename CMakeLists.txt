@@ -63,7 +63,7 @@ set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
 set_target_properties(line_extractor_node PROPERTIES OUTPUT_NAME line_extractor)
 
 # ROS-free command-line tools.
-foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy)
+foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -71,7 +71,7 @@ endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
   render_frame sim_benchmark
-  bench_extraction
+  bench_extraction extract_lines
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -82,7 +82,9 @@ install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION
 # --- Tests -----------------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   # The real third-party data sets live beside the repository, never inside it.
-  get_filename_component(SCANNER_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+  # From the repository's real path: the workspace reaches it through a symlink (src/scanner).
+  get_filename_component(SCANNER_REPO_REALPATH "${PROJECT_SOURCE_DIR}" REALPATH)
+  get_filename_component(SCANNER_SHARED_DATA "${SCANNER_REPO_REALPATH}/../shared/data" ABSOLUTE)
   set(SCANNER_TEST_DEFS
     SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SCANNER_SHARED_DATA="${SCANNER_SHARED_DATA}")
 
@@ -91,6 +93,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_core ${CORE_TESTS})
   target_link_libraries(test_core scanner_core gtest_main)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
+  # The extract_lines tool is tested end to end by running it; test_core still links the core only.
+  add_dependencies(test_core extract_lines)
+  target_compile_definitions(test_core PRIVATE
+    SCANNER_EXTRACT_LINES="$<TARGET_FILE:extract_lines>")
 
   file(GLOB SIM_TESTS CONFIGURE_DEPENDS test/sim/*.cpp)
   catkin_add_gtest(test_sim ${SIM_TESTS})

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "scanner/core/geometry.h"
+#include "scanner/core/line_extraction_config.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scene.h"
@@ -30,6 +31,8 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
       EXPECT_NO_THROW(loadRig(path));
     } else if (root["lasers"] && root["camera"]) {
       EXPECT_NO_THROW(loadCalibration(path));
+    } else if (root["segmentation"] || root["steger"]) {
+      EXPECT_NO_THROW(loadLineExtractorOptions(path));
     } else {
       ADD_FAILURE() << "a config file of no known kind: add its loader to this test";
     }

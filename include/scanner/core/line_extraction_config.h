@@ -1,0 +1,20 @@
+// The line extractor's options from YAML (config/line_extractor*.yaml): the keys mirror
+// LineExtractorOptions, every one optional with the struct's default. ROS-free.
+#pragma once
+
+#include <string>
+
+#include "scanner/core/line_extraction.h"
+
+namespace scanner {
+
+// Parses line extractor YAML text; `source` names it in errors. Throws ConfigError (a
+// std::runtime_error, yaml_strict.h) naming the key and the fix for an unknown key, a value of
+// the wrong type or an impossible value.
+LineExtractorOptions parseLineExtractorOptions(const std::string& yaml_text,
+                                               const std::string& source);
+// Loads and validates a line extractor file (see parseLineExtractorOptions); a missing or
+// unreadable file is a ConfigError naming it.
+LineExtractorOptions loadLineExtractorOptions(const std::string& path);
+
+}  // namespace scanner
