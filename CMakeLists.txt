@@ -36,15 +36,15 @@ file(GLOB SCANNER_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(scanner_core ${SCANNER_CORE_SOURCES})
 target_include_directories(scanner_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(scanner_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
+# Nothing reads errno after maths; without it sqrt inlines in the per-pixel loops.
+target_compile_options(scanner_core PRIVATE -fno-math-errno)
 
 # --- ROS-free simulator: scene, renderer, water and sensor models --------------------------------
 file(GLOB SCANNER_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(scanner_sim ${SCANNER_SIM_SOURCES})
 target_include_directories(scanner_sim PRIVATE ${EMBREE_INCLUDE_DIRS})
 target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES})
-# Nothing reads errno after maths; without it sqrt and friends inline and the sensor loops
-# vectorise.
-target_compile_options(scanner_sim PRIVATE -fno-math-errno)
+target_compile_options(scanner_sim PRIVATE -fno-math-errno)  # and the sensor loops vectorise
 
 # --- ROS layer: conversions, parameters, node and nodelet classes ---------------------------------
 file(GLOB SCANNER_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
