@@ -2,7 +2,7 @@
 // see its README.md), each set with its shipped config/line_extractor_*.yaml. Where the laser
 // falls on a plane the centres must lie on a smooth curve; elsewhere the counts and the scatter
 // are checked against floors measured on these images (the test prints every figure; the
-// "measured" comments are for the extractor of commit 6ad661f).
+// "measured" comments are for the extractor of ebf4775, with 6ad661f's where they differ).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -246,10 +246,10 @@ TEST(RealImages, StripeOnCheckerboardIsSmoothWithNothingOnTheSquaresEdges) {
                 nameOf(path).c_str(), b.points, b.main_points, b.rms_px, b.max_px, b.beside,
                 b.beside_range);
     // The line crosses the whole board (600..770 rows, or 300+ px on the turntable's top);
-    // measured: 659..911 points an image, main lines of 236..604.
+    // measured: 669..975 points an image, main lines of 274..593.
     EXPECT_GE(b.points, 600u);
     EXPECT_GE(b.main_points, 200u);
-    // Measured worst: 0.23 px rms, 1.0 px at most (the line on the turntable's patterned top).
+    // Measured worst: 0.26 px rms, 1.3 px at most (the line on the turntable's patterned top).
     EXPECT_LT(b.rms_px, 0.3);
     EXPECT_LT(b.max_px, 2.0);
     total += b.points;
@@ -292,7 +292,7 @@ TEST(RealImages, GreenLaserOnTheHandHeldBoardIsSmooth) {
     with_100 += b.points >= 100;
     if (b.main_points < 50) continue;  // the faint photos: counted below
     ++with_main;
-    // Measured worst: 0.24 px rms, 0.75 px at most.
+    // Measured worst: 0.27 px rms, 0.8 px at most.
     EXPECT_LT(b.rms_px, 0.3);
     EXPECT_LT(b.max_px, 2.0);
     worst_rms = std::max(worst_rms, b.rms_px);
@@ -310,7 +310,7 @@ TEST(RealImages, GreenLaserOnTheHandHeldBoardIsSmooth) {
   EXPECT_GE(with_main, 28u);
   EXPECT_GE(with_100, 28u);
   EXPECT_GE(median(counts), 300u);
-  // Measured 0.1 %: short pieces along the board's dark frame.
+  // Measured 0.2 %: short pieces along the board's dark frame.
   EXPECT_LT(beside_fraction, 0.01);
 }
 
@@ -377,13 +377,13 @@ TEST(RealImages, TurntableVaseCountsAndTheStillWallLineRepeats) {
               "%.3f px\n",
               images.size(), *std::min_element(counts.begin(), counts.end()), median(counts),
               rms(scatter), worst_wall_rms, worst_sd);
-  // Measured: 722..1000 points an image (median 901): the vase's profile, its rim, the
+  // Measured: 733..1066 points an image (median 919): the vase's profile, its rim, the
   // turntable's top and the wall.
   EXPECT_GE(*std::min_element(counts.begin(), counts.end()), 650u);
   EXPECT_GE(median(counts), 800u);
-  // Measured 0.031 px.
+  // Measured 0.054 px (0.031 at 6ad661f, before the curvature correction of the centres).
   EXPECT_LT(rms(scatter), 0.07);
-  // Measured: 0.13 px rms about one photo's fit, and the fits of the 72 photos agree within
+  // Measured: 0.16 px rms about one photo's fit, and the fits of the 72 photos agree within
   // 0.04 px (standard deviation at a row).
   EXPECT_LT(worst_wall_rms, 0.2);
   EXPECT_LT(worst_sd, 0.1);
@@ -452,10 +452,10 @@ TEST(RealImages, PipeRingLaserLiesOnAnEllipse) {
     scatter.insert(scatter.end(), s.begin(), s.end());
     worst_on = std::min(worst_on, on);
     worst_rms = std::max(worst_rms, rms(r));
-    // Measured: 861..1639 points a frame; the ring's faint far side is missed in the dimmest
+    // Measured: 877..1659 points a frame; the ring's faint far side is missed in the dimmest
     // frames (2, 3, laser1).
     EXPECT_GE(all.size(), 800u);
-    // Measured: at least 99.5 % on the ellipse, which they fit to 0.3..0.9 px rms (lens).
+    // Measured: at least 99.3 % on the ellipse, which they fit to 0.3..0.9 px rms (lens).
     EXPECT_GE(on, 0.99);
     EXPECT_LT(rms(r), 1.0);
   }
@@ -465,7 +465,7 @@ TEST(RealImages, PipeRingLaserLiesOnAnEllipse) {
               counts.size(), *std::min_element(counts.begin(), counts.end()), median(counts),
               100.0 * worst_on, worst_rms, rms(scatter));
   EXPECT_EQ(counts.size(), 22u);
-  // Measured 0.057 px.
+  // Measured 0.10 px (0.057 at 6ad661f, before the curvature correction of the centres).
   EXPECT_LT(rms(scatter), 0.12);
 }
 
