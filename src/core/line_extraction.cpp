@@ -260,13 +260,12 @@ Filtered filterAll(const cv::Mat& signal, const Kernels& k) {
 // The Gaussian derivatives of the signal at one point.
 struct Derivatives {
   double r, rx, ry, rxx, rxy, ryy;
-  double rxxx, rxxy, rxyy, ryyy;  // for the line's curvature
 };
 
-// The 1-D weights G(z) and its first three derivatives at z = x - i for the 2 * radius + 2
-// pixels i from floor(x) - radius: the continuous kernels, by a recurrence of three exp calls.
+// The 1-D weights G(z), G'(z), G''(z) at z = x - i for the 2 * radius + 2 pixels i from
+// floor(x) - radius: the continuous kernels, by a recurrence of three exp calls.
 void axisWeights(double x, double sigma, int radius, int* first, double* g, double* g1,
-                 double* g2, double* g3) {
+                 double* g2) {
   *first = static_cast<int>(std::floor(x)) - radius;
   const double s2 = sigma * sigma;
   const double z0 = x - *first;  // z_k = z0 - k
@@ -279,7 +278,6 @@ void axisWeights(double x, double sigma, int radius, int* first, double* g, doub
     g[k] = term;
     g1[k] = -z / s2 * term;
     g2[k] = (z * z / s2 - 1.0) / s2 * term;
-    g3[k] = (3.0 - z * z / s2) * z / (s2 * s2) * term;
     term *= factor;
     factor *= c2;
   }
@@ -290,19 +288,19 @@ void axisWeights(double x, double sigma, int radius, int* first, double* g, doub
 // Pixels beyond the signal's border repeat the border.
 Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigma, int radius) {
   constexpr int kMaxTaps = 2 * 70 + 2;  // sigma_px up to 20
-  double gx[kMaxTaps], g1x[kMaxTaps], g2x[kMaxTaps], g3x[kMaxTaps];
-  double gy[kMaxTaps], g1y[kMaxTaps], g2y[kMaxTaps], g3y[kMaxTaps];
+  double gx[kMaxTaps], g1x[kMaxTaps], g2x[kMaxTaps];
+  double gy[kMaxTaps], g1y[kMaxTaps], g2y[kMaxTaps];
   int x0, y0;
-  axisWeights(x, sigma, radius, &x0, gx, g1x, g2x, g3x);
-  axisWeights(y, sigma, radius, &y0, gy, g1y, g2y, g3y);
+  axisWeights(x, sigma, radius, &x0, gx, g1x, g2x);
+  axisWeights(y, sigma, radius, &y0, gy, g1y, g2y);
   const int n = 2 * radius + 2;
-  // The four x-weights of a pixel side by side, so that each pixel is one 4-wide multiply-add.
+  // The x-weights of a pixel side by side, so that each pixel is one short vector multiply-add.
   float wx[kMaxTaps][4];
   for (int i = 0; i < n; ++i) {
     wx[i][0] = static_cast<float>(gx[i]);
     wx[i][1] = static_cast<float>(g1x[i]);
     wx[i][2] = static_cast<float>(g2x[i]);
-    wx[i][3] = static_cast<float>(g3x[i]);
+    wx[i][3] = 0.0f;
   }
   const bool inside = x0 >= 0 && x0 + n <= signal.cols;
   float values[kMaxTaps];
@@ -318,17 +316,13 @@ Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigm
     for (int i = 0; i < n; ++i) {
       for (int c = 0; c < 4; ++c) sum[c] += v[i] * wx[i][c];
     }
-    const double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
+    const double s0 = sum[0], s1 = sum[1], s2 = sum[2];
     d.r += s0 * gy[j];
     d.rx += s1 * gy[j];
     d.ry += s0 * g1y[j];
     d.rxx += s2 * gy[j];
     d.rxy += s1 * g1y[j];
     d.ryy += s0 * g2y[j];
-    d.rxxx += s3 * gy[j];
-    d.rxxy += s2 * g1y[j];
-    d.rxyy += s1 * g2y[j];
-    d.ryyy += s0 * g3y[j];
   }
   return d;
 }
@@ -411,15 +405,6 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const cv::Rect& re
         // A centre that leaves the pixel is another pixel's to find.
         if (std::abs(t) < 0.02 || std::abs(cu - lx) > 0.6 || std::abs(cv - ly) > 0.6) break;
       }
-      // Smoothing along a curved line moves its ridge towards the centre of curvature by
-      // kappa sigma^2 / 2 (the mean of kappa s^2 / 2 over the kernel). kappa comes from the third
-      // derivative: r = F(n - kappa s^2 / 2) gives r_nss = -kappa r_nn.
-      const double tx = -ny, ty = nx;
-      const double r_nss = nx * (tx * tx * d.rxxx + 2 * tx * ty * d.rxxy + ty * ty * d.rxyy) +
-                           ny * (tx * tx * d.rxxy + 2 * tx * ty * d.rxyy + ty * ty * d.ryyy);
-      const double kappa = -r_nss / lambda;
-      cu -= 0.5 * sigma * sigma * kappa * nx;
-      cv -= 0.5 * sigma * sigma * kappa * ny;
       // Each pixel keeps the centre that falls inside it, so a crossing is found once per pixel.
       if (!ridge || std::abs(cu - lx) > kHalfPixel || std::abs(cv - ly) > kHalfPixel) continue;
       if (-lambda < min_strength) continue;
@@ -554,6 +539,54 @@ std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::S
   return lines;
 }
 
+// Smoothing along a curved line moves its ridge towards the centre of curvature by
+// kappa sigma^2 / 2 (the mean of kappa s^2 / 2 over the kernel along the line). kappa is taken
+// from the polyline itself, a parabola fitted to the centres within `reach` px of each, which
+// averages over far more of the line than a third derivative at one point would (that one is
+// too noisy on real images). Then the centres within 2 sigma of a polyline's ends are dropped:
+// there the filter sees the line end and pulls the centres off it.
+void finishPolylines(double sigma, const StegerOptions& opt, std::vector<LinePolyline>* lines) {
+  const double reach = std::max(4.0, 3.0 * sigma);
+  const int trim = static_cast<int>(std::ceil(2.0 * sigma));
+  std::vector<LinePolyline> kept;
+  for (LinePolyline& line : *lines) {
+    std::vector<LinePoint>& pts = line.points;
+    std::vector<LinePoint> corrected = pts;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const double nx = pts[i].normal_u, ny = pts[i].normal_v, tx = -ny, ty = nx;
+      // Least squares o = c0 + c1 s + c2 s^2 over the neighbours along the polyline.
+      double m[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, b[3] = {0, 0, 0};
+      int count = 0;
+      for (int dir : {-1, 1}) {
+        for (long j = static_cast<long>(i) + (dir > 0 ? 0 : -1);
+             j >= 0 && j < static_cast<long>(pts.size()); j += dir) {
+          const double du = pts[j].u - pts[i].u, dv = pts[j].v - pts[i].v;
+          if (du * du + dv * dv > reach * reach) break;
+          const double s = du * tx + dv * ty, o = du * nx + dv * ny;
+          const double f[3] = {1.0, s, s * s};
+          for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < 3; ++c) m[r][c] += f[r] * f[c];
+            b[r] += f[r] * o;
+          }
+          ++count;
+        }
+      }
+      if (count < 5) continue;
+      const cv::Matx33d a(m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1],
+                          m[2][2]);
+      cv::Vec3d c;
+      if (!cv::solve(a, cv::Vec3d(b[0], b[1], b[2]), c, cv::DECOMP_CHOLESKY)) continue;
+      const double kappa = 2.0 * c[2];  // the centres bend towards +n with this curvature
+      corrected[i].u -= static_cast<float>(0.5 * sigma * sigma * kappa * nx);
+      corrected[i].v -= static_cast<float>(0.5 * sigma * sigma * kappa * ny);
+    }
+    if (static_cast<int>(corrected.size()) - 2 * trim < opt.min_points) continue;
+    kept.emplace_back();
+    kept.back().points.assign(corrected.begin() + trim, corrected.end() - trim);
+  }
+  *lines = std::move(kept);
+}
+
 void validate(const StegerOptions& s) {
   if (!(s.sigma_px >= 0.5 && s.sigma_px <= 20.0)) {
     throw std::invalid_argument("steger sigma_px must lie in [0.5, 20], not " +
@@ -611,6 +644,7 @@ LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
   }
   LineDetections d;
   d.lines = link(points, size, opt);
+  finishPolylines(opt.sigma_px, opt, &d.lines);
   d.regions = std::move(regions);
   return d;
 }

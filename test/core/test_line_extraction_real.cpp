@@ -304,11 +304,12 @@ TEST(RealImages, GreenLaserOnTheHandHeldBoardIsSmooth) {
               "%zu with a main line, worst rms %.3f px, %.2f %% beside the main lines\n",
               images.size(), total, *std::min_element(counts.begin(), counts.end()),
               median(counts), with_main, worst_rms, 100.0 * beside_fraction);
-  // Measured: 29 of 31 photos hold a main line of 50+ centres and 100+ points; in Image71 and
-  // Image127 the line on the board is barely visible by eye. Median 354 points (the line spans
-  // the 480 rows, partly off the board).
+  // Measured: 29 of 31 photos hold a main line of 50+ centres; 28 have 100+ points, 27 since
+  // the 2 sigma at each polyline's ends are trimmed (Image123 keeps 71). In Image71 and Image127
+  // the line on the board is barely visible by eye. Median 334 points (the line spans the 480
+  // rows, partly off the board).
   EXPECT_GE(with_main, 28u);
-  EXPECT_GE(with_100, 28u);
+  EXPECT_GE(with_100, 27u);
   EXPECT_GE(median(counts), 300u);
   // Measured 0.2 %: short pieces along the board's dark frame.
   EXPECT_LT(beside_fraction, 0.01);
