@@ -199,7 +199,9 @@ struct Kernels {
 // to 1; k1 gives 1 on a unit ramp; k2 has no response to a constant and 1 on x^2 / 2.
 Kernels gaussianKernels(double sigma) {
   Kernels k;
-  k.radius = static_cast<int>(std::ceil(3.5 * sigma));
+  // The filtered images only pick the candidates and their first estimates, which the
+  // refinement then makes exact with untruncated kernels: 2.5 sigma is plenty here.
+  k.radius = static_cast<int>(std::ceil(2.5 * sigma));
   const int n = 2 * k.radius + 1;
   std::vector<double> g(n), k1(n), k2(n);
   double sum = 0;
@@ -256,6 +258,10 @@ Filtered filterAll(const cv::Mat& signal, const Kernels& k) {
   cv::filter2D(row_g1, f.rxy, CV_32F, k.g1, anchor, 0, border);
   return f;
 }
+
+// Half-width of the window the refinement evaluates its kernels over, px: 3.5 sigma leaves
+// under 0.004 px of truncation bias.
+int refineRadius(double sigma) { return static_cast<int>(std::ceil(3.5 * sigma)); }
 
 // The Gaussian derivatives of the signal at one point.
 struct Derivatives {
@@ -363,7 +369,7 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const cv::Rect& re
   const float anisotropy = static_cast<float>(opt.min_anisotropy);
   const float sigma2 = static_cast<float>(sigma * sigma);
   const float trace_limit = -min_strength * (1.0f - 1.0f / anisotropy);
-  const int refine_radius = static_cast<int>(std::ceil(3.5 * sigma));
+  const int refine_radius = refineRadius(sigma);
   // A centre exactly on a pixel border belongs to both neighbours; rounding must not drop it.
   constexpr double kHalfPixel = 0.5 + 1e-4;  // the refined centre is good to about 1e-5 px
   for (int y = core.y; y < core.y + core.height; ++y) {
@@ -613,7 +619,7 @@ LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
   // up to a pixel outside it, stacked into one canvas so that the filters run once: per call,
   // OpenCV's set-up costs more than small regions' arithmetic. Each core is a margin away from
   // its neighbours in the canvas, so nothing leaks between them.
-  const int margin = k.radius + 2;
+  const int margin = std::max(k.radius, refineRadius(opt.sigma_px)) + 2;
   std::vector<cv::Rect> rects;
   int width = 0, height = 0;
   for (const cv::Rect& core : regions) {
