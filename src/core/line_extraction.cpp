@@ -163,29 +163,39 @@ std::vector<cv::Rect> segment(const std::function<cv::Mat(int step)>& sampled_si
 }
 
 // The same for 8-bit colour without high-pass, straight from the pixels in integers: this is the
-// one pass over the whole frame, so it does no more than it must.
-std::vector<cv::Rect> segmentColour8(const SignalSource& s, const SegmentationOptions& seg) {
-  const cv::Size size = s.image.size();
-  const int step = std::max(1, seg.sample_step);
-  const int threshold2 = static_cast<int>(std::ceil(2.0 * seg.min_signal));
-  const int l = s.laser, a = s.others[0], b = s.others[1];
-  cv::Mat marked = emptyTiles(size);
-  for (int ty = 0; ty < marked.rows; ++ty) {
-    uint8_t* mark = marked.ptr<uint8_t>(ty);
+// one pass over the whole frame, so it does no more than it must. The channels are template
+// arguments so that the loads have constant offsets.
+template <int kLaser, int kOtherA, int kOtherB>
+void markColour8(const cv::Mat& image, int step, int threshold2, cv::Mat* marked) {
+  const cv::Size size = image.size();
+  for (int ty = 0; ty < marked->rows; ++ty) {
+    uint8_t* mark = marked->ptr<uint8_t>(ty);
     const int y_end = std::min(size.height, (ty + 1) * kRoiTile);
-    for (int tx = 0; tx < marked.cols; ++tx) {
-      const int x0 = tx * kRoiTile, x_end = std::min(size.width, x0 + kRoiTile);
-      int hit = 0;
-      for (int y = ty * kRoiTile; y < y_end && !hit; y += step) {
-        const uint8_t* px = s.image.ptr<uint8_t>(y) + 3 * x0;
-        for (int x = x0; x < x_end; x += step, px += 3 * step) {
-          hit |= 2 * px[l] - px[a] - px[b] >= threshold2;
+    for (int y = ty * kRoiTile; y < y_end; y += step) {
+      const uint8_t* row = image.ptr<uint8_t>(y);
+      for (int tx = 0; tx < marked->cols; ++tx) {
+        if (mark[tx]) continue;
+        const int x0 = tx * kRoiTile, x_end = std::min(size.width, x0 + kRoiTile);
+        int hit = 0;
+        for (const uint8_t* px = row + 3 * x0; px < row + 3 * x_end; px += 3 * step) {
+          hit |= 2 * px[kLaser] - px[kOtherA] - px[kOtherB] >= threshold2;
         }
+        mark[tx] = static_cast<uint8_t>(hit);
       }
-      mark[tx] = static_cast<uint8_t>(hit);
     }
   }
-  return regionsFromTiles(marked, size);
+}
+
+std::vector<cv::Rect> segmentColour8(const SignalSource& s, const SegmentationOptions& seg) {
+  const int step = std::max(1, seg.sample_step);
+  const int threshold2 = static_cast<int>(std::ceil(2.0 * seg.min_signal));
+  cv::Mat marked = emptyTiles(s.image.size());
+  switch (s.laser) {
+    case 0: markColour8<0, 1, 2>(s.image, step, threshold2, &marked); break;
+    case 1: markColour8<1, 0, 2>(s.image, step, threshold2, &marked); break;
+    default: markColour8<2, 0, 1>(s.image, step, threshold2, &marked); break;
+  }
+  return regionsFromTiles(marked, s.image.size());
 }
 
 struct Kernels {
