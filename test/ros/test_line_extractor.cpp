@@ -228,22 +228,25 @@ TEST_F(LineExtractorTest, ReconfigureCoercesAndRebuildsTheExtractor) {
   // No polyline of a frame has 10000 centres: the frames after the change are empty.
   config = reconfigure("min_points", 10000);
   EXPECT_EQ(config.min_points, 10000);
-  const ros::Time changed = ros::Time::now();
-  auto after = [&](const ros::Time& t) {
-    size_t n = 0;
-    for (const auto& line : lines_) n += line->header.stamp > t;
-    return n;
-  };
-  // The frame exposed just before the change may already be under way.
-  ASSERT_TRUE(spinUntil([&] { return after(changed + ros::Duration(0.15)) >= 2; }, 120.0));
-  for (const auto& line : lines_) {
-    if (line->header.stamp > changed + ros::Duration(0.15)) {
-      EXPECT_TRUE(line->u.empty());
+  // Frames already being extracted when the change lands keep their lines; count by arrival,
+  // not by stamps (this process's simulated clock may lag the simulator's under load). Within
+  // three frames the lines stop, and none comes back while the setting holds.
+  const size_t at_change = lines_.size();
+  ASSERT_TRUE(spinUntil([&] { return lines_.size() >= at_change + 6; }, 120.0));
+  size_t first_empty = lines_.size();
+  for (size_t i = at_change; i < lines_.size(); ++i) {
+    if (lines_[i]->u.empty()) {
+      first_empty = i;
+      break;
     }
   }
+  EXPECT_LE(first_empty, at_change + 3) << "the change did not take effect";
+  for (size_t i = first_empty; i < lines_.size(); ++i) {
+    EXPECT_TRUE(lines_[i]->u.empty()) << "frame " << i - at_change << " after the change";
+  }
   config = reconfigure("min_points", LineExtractorOptions().steger.min_points);
-  const ros::Time restored = ros::Time::now();
-  ASSERT_TRUE(spinUntil([&] { return after(restored + ros::Duration(0.15)) >= 1; }, 120.0));
+  const size_t at_restore = lines_.size();
+  ASSERT_TRUE(spinUntil([&] { return lines_.size() >= at_restore + 4; }, 120.0));
   EXPECT_GE(lines_.back()->u.size(), 300u);
 }
 
