@@ -24,9 +24,12 @@
 #include "scanner/LineExtractorConfig.h"
 #include "scanner/ros/line_extractor_node.h"
 #include "scanner/ros/topics.h"
+#include "../support/ros_spin.h"
 
 namespace scanner {
 namespace {
+
+using test_support::spinUntil;
 
 constexpr int kWidth = 1920, kHeight = 1200;  // the reference camera of config/sim_rig.yaml
 
@@ -45,16 +48,6 @@ class LineExtractorTest : public ::testing::Test {
     return it_.subscribe(topics::kLineExtractorDebugImage, 10, &LineExtractorTest::onDebug, this);
   }
 
-  // Spins until `done` or the wall-clock timeout.
-  template <typename Done>
-  bool spinUntil(Done done, double timeout_wall_s) {
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_wall_s);
-    while (ros::ok() && !done() && ros::WallTime::now() < deadline) {
-      ros::spinOnce();
-      ros::WallDuration(0.005).sleep();
-    }
-    return done();
-  }
 
   // Calls line_extractor's dynamic_reconfigure service; returns the config in force after it.
   LineExtractorConfig reconfigure(const std::string& name, double value) {

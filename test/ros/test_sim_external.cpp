@@ -13,9 +13,12 @@
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/geometry.h"
 #include "scanner/ros/topics.h"
+#include "../support/ros_spin.h"
 
 namespace scanner {
 namespace {
+
+using test_support::spinUntil;
 
 class SimExternalTest : public ::testing::Test {
  protected:
@@ -29,16 +32,6 @@ class SimExternalTest : public ::testing::Test {
   void onTruth(const FrameTruthConstPtr& m) { truths_.push_back(m); }
   void onLaser(const LaserStateConstPtr& m) { lasers_.push_back(m); }
 
-  // Spins until `done` or the wall-clock timeout.
-  template <typename Done>
-  bool spinUntil(Done done, double timeout_wall_s) {
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_wall_s);
-    while (ros::ok() && !done() && ros::WallTime::now() < deadline) {
-      ros::spinOnce();
-      ros::WallDuration(0.005).sleep();
-    }
-    return done();
-  }
 
   ros::NodeHandle nh_;
   ros::Subscriber image_sub_, truth_sub_, laser_sub_;

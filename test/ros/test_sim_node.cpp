@@ -17,6 +17,7 @@
 #include "scanner/ros/params.h"
 #include "scanner/ros/sim_node.h"
 #include "scanner/ros/topics.h"
+#include "../support/ros_spin.h"
 
 namespace scanner {
 namespace {
@@ -37,11 +38,7 @@ class SimNodeTest : public ::testing::Test {
   void onTruth(const FrameTruthConstPtr& m) { truths_.push_back(m); }
 
   void waitForImages(size_t count, double timeout_wall_s) {
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_wall_s);
-    while (ros::ok() && images_.size() < count && ros::WallTime::now() < deadline) {
-      ros::spinOnce();
-      ros::WallDuration(0.01).sleep();
-    }
+    test_support::spinUntil([&] { return images_.size() >= count; }, timeout_wall_s);
   }
 
   ros::NodeHandle nh_;
