@@ -94,13 +94,29 @@ inline float pixelSignal(const T* px, int channels, const SignalSource& s) {
   return v > 0 ? v * s.scale : 0.0f;
 }
 
+// The contrast signal of 8-bit colour pixels, channels fixed at compile time (see markColour8).
+template <int kLaser, int kOtherA, int kOtherB>
+void contrastRow8(const uint8_t* in, int width, float* out) {
+  for (int x = 0; x < width; ++x, in += 3) {
+    const int v = 2 * in[kLaser] - in[kOtherA] - in[kOtherB];
+    out[x] = v > 0 ? 0.5f * static_cast<float>(v) : 0.0f;
+  }
+}
+
 // The signal of a rectangle of the source, as CV_32F.
 cv::Mat signalOf(const SignalSource& s, const cv::Rect& rect) {
   cv::Mat out(rect.height, rect.width, CV_32F);
   const int channels = s.image.channels();
   for (int y = 0; y < rect.height; ++y) {
     float* o = out.ptr<float>(y);
-    if (s.image.depth() == CV_8U) {
+    if (s.image.type() == CV_8UC3 && s.laser >= 0) {
+      const uint8_t* in = s.image.ptr<uint8_t>(rect.y + y) + 3 * rect.x;
+      switch (s.laser) {
+        case 0: contrastRow8<0, 1, 2>(in, rect.width, o); break;
+        case 1: contrastRow8<1, 0, 2>(in, rect.width, o); break;
+        default: contrastRow8<2, 0, 1>(in, rect.width, o); break;
+      }
+    } else if (s.image.depth() == CV_8U) {
       const uint8_t* in = s.image.ptr<uint8_t>(rect.y + y) + rect.x * channels;
       for (int x = 0; x < rect.width; ++x) o[x] = pixelSignal(in + x * channels, channels, s);
     } else {
