@@ -192,6 +192,14 @@ void markColour8(const cv::Mat& image, int step, int threshold2, cv::Mat* marked
       for (int tx = 0; tx < marked->cols; ++tx) {
         if (mark[tx]) continue;
         const int x0 = tx * kRoiTile, x_end = std::min(size.width, x0 + kRoiTile);
+        // The signal never exceeds the laser channel, so a span whose every byte is below the
+        // threshold holds no line: in a dark scene that settles most tiles with a byte-wise max
+        // the compiler vectorises, before any per-pixel arithmetic.
+        uint8_t brightest = 0;
+        for (const uint8_t* b = row + 3 * x0; b < row + 3 * x_end; ++b) {
+          brightest = std::max(brightest, *b);
+        }
+        if (2 * brightest < threshold2) continue;
         int hit = 0;
         for (const uint8_t* px = row + 3 * x0; px < row + 3 * x_end; px += 3 * step) {
           hit |= 2 * px[kLaser] - px[kOtherA] - px[kOtherB] >= threshold2;
