@@ -86,6 +86,7 @@ SimNode::SimNode(ros::NodeHandle nh, const SimNodeOptions& options)
   const sim::RigConfig rig = sim::loadRig(options_.rig_path);
   truth_ = sim::trueCalibration(rig, scene.medium);
   renderer_ = std::make_unique<sim::Renderer>(scene, rig);
+  format_ = sim::pixelFormatFromName(options_.encoding);
 
   const double start = kStartTime_s + options_.start_delay_s;
   t_end_ = options_.revolutions > 0
@@ -163,9 +164,8 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
   frame.joint_angle_rad = jointAngleAt(mid);
   frame.lasers_on = lasers;
   frame.exposure_us = exposure_s * 1e6;
-  const sim::PixelFormat format = sim::pixelFormatFromName(options_.encoding);
   const cv::Mat image =
-      renderer_->render(frame, format, static_cast<uint64_t>(options_.seed) * 7919u + sequence,
+      renderer_->render(frame, format_, static_cast<uint64_t>(options_.seed) * 7919u + sequence,
                         options_.noise);
 
   // A camera driver stamps the frame when it arrives, not when it was exposed.

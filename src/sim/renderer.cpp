@@ -593,6 +593,17 @@ struct Renderer::Impl {
     return found;
   }
 
+  // Distance along a camera_optical ray to the first surface of the prepared frame.
+  std::optional<double> firstHit(const Frame& f, const Ray& ray) const {
+    std::vector<int> all(f.prims.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+    Hit hit;
+    if (!intersect(f, all, !f.mesh_prims.empty(), ray.origin, ray.direction, kInf, &hit)) {
+      return std::nullopt;
+    }
+    return hit.t;
+  }
+
   // True when something blocks the segment from p to q.
   bool occluded(const Frame& f, const Point3& p, const Point3& q) const {
     const Vector3 seg = q - p;
@@ -814,14 +825,7 @@ Rigid3 Renderer::baseTCamera(double joint_angle_rad) const {
 std::optional<double> Renderer::firstHit(double joint_angle_rad, const Ray& ray) const {
   FrameSpec spec;
   spec.joint_angle_rad = joint_angle_rad;
-  const Impl::Frame f = impl_->prepare(spec);
-  std::vector<int> all(f.prims.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  Hit hit;
-  if (!impl_->intersect(f, all, !f.mesh_prims.empty(), ray.origin, ray.direction, kInf, &hit)) {
-    return std::nullopt;
-  }
-  return hit.t;
+  return impl_->firstHit(impl_->prepare(spec), ray);
 }
 
 std::vector<Point3> Renderer::laserLineOnScene(double joint_angle_rad, int laser_id,
@@ -831,13 +835,16 @@ std::vector<Point3> Renderer::laserLineOnScene(double joint_angle_rad, int laser
   if (it == impl_->rig.lasers.end()) {
     throw std::invalid_argument("Renderer: no laser with id " + std::to_string(laser_id));
   }
+  FrameSpec spec;
+  spec.joint_angle_rad = joint_angle_rad;
+  const Impl::Frame f = impl_->prepare(spec);  // once for every ray of the fan
   const Vector3 along = it->laser.plane.normal.cross(it->central_direction).normalized();
   std::vector<Point3> points;
   for (int i = 0; i < samples; ++i) {
     const double angle = it->fan_angle_rad * ((i + 0.5) / samples - 0.5);
     const Ray ray{it->origin_camera,
                   std::cos(angle) * it->central_direction + std::sin(angle) * along};
-    if (const auto t = firstHit(joint_angle_rad, ray)) points.push_back(ray.at(*t));
+    if (const auto t = impl_->firstHit(f, ray)) points.push_back(ray.at(*t));
   }
   return points;
 }

@@ -21,6 +21,7 @@ namespace scanner {
 
 namespace sim {
 class Renderer;
+enum class PixelFormat;
 }
 
 struct SimNodeOptions {
@@ -68,6 +69,7 @@ class SimNode {
   SimNodeOptions options_;
   ros::NodeHandle nh_;
   std::unique_ptr<sim::Renderer> renderer_;
+  sim::PixelFormat format_;  // options_.encoding, parsed once
   Calibration truth_;
   std::string frame_stem_;
   image_transport::ImageTransport it_;
