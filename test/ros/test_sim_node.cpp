@@ -37,8 +37,10 @@ class SimNodeTest : public ::testing::Test {
   void onTrigger(const TriggerEventConstPtr& m) { triggers_.push_back(m); }
   void onTruth(const FrameTruthConstPtr& m) { truths_.push_back(m); }
 
-  void waitForImages(size_t count, double timeout_wall_s) {
-    test_support::spinUntil([&] { return images_.size() >= count; }, timeout_wall_s);
+  // Subscriptions connect at different moments: wait for enough of both images and truths.
+  void waitForFrames(size_t count, double timeout_wall_s) {
+    test_support::spinUntil([&] { return images_.size() >= count && truths_.size() >= count; },
+                            timeout_wall_s);
   }
 
   ros::NodeHandle nh_;
@@ -51,7 +53,7 @@ class SimNodeTest : public ::testing::Test {
 };
 
 TEST_F(SimNodeTest, PublishesFramesEncoderAndTruthInSimulatedTime) {
-  waitForImages(8, 180.0);
+  waitForFrames(8, 180.0);
   ASSERT_GE(images_.size(), 8u) << "scanner_sim published too few images";
 
   // Images: the reference camera, in camera_optical, stamped after their exposure.
