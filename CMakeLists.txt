@@ -10,17 +10,21 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp nodelet pluginlib std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
-  message_generation dynamic_reconfigure)
+  message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
 find_package(embree 3 REQUIRED)
+# PCL only where it is used (the outlier filter), privately: its headers cost minutes to compile.
+find_package(PCL REQUIRED COMPONENTS common filters kdtree search)
 
 add_message_files(FILES
   TriggerEvent.msg
   LaserState.msg
   FrameTruth.msg
-  LaserLine.msg)
+  LaserLine.msg
+  ScanProgress.msg)
+add_service_files(FILES SaveCloud.srv)
 generate_messages(DEPENDENCIES std_msgs)
 # Run-time tunables; the .cfg is its own generator (#!/usr/bin/env python3, executable).
 generate_dynamic_reconfigure_options(cfg/LineExtractor.cfg)
@@ -28,14 +32,16 @@ generate_dynamic_reconfigure_options(cfg/LineExtractor.cfg)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES scanner_core scanner_sim
-  CATKIN_DEPENDS roscpp nodelet std_msgs sensor_msgs message_runtime dynamic_reconfigure
+  CATKIN_DEPENDS roscpp nodelet std_msgs sensor_msgs message_runtime dynamic_reconfigure tf2_ros
   DEPENDS OpenCV)
 
 # --- ROS-free core: geometry, camera and port models, calibration file ---------------------------
 file(GLOB SCANNER_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(scanner_core ${SCANNER_CORE_SOURCES})
 target_include_directories(scanner_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(scanner_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
+target_link_libraries(scanner_core PUBLIC ${OpenCV_LIBS} yaml-cpp PRIVATE ${PCL_LIBRARIES})
+target_include_directories(scanner_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(scanner_core PRIVATE ${PCL_DEFINITIONS})
 # Nothing reads errno after maths; without it sqrt inlines in the per-pixel loops.
 target_compile_options(scanner_core PRIVATE -fno-math-errno)
 
@@ -55,12 +61,14 @@ add_dependencies(scanner_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPO
 add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 
 # One thin main per node.
-foreach(node scanner_sim_node line_extractor_node)
+foreach(node scanner_sim_node line_extractor_node triangulator_node accumulator_node)
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
 endforeach()
 set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
 set_target_properties(line_extractor_node PROPERTIES OUTPUT_NAME line_extractor)
+set_target_properties(triangulator_node PROPERTIES OUTPUT_NAME triangulator)
+set_target_properties(accumulator_node PROPERTIES OUTPUT_NAME accumulator)
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines)
@@ -70,6 +78,7 @@ foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy ext
 endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
+  triangulator_node accumulator_node
   render_frame sim_benchmark
   bench_extraction extract_lines
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -8,4 +8,14 @@
     <description>Laser line extraction: camera frames in, scanner/LaserLine with the laser id and
       exposure stamp of the matching trigger event out, and a lazy debug image.</description>
   </class>
+  <class name="scanner/TriangulatorNodelet" type="scanner::TriangulatorNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Triangulation: scanner/LaserLine in, one PointCloud2 per frame in camera_optical
+      out (each centre's camera ray through the port intersected with its laser plane).</description>
+  </class>
+  <class name="scanner/AccumulatorNodelet" type="scanner::AccumulatorNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>The 360-degree cloud: per-frame clouds placed with the encoder angle at their
+      exposure, published latched and saved as PLY and PCD.</description>
+  </class>
 </library>

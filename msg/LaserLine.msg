@@ -3,6 +3,7 @@
 # when no trigger is known). header.frame_id: the camera's optical frame.
 std_msgs/Header header
 uint64 sequence          # the trigger sequence of the frame (0 when unknown)
+float64 exposure_s       # exposure length from the trigger event, s (0 when unknown)
 int32 laser_id           # the laser (sheet) that made the line; -1 when unknown
 uint32 image_width
 uint32 image_height

@@ -84,12 +84,19 @@ SignalSource makeSource(const cv::Mat& image, const std::string& encoding, Laser
   return s;
 }
 
-// The laser signal of one pixel: the laser channel minus the mean of the others, not below 0;
-// or the brightness.
+// A saturated laser channel gives the full-scale signal. Past saturation the other channels keep
+// growing with the laser's spill into them while the laser channel cannot, so their difference
+// would dip at the line's core and split one bright line into two ridges (a few pixels apart:
+// millimetres at 1 m). Full scale instead makes the core a flat top, whose centre Steger finds.
+constexpr float kSaturated8 = 254.5f;  // in 8-bit units: 255, or 16-bit values of 65408 and up
+
+// The laser signal of one pixel: the laser channel minus the mean of the others, not below 0,
+// full scale when the laser channel is saturated; or the brightness.
 template <typename T>
 inline float pixelSignal(const T* px, int channels, const SignalSource& s) {
   if (channels == 1) return px[0] * s.scale;
   if (s.laser < 0) return (px[0] + px[1] + px[2]) * (s.scale / 3.0f);
+  if (px[s.laser] * s.scale >= kSaturated8) return 255.0f;
   const float v = px[s.laser] - 0.5f * (px[s.others[0]] + px[s.others[1]]);
   return v > 0 ? v * s.scale : 0.0f;
 }
@@ -98,7 +105,7 @@ inline float pixelSignal(const T* px, int channels, const SignalSource& s) {
 template <int kLaser, int kOtherA, int kOtherB>
 void contrastRow8(const uint8_t* in, int width, float* out) {
   for (int x = 0; x < width; ++x, in += 3) {
-    const int v = 2 * in[kLaser] - in[kOtherA] - in[kOtherB];
+    const int v = in[kLaser] == 255 ? 510 : 2 * in[kLaser] - in[kOtherA] - in[kOtherB];
     out[x] = v > 0 ? 0.5f * static_cast<float>(v) : 0.0f;
   }
 }
@@ -202,7 +209,7 @@ void markColour8(const cv::Mat& image, int step, int threshold2, cv::Mat* marked
         if (2 * brightest < threshold2) continue;
         int hit = 0;
         for (const uint8_t* px = row + 3 * x0; px < row + 3 * x_end; px += 3 * step) {
-          hit |= 2 * px[kLaser] - px[kOtherA] - px[kOtherB] >= threshold2;
+          hit |= px[kLaser] == 255 || 2 * px[kLaser] - px[kOtherA] - px[kOtherB] >= threshold2;
         }
         mark[tx] = static_cast<uint8_t>(hit);
       }

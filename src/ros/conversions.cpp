@@ -1,6 +1,9 @@
 #include "scanner/ros/conversions.h"
 
+#include <cstring>
 #include <stdexcept>
+
+#include <sensor_msgs/PointField.h>
 
 namespace scanner {
 
@@ -91,6 +94,105 @@ std::vector<LinePolyline> fromLaserLineMsg(const LaserLine& msg) {
     lines.back().points.push_back(p);
   }
   return lines;
+}
+
+std::vector<LineCentre> toLineCentres(const LaserLine& msg) {
+  const size_t n = msg.u.size();
+  if (msg.v.size() != n || msg.strength.size() != n || msg.width.size() != n) {
+    throw std::invalid_argument("LaserLine: u, v, strength and width differ in length");
+  }
+  std::vector<LineCentre> out(n);
+  for (size_t i = 0; i < n; ++i) out[i] = {msg.u[i], msg.v[i], msg.strength[i], msg.width[i]};
+  return out;
+}
+
+namespace {
+
+uint8_t pointFieldType(ScanPointField::Type type) {
+  switch (type) {
+    case ScanPointField::kFloat32: return sensor_msgs::PointField::FLOAT32;
+    case ScanPointField::kInt32: return sensor_msgs::PointField::INT32;
+    default: return sensor_msgs::PointField::FLOAT64;
+  }
+}
+
+sensor_msgs::PointCloud2 cloudHeader(size_t n, const std_msgs::Header& header) {
+  sensor_msgs::PointCloud2 msg;
+  msg.header = header;
+  msg.height = 1;
+  msg.width = static_cast<uint32_t>(n);
+  for (const ScanPointField& f : scanPointFields()) {
+    sensor_msgs::PointField pf;
+    pf.name = f.name;
+    pf.offset = f.offset;
+    pf.datatype = pointFieldType(f.type);
+    pf.count = 1;
+    msg.fields.push_back(pf);
+  }
+  msg.is_bigendian = false;
+  msg.point_step = sizeof(ScanPoint);
+  msg.row_step = static_cast<uint32_t>(n * sizeof(ScanPoint));
+  msg.is_dense = true;
+  msg.data.resize(n * sizeof(ScanPoint));
+  return msg;
+}
+
+}  // namespace
+
+sensor_msgs::PointCloud2 toPointCloud2(const std::vector<ScanPoint>& points,
+                                       const std_msgs::Header& header) {
+  sensor_msgs::PointCloud2 msg = cloudHeader(points.size(), header);
+  if (!points.empty()) std::memcpy(msg.data.data(), points.data(), msg.data.size());
+  return msg;
+}
+
+sensor_msgs::PointCloud2 toPointCloud2(const BlockCloud::Snapshot& snapshot,
+                                       const std_msgs::Header& header, size_t stride) {
+  if (stride == 0) stride = 1;
+  const size_t n = (snapshot.size + stride - 1) / stride;
+  sensor_msgs::PointCloud2 msg = cloudHeader(n, header);
+  uint8_t* out = msg.data.data();
+  size_t i = 0;
+  snapshot.forEach([&](const ScanPoint& p) {
+    if (i++ % stride == 0) {
+      std::memcpy(out, &p, sizeof(ScanPoint));
+      out += sizeof(ScanPoint);
+    }
+  });
+  return msg;
+}
+
+std::vector<ScanPoint> fromPointCloud2(const sensor_msgs::PointCloud2& msg) {
+  auto bad = [](const std::string& what) {
+    return std::invalid_argument("PointCloud2 is not a scanner cloud: " + what +
+                                 " (the layout is toPointCloud2's, include/scanner/ros/"
+                                 "conversions.h)");
+  };
+  const auto& fields = scanPointFields();
+  if (msg.fields.size() != fields.size()) {
+    throw bad(std::to_string(msg.fields.size()) + " fields, expected " +
+              std::to_string(fields.size()));
+  }
+  for (size_t i = 0; i < fields.size(); ++i) {
+    const auto& f = msg.fields[i];
+    if (f.name != fields[i].name || f.offset != fields[i].offset ||
+        f.datatype != pointFieldType(fields[i].type) || f.count != 1) {
+      throw bad("field " + std::to_string(i) + " is '" + f.name + "' at offset " +
+                std::to_string(f.offset) + ", expected '" + fields[i].name + "' at " +
+                std::to_string(fields[i].offset));
+    }
+  }
+  if (msg.is_bigendian) throw bad("big-endian data");
+  if (msg.point_step != sizeof(ScanPoint)) throw bad("point_step " + std::to_string(msg.point_step));
+  const size_t n = static_cast<size_t>(msg.width) * msg.height;
+  if (msg.data.size() != n * sizeof(ScanPoint) ||
+      msg.row_step != msg.width * sizeof(ScanPoint)) {
+    throw bad("data of " + std::to_string(msg.data.size()) + " bytes for " + std::to_string(n) +
+              " points");
+  }
+  std::vector<ScanPoint> points(n);
+  if (n > 0) std::memcpy(points.data(), msg.data.data(), msg.data.size());
+  return points;
 }
 
 }  // namespace scanner

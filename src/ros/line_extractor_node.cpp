@@ -98,26 +98,7 @@ cv::Mat imageMatrix(const sensor_msgs::Image& image) {
   return swapped;
 }
 
-// " (N more like it since the last)" when warnings were held back, else "".
-std::string heldBack(uint64_t n) {
-  return n == 0 ? "" : " (" + std::to_string(n) + " more like it since the last)";
-}
-
 }  // namespace
-
-bool WarnThrottle::due(uint64_t* suppressed) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const auto now = std::chrono::steady_clock::now();
-  if (logged_ && now - last_ < period_) {
-    ++held_back_;
-    return false;
-  }
-  logged_ = true;
-  last_ = now;
-  *suppressed = held_back_;
-  held_back_ = 0;
-  return true;
-}
 
 LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh) {
   ParamReader p(private_nh);
@@ -393,8 +374,10 @@ void LineExtractorNode::process(const Ready& frame, const LineExtractor& extract
                       << heldBack(held));
     }
   }
-  lines_pub_.publish(boost::make_shared<LaserLine>(toLaserLineMsg(
-      detections, header, sequence, laser_id, cv::Size(image.width, image.height))));
+  auto lines = boost::make_shared<LaserLine>(toLaserLineMsg(
+      detections, header, sequence, laser_id, cv::Size(image.width, image.height)));
+  if (frame.trigger) lines->exposure_s = frame.trigger->exposure_s;
+  lines_pub_.publish(lines);
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);
     ++stats_.published;

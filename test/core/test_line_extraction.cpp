@@ -64,6 +64,25 @@ TEST_F(LineExtraction, FindsAVerticalStripeAsOneLineWithItsWidth) {
   EXPECT_FALSE(d.regions.empty());
 }
 
+// A line so bright that green saturates while its spill into blue and red keeps growing (a white
+// target at 1 m): the colour difference would dip at the core and split the line in two.
+TEST_F(LineExtraction, ASaturatedLineGivesOneCentreLineAtItsMiddle) {
+  const double u0 = 160.4, v0 = 120, angle = 30.0;
+  const cv::Mat image = greenStripe(cv::Size(320, 240), u0, v0, angle, 1.5, 900.0);
+  int saturated = 0;
+  for (int u = 0; u < image.cols; ++u) saturated += image.at<cv::Vec3b>(120, u)[1] == 255;
+  ASSERT_GE(saturated, 4);  // a flat top several pixels wide
+  const LineDetections d = LineExtractor(options_).extract(image, "bgr8");
+  ASSERT_EQ(d.lines.size(), 1u);
+  EXPECT_GE(d.points(), 200u);
+  EXPECT_LT(meanDistance(d, u0, v0, angle), 0.05);
+  cv::Mat image16;
+  image.convertTo(image16, CV_16U, 257.0);
+  const LineDetections d16 = LineExtractor(options_).extract(image16, "bgr16");
+  ASSERT_EQ(d16.lines.size(), 1u);
+  EXPECT_LT(meanDistance(d16, u0, v0, angle), 0.05);
+}
+
 TEST_F(LineExtraction, EveryEncodingGivesTheSameCentres) {
   const cv::Mat bgr = greenStripe(cv::Size(200, 160), 90.7, 80, 30.0, 1.8);
   const LineExtractor extractor(options_);

@@ -16,8 +16,7 @@ namespace scanner {
 // vertex, so messages and files are written without rearranging.
 struct ScanPoint {
   float x = 0, y = 0, z = 0;  // metres, in the cloud's frame (camera_optical or scanner_base)
-  float intensity = 0;        // the line's peak brightness estimate (strength * width^2), 8-bit
-                              // grey levels
+  float intensity = 0;        // the line's ridge strength at the centre, 8-bit grey levels / px^2
   float quality = 0;          // 0..1 confidence from the line's strength and width
   int32_t laser_id = -1;      // the laser (sheet) whose plane made the point
   double time = 0;            // middle of the frame's exposure, ROS time, seconds

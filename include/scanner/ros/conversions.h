@@ -8,11 +8,14 @@
 #include <opencv2/core/types.hpp>
 #include <ros/time.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/Header.h>
 
 #include "scanner/LaserLine.h"
 #include "scanner/core/camera_model.h"
 #include "scanner/core/line_extraction.h"
+#include "scanner/core/scan_cloud.h"
+#include "scanner/core/triangulation.h"
 
 namespace scanner {
 
@@ -32,5 +35,21 @@ LaserLine toLaserLineMsg(const LineDetections& detections, const std_msgs::Heade
 // The polylines of a LaserLine (u, v, strength, width; normals zero). Throws
 // std::invalid_argument when its arrays differ in length or line_index is not non-decreasing.
 std::vector<LinePolyline> fromLaserLineMsg(const LaserLine& msg);
+
+// The centres of a LaserLine for the triangulator. Throws std::invalid_argument when its arrays
+// differ in length.
+std::vector<LineCentre> toLineCentres(const LaserLine& msg);
+
+// Points as an unorganised PointCloud2 (height 1, little-endian, dense) with the fields of
+// ScanPoint: x y z intensity quality (float32), laser_id (int32), time (float64).
+sensor_msgs::PointCloud2 toPointCloud2(const std::vector<ScanPoint>& points,
+                                       const std_msgs::Header& header);
+// The same from a snapshot of a growing cloud, keeping every `stride`-th point (1: all).
+sensor_msgs::PointCloud2 toPointCloud2(const BlockCloud::Snapshot& snapshot,
+                                       const std_msgs::Header& header, size_t stride = 1);
+// Points from a PointCloud2 with exactly the layout toPointCloud2 writes. Throws
+// std::invalid_argument naming what differs (a field, its offset or type, the point step, the
+// data size), so a cloud from another source is refused rather than misread.
+std::vector<ScanPoint> fromPointCloud2(const sensor_msgs::PointCloud2& msg);
 
 }  // namespace scanner

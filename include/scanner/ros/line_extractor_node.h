@@ -31,6 +31,7 @@
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/frame_pairing.h"
 #include "scanner/core/line_extraction.h"
+#include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
 
@@ -49,23 +50,6 @@ LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& pri
 // Applies the constraints between tunables that their ranges cannot express; returns what it
 // changed ("" when nothing), for the log.
 std::string coerceTunables(LineExtractorOptions* options);
-
-// Rate-limits one kind of warning on the wall clock. ROS's _THROTTLE macros use ros::Time, which
-// in simulated time starts near 0 and would swallow every warning of the first period.
-class WarnThrottle {
- public:
-  explicit WarnThrottle(double period_s) : period_(std::chrono::duration<double>(period_s)) {}
-  // True when the warning is to be logged now; then *suppressed is how many were held back since
-  // the last one logged. Thread-safe.
-  bool due(uint64_t* suppressed);
-
- private:
-  std::mutex mutex_;
-  const std::chrono::duration<double> period_;
-  bool logged_ = false;
-  std::chrono::steady_clock::time_point last_;
-  uint64_t held_back_ = 0;
-};
 
 class LineExtractorNode {
  public:

@@ -14,7 +14,17 @@ constexpr char kLaserLines[] = "laser_lines";          // scanner/LaserLine, one
 // sensor_msgs/Image bgr8: the frame with the detected lines drawn, computed only when subscribed
 constexpr char kLineExtractorDebugImage[] = "line_extractor/debug_image";
 
+constexpr char kFramePoints[] = "frame_points";      // sensor_msgs/PointCloud2, camera_optical, one per frame
+constexpr char kCloud[] = "scan_cloud";              // sensor_msgs/PointCloud2, scanner_base, latched
+constexpr char kScanProgress[] = "scan_progress";    // scanner/ScanProgress
+constexpr char kSaveCloud[] = "save_cloud";          // service scanner/SaveCloud
+
 constexpr char kJointName[] = "scanner_joint";
+
+// Frame ids (DESIGN.md, "Frames").
+constexpr char kBaseFrame[] = "scanner_base";
+constexpr char kRotorFrame[] = "scanner_rotor";
+constexpr char kCameraFrame[] = "camera_optical";
 
 }  // namespace topics
 }  // namespace scanner

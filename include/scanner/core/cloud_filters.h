@@ -1,0 +1,25 @@
+// Filters over a finished (or snapshot) cloud, run off the live stream: by the saver, never in a
+// point callback. PCL does the work inside the .cpp; this header keeps PCL out of its includers.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "scanner/core/scan_cloud.h"
+
+namespace scanner {
+
+struct OutlierFilterOptions {
+  int mean_k = 0;              // neighbours per point; 0 turns the filter off
+  double stddev_mul = 2.0;     // a point whose mean neighbour distance exceeds the cloud's mean
+                               // by this many standard deviations is removed
+};
+
+// PCL's StatisticalOutlierRemoval over x y z; the kept points keep every field. *removed (when
+// given) is how many were taken out. Throws std::invalid_argument for mean_k < 0 or a
+// non-positive stddev_mul.
+std::vector<ScanPoint> removeStatisticalOutliers(const std::vector<ScanPoint>& points,
+                                                 const OutlierFilterOptions& options,
+                                                 size_t* removed = nullptr);
+
+}  // namespace scanner

@@ -1,0 +1,80 @@
+<!-- The scanner's main job: one command, a calibrated 360-degree cloud, live in rviz and in a file.
+
+       roslaunch scanner rotate_scan.launch [sim:=true] [scene:=FILE] [calibration:=FILE]
+                 [output:=FILE.ply] [revolutions:=1] [speed_deg_s:=20] [rviz:=auto]
+
+     The chain runs as nodelets in one manager, so camera frames are never copied between
+     processes: (scanner_sim, or the hardware drivers) -> line_extractor -> triangulator ->
+     accumulator. The accumulator places each frame with the encoder angle at its exposure and saves
+     the cloud (binary PLY, and PCD beside it) when the revolutions are done, then everything stops
+     and a summary is printed. Ctrl-C saves what the scan has so far. -->
+<launch>
+  <arg name="sim" default="true"
+       doc="true: scanner_sim stands in for the hardware; false: the camera, trigger and joint
+            drivers must publish camera/image_raw, trigger_events and joint_states"/>
+  <arg name="scene" default="$(find scanner)/config/scenes/tank_clear.yaml" doc="sim: scene YAML"/>
+  <arg name="rig" default="$(find scanner)/config/sim_rig.yaml" doc="sim: rig YAML"/>
+  <arg name="calibration" default="$(find scanner)/config/calibration_sim_truth.yaml"
+       doc="the calibration the pipeline uses; the default is the simulator's true one"/>
+  <arg name="output" default="$(env HOME)/.ros/scanner/scan.ply"
+       doc="the cloud file (binary PLY); the PCD is written beside it; empty: not saved"/>
+  <arg name="revolutions" default="1" doc="joint revolutions, then the scan is saved; 0: until Ctrl-C"/>
+  <arg name="speed_deg_s" default="20" doc="joint speed, deg/s"/>
+  <arg name="frame_rate_hz" default="20" doc="sim: camera frame rate (simulated time)"/>
+  <arg name="noise" default="true" doc="sim: sensor noise"/>
+  <arg name="rviz" default="$(eval optenv('DISPLAY', '') != '')"
+       doc="rviz with rviz/rotate_scan.rviz; default: when a display is available"/>
+  <arg name="voxel_m" default="0" doc="voxel down-sampling of the cloud as it grows, m; 0: off"/>
+  <arg name="outlier_mean_k" default="0"
+       doc="statistical outlier removal on save: neighbours per point; 0: off"/>
+  <arg name="encoder_smoothing_s" default="0.04"
+       doc="window of the straight-line fit to encoder samples around each exposure, s; 0:
+            linear interpolation between the two samples around it"/>
+  <arg name="encoder_latency_s" default="$(eval 0.002 if sim else 0.0)"
+       doc="how long before its stamp the encoder measured (the simulated encoder: 2 ms)"/>
+  <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
+
+  <param name="/use_sim_time" value="$(arg sim)"/>
+
+  <node pkg="nodelet" type="nodelet" name="scanner_manager" args="manager" output="screen"
+        required="true">
+    <param name="num_worker_threads" value="4"/>
+  </node>
+
+  <node if="$(arg sim)" pkg="nodelet" type="nodelet" name="scanner_sim" output="screen"
+        args="load scanner/SimNodelet scanner_manager" required="true">
+    <param name="scene" value="$(arg scene)"/>
+    <param name="rig" value="$(arg rig)"/>
+    <param name="revolutions" value="$(arg revolutions)"/>
+    <param name="speed_deg_s" value="$(arg speed_deg_s)"/>
+    <param name="frame_rate_hz" value="$(arg frame_rate_hz)"/>
+    <param name="noise" value="$(arg noise)"/>
+    <param name="trigger_mode" value="internal"/>
+    <param name="shutdown_when_done" value="false"/>
+  </node>
+
+  <include file="$(find scanner)/launch/line_extractor.launch">
+    <arg name="manager" value="scanner_manager"/>
+  </include>
+
+  <node pkg="nodelet" type="nodelet" name="triangulator" output="screen"
+        args="load scanner/TriangulatorNodelet scanner_manager" required="true">
+    <param name="calibration" value="$(arg calibration)"/>
+  </node>
+
+  <node pkg="nodelet" type="nodelet" name="accumulator" output="screen"
+        args="load scanner/AccumulatorNodelet scanner_manager" required="true">
+    <param name="calibration" value="$(arg calibration)"/>
+    <param name="revolutions" value="$(arg revolutions)"/>
+    <param name="output" value="$(arg output)"/>
+    <param name="voxel_m" value="$(arg voxel_m)"/>
+    <param name="outlier_mean_k" value="$(arg outlier_mean_k)"/>
+    <param name="encoder_smoothing_s" value="$(arg encoder_smoothing_s)"/>
+    <param name="encoder_latency_s" value="$(arg encoder_latency_s)"/>
+    <param name="shutdown_when_done" value="$(arg exit_when_done)"/>
+    <param name="idle_timeout_s" value="20"/>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
+        args="-d $(find scanner)/rviz/rotate_scan.rviz"/>
+</launch>
