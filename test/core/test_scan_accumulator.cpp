@@ -1,0 +1,92 @@
+// The 360-degree cloud: placement in scanner_base, voxel filter, progress, and reading the cloud
+// while it grows.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "scanner/core/geometry.h"
+#include "scanner/core/scan_accumulator.h"
+
+namespace scanner {
+namespace {
+
+ScanPoint at(float x, float y, float z) {
+  ScanPoint p;
+  p.x = x;
+  p.y = y;
+  p.z = z;
+  p.laser_id = 1;
+  p.time = 3.0;
+  return p;
+}
+
+TEST(ScanAccumulator, PlacesEachFrameWithItsPose) {
+  ScanAccumulator acc(AccumulatorOptions{});
+  const Rigid3 rotor_T_camera = rigidFromRpyDeg(Vector3(0.05, 0.25, 0), Vector3(-105, 0, -90));
+  const double joint = degToRad(30);
+  const Rigid3 base_T_camera = rotationAboutZ(joint) * rotor_T_camera;
+  acc.addFrame({at(0.1f, -0.2f, 2.0f)}, base_T_camera, joint);
+  const auto points = acc.snapshot().flatten();
+  ASSERT_EQ(points.size(), 1u);
+  const Point3 expected = base_T_camera * Point3(0.1, -0.2, 2.0);
+  EXPECT_NEAR(points[0].x, expected.x(), 1e-6);
+  EXPECT_NEAR(points[0].y, expected.y(), 1e-6);
+  EXPECT_NEAR(points[0].z, expected.z(), 1e-6);
+  EXPECT_EQ(points[0].laser_id, 1);
+  EXPECT_EQ(points[0].time, 3.0);
+}
+
+TEST(ScanAccumulator, TheVoxelFilterKeepsOnePointPerVoxel) {
+  AccumulatorOptions o;
+  o.voxel_m = 0.01;
+  ScanAccumulator acc(o);
+  std::vector<ScanPoint> frame;
+  for (int i = 0; i < 100; ++i) frame.push_back(at(0.001f * i, 0.0005f, -0.0005f));  // 0..0.099
+  EXPECT_EQ(acc.addFrame(frame, Rigid3::Identity(), 0), 10u);
+  EXPECT_EQ(acc.addFrame(frame, Rigid3::Identity(), 0.01), 0u);  // the same voxels again
+  EXPECT_EQ(acc.progress().voxel_rejected, 190u);
+  EXPECT_EQ(acc.size(), 10u);
+}
+
+TEST(ScanAccumulator, ARevolutionIsCompleteAfterNFramesOf360OverNDegrees) {
+  AccumulatorOptions o;
+  o.revolutions = 1;
+  ScanAccumulator acc(o);
+  const int n = 360;
+  for (int i = 0; i < n; ++i) {
+    EXPECT_FALSE(acc.progress().complete) << i;
+    acc.addFrame({at(1, 0, 0)}, Rigid3::Identity(), degToRad(5.0 + i * 360.0 / n));
+  }
+  EXPECT_TRUE(acc.progress().complete);
+  EXPECT_NEAR(acc.progress().fraction, 1.0, 1e-12);
+  EXPECT_EQ(acc.progress().frames, 360u);
+  // Half way is half.
+  ScanAccumulator half(o);
+  for (int i = 0; i < 180; ++i) half.addFrame({}, Rigid3::Identity(), -degToRad(i * 1.0));
+  EXPECT_NEAR(half.progress().fraction, 0.5, 1e-9);  // turning backwards counts the same
+  EXPECT_FALSE(half.progress().complete);
+  EXPECT_NE(progressSummary(half.progress(), 1.0).find("50.0% of 1 revolution"), std::string::npos)
+      << progressSummary(half.progress(), 1.0);
+}
+
+TEST(ScanAccumulator, ASnapshotStaysAsItWasWhileTheCloudGrows) {
+  AccumulatorOptions o;
+  ScanAccumulator acc(o);
+  std::vector<ScanPoint> frame(50000, at(1, 2, 3));
+  acc.addFrame(frame, Rigid3::Identity(), 0);
+  const BlockCloud::Snapshot before = acc.snapshot();
+  for (int i = 0; i < 5; ++i) acc.addFrame(frame, Rigid3::Identity(), 0.01 * i);
+  EXPECT_EQ(before.size, 50000u);
+  EXPECT_EQ(before.flatten().size(), 50000u);
+  EXPECT_EQ(acc.snapshot().flatten().size(), 300000u);
+  EXPECT_THROW(ScanAccumulator(AccumulatorOptions{-1.0, 1.0}), std::invalid_argument);
+}
+
+TEST(BlockCloud, TenMillionPointsTakeWellUnderAGigabyte) {
+  // The layout is the budget: 32 bytes a point, in blocks that are reserved once.
+  EXPECT_EQ(sizeof(ScanPoint), 32u);
+  EXPECT_LT(10e6 * sizeof(ScanPoint) * (1.0 + 65536.0 / 10e6), 0.35e9);
+}
+
+}  // namespace
+}  // namespace scanner
