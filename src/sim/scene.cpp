@@ -82,8 +82,8 @@ SceneObject parseObject(StrictMap map, const std::string& path, const std::strin
   SceneObject object;
   const std::string type =
       map.choice("type", {"plane", "box", "sphere", "cylinder", "mesh"});
-  const std::string name = map.text("name", "");
-  object.label = path + (name.empty() ? "" : " " + name) + " (" + type + ")";
+  object.name = map.text("name", "");
+  object.label = path + (object.name.empty() ? "" : " " + object.name) + " (" + type + ")";
   object.albedo = unitRgb(map, "albedo");
 
   if (type == "plane") {

@@ -67,12 +67,14 @@ TEST(Scene, ParsesEveryObjectType) {
   const SceneObject& plane = scene.objects[0];
   EXPECT_EQ(plane.type, SceneObject::Type::kPlane);
   EXPECT_EQ(plane.label, "objects[0] (plane)");
+  EXPECT_EQ(plane.name, "");  // no name key
   EXPECT_NEAR((plane.normal - Vector3::UnitZ()).norm(), 0.0, 1e-15);  // normalised
   EXPECT_DOUBLE_EQ(plane.center.z(), -1.0);
 
   const SceneObject& box = scene.objects[1];
   EXPECT_EQ(box.type, SceneObject::Type::kBox);
   EXPECT_EQ(box.label, "objects[1] red (box)");
+  EXPECT_EQ(box.name, "red");
   EXPECT_DOUBLE_EQ(box.size.z(), 0.03);
   // Yaw 90 degrees turns the box's x axis onto scanner_base y.
   EXPECT_NEAR((box.rotation * Vector3::UnitX() - Vector3::UnitY()).norm(), 0.0, 1e-12);
@@ -333,6 +335,7 @@ TEST(ShippedScenes, TankPresetsShareTheirObjects) {
       const SceneObject& a = clear.objects[i];
       const SceneObject& b = other.objects[i];
       EXPECT_EQ(a.label, b.label);
+      EXPECT_EQ(a.name, b.name);
       EXPECT_EQ(a.center, b.center) << a.label;
       EXPECT_EQ(a.normal, b.normal) << a.label;
       EXPECT_EQ(a.size, b.size) << a.label;

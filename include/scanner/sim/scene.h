@@ -27,6 +27,7 @@ struct Mesh {
 struct SceneObject {
   enum class Type { kPlane, kBox, kSphere, kCylinder, kMesh };
   Type type = Type::kPlane;
+  std::string name;     // the optional `name` key of the scene file; empty when absent
   std::string label;    // "objects[3] (box)", for messages
   Rgb albedo = Rgb::Constant(0.5);  // diffuse reflectance per channel, 0..1
   // plane: a point on it and its unit normal. box, sphere, cylinder: the centre.
