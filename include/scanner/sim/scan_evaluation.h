@@ -1,0 +1,147 @@
+// How well a measured cloud matches the scene it was scanned from: each point is assigned to the
+// object whose true surface is nearest, and per object (and per range bin) the distance statistics
+// and the fraction of the visible surface that the cloud covers are reported. Everything is in
+// scanner_base (DESIGN.md, "Frames"), metres, unless a name says mm.
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "scanner/core/scan_cloud.h"
+#include "scanner/core/types.h"
+#include "scanner/sim/rig.h"
+#include "scanner/sim/scene.h"
+
+namespace scanner {
+namespace sim {
+
+// Unsigned distance, metres, from p (scanner_base) to the true surface of the object: plane
+// |n.(p - c)|, sphere ||p - c| - r|, box and capped cylinder |signed distance|, mesh the exact
+// distance to the nearest triangle (brute force over the triangles: use SceneDistance for many
+// points). A mesh without triangles is infinitely far.
+double surfaceDistance(const SceneObject& object, const Point3& p);
+
+// Exact distance, metres, from p to the triangle (a, b, c).
+double pointTriangleDistance(const Point3& p, const Point3& a, const Point3& b, const Point3& c);
+
+struct NearestSurface {
+  int object = -1;  // index into Scene::objects; -1 when the scene has no surface
+  double distance_m = std::numeric_limits<double>::infinity();
+};
+
+// Nearest-surface queries against a whole scene. Meshes are indexed once in a uniform grid of
+// their triangles. Holds its own copy of the objects; thread-safe for queries.
+class SceneDistance {
+ public:
+  explicit SceneDistance(const Scene& scene);
+  ~SceneDistance();
+  SceneDistance(const SceneDistance&) = delete;
+  SceneDistance& operator=(const SceneDistance&) = delete;
+
+  // The object whose surface is nearest to p, and that unsigned distance (ties: lowest index).
+  NearestSurface nearest(const Point3& p) const;
+  // Unsigned distance from p to object `index`'s surface (same values as surfaceDistance).
+  double distance(int index, const Point3& p) const;
+  size_t size() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct EvaluationOptions {
+  double outlier_mm = 10.0;          // points farther than this from every surface are outliers
+  // Coverage (needs a rig): camera rays every coverage_pixel_step px at joint angles every
+  // coverage_step_deg over a full turn; a visible sample is covered when a point of the same
+  // object lies within coverage_radius_mm.
+  double coverage_step_deg = 2.0;
+  int coverage_pixel_step = 16;
+  double coverage_radius_mm = 20.0;
+  double coverage_voxel_mm = 10.0;   // visible samples are deduplicated on this grid, per object
+  double visible_assign_mm = 1.0;    // a ray's hit belongs to the object within this distance
+  double lit_tolerance_mm = 2.0;     // the projector apex sees a hit when nothing is nearer
+                                     // than its distance minus this
+  // Range bins (horizontal range from the joint axis, m): [0, e0), [e0, e1), ..., [en, inf).
+  std::vector<double> bin_edges_m = {1.5, 2.75};
+  std::vector<std::string> bin_labels = {"about 1 m", "about 2 m", "about 3.5 m"};
+};
+
+// Throws std::invalid_argument naming the option and its allowed range.
+void validate(const EvaluationOptions& options);
+
+struct DistanceStats {
+  size_t points = 0;
+  // mm; NaN when there are no points. p95 is the nearest-rank 95th percentile.
+  double rms_mm = std::numeric_limits<double>::quiet_NaN();
+  double mean_mm = std::numeric_limits<double>::quiet_NaN();
+  double p95_mm = std::numeric_limits<double>::quiet_NaN();
+  double max_mm = std::numeric_limits<double>::quiet_NaN();
+};
+
+// The statistics of distances given in metres (the vector is reordered).
+DistanceStats distanceStats(std::vector<float>* distances_m);
+
+struct ObjectStats {
+  int index = -1;          // into Scene::objects
+  std::string name;        // the scene's name, or the label when it has none
+  std::string type;        // plane | box | sphere | cylinder | mesh
+  bool is_plane = false;
+  DistanceStats distance;  // of the points assigned to it
+  // Median horizontal distance sqrt(x^2 + y^2) of its points from the joint axis, m; NaN when it
+  // has no points.
+  double range_m = std::numeric_limits<double>::quiet_NaN();
+  // Visible surface samples (voxels) and how many of them the cloud covers; coverage is their
+  // ratio, NaN without a rig or when nothing of it is visible.
+  size_t visible_samples = 0;
+  size_t covered_samples = 0;
+  double coverage = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct RangeBinStats {
+  std::string label;
+  double min_range_m = 0.0;
+  double max_range_m = std::numeric_limits<double>::infinity();
+  // Non-plane objects whose range lies in the bin (an object without points by the horizontal
+  // range of its centre), and their points pooled.
+  std::vector<int> objects;
+  DistanceStats distance;
+};
+
+struct ScanEvaluation {
+  EvaluationOptions options;
+  bool has_coverage = false;     // a rig was given
+  size_t total_points = 0;       // finite points of the cloud
+  size_t non_finite_points = 0;  // NaN or infinite coordinates, skipped
+  size_t outliers = 0;           // farther than outlier_mm from every surface
+  double outlier_percent = 0.0;  // of total_points
+  DistanceStats inliers;         // all assigned points pooled
+  std::vector<ObjectStats> objects;  // one per scene object, in scene order
+  std::vector<RangeBinStats> bins;
+};
+
+// Visible surface of the scene as the camera sees it over a full turn of the joint, kept only
+// where the projector's apex (rig.lasers[0]) sees it too, assigned to objects and deduplicated on
+// the coverage voxel grid: one list of scanner_base samples per scene object. Parallel over
+// angles. Throws std::invalid_argument when the rig has no laser.
+std::vector<std::vector<Point3>> visibleSurface(const Scene& scene, const RigConfig& rig,
+                                                const SceneDistance& distance,
+                                                const EvaluationOptions& options);
+
+// Evaluates a cloud (scanner_base) against the scene. rig may be null: no coverage. Throws
+// std::invalid_argument on invalid options.
+ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
+                            const std::vector<ScanPoint>& cloud, const EvaluationOptions& options);
+
+// A JSON document: parameters, totals, outliers, objects, bins. NaN becomes null.
+std::string toJson(const ScanEvaluation& evaluation);
+// Aligned text tables for a terminal: objects, range bins, outliers and parameters.
+std::string toTable(const ScanEvaluation& evaluation);
+
+// The scene file's type name of an object type ("plane", "box", ...).
+std::string typeName(SceneObject::Type type);
+
+}  // namespace sim
+}  // namespace scanner
