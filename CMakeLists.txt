@@ -63,7 +63,8 @@ set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
 set_target_properties(line_extractor_node PROPERTIES OUTPUT_NAME line_extractor)
 
 # ROS-free command-line tools.
-foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines)
+foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
+    scan_eval)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -71,7 +72,7 @@ endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
   render_frame sim_benchmark
-  bench_extraction extract_lines
+  bench_extraction extract_lines scan_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -1,0 +1,163 @@
+// Measures a scanned cloud against the scene it was scanned from: per object the distance of its
+// points to the true surface and the fraction of its visible surface the cloud covers, the same
+// pooled by range, and the outliers.
+//   scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml | --no-coverage] [--json]
+//             [--outlier-mm 10] [--coverage-step-deg 2] [--coverage-radius-mm 20]
+// The cloud is in scanner_base, metres (what the accumulator saves). Exit status: 0 on success,
+// 2 for bad options or input (nothing is reported), 1 for anything else that fails.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "scanner/core/scan_cloud.h"
+#include "scanner/core/yaml_strict.h"
+#include "scanner/sim/rig.h"
+#include "scanner/sim/scan_evaluation.h"
+#include "scanner/sim/scene.h"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml | --no-coverage]\n"
+    "                 [--json] [--outlier-mm MM] [--coverage-step-deg DEG]\n"
+    "                 [--coverage-radius-mm MM]\n"
+    "  --cloud FILE          the scanned cloud, PLY in scanner_base metres\n"
+    "  --scene FILE          the scene it was scanned from (config/scenes/*.yaml)\n"
+    "  --rig FILE            the rig the scan used, for coverage (default config/sim_rig.yaml)\n"
+    "  --no-coverage         skip the coverage ray casting\n"
+    "  --json                a JSON document on stdout instead of the tables\n"
+    "  --outlier-mm MM       points farther than this from every surface are outliers (10)\n"
+    "  --coverage-step-deg D joint angle step of the visibility ray casting (2)\n"
+    "  --coverage-radius-mm R a visible sample is covered by a point within R (20)\n";
+
+// Thrown for a bad command line or input: the message names the option or file and the fix.
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Arguments {
+  std::string cloud, scene;
+  std::string rig = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
+  bool coverage = true, json = false;
+  scanner::sim::EvaluationOptions options;
+};
+
+double number(const std::string& option, const std::string& text) {
+  size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(v)) {
+    throw InputError(option + " needs a number, not '" + text + "'");
+  }
+  return v;
+}
+
+Arguments parseArguments(int argc, char** argv) {
+  Arguments a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw InputError(arg + " needs a value");
+      return argv[++i];
+    };
+    if (arg == "--cloud") a.cloud = value();
+    else if (arg == "--scene") a.scene = value();
+    else if (arg == "--rig") a.rig = value();
+    else if (arg == "--no-coverage") a.coverage = false;
+    else if (arg == "--json") a.json = true;
+    else if (arg == "--outlier-mm") a.options.outlier_mm = number(arg, value());
+    else if (arg == "--coverage-step-deg") a.options.coverage_step_deg = number(arg, value());
+    else if (arg == "--coverage-radius-mm") a.options.coverage_radius_mm = number(arg, value());
+    else throw InputError("unknown option '" + arg + "'");
+  }
+  if (a.cloud.empty()) throw InputError("--cloud is required");
+  if (a.scene.empty()) throw InputError("--scene is required");
+  try {
+    scanner::sim::validate(a.options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());
+  }
+  return a;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace scanner;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "-h" || arg == "--help") {
+      std::cout << kUsage;
+      return 0;
+    }
+  }
+  Arguments args;
+  try {
+    args = parseArguments(argc, argv);
+  } catch (const InputError& e) {
+    std::cerr << "scan_eval: " << e.what() << "\n" << kUsage;
+    return 2;
+  }
+
+  std::vector<ScanPoint> cloud;
+  sim::Scene scene;
+  sim::RigConfig rig;
+  try {
+    if (!std::filesystem::is_regular_file(args.cloud)) {
+      throw InputError("no cloud file '" + args.cloud +
+                       "'; give the PLY the accumulator saved with --cloud");
+    }
+    try {
+      cloud = loadPly(args.cloud);
+    } catch (const std::runtime_error& e) {
+      throw InputError(std::string(e.what()) +
+                       "; --cloud needs a PLY with float or double x y z vertices");
+    }
+    if (cloud.empty()) {
+      throw InputError("cloud '" + args.cloud +
+                       "' has no points; check that the scan produced any (is the laser seen?)");
+    }
+    try {
+      scene = sim::loadScene(args.scene);
+    } catch (const ConfigError& e) {
+      throw InputError(std::string(e.what()) + " (--scene)");
+    }
+    if (args.coverage) {
+      try {
+        rig = sim::loadRig(args.rig);
+      } catch (const ConfigError& e) {
+        throw InputError(std::string(e.what()) + " (--rig; or --no-coverage to skip coverage)");
+      }
+    }
+  } catch (const InputError& e) {
+    std::cerr << "scan_eval: " << e.what() << "\n";
+    return 2;
+  }
+
+  try {
+    const auto start = std::chrono::steady_clock::now();
+    const sim::ScanEvaluation evaluation =
+        sim::evaluateScan(scene, args.coverage ? &rig : nullptr, cloud, args.options);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (args.json) {
+      std::cout << sim::toJson(evaluation);
+    } else {
+      std::cout << "Cloud " << args.cloud << " against scene " << args.scene << "\n\n"
+                << sim::toTable(evaluation);
+    }
+    std::cerr << "scan_eval: evaluated " << cloud.size() << " points in " << seconds << " s\n";
+  } catch (const std::exception& e) {
+    std::cerr << "scan_eval: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
