@@ -828,6 +828,17 @@ std::optional<double> Renderer::firstHit(double joint_angle_rad, const Ray& ray)
   return impl_->firstHit(impl_->prepare(spec), ray);
 }
 
+std::vector<std::optional<double>> Renderer::firstHits(double joint_angle_rad,
+                                                       const std::vector<Ray>& rays) const {
+  FrameSpec spec;
+  spec.joint_angle_rad = joint_angle_rad;
+  const Impl::Frame f = impl_->prepare(spec);
+  std::vector<std::optional<double>> hits;
+  hits.reserve(rays.size());
+  for (const Ray& ray : rays) hits.push_back(impl_->firstHit(f, ray));
+  return hits;
+}
+
 std::vector<Point3> Renderer::laserLineOnScene(double joint_angle_rad, int laser_id,
                                                int samples) const {
   const auto it = std::find_if(impl_->rig.lasers.begin(), impl_->rig.lasers.end(),

@@ -794,6 +794,30 @@ TEST_F(RendererSensorTest, SeedDecidesTheNoise) {
   EXPECT_GT(cv::countNonZero(differ), 0.9 * a.cols);
 }
 
+// The batch form prepares the scene once; it must give each ray exactly what firstHit gives it,
+// meshes included (the tank's amphora).
+TEST(RendererFirstHits, MatchesFirstHitRayByRay) {
+  const Renderer renderer(loadScene(SCANNER_SOURCE_DIR "/config/scenes/tank_clear.yaml"),
+                          loadRig(SCANNER_SOURCE_DIR "/config/sim_rig.yaml"));
+  std::vector<Ray> rays;
+  for (int v = 0; v < 1200; v += 50) {
+    for (int u = 0; u < 1920; u += 50) rays.push_back(renderer.camera().pixelToRay(Pixel(u, v)));
+  }
+  const double angle = degToRad(295.0);  // facing the amphora
+  const std::vector<std::optional<double>> hits = renderer.firstHits(angle, rays);
+  ASSERT_EQ(hits.size(), rays.size());
+  int found = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const std::optional<double> one = renderer.firstHit(angle, rays[i]);
+    ASSERT_EQ(hits[i].has_value(), one.has_value()) << i;
+    if (one) {
+      EXPECT_EQ(*hits[i], *one) << i;
+      ++found;
+    }
+  }
+  EXPECT_GT(found, 0);
+}
+
 }  // namespace
 }  // namespace sim
 }  // namespace scanner

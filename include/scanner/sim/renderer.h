@@ -64,6 +64,9 @@ class Renderer {
 
   // Distance along a ray (camera_optical, metres) to the first surface at this joint angle.
   std::optional<double> firstHit(double joint_angle_rad, const Ray& ray_camera) const;
+  // firstHit for many rays at one joint angle, the scene prepared once: entry i is rays[i]'s.
+  std::vector<std::optional<double>> firstHits(double joint_angle_rad,
+                                               const std::vector<Ray>& rays_camera) const;
 
   // Where the projector's sheet `laser_id` meets the scene at this joint angle, traced from the
   // projector's side: `samples` rays spread over the fan, each to its first surface, in
