@@ -154,6 +154,7 @@ int main(int argc, char** argv) {
       std::cout << "Cloud " << args.cloud << " against scene " << args.scene << "\n\n"
                 << sim::toTable(evaluation);
     }
+    std::cout.flush();  // the tables before the timing when both go to a terminal
     std::cerr << "scan_eval: evaluated " << cloud.size() << " points in " << seconds << " s\n";
   } catch (const std::exception& e) {
     std::cerr << "scan_eval: " << e.what() << "\n";

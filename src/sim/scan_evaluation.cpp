@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -519,18 +520,26 @@ std::vector<std::vector<Point3>> visibleSurface(const Scene& scene, const RigCon
     for (int k = range.start; k < range.end; ++k) {
       const double angle = degToRad(k * options.coverage_step_deg);
       const Rigid3 base_T_camera = renderer.baseTCamera(angle);
-      std::unordered_map<uint64_t, Point3> seen;
-      for (const Ray& ray : rays) {
-        const auto t = renderer.firstHit(angle, ray);
-        if (!t) continue;
-        const Point3 hit = ray.at(*t);
+      // Two batches: the camera rays, then from the apex toward what they hit.
+      const std::vector<std::optional<double>> hits = renderer.firstHits(angle, rays);
+      std::vector<Point3> points;
+      std::vector<double> reach;
+      std::vector<Ray> from_apex;
+      for (size_t i = 0; i < rays.size(); ++i) {
+        if (!hits[i]) continue;
+        const Point3 hit = rays[i].at(*hits[i]);
         const Vector3 to_hit = hit - apex;
-        const double reach = to_hit.norm();
-        if (reach > 0) {
-          const auto lit = renderer.firstHit(angle, Ray{apex, to_hit / reach});
-          if (lit && *lit < reach - lit_tolerance) continue;  // in the projector's shadow
-        }
-        const Point3 p = base_T_camera * hit;
+        const double r = to_hit.norm();
+        if (!(r > 0)) continue;
+        points.push_back(hit);
+        reach.push_back(r);
+        from_apex.push_back(Ray{apex, to_hit / r});
+      }
+      const std::vector<std::optional<double>> lit = renderer.firstHits(angle, from_apex);
+      std::unordered_map<uint64_t, Point3> seen;
+      for (size_t i = 0; i < points.size(); ++i) {
+        if (lit[i] && *lit[i] < reach[i] - lit_tolerance) continue;  // the projector's shadow
+        const Point3 p = base_T_camera * points[i];
         const NearestSurface n = distance.nearest(p);
         if (n.object < 0 || n.distance_m > assign) continue;
         uint64_t key;
