@@ -25,14 +25,16 @@ constexpr const char* kUsage =
     "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml | --no-coverage]\n"
     "                 [--json] [--outlier-mm MM] [--coverage-step-deg DEG]\n"
     "                 [--coverage-radius-mm MM]\n"
-    "  --cloud FILE          the scanned cloud, PLY in scanner_base metres\n"
-    "  --scene FILE          the scene it was scanned from (config/scenes/*.yaml)\n"
-    "  --rig FILE            the rig the scan used, for coverage (default config/sim_rig.yaml)\n"
-    "  --no-coverage         skip the coverage ray casting\n"
-    "  --json                a JSON document on stdout instead of the tables\n"
-    "  --outlier-mm MM       points farther than this from every surface are outliers (10)\n"
-    "  --coverage-step-deg D joint angle step of the visibility ray casting (2)\n"
-    "  --coverage-radius-mm R a visible sample is covered by a point within R (20)\n";
+    "  --cloud FILE             the scanned cloud, PLY in scanner_base metres\n"
+    "  --scene FILE             the scene it was scanned from (config/scenes/*.yaml)\n"
+    "  --rig FILE               the rig the scan used, for coverage (default\n"
+    "                           config/sim_rig.yaml)\n"
+    "  --no-coverage            skip the coverage ray casting\n"
+    "  --json                   a JSON document on stdout instead of the tables\n"
+    "  --outlier-mm MM          points farther than this from every surface are outliers (10)\n"
+    "  --coverage-step-deg DEG  joint angle step of the visibility ray casting (2)\n"
+    "  --coverage-radius-mm MM  a visible sample is covered by a point of its object within\n"
+    "                           this distance (20)\n";
 
 // Thrown for a bad command line or input: the message names the option or file and the fix.
 struct InputError : std::runtime_error {
