@@ -493,6 +493,9 @@ std::vector<std::vector<Point3>> visibleSurface(const Scene& scene, const RigCon
                                                 const SceneDistance& distance,
                                                 const EvaluationOptions& options) {
   validate(options);
+  if (scene.objects.size() >= (size_t(1) << (64 - 3 * kCellBits))) {
+    throw std::invalid_argument("visibleSurface: the scene has more than 1023 objects");
+  }
   if (rig.lasers.empty()) {
     throw std::invalid_argument(
         "visibleSurface: the rig has no laser, so no projector apex to test what is lit; give a "

@@ -125,13 +125,14 @@ struct ScanEvaluation {
 // Visible surface of the scene as the camera sees it over a full turn of the joint, kept only
 // where the projector's apex (rig.lasers[0]) sees it too, assigned to objects and deduplicated on
 // the coverage voxel grid: one list of scanner_base samples per scene object. Parallel over
-// angles. Throws std::invalid_argument when the rig has no laser.
+// angles. Throws std::invalid_argument when the rig has no laser or the scene has more than 1023
+// objects.
 std::vector<std::vector<Point3>> visibleSurface(const Scene& scene, const RigConfig& rig,
                                                 const SceneDistance& distance,
                                                 const EvaluationOptions& options);
 
-// Evaluates a cloud (scanner_base) against the scene. rig may be null: no coverage. Throws
-// std::invalid_argument on invalid options.
+// Evaluates a cloud (scanner_base) against the scene. rig may be null: no coverage. Parallel over
+// points and angles. Throws std::invalid_argument on invalid options or more than 1023 objects.
 ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
                             const std::vector<ScanPoint>& cloud, const EvaluationOptions& options);
 
