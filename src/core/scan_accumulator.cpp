@@ -70,8 +70,8 @@ std::string progressSummary(const AccumulationProgress& progress, double revolut
   s << progress.points << " points from " << progress.frames << " frames ("
     << progress.dropped_frames << " dropped), ";
   if (revolutions > 0) {
-    s << std::fixed << std::setprecision(1) << 100.0 * progress.fraction << "% of " << revolutions
-      << " revolution(s)";
+    s << std::fixed << std::setprecision(1) << 100.0 * progress.fraction << "% of "
+      << std::defaultfloat << revolutions << " revolution(s)";
   } else {
     s << std::fixed << std::setprecision(1) << progress.turned_rad * 360.0 / kTwoPi
       << " deg turned";

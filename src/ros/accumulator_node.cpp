@@ -98,15 +98,16 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                              ros::TransportHints().tcpNoDelay());
   save_srv_ = private_nh.advertiseService(topics::kSaveCloud, &AccumulatorNode::onSave, this);
   timer_ = nh_.createWallTimer(ros::WallDuration(0.1), &AccumulatorNode::onTimer, this);
+  std::ostringstream what;
+  if (options_.accumulator.revolutions > 0) {
+    what << options_.accumulator.revolutions << " revolution(s)";
+  } else {
+    what << "until stopped";
+  }
+  what << (options_.output.empty() ? ", not saved automatically" : ", saves to " + options_.output);
   ROS_INFO_STREAM("accumulator: " << points_sub_.getTopic() << " + " << joint_sub_.getTopic()
                                   << " -> " << cloud_pub_.getTopic() << " in "
-                                  << options_.base_frame << "; "
-                                  << (options_.accumulator.revolutions > 0
-                                          ? std::to_string(options_.accumulator.revolutions) +
-                                                " revolution(s)"
-                                          : std::string("until stopped"))
-                                  << (options_.output.empty() ? ", not saved automatically"
-                                                              : ", saves to " + options_.output));
+                                  << options_.base_frame << "; " << what.str());
 }
 
 AccumulatorNode::~AccumulatorNode() {

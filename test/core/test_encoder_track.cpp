@@ -97,12 +97,14 @@ double angleErrorRms(double smoothing_window_s) {
 }
 
 TEST(EncoderTrack, SmoothingAveragesQuantisationAndNoiseDown) {
-  const double raw = angleErrorRms(0.0), smooth = angleErrorRms(0.04);
-  // Quantisation (1.53 mrad steps: 0.44 mrad RMS) and noise, interpolated: about 0.4 mrad.
-  EXPECT_GT(raw, 2.5e-4);
+  const double raw = angleErrorRms(0.0);
+  // Quantisation (1.53 mrad steps: 0.44 mrad RMS) and noise, interpolated: about 0.45 mrad.
+  EXPECT_GT(raw, 3.5e-4);
   EXPECT_LT(raw, 6e-4);
-  // Nine samples in a 40 ms window: about three times better.
-  EXPECT_LT(smooth, raw / 2.5);
+  // Nine samples in a 40 ms window: better by about 2.3 (the quantisation error is not white:
+  // at 1.14 steps per sample it beats slowly); twenty-one in 100 ms: by about 4.
+  EXPECT_LT(angleErrorRms(0.04), raw / 2.0);
+  EXPECT_LT(angleErrorRms(0.1), raw / 3.0);
 }
 
 TEST(EncoderTrack, SmoothingWaitsForItsWindowAndRejectsStallsInside) {

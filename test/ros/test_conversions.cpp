@@ -1,6 +1,8 @@
 // Round trips between core types and messages; no ROS master needed.
 #include <gtest/gtest.h>
 
+#include <sensor_msgs/point_cloud2_iterator.h>
+
 #include "scanner/ros/conversions.h"
 
 namespace scanner {
@@ -88,6 +90,68 @@ TEST(Conversions, LaserLineRoundTrip) {
   broken = msg;
   std::swap(broken.line_index.front(), broken.line_index.back());
   EXPECT_THROW(fromLaserLineMsg(broken), std::invalid_argument);
+}
+
+TEST(Conversions, PointCloud2RoundTripAndStandardReaders) {
+  std::vector<ScanPoint> points(3);
+  for (int i = 0; i < 3; ++i) {
+    points[i] = {0.1f * i, -0.2f * i, 1.f + i, 7.f + i, 0.25f * i, i - 1, 100.0 + 0.05 * i};
+  }
+  std_msgs::Header header;
+  header.frame_id = "scanner_base";
+  header.stamp = ros::Time(100.0);
+  const sensor_msgs::PointCloud2 msg = toPointCloud2(points, header);
+  EXPECT_EQ(msg.width, 3u);
+  EXPECT_EQ(msg.point_step, 32u);
+  // What rviz and PCL read: the named fields through the standard iterators.
+  sensor_msgs::PointCloud2ConstIterator<float> z(msg, "z"), intensity(msg, "intensity");
+  sensor_msgs::PointCloud2ConstIterator<int32_t> laser(msg, "laser_id");
+  sensor_msgs::PointCloud2ConstIterator<double> time(msg, "time");
+  for (int i = 0; i < 3; ++i, ++z, ++intensity, ++laser, ++time) {
+    EXPECT_EQ(*z, 1.f + i);
+    EXPECT_EQ(*intensity, 7.f + i);
+    EXPECT_EQ(*laser, i - 1);
+    EXPECT_EQ(*time, 100.0 + 0.05 * i);
+  }
+  const auto back = fromPointCloud2(msg);
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[2].y, points[2].y);
+  EXPECT_EQ(back[2].quality, points[2].quality);
+
+  BlockCloud blocks(2);
+  for (const auto& p : points) blocks.append(p);
+  const sensor_msgs::PointCloud2 every = toPointCloud2(blocks.snapshot(), header);
+  EXPECT_EQ(every.data, msg.data);
+  const sensor_msgs::PointCloud2 thinned = toPointCloud2(blocks.snapshot(), header, 2);
+  ASSERT_EQ(thinned.width, 2u);
+  EXPECT_EQ(fromPointCloud2(thinned)[1].z, points[2].z);
+}
+
+TEST(Conversions, ACloudOfAnotherLayoutIsRefusedNotMisread) {
+  sensor_msgs::PointCloud2 msg = toPointCloud2(std::vector<ScanPoint>(2), std_msgs::Header());
+  sensor_msgs::PointCloud2 renamed = msg;
+  renamed.fields[3].name = "rgb";
+  EXPECT_THROW(fromPointCloud2(renamed), std::invalid_argument);
+  sensor_msgs::PointCloud2 short_data = msg;
+  short_data.data.resize(40);
+  EXPECT_THROW(fromPointCloud2(short_data), std::invalid_argument);
+  sensor_msgs::PointCloud2 xyz = msg;
+  xyz.fields.resize(3);
+  EXPECT_THROW(fromPointCloud2(xyz), std::invalid_argument);
+}
+
+TEST(Conversions, LaserLineCentres) {
+  LaserLine msg;
+  msg.u = {1.f, 2.f};
+  msg.v = {3.f, 4.f};
+  msg.strength = {5.f, 6.f};
+  msg.width = {0.5f, 0.7f};
+  const auto centres = toLineCentres(msg);
+  ASSERT_EQ(centres.size(), 2u);
+  EXPECT_EQ(centres[1].v, 4.f);
+  EXPECT_EQ(centres[1].width, 0.7f);
+  msg.width.pop_back();
+  EXPECT_THROW(toLineCentres(msg), std::invalid_argument);
 }
 
 }  // namespace
