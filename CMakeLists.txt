@@ -128,6 +128,12 @@ if(CATKIN_ENABLE_TESTING)
     test/ros/test_line_extractor.cpp)
   target_link_libraries(test_line_extractor scanner_ros)
 
+  add_rostest_gtest(test_rotate_scan test/ros/rotate_scan.test test/ros/test_rotate_scan.cpp)
+  target_link_libraries(test_rotate_scan scanner_ros)
+
+  add_rostest_gtest(test_accumulator test/ros/accumulator.test test/ros/test_accumulator.cpp)
+  target_link_libraries(test_accumulator scanner_ros)
+
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)
 endif()

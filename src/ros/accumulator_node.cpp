@@ -192,6 +192,7 @@ void AccumulatorNode::onPoints(const sensor_msgs::PointCloud2::ConstPtr& cloud) 
       std::any_of(pending_.begin(), pending_.end(), [t](const Pending& p) { return p.time_s == t; });
   if (duplicate) {
     ++counters_.duplicates;
+    publishProgressLocked(cloud->header.stamp);
     if (warn_dup_.due(&held)) {
       ROS_WARN_STREAM("accumulator: dropped a frame on " << points_sub_.getTopic()
                       << " stamped " << cloud->header.stamp << " like one already taken "
@@ -229,6 +230,7 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
                         << " s); the encoder has stalled or its clock is behind the camera's"
                         << heldBack(held));
       }
+      publishProgressLocked(f.cloud->header.stamp);
       pending_.pop_front();
       continue;
     }
@@ -246,6 +248,7 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
                                   "by many seconds?)")
                         << heldBack(held));
       }
+      publishProgressLocked(f.cloud->header.stamp);
       pending_.pop_front();
       continue;
     }
@@ -267,6 +270,7 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
                         << tf_error << "); publish_tf publishes it from the calibration, or a "
                         << "robot_state_publisher must" << heldBack(held));
       }
+      publishProgressLocked(f.cloud->header.stamp);
       pending_.pop_front();
       continue;
     }
@@ -280,6 +284,7 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
         ROS_WARN_STREAM("accumulator: dropped a cloud on " << points_sub_.getTopic() << ": "
                                                            << e.what() << heldBack(held));
       }
+      publishProgressLocked(f.cloud->header.stamp);
       pending_.pop_front();
       continue;
     }
@@ -293,23 +298,28 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
     const ros::Time stamp = f.cloud->header.stamp;
     pending_.pop_front();
 
+    publishProgressLocked(stamp);
     const AccumulationProgress& a = accumulator_.progress();
-    auto msg = boost::make_shared<scanner::ScanProgress>();
-    msg->header.stamp = stamp;
-    msg->header.frame_id = options_.base_frame;
-    msg->fraction = a.fraction;
-    msg->turned_rad = a.turned_rad;
-    msg->points = a.points;
-    msg->frames = a.frames;
-    msg->dropped_frames = counters_.dropped();
-    msg->complete = a.complete;
-    progress_pub_.publish(msg);
     if (options_.accumulator.revolutions > 0 && a.fraction >= next_progress_log_ && !a.complete) {
       ROS_INFO_STREAM("accumulator: " << progressSummary(a, options_.accumulator.revolutions));
       while (next_progress_log_ <= a.fraction) next_progress_log_ += 0.1;
     }
     if (a.complete) finishLocked("complete");
   }
+}
+
+void AccumulatorNode::publishProgressLocked(const ros::Time& stamp) {
+  const AccumulationProgress& a = accumulator_.progress();
+  auto msg = boost::make_shared<scanner::ScanProgress>();
+  msg->header.stamp = stamp;
+  msg->header.frame_id = options_.base_frame;
+  msg->fraction = a.fraction;
+  msg->turned_rad = a.turned_rad;
+  msg->points = a.points;
+  msg->frames = a.frames;
+  msg->dropped_frames = counters_.dropped();
+  msg->complete = a.complete;
+  progress_pub_.publish(msg);
 }
 
 void AccumulatorNode::finishLocked(const std::string& why) {

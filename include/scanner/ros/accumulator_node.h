@@ -119,6 +119,8 @@ class AccumulatorNode {
   bool onSave(SaveCloud::Request& request, SaveCloud::Response& response);
   // Under mutex_: places every waiting frame that can be placed, drops those that waited too long.
   void processPending(const ros::WallTime& now);
+  // Under mutex_: publishes scan_progress.
+  void publishProgressLocked(const ros::Time& stamp);
   // Under mutex_: the scan is complete or idle: queue the final save.
   void finishLocked(const std::string& why);
   void enqueue(Job job);
