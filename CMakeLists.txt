@@ -134,6 +134,9 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(test_accumulator test/ros/accumulator.test test/ros/test_accumulator.cpp)
   target_link_libraries(test_accumulator scanner_ros)
 
+  add_rostest_gtest(test_triangulator test/ros/triangulator.test test/ros/test_triangulator.cpp)
+  target_link_libraries(test_triangulator scanner_ros)
+
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)
 endif()
