@@ -16,7 +16,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
 find_package(embree 3 REQUIRED)
 # PCL only where it is used (the outlier filter), privately: its headers cost minutes to compile.
-find_package(PCL REQUIRED COMPONENTS common filters kdtree search)
+find_package(PCL REQUIRED COMPONENTS common filters kdtree search io)
 
 add_message_files(FILES
   TriggerEvent.msg
@@ -72,6 +72,7 @@ set_target_properties(accumulator_node PROPERTIES OUTPUT_NAME accumulator)
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
+    in_water_pinhole bench_pipeline
     scan_eval)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
@@ -107,6 +108,11 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_core extract_lines)
   target_compile_definitions(test_core PRIVATE
     SCANNER_EXTRACT_LINES="$<TARGET_FILE:extract_lines>")
+
+  # PCL reads what we write; PCL's io only here.
+  catkin_add_gtest(test_pcd_with_pcl test/pcl/test_pcd_with_pcl.cpp)
+  target_link_libraries(test_pcd_with_pcl scanner_core ${PCL_LIBRARIES} gtest_main)
+  target_include_directories(test_pcd_with_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
   file(GLOB SIM_TESTS CONFIGURE_DEPENDS test/sim/*.cpp)
   catkin_add_gtest(test_sim ${SIM_TESTS})

@@ -18,4 +18,9 @@
     <description>The 360-degree cloud: per-frame clouds placed with the encoder angle at their
       exposure, published latched and saved as PLY and PCD.</description>
   </class>
+  <class name="scanner/BenchPlayerNodelet" type="scanner::BenchPlayerNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Benchmark only: replays pre-rendered frames with trigger events and encoder at
+      a fixed wall-clock rate into the pipeline and reports rate, drops and latency.</description>
+  </class>
 </library>

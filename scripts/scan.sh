@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job: a simulated 360-degree scan. Installs what is missing, builds, and runs the
-# simulator for one revolution of the joint, writing every frame and its ground truth.
-#   sudo scripts/scan.sh [OUTPUT_DIR] [roslaunch args, e.g. speed_deg_s:=30 scene:=FILE]
+# The main job: a simulated 360-degree scan to a cloud file. Installs what is missing, builds, and
+# runs roslaunch scanner rotate_scan.launch (simulator, default scene, its true calibration, one
+# revolution), which writes OUTPUT_DIR/scan.ply and scan.pcd; then measures the cloud against the
+# scene's true surfaces (scan_eval) into OUTPUT_DIR/scan_eval.txt.
+#   sudo scripts/scan.sh [OUTPUT_DIR] [rotate_scan.launch args, e.g. speed_deg_s:=10 scene:=FILE]
 # OUTPUT_DIR defaults to output/sim_scan in the repository.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
@@ -20,9 +22,19 @@ set +u
 source "$ws/devel/setup.bash"
 set -u
 mkdir -p "$out"
+scene="$(rospack find scanner)/config/scenes/tank_clear.yaml"
+sim=true
+for a in "$@"; do
+  case "$a" in
+    scene:=*) scene=${a#scene:=} ;;
+    sim:=*) sim=${a#sim:=} ;;
+  esac
+done
+rm -f "$out/scan.ply" "$out/scan.pcd"
 start=$(date +%s)
-roslaunch scanner sim.launch exit_when_done:=true speed_deg_s:=20 \
-  truth_dir:="$out" frames_dir:="$out/frames" "$@"
-frames=$(($(wc -l <"$out/frames.csv") - 1))
-echo "scan.sh: $frames frames in $out/frames, ground truth in $out/frames.csv and" \
-     "$out/calibration.yaml ($(( $(date +%s) - start )) s)"
+roslaunch scanner rotate_scan.launch output:="$out/scan.ply" "$@"
+[ -f "$out/scan.ply" ] || { echo "scan.sh: no cloud was written to $out/scan.ply" >&2; exit 1; }
+if [ "$sim" = true ]; then
+  rosrun scanner scan_eval --cloud "$out/scan.ply" --scene "$scene" | tee "$out/scan_eval.txt"
+fi
+echo "scan.sh: cloud in $out/scan.ply and $out/scan.pcd ($(( $(date +%s) - start )) s)"
