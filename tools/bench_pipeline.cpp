@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
     };
     std::vector<double> t_extract, t_triangulate, t_accumulate, t_total, t_baseline;
     size_t centres = 0, points = 0;
+    TriangulationStats rejected;
     const auto wall0 = Clock::now();
     for (int pass = 0; pass < passes; ++pass) {
       for (int i = 0; i < frames; ++i) {
@@ -97,7 +98,8 @@ int main(int argc, char** argv) {
           for (const auto& p : line.points) c.push_back({p.u, p.v, p.strength, p.width});
         }
         std::vector<ScanPoint> frame_points;
-        triangulator.triangulate(lasers[i], c, 1.0 + 0.05 * (pass * frames + i), &frame_points);
+        rejected += triangulator.triangulate(lasers[i], c, 1.0 + 0.05 * (pass * frames + i),
+                                             &frame_points);
         const auto e = Clock::now();
         const double joint = angles[i] + 2 * kPi * pass;
         accumulator.addFrame(frame_points, rotationAboutZ(joint) * calibration.rotor_T_camera,
@@ -134,6 +136,12 @@ int main(int argc, char** argv) {
     std::printf("  sustained: %.1f frames/s over %.2f s (target 41); %.0f centres, %.0f points per "
                 "frame; cloud %zu points\n",
                 n / wall_s, wall_s, double(centres) / n, double(points) / n, accumulator.size());
+    std::printf("  centres not triangulated: %lu grazing, %lu out of range, %lu behind, %lu outside "
+                "the image\n",
+                static_cast<unsigned long>(rejected.grazing),
+                static_cast<unsigned long>(rejected.out_of_range),
+                static_cast<unsigned long>(rejected.behind),
+                static_cast<unsigned long>(rejected.outside_image));
   } catch (const std::exception& e) {
     std::cerr << "bench_pipeline: " << e.what() << "\n";
     return 1;

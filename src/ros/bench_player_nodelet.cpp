@@ -100,10 +100,13 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
       measuring_ = true;
     }
     const auto t0 = std::chrono::steady_clock::now();
+    const double wall0 = ros::WallTime::now().toSec();
     double copy_ms = 0;
     for (int i = 0; i < total && !stop_ && ros::ok(); ++i) {
       std::this_thread::sleep_until(t0 + std::chrono::duration<double>(i * period));
-      const ros::Time now = ros::Time(ros::WallTime::now().toSec());
+      // Stamped on the schedule, as a hardware-triggered camera's frames are, even when this
+      // thread publishes late: the pairing relies on exposures being a period apart.
+      const ros::Time now = ros::Time(wall0 + i * period);
       const double exposure_s = 0.0004, latency_s = 0.015;
       const ros::Time start = now - ros::Duration(exposure_s + latency_s);
       auto trigger = boost::make_shared<TriggerEvent>();
@@ -141,7 +144,8 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
         "frames/s for %.1f s\n"
         "  accumulated %lu frames (%lu reached the accumulator, %lu dropped by it); lost on the "
         "way: %ld\n"
-        "  latency mid-exposure -> accumulated: median %.1f ms, p95 %.1f ms, max %.1f ms\n"
+        "  latency mid-exposure -> accumulated: median %.1f ms, p95 %.1f ms, max %.1f ms; %zu "
+        "frames over 100 ms\n"
         "  the player's own message fill: %.2f ms per frame\n",
         total, total / played_s, played_s, static_cast<unsigned long>(accumulated),
         static_cast<unsigned long>(out),
@@ -149,17 +153,20 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
         static_cast<long>(total) - static_cast<long>(out),
         lat.empty() ? 0 : lat[lat.size() / 2],
         lat.empty() ? 0 : lat[std::min(lat.size() - 1, lat.size() * 95 / 100)],
-        lat.empty() ? 0 : lat.back(), copy_ms / std::max(1, total));
+        lat.empty() ? 0 : lat.back(),
+        static_cast<size_t>(lat.end() - std::upper_bound(lat.begin(), lat.end(), 100.0)),
+        copy_ms / std::max(1, total));
     std::fflush(stdout);
     ros::requestShutdown();
   }
 
   void encoderLoop() {
     const auto t0 = std::chrono::steady_clock::now();
+    const double wall0 = ros::WallTime::now().toSec();
     for (int k = 0; !stop_ && ros::ok(); ++k) {
       std::this_thread::sleep_until(t0 + std::chrono::duration<double>(k * 0.005));
       sensor_msgs::JointState js;
-      const double t = ros::WallTime::now().toSec();
+      const double t = wall0 + k * 0.005;  // sampled on the encoder's clock, if published late
       js.header.stamp = ros::Time(t);
       js.name = {topics::kJointName};
       js.position = {std::fmod(angleAt(t), 2 * kPi)};

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
 
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_accumulator.h"
@@ -82,10 +85,30 @@ TEST(ScanAccumulator, ASnapshotStaysAsItWasWhileTheCloudGrows) {
   EXPECT_THROW(ScanAccumulator(AccumulatorOptions{-1.0, 1.0}), std::invalid_argument);
 }
 
+// Resident memory of this process, bytes (Linux).
+size_t residentBytes() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  size_t kb = 0;
+  while (status >> key) {
+    if (key == "VmRSS:") {
+      status >> kb;
+      break;
+    }
+  }
+  return kb * 1024;
+}
+
 TEST(BlockCloud, TenMillionPointsTakeWellUnderAGigabyte) {
-  // The layout is the budget: 32 bytes a point, in blocks that are reserved once.
-  EXPECT_EQ(sizeof(ScanPoint), 32u);
-  EXPECT_LT(10e6 * sizeof(ScanPoint) * (1.0 + 65536.0 / 10e6), 0.35e9);
+  const size_t before = residentBytes();
+  ScanAccumulator acc(AccumulatorOptions{});
+  std::vector<ScanPoint> frame(10000, at(1, 2, 3));
+  for (int i = 0; i < 1000; ++i) acc.addFrame(frame, Rigid3::Identity(), 1e-3 * i);
+  ASSERT_EQ(acc.size(), 10000000u);
+  const double grown = static_cast<double>(residentBytes() - before);
+  std::printf("10 million points: %.0f MB resident\n", grown / 1e6);
+  EXPECT_LT(grown, 0.4e9);  // 32 bytes a point is 320 MB
+  EXPECT_GT(grown, 0.3e9);  // and the points are really there
 }
 
 }  // namespace

@@ -15,8 +15,10 @@ struct TriangulationOptions {
   double min_range_m = 0.2;  // nearer points (distance from the camera centre) are rejected
   double max_range_m = 6.0;  // farther ones too
   // Rays within this angle of the laser plane are rejected: there a pixel error becomes a huge
-  // range error, and such centres are usually reflections.
-  double min_ray_plane_angle_deg = 5.0;
+  // range error (it grows as 1 / sin of the angle). The angle falls with range as
+  // asin(|d| / range), |d| the camera's distance from the sheet (about 0.35 m for the reference
+  // unit): 2 degrees keeps points out to about 10 m, 5 degrees would stop at about 4 m.
+  double min_ray_plane_angle_deg = 2.0;
   // quality = (1 - exp(-strength / strength_scale)) / (1 + (excess width / width_scale)^2),
   // where excess width = max(0, width - max_sharp_width_px): 0..1, high for bright, sharp lines.
   double strength_scale = 10.0;      // 8-bit grey levels / px^2
