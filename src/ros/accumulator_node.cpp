@@ -24,8 +24,9 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   o.accumulator.revolutions = p.inRange("revolutions", o.accumulator.revolutions, 0.0, 1000.0);
   o.accumulator.voxel_m = p.inRange("voxel_m", o.accumulator.voxel_m, 0.0, 1.0);
   o.encoder.latency_s = p.inRange("encoder_latency_s", o.encoder.latency_s, -1.0, 1.0);
-  o.encoder.smoothing_window_s =
-      p.inRange("encoder_smoothing_s", o.encoder.smoothing_window_s, 0.0, 1.0);
+  // A 40 ms line fit halves the cloud's error against interpolation for a 12-bit encoder at
+  // 200 Hz (README, "The scan"); frames wait 20 ms longer for it.
+  o.encoder.smoothing_window_s = p.inRange("encoder_smoothing_s", 0.04, 0.0, 1.0);
   o.encoder.max_gap_s = p.inRange("encoder_max_gap_s", o.encoder.max_gap_s, 1e-4, 10.0);
   o.outliers.mean_k = static_cast<int>(p.inRange("outlier_mean_k", o.outliers.mean_k, 0, 1000));
   o.outliers.stddev_mul = p.inRange("outlier_stddev_mul", o.outliers.stddev_mul, 0.01, 100.0);

@@ -94,7 +94,7 @@ TEST(ScanCloud, ATruncatedOrForeignFileIsAClearError) {
   std::ofstream(tempPath("not.ply")) << "solid cube\n";
   EXPECT_THROW(loadPly(tempPath("not.ply")), std::runtime_error);
   EXPECT_THROW(loadPly(tempPath("missing.ply")), std::runtime_error);
-  EXPECT_THROW(savePly("/nonexistent/folder/x.ply", points), std::runtime_error);
+  EXPECT_THROW(savePly("/dev/null/x.ply", points), std::runtime_error);  // under a file
 }
 
 }  // namespace
