@@ -33,6 +33,10 @@
   <arg name="encoder_latency_s" default="$(eval 0.002 if sim else 0.0)"
        doc="how long before its stamp the encoder measured (the simulated encoder: 2 ms)"/>
   <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
+  <arg name="min_signal" default="25.0"
+       doc="line extractor: least laser signal, 8-bit grey levels (lower for murky water)"/>
+  <arg name="high_pass_sigma_px" default="0.0"
+       doc="line extractor: background (backscatter) removal before the threshold, px; 0: off"/>
 
   <param name="/use_sim_time" value="$(arg sim)"/>
 
@@ -55,6 +59,8 @@
 
   <include file="$(find scanner)/launch/line_extractor.launch">
     <arg name="manager" value="scanner_manager"/>
+    <arg name="min_signal" value="$(arg min_signal)"/>
+    <arg name="high_pass_sigma_px" value="$(arg high_pass_sigma_px)"/>
   </include>
 
   <node pkg="nodelet" type="nodelet" name="triangulator" output="screen"
