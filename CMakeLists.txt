@@ -10,7 +10,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp nodelet pluginlib std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
-  message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs)
+  message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs rosbag)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
@@ -61,7 +61,8 @@ add_dependencies(scanner_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPO
 add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 
 # One thin main per node.
-foreach(node scanner_sim_node line_extractor_node triangulator_node accumulator_node)
+foreach(node scanner_sim_node line_extractor_node triangulator_node accumulator_node
+    reconstruct_bag)
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
 endforeach()
@@ -80,7 +81,7 @@ foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy ext
 endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
-  triangulator_node accumulator_node
+  triangulator_node accumulator_node reconstruct_bag
   render_frame sim_benchmark
   bench_extraction extract_lines scan_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -32,6 +32,7 @@
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
   <depend>geometry_msgs</depend>
+  <depend>rosbag</depend>
   <depend>libpcl-all-dev</depend>
   <exec_depend>rviz</exec_depend>
 

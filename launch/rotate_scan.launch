@@ -33,6 +33,9 @@
   <arg name="encoder_latency_s" default="$(eval 0.002 if sim else 0.0)"
        doc="how long before its stamp the encoder measured (the simulated encoder: 2 ms)"/>
   <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
+  <arg name="record" default=""
+       doc="record the raw topics (images, camera_info, trigger events, joint and laser states, the
+            calibration and settings in use) into this bag, LZ4-compressed; empty: no bag"/>
   <arg name="min_signal" default="25.0"
        doc="line extractor: least laser signal, 8-bit grey levels (lower for murky water)"/>
   <arg name="high_pass_sigma_px" default="0.0"
@@ -80,6 +83,11 @@
     <param name="shutdown_when_done" value="$(arg exit_when_done)"/>
     <param name="idle_timeout_s" value="20"/>
   </node>
+
+  <!-- Everything downstream can be redone from these (reconstruct_bag, offline_reconstruct.launch). -->
+  <node if="$(eval record != '')" pkg="rosbag" type="record" name="recorder" output="screen"
+        args="--lz4 --buffsize=1024 -O $(arg record) /camera/image_raw /camera/camera_info
+              /trigger_events /joint_states /laser_state /calibration /scan_settings"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find scanner)/rviz/rotate_scan.rviz"/>

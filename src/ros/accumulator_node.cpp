@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include <geometry_msgs/TransformStamped.h>
-#include <tf2_eigen/tf2_eigen.h>
+#include <std_msgs/String.h>
 
 #include "scanner/ScanProgress.h"
 #include "scanner/ros/conversions.h"
@@ -57,6 +57,14 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   return o;
 }
 
+ScanSettings scanSettingsOf(const AccumulatorNodeOptions& o) {
+  ScanSettings s;
+  s.accumulator = o.accumulator;
+  s.encoder = o.encoder;
+  s.joint_name = o.joint_name;
+  return s;
+}
+
 namespace {
 
 std::string pcdPathFor(const std::string& ply_path) {
@@ -65,14 +73,6 @@ std::string pcdPathFor(const std::string& ply_path) {
   return p.string();
 }
 
-geometry_msgs::TransformStamped toTransformMsg(const Rigid3& a_T_b, const std::string& a,
-                                               const std::string& b, const ros::Time& stamp) {
-  geometry_msgs::TransformStamped t = tf2::eigenToTransform(a_T_b);
-  t.header.frame_id = a;
-  t.header.stamp = stamp;
-  t.child_frame_id = b;
-  return t;
-}
 
 }  // namespace
 
@@ -91,6 +91,15 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                                                       ros::Time(0)));
   }
   cloud_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(topics::kCloud, 1, /*latch=*/true);
+  // What this scan was assembled with, latched, so that a bag of the raw topics can be
+  // reconstructed offline the same way (reconstruct_bag, offline_reconstruct.launch).
+  calibration_pub_ = nh_.advertise<std_msgs::String>(topics::kCalibration, 1, /*latch=*/true);
+  settings_pub_ = nh_.advertise<std_msgs::String>(topics::kScanSettings, 1, /*latch=*/true);
+  std_msgs::String text;
+  text.data = calibrationToYaml(options_.calibration);
+  calibration_pub_.publish(text);
+  text.data = scanSettingsToYaml(scanSettingsOf(options_));
+  settings_pub_.publish(text);
   progress_pub_ = nh_.advertise<ScanProgress>(topics::kScanProgress, 10);
   worker_ = std::thread([this] { workerLoop(); });
   points_sub_ = nh_.subscribe(topics::kFramePoints, static_cast<uint32_t>(options_.queue_size),
@@ -256,7 +265,7 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
     std::string tf_error;
     Rigid3 rotor_T_camera;
     try {
-      rotor_T_camera = tf2::transformToEigen(tf_buffer_.lookupTransform(
+      rotor_T_camera = toRigid3(tf_buffer_.lookupTransform(
           options_.rotor_frame, f.cloud->header.frame_id, ros::Time(0)));
     } catch (const tf2::TransformException& e) {
       tf_error = e.what();

@@ -1,9 +1,12 @@
 #include "scanner/ros/conversions.h"
 
 #include <cstring>
+#include <sstream>
 #include <stdexcept>
 
+#include <cv_bridge/cv_bridge.h>
 #include <sensor_msgs/PointField.h>
+#include <tf2_eigen/tf2_eigen.h>
 
 namespace scanner {
 
@@ -94,6 +97,64 @@ std::vector<LinePolyline> fromLaserLineMsg(const LaserLine& msg) {
     lines.back().points.push_back(p);
   }
   return lines;
+}
+
+geometry_msgs::TransformStamped toTransformMsg(const Rigid3& a_T_b, const std::string& a,
+                                               const std::string& b, const ros::Time& stamp) {
+  geometry_msgs::TransformStamped t = tf2::eigenToTransform(a_T_b);
+  t.header.frame_id = a;
+  t.header.stamp = stamp;
+  t.child_frame_id = b;
+  return t;
+}
+
+Rigid3 toRigid3(const geometry_msgs::TransformStamped& msg) { return tf2::transformToEigen(msg); }
+
+// Why an image message cannot be read as the matrix it claims to be; "" when it can.
+std::string imageProblem(const sensor_msgs::Image& image) {
+  if (image.width == 0 || image.height == 0) return "it is empty";
+  int type = 0;
+  try {
+    type = cv_bridge::getCvType(image.encoding);
+  } catch (const cv_bridge::Exception&) {
+    return "its encoding '" + image.encoding +
+           "' is unknown; set the camera driver to mono8, mono16, bgr8, rgb8, bgra8, rgba8, "
+           "bgr16, rgb16 or a bayer_*8 / bayer_*16 encoding";
+  }
+  const size_t row_bytes = static_cast<size_t>(image.width) * CV_ELEM_SIZE(type);
+  std::ostringstream why;
+  if (image.step < row_bytes) {
+    why << "its step " << image.step << " is less than width " << image.width << " times "
+        << CV_ELEM_SIZE(type) << " bytes per " << image.encoding
+        << " pixel; the camera driver fills the message wrongly";
+  } else if (image.data.size() < static_cast<size_t>(image.step) * image.height) {
+    why << "it holds " << image.data.size() << " bytes, but " << image.height << " rows of step "
+        << image.step << " need " << static_cast<size_t>(image.step) * image.height
+        << "; the camera driver fills the message wrongly";
+  }
+  return why.str();
+}
+
+// The message's pixels as a matrix, without a copy unless the byte order must be swapped. The
+// matrix is only read (extract() takes it const).
+cv::Mat toImageMatrix(const sensor_msgs::Image& image) {
+  const int type = cv_bridge::getCvType(image.encoding);
+  const cv::Mat view(static_cast<int>(image.height), static_cast<int>(image.width), type,
+                     const_cast<uint8_t*>(image.data.data()), image.step);
+  const bool host_big = __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__;
+  if (CV_ELEM_SIZE1(type) != 2 || static_cast<bool>(image.is_bigendian) == host_big) return view;
+  cv::Mat swapped = view.clone();
+  for (int y = 0; y < swapped.rows; ++y) {
+    uint16_t* row = swapped.ptr<uint16_t>(y);
+    for (int x = 0; x < swapped.cols * swapped.channels(); ++x) {
+      row[x] = static_cast<uint16_t>((row[x] >> 8) | (row[x] << 8));
+    }
+  }
+  return swapped;
+}
+
+ros::Time midExposure(const LaserLine& msg) {
+  return msg.header.stamp + ros::Duration(msg.exposure_s / 2);
 }
 
 std::vector<LineCentre> toLineCentres(const LaserLine& msg) {

@@ -55,49 +55,6 @@ void fromConfig(const LineExtractorConfig& c, LineExtractorOptions* o) {
   o->steger.min_points = c.min_points;
 }
 
-// Why an image message cannot be read as the matrix it claims to be; "" when it can.
-std::string imageProblem(const sensor_msgs::Image& image) {
-  if (image.width == 0 || image.height == 0) return "it is empty";
-  int type = 0;
-  try {
-    type = cv_bridge::getCvType(image.encoding);
-  } catch (const cv_bridge::Exception&) {
-    return "its encoding '" + image.encoding +
-           "' is unknown; set the camera driver to mono8, mono16, bgr8, rgb8, bgra8, rgba8, "
-           "bgr16, rgb16 or a bayer_*8 / bayer_*16 encoding";
-  }
-  const size_t row_bytes = static_cast<size_t>(image.width) * CV_ELEM_SIZE(type);
-  std::ostringstream why;
-  if (image.step < row_bytes) {
-    why << "its step " << image.step << " is less than width " << image.width << " times "
-        << CV_ELEM_SIZE(type) << " bytes per " << image.encoding
-        << " pixel; the camera driver fills the message wrongly";
-  } else if (image.data.size() < static_cast<size_t>(image.step) * image.height) {
-    why << "it holds " << image.data.size() << " bytes, but " << image.height << " rows of step "
-        << image.step << " need " << static_cast<size_t>(image.step) * image.height
-        << "; the camera driver fills the message wrongly";
-  }
-  return why.str();
-}
-
-// The message's pixels as a matrix, without a copy unless the byte order must be swapped. The
-// matrix is only read (extract() takes it const).
-cv::Mat imageMatrix(const sensor_msgs::Image& image) {
-  const int type = cv_bridge::getCvType(image.encoding);
-  const cv::Mat view(static_cast<int>(image.height), static_cast<int>(image.width), type,
-                     const_cast<uint8_t*>(image.data.data()), image.step);
-  const bool host_big = __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__;
-  if (CV_ELEM_SIZE1(type) != 2 || static_cast<bool>(image.is_bigendian) == host_big) return view;
-  cv::Mat swapped = view.clone();
-  for (int y = 0; y < swapped.rows; ++y) {
-    uint16_t* row = swapped.ptr<uint16_t>(y);
-    for (int x = 0; x < swapped.cols * swapped.channels(); ++x) {
-      row[x] = static_cast<uint16_t>((row[x] >> 8) | (row[x] << 8));
-    }
-  }
-  return swapped;
-}
-
 }  // namespace
 
 LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh) {
@@ -340,7 +297,7 @@ void LineExtractorNode::process(const Ready& frame, const LineExtractor& extract
   const sensor_msgs::Image& image = *frame.image;
   LineDetections detections;
   try {
-    detections = extractor.extract(imageMatrix(image), image.encoding);
+    detections = extractor.extract(toImageMatrix(image), image.encoding);
   } catch (const std::invalid_argument& e) {
     uint64_t held = 0;
     if (warn_bad_encoding_.due(&held)) {

@@ -86,7 +86,7 @@ void TriangulatorNode::onLines(const LaserLine::ConstPtr& msg) {
   }
   std_msgs::Header header = msg->header;
   // Every point of the frame is placed at the middle of its exposure.
-  header.stamp = msg->header.stamp + ros::Duration(msg->exposure_s / 2);
+  header.stamp = midExposure(*msg);
   std::vector<ScanPoint> points;
   TriangulationStats tstats;
   bool unknown = false, bad = false;

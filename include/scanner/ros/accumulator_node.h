@@ -43,6 +43,7 @@
 #include "scanner/core/cloud_filters.h"
 #include "scanner/core/encoder_track.h"
 #include "scanner/core/scan_accumulator.h"
+#include "scanner/ros/scan_settings.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
@@ -70,6 +71,8 @@ struct AccumulatorNodeOptions {
 // Reads and validates the private parameters (names as above, plus voxel_m, revolutions) and
 // loads the calibration; throws std::invalid_argument or ConfigError naming what is wrong.
 AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private_nh);
+// The settings that decide where the points land (published latched on scan_settings).
+ScanSettings scanSettingsOf(const AccumulatorNodeOptions& options);
 
 class AccumulatorNode {
  public:
@@ -133,7 +136,7 @@ class AccumulatorNode {
   const AccumulatorNodeOptions options_;
   ros::NodeHandle nh_;
   ros::Subscriber points_sub_, joint_sub_;
-  ros::Publisher cloud_pub_, progress_pub_;
+  ros::Publisher cloud_pub_, progress_pub_, calibration_pub_, settings_pub_;
   ros::ServiceServer save_srv_;
   ros::WallTimer timer_;
   tf2_ros::Buffer tf_buffer_;

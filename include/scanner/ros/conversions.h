@@ -6,8 +6,11 @@
 #include <vector>
 
 #include <opencv2/core/types.hpp>
+#include <geometry_msgs/TransformStamped.h>
 #include <ros/time.h>
+#include <opencv2/core/mat.hpp>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_msgs/Header.h>
 
@@ -35,6 +38,21 @@ LaserLine toLaserLineMsg(const LineDetections& detections, const std_msgs::Heade
 // The polylines of a LaserLine (u, v, strength, width; normals zero). Throws
 // std::invalid_argument when its arrays differ in length or line_index is not non-decreasing.
 std::vector<LinePolyline> fromLaserLineMsg(const LaserLine& msg);
+
+// a_T_b as the tf message from frame a (parent) to frame b (child).
+geometry_msgs::TransformStamped toTransformMsg(const Rigid3& a_T_b, const std::string& a,
+                                               const std::string& b, const ros::Time& stamp);
+// The transform of a tf message (parent_T_child).
+Rigid3 toRigid3(const geometry_msgs::TransformStamped& msg);
+
+// Why an image message cannot be read as the matrix it claims to be; "" when it can.
+std::string imageProblem(const sensor_msgs::Image& image);
+// The message's pixels as a matrix of its encoding's type, without a copy unless the byte order
+// must be swapped; only to be read. Call imageProblem() first.
+cv::Mat toImageMatrix(const sensor_msgs::Image& image);
+
+// The middle of a frame's exposure: the moment its points are placed at.
+ros::Time midExposure(const LaserLine& msg);
 
 // The centres of a LaserLine for the triangulator. Throws std::invalid_argument when its arrays
 // differ in length.

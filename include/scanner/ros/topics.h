@@ -18,6 +18,8 @@ constexpr char kFramePoints[] = "frame_points";      // sensor_msgs/PointCloud2,
 constexpr char kCloud[] = "scan_cloud";              // sensor_msgs/PointCloud2, scanner_base, latched
 constexpr char kScanProgress[] = "scan_progress";    // scanner/ScanProgress
 constexpr char kSaveCloud[] = "save_cloud";          // service scanner/SaveCloud
+constexpr char kCalibration[] = "calibration";       // std_msgs/String, latched: the YAML in use
+constexpr char kScanSettings[] = "scan_settings";    // std_msgs/String, latched: ScanSettings YAML
 
 constexpr char kJointName[] = "scanner_joint";
 

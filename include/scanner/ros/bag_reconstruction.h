@@ -1,0 +1,57 @@
+// Offline reconstruction straight from a bag of the raw topics, in one process: the same core code
+// the nodes run (frame pairing, line extraction, triangulation, encoder track, accumulation),
+// in the same order and with the same settings, so that the cloud is the one the live scan made.
+// Line extraction runs on several threads; everything after it runs in frame order.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scanner/core/calibration.h"
+#include "scanner/core/frame_pairing.h"
+#include "scanner/core/line_extraction.h"
+#include "scanner/core/scan_cloud.h"
+#include "scanner/core/triangulation.h"
+#include "scanner/ros/scan_settings.h"
+
+namespace scanner {
+
+struct BagReconstructionOptions {
+  std::string bag_path;
+  std::string calibration_path;              // "": the calibration recorded in the bag
+  std::optional<double> revolutions;         // unset: the recorded scan_settings' (else 1)
+  int threads = 2;                           // line extraction threads
+  LineExtractorOptions extractor;            // the line extractor node's defaults
+  FramePairingOptions pairing;
+  TriangulationOptions triangulation;
+};
+
+struct BagReconstructionResult {
+  std::vector<ScanPoint> points;  // scanner_base
+  Calibration calibration;
+  ScanSettings settings;
+  uint64_t images = 0, triggers = 0, encoder_samples = 0;
+  uint64_t frames = 0;            // accumulated
+  uint64_t unknown_laser = 0;     // frames without a trigger: placed without points
+  uint64_t dropped = 0;           // no encoder angle, duplicate
+  double scan_duration_s = 0;     // first to last accumulated frame, in the bag's time
+  double read_s = 0;              // wall time reading and decoding the bag's messages
+  double process_s = 0;           // wall time extracting, triangulating, accumulating
+  bool complete = false;          // the requested revolutions were all there
+  // What went wrong, in words a user can act on; the points before it are kept.
+  std::string problem;
+};
+
+// Progress: frames done, frames in the bag.
+using ReconstructionProgress = std::function<void(uint64_t done, uint64_t total)>;
+
+// Reconstructs the bag. Throws std::runtime_error (naming the bag, the topic or the key) when
+// nothing can be reconstructed: the bag cannot be opened, a topic it needs is missing, no
+// calibration. Damage found later (a corrupted chunk, a laser or image size the calibration does
+// not know) ends the reconstruction with result.problem set and the points made so far.
+BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
+                                       const ReconstructionProgress& progress = {});
+
+}  // namespace scanner
