@@ -22,6 +22,8 @@
   <arg name="speed_deg_s" default="20" doc="joint speed, deg/s"/>
   <arg name="frame_rate_hz" default="20" doc="sim: camera frame rate (simulated time)"/>
   <arg name="noise" default="true" doc="sim: sensor noise"/>
+  <arg name="encoding" default="bgr8"
+       doc="sim: the camera's pixel format (bgr8, bayer_rggb8 as the Blackfly sends it raw, ...)"/>
   <arg name="rviz" default="$(eval optenv('DISPLAY', '') != '')"
        doc="rviz with rviz/rotate_scan.rviz; default: when a display is available"/>
   <arg name="voxel_m" default="0" doc="voxel down-sampling of the cloud as it grows, m; 0: off"/>
@@ -35,7 +37,10 @@
   <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
   <arg name="record" default=""
        doc="record the raw topics (images, camera_info, trigger events, joint and laser states, the
-            calibration and settings in use) into this bag, LZ4-compressed; empty: no bag"/>
+            calibration and settings in use) into this bag; empty: no bag"/>
+  <arg name="record_compression" default="lz4"
+       doc="lz4 (a revolution in about 1 GB; reconstruct_bag about 5 times faster than real
+            time), none (2.5 GB; about 7 times), or bz2 (smallest, slow)"/>
   <arg name="min_signal" default="25.0"
        doc="line extractor: least laser signal, 8-bit grey levels (lower for murky water)"/>
   <arg name="high_pass_sigma_px" default="0.0"
@@ -56,6 +61,7 @@
     <param name="speed_deg_s" value="$(arg speed_deg_s)"/>
     <param name="frame_rate_hz" value="$(arg frame_rate_hz)"/>
     <param name="noise" value="$(arg noise)"/>
+    <param name="encoding" value="$(arg encoding)"/>
     <param name="trigger_mode" value="internal"/>
     <param name="shutdown_when_done" value="false"/>
   </node>
@@ -86,7 +92,7 @@
 
   <!-- Everything downstream can be redone from these (reconstruct_bag, offline_reconstruct.launch). -->
   <node if="$(eval record != '')" pkg="rosbag" type="record" name="recorder" output="screen"
-        args="--lz4 --buffsize=1024 -O $(arg record) /camera/image_raw /camera/camera_info
+        args="$(eval '' if record_compression == 'none' else '--' + record_compression) --buffsize=1024 -O $(arg record) /camera/image_raw /camera/camera_info
               /trigger_events /joint_states /laser_state /calibration /scan_settings"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"

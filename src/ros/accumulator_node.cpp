@@ -11,6 +11,7 @@
 #include <std_msgs/String.h>
 
 #include "scanner/ScanProgress.h"
+#include "scanner/ros/bag_reconstruction.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -21,18 +22,34 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   ParamReader p(private_nh);
   AccumulatorNodeOptions o;
   o.calibration_path = p.required<std::string>("calibration");
-  o.accumulator.revolutions = p.inRange("revolutions", o.accumulator.revolutions, 0.0, 1000.0);
-  o.accumulator.voxel_m = p.inRange("voxel_m", o.accumulator.voxel_m, 0.0, 1.0);
-  o.encoder.latency_s = p.inRange("encoder_latency_s", o.encoder.latency_s, -1.0, 1.0);
+  // Replaying a bag: the settings the live scan was assembled with, instead of these parameters.
+  const std::string settings_source = p.optional<std::string>("scan_settings", "");
+  ScanSettings recorded;
+  if (!settings_source.empty()) {
+    for (const char* name : {"revolutions", "voxel_m", "encoder_latency_s", "encoder_smoothing_s",
+                             "encoder_max_gap_s", "joint_name"}) {
+      if (private_nh.hasParam(name)) {
+        throw std::invalid_argument("parameter '" + private_nh.resolveName(name) +
+                                    "' is set, but 'scan_settings' gives it; set one of them");
+      }
+    }
+    recorded = loadScanSettingsSource(settings_source);
+  }
+  o.accumulator.revolutions =
+      p.inRange("revolutions", recorded.accumulator.revolutions, 0.0, 1000.0);
+  o.accumulator.voxel_m = p.inRange("voxel_m", recorded.accumulator.voxel_m, 0.0, 1.0);
+  o.encoder.latency_s = p.inRange("encoder_latency_s", recorded.encoder.latency_s, -1.0, 1.0);
   // A 40 ms line fit halves the cloud's error against interpolation for a 12-bit encoder at
   // 200 Hz (README, "The scan"); frames wait 20 ms longer for it.
-  o.encoder.smoothing_window_s = p.inRange("encoder_smoothing_s", 0.04, 0.0, 1.0);
-  o.encoder.max_gap_s = p.inRange("encoder_max_gap_s", o.encoder.max_gap_s, 1e-4, 10.0);
+  o.encoder.smoothing_window_s = p.inRange(
+      "encoder_smoothing_s", settings_source.empty() ? 0.04 : recorded.encoder.smoothing_window_s,
+      0.0, 1.0);
+  o.encoder.max_gap_s = p.inRange("encoder_max_gap_s", recorded.encoder.max_gap_s, 1e-4, 10.0);
   o.outliers.mean_k = static_cast<int>(p.inRange("outlier_mean_k", o.outliers.mean_k, 0, 1000));
   o.outliers.stddev_mul = p.inRange("outlier_stddev_mul", o.outliers.stddev_mul, 0.01, 100.0);
   o.output = p.optional<std::string>("output", o.output);
   o.save_pcd = p.optional<bool>("save_pcd", o.save_pcd);
-  o.joint_name = p.optional<std::string>("joint_name", o.joint_name);
+  o.joint_name = p.optional<std::string>("joint_name", recorded.joint_name);
   o.base_frame = p.optional<std::string>("base_frame", o.base_frame);
   o.rotor_frame = p.optional<std::string>("rotor_frame", o.rotor_frame);
   o.max_wait_s = p.inRange("max_wait_s", o.max_wait_s, 0.01, 600.0);
@@ -53,7 +70,7 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   if (o.encoder.smoothing_window_s > o.encoder.history_s / 2) {
     throw std::invalid_argument("parameter 'encoder_smoothing_s' is longer than the history");
   }
-  o.calibration = loadCalibration(o.calibration_path);
+  o.calibration = loadCalibrationSource(o.calibration_path);
   return o;
 }
 

@@ -1,8 +1,11 @@
 #include "scanner/ros/bag_reconstruction.h"
 
 #include <algorithm>
+#include <condition_variable>
+#include <mutex>
 #include <chrono>
 #include <deque>
+#include <map>
 #include <memory>
 #include <set>
 #include <stdexcept>
@@ -18,6 +21,7 @@
 #include "scanner/core/encoder_track.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_accumulator.h"
+#include "scanner/core/yaml_strict.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/topics.h"
 
@@ -43,7 +47,39 @@ struct Frame {
   std::string problem;  // the image cannot be read
 };
 
+std::string recordedString(const std::string& bag_path, const char* topic) {
+  rosbag::Bag bag;
+  try {
+    bag.open(bag_path, rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    throw std::runtime_error("cannot read bag '" + bag_path + "': " + e.what());
+  }
+  auto text = firstString(bag, rooted(topic));
+  if (!text) {
+    throw std::runtime_error("bag '" + bag_path + "' holds no /" + topic +
+                             " (it was recorded without the accumulator running); give a file");
+  }
+  return *text;
+}
+
 }  // namespace
+
+Calibration loadCalibrationSource(const std::string& source) {
+  if (source.rfind("bag:", 0) == 0) {
+    const std::string bag = source.substr(4);
+    return parseCalibration(recordedString(bag, topics::kCalibration), bag + " (/calibration)");
+  }
+  return loadCalibration(source);
+}
+
+ScanSettings loadScanSettingsSource(const std::string& source) {
+  if (source.rfind("bag:", 0) == 0) {
+    const std::string bag = source.substr(4);
+    return parseScanSettings(recordedString(bag, topics::kScanSettings),
+                             bag + " (/scan_settings)");
+  }
+  return parseScanSettings(readTextFile(source, "scan settings"), source);
+}
 
 BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
                                        const ReconstructionProgress& progress) {
@@ -239,54 +275,159 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
     result.process_s += seconds(started);
   };
 
-  // Pass 2: images and triggers in the order they arrived.
-  try {
+  // One pass in the order the messages arrived. Decoding the bag (LZ4 and its checksums) costs as
+  // much as the line extraction, so reader threads decode it in slices of bag time, each slice
+  // from its own handle of the bag, while the main thread takes the slices in order, pairs,
+  // extracts on the workers and places. At most a few slices are held decoded at once.
+  struct Item {
+    enum Kind { kImage, kTrigger, kJoint } kind;
+    sensor_msgs::ImageConstPtr image;
+    TriggerEvent::ConstPtr trigger;
+    sensor_msgs::JointStateConstPtr joint;
+    double bag_time_s = 0;
+  };
+  {
     rosbag::View count_view(bag, rosbag::TopicQuery(image_topic));
     result.images = count_view.size();
-    rosbag::View view(bag, rosbag::TopicQuery(
-                               std::vector<std::string>{image_topic, trigger_topic, joint_topic}));
-    auto read_started = Clock::now();
-    for (const rosbag::MessageInstance& m : view) {
-      if (stop) break;
-      result.read_s += seconds(read_started);
-      if (m.getTopic() == joint_topic) {
-        const auto js = m.instantiate<sensor_msgs::JointState>();
-        if (!js) continue;
-        const auto it = std::find(js->name.begin(), js->name.end(), result.settings.joint_name);
-        if (it == js->name.end() || js->position.size() < js->name.size()) continue;
-        track.add(js->header.stamp.toSec(),
-                  js->position[static_cast<size_t>(it - js->name.begin())]);
-        ++result.encoder_samples;
-        placeReady(false);
-      } else if (m.getTopic() == trigger_topic) {
-        const auto trigger = m.instantiate<TriggerEvent>();
-        if (!trigger) continue;
-        ++result.triggers;
-        const uint64_t id = first_trigger_id + recent_triggers.size();
-        recent_triggers.push_back(trigger);
-        while (recent_triggers.size() > options.pairing.max_triggers) {
-          recent_triggers.pop_front();
-          ++first_trigger_id;
-        }
-        takeDecided(pairing.addTrigger(
-            TriggerRecord{id, trigger->header.stamp.toSec(), trigger->sequence}));
-      } else {
-        const auto decode_started = Clock::now();
-        const auto image = m.instantiate<sensor_msgs::Image>();
-        result.read_s += seconds(decode_started);
-        if (!image) continue;
-        const uint64_t id = next_frame_id++;
-        waiting.emplace(id, image);
-        const double now_s = m.getTime().toSec();
-        takeDecided(pairing.addFrame(FrameRecord{id, image->header.stamp.toSec(), now_s}));
-        takeDecided(pairing.expire(now_s));
+  }
+  const std::vector<std::string> wanted = {image_topic, trigger_topic, joint_topic};
+  ros::Time bag_begin, bag_end;
+  {
+    rosbag::View span(bag, rosbag::TopicQuery(wanted));
+    bag_begin = span.getBeginTime();
+    bag_end = span.getEndTime();
+  }
+  const int64_t slice_ns = 500000000;  // half a second: ten frames at 20 frames/s
+  const int64_t span_ns = (bag_end - bag_begin).toNSec();
+  const size_t slices = static_cast<size_t>(span_ns / slice_ns + 1);
+  const int readers = 2;
+  const size_t max_ahead = static_cast<size_t>(readers) + 1;  // decoded slices not yet taken
+  std::mutex queue_mutex;
+  std::condition_variable queue_cv;
+  std::map<size_t, std::deque<Item>> decoded;  // slice -> its messages
+  size_t next_slice = 0;                       // the one the main thread takes next
+  size_t claimed = 0;                          // slices handed to readers
+  bool reader_stop = false;
+  std::string reader_error;
+  size_t reader_error_slice = slices;
+  const auto read_started = Clock::now();
+  std::vector<std::thread> reader_pool;
+  for (int r = 0; r < readers; ++r) {
+    reader_pool.emplace_back([&] {
+      rosbag::Bag own;
+      try {
+        own.open(path, rosbag::bagmode::Read);
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(queue_mutex);
+        reader_error = e.what();
+        reader_error_slice = 0;
+        queue_cv.notify_all();
+        return;
       }
-      processReady(false);
-      read_started = Clock::now();
+      for (;;) {
+        size_t k;
+        {
+          std::unique_lock<std::mutex> lock(queue_mutex);
+          queue_cv.wait(lock, [&] { return reader_stop || claimed < next_slice + max_ahead; });
+          if (reader_stop || claimed >= slices || claimed >= reader_error_slice) return;
+          k = claimed++;
+        }
+        std::deque<Item> out;
+        try {
+          const ros::Time from = bag_begin + ros::Duration().fromNSec(static_cast<int64_t>(k) * slice_ns);
+          const ros::Time to = from + ros::Duration().fromNSec(slice_ns - 1);
+          rosbag::View view(own, rosbag::TopicQuery(wanted), from, to);
+          for (const rosbag::MessageInstance& m : view) {
+            Item item;
+            item.bag_time_s = m.getTime().toSec();
+            if (m.getTopic() == joint_topic) {
+              item.kind = Item::kJoint;
+              item.joint = m.instantiate<sensor_msgs::JointState>();
+              if (!item.joint) continue;
+            } else if (m.getTopic() == trigger_topic) {
+              item.kind = Item::kTrigger;
+              item.trigger = m.instantiate<TriggerEvent>();
+              if (!item.trigger) continue;
+            } else {
+              item.kind = Item::kImage;
+              item.image = m.instantiate<sensor_msgs::Image>();
+              if (!item.image) continue;
+            }
+            out.push_back(std::move(item));
+          }
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(queue_mutex);
+          if (k < reader_error_slice) {
+            reader_error = e.what();
+            reader_error_slice = k;  // the slices from here on are not used
+          }
+          queue_cv.notify_all();
+          return;
+        }
+        std::lock_guard<std::mutex> lock(queue_mutex);
+        decoded.emplace(k, std::move(out));
+        queue_cv.notify_all();
+      }
+    });
+  }
+  std::deque<Item> current;  // the slice being consumed
+  auto nextItem = [&](Item* item) {
+    while (current.empty()) {
+      std::unique_lock<std::mutex> lock(queue_mutex);
+      if (next_slice >= slices || next_slice >= reader_error_slice) return false;
+      queue_cv.wait(lock, [&] {
+        return decoded.count(next_slice) > 0 || next_slice >= reader_error_slice;
+      });
+      if (next_slice >= reader_error_slice) return false;
+      current = std::move(decoded[next_slice]);
+      decoded.erase(next_slice);
+      ++next_slice;
+      queue_cv.notify_all();
     }
-  } catch (const rosbag::BagException& e) {
-    result.problem = std::string("the bag is damaged after ") + std::to_string(result.frames) +
-                     " frames: " + e.what() + "; the cloud holds the frames before it";
+    *item = std::move(current.front());
+    current.pop_front();
+    return true;
+  };
+  for (;;) {
+    Item item;
+    if (stop || !nextItem(&item)) break;
+    if (item.kind == Item::kJoint) {
+      const auto& js = item.joint;
+      const auto it = std::find(js->name.begin(), js->name.end(), result.settings.joint_name);
+      if (it == js->name.end() || js->position.size() < js->name.size()) continue;
+      track.add(js->header.stamp.toSec(), js->position[static_cast<size_t>(it - js->name.begin())]);
+      ++result.encoder_samples;
+      placeReady(false);
+    } else if (item.kind == Item::kTrigger) {
+      const auto& trigger = item.trigger;
+      ++result.triggers;
+      const uint64_t id = first_trigger_id + recent_triggers.size();
+      recent_triggers.push_back(trigger);
+      while (recent_triggers.size() > options.pairing.max_triggers) {
+        recent_triggers.pop_front();
+        ++first_trigger_id;
+      }
+      takeDecided(pairing.addTrigger(
+          TriggerRecord{id, trigger->header.stamp.toSec(), trigger->sequence}));
+    } else {
+      const uint64_t id = next_frame_id++;
+      waiting.emplace(id, item.image);
+      takeDecided(
+          pairing.addFrame(FrameRecord{id, item.image->header.stamp.toSec(), item.bag_time_s}));
+      takeDecided(pairing.expire(item.bag_time_s));
+    }
+    processReady(false);
+  }
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex);
+    reader_stop = true;
+    queue_cv.notify_all();
+  }
+  for (auto& r : reader_pool) r.join();
+  result.read_s = seconds(read_started);
+  if (!reader_error.empty() && result.problem.empty()) {
+    result.problem = "the bag is damaged after " + std::to_string(result.frames) +
+                     " frames: " + reader_error + "; the cloud holds the frames before it";
   }
   if (!stop) takeDecided(pairing.flush());
   processReady(true);

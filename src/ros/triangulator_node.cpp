@@ -3,6 +3,7 @@
 #include <boost/make_shared.hpp>
 #include <sensor_msgs/PointCloud2.h>
 
+#include "scanner/ros/bag_reconstruction.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -26,7 +27,7 @@ TriangulatorNodeOptions readTriangulatorNodeOptions(const ros::NodeHandle& priva
   if (t.max_range_m <= t.min_range_m) {
     throw std::invalid_argument("parameter 'max_range_m' must be greater than 'min_range_m'");
   }
-  o.calibration = loadCalibration(o.calibration_path);
+  o.calibration = loadCalibrationSource(o.calibration_path);
   return o;
 }
 

@@ -44,6 +44,12 @@ struct BagReconstructionResult {
   std::string problem;
 };
 
+// A calibration from a YAML file, or with "bag:PATH" the one recorded in a bag's /calibration.
+// Throws ConfigError or std::runtime_error naming the file and what is wrong.
+Calibration loadCalibrationSource(const std::string& source);
+// Likewise the accumulator settings: a YAML file, or "bag:PATH" for a bag's /scan_settings.
+ScanSettings loadScanSettingsSource(const std::string& source);
+
 // Progress: frames done, frames in the bag.
 using ReconstructionProgress = std::function<void(uint64_t done, uint64_t total)>;
 
