@@ -144,6 +144,12 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(test_triangulator test/ros/triangulator.test test/ros/test_triangulator.cpp)
   target_link_libraries(test_triangulator scanner_ros)
 
+  add_rostest_gtest(test_bag_replay test/ros/bag_replay.test test/ros/test_bag_replay.cpp)
+  target_link_libraries(test_bag_replay scanner_ros)
+  add_dependencies(test_bag_replay reconstruct_bag)
+  target_compile_definitions(test_bag_replay PRIVATE
+    SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>")
+
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)
 endif()

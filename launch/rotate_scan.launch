@@ -46,6 +46,8 @@
   <arg name="high_pass_sigma_px" default="0.0"
        doc="line extractor: background (backscatter) removal before the threshold, px; 0: off"/>
 
+  <arg name="record_flag" value="$(eval '' if record_compression == 'none' else '--' + record_compression)"/>
+
   <param name="/use_sim_time" value="$(arg sim)"/>
 
   <node pkg="nodelet" type="nodelet" name="scanner_manager" args="manager" output="screen"
@@ -92,7 +94,7 @@
 
   <!-- Everything downstream can be redone from these (reconstruct_bag, offline_reconstruct.launch). -->
   <node if="$(eval record != '')" pkg="rosbag" type="record" name="recorder" output="screen"
-        args="$(eval '' if record_compression == 'none' else '--' + record_compression) --buffsize=1024 -O $(arg record) /camera/image_raw /camera/camera_info
+        args="$(arg record_flag) --buffsize=1024 -O $(arg record) /camera/image_raw /camera/camera_info
               /trigger_events /joint_states /laser_state /calibration /scan_settings"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"

@@ -1,6 +1,13 @@
 #include "scanner/ros/bag_reconstruction.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
 #include <condition_variable>
 #include <mutex>
 #include <chrono>
@@ -84,14 +91,46 @@ ScanSettings loadScanSettingsSource(const std::string& source) {
 BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
                                        const ReconstructionProgress& progress) {
   BagReconstructionResult result;
-  const std::string& path = options.bag_path;
+  std::string path = options.bag_path;
   rosbag::Bag bag;
+  auto isBag = [](const std::string& file) {
+    std::ifstream in(file, std::ios::binary);
+    char magic[13] = {};
+    in.read(magic, 12);
+    return std::string(magic) == "#ROSBAG V2.0";
+  };
   try {
-    bag.open(path, rosbag::bagmode::Read);
+    try {
+      bag.open(path, rosbag::bagmode::Read);
+    } catch (const rosbag::BagException&) {
+      bag.close();
+      if (!isBag(path)) throw;
+      throw rosbag::BagUnindexedException();  // a bag whose index is missing or cut off
+    }
+  } catch (const rosbag::BagUnindexedException&) {
+    // Cut off before its index was written (the recorder was killed, the disk filled): rebuild
+    // the index in a copy, never in the user's file, and read what is there.
+    const std::string dir = "/tmp/scanner_reindex_" + std::to_string(::getpid());
+    const std::string copy = dir + "/" + std::filesystem::path(path).filename().string();
+    std::filesystem::create_directories(dir);
+    const std::string command = "rosbag reindex --output-dir='" + dir + "' '" + path +
+                                "' >/dev/null 2>&1";
+    if (std::system(command.c_str()) != 0 || !std::filesystem::exists(copy)) {
+      throw std::runtime_error("bag '" + path + "' has no index (it was cut off) and `rosbag "
+                               "reindex` could not rebuild it; try it by hand");
+    }
+    try {
+      bag.open(copy, rosbag::bagmode::Read);
+    } catch (const rosbag::BagException& e) {
+      throw std::runtime_error("bag '" + path + "' was cut off and its reindexed copy cannot "
+                               "be read either: " + e.what());
+    }
+    result.problem = "bag '" + path + "' was cut off (no index): reindexed a copy at " + copy +
+                     "; the cloud holds the frames it had";
+    path = copy;
   } catch (const rosbag::BagException& e) {
     throw std::runtime_error("cannot read bag '" + path + "': " + e.what() +
-                             "; if the recording was cut off (the recorder was killed), "
-                             "`rosbag reindex " + path + "` makes it readable again");
+                             "; is it a ROS bag (rosbag info " + path + ")?");
   }
   const std::string image_topic = rooted(topics::kImage),
                     trigger_topic = rooted(topics::kTriggerEvents),
@@ -425,13 +464,16 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   }
   for (auto& r : reader_pool) r.join();
   result.read_s = seconds(read_started);
-  if (!reader_error.empty() && result.problem.empty()) {
-    result.problem = "the bag is damaged after " + std::to_string(result.frames) +
-                     " frames: " + reader_error + "; the cloud holds the frames before it";
-  }
   if (!stop) takeDecided(pairing.flush());
   processReady(true);
   placeReady(true);
+  if (!reader_error.empty() && result.problem.empty()) {
+    std::ostringstream m;
+    m << "the bag is damaged " << std::fixed << std::setprecision(2)
+      << static_cast<double>(reader_error_slice * slice_ns) * 1e-9 << " s after its start ("
+      << reader_error << "); the cloud holds the " << result.frames << " frames before it";
+    result.problem = m.str();
+  }
   if (result.encoder_samples == 0 && result.problem.empty()) {
     result.problem = "the bag has no joint states for joint '" + result.settings.joint_name +
                      "': no frame could be placed";

@@ -150,6 +150,11 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
   // Waiting frames are expired often enough that none waits much past max_wait_s.
   const double period = std::clamp(0.25 * options_.pairing.max_wait_s, 0.01, 0.1);
   timer_ = nh_.createTimer(ros::Duration(period), &LineExtractorNode::onTimer, this);
+  // Simulated time stops when its source does (the simulator done, a bag played to its end), and
+  // with it the timer above: the last frames would wait for ever. On the wall clock, frames
+  // left waiting with no input for max_wait_s are decided with the triggers there are.
+  stall_timer_ = nh_.createWallTimer(ros::WallDuration(period), &LineExtractorNode::onStallTimer,
+                                     this);
   ROS_INFO_STREAM("line_extractor: " << laserColorName(options_.extractor.segmentation.color)
                                      << " lines in " << image_sub_.getTopic() << " -> "
                                      << lines_pub_.getTopic() << ", laser ids from "
@@ -216,6 +221,7 @@ void LineExtractorNode::takeDecided(const std::vector<PairedFrame>& decided) {
 void LineExtractorNode::onTrigger(const TriggerEvent::ConstPtr& trigger) {
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);
+    last_input_wall_ = ros::WallTime::now();
     const uint64_t id = first_trigger_id_ + recent_triggers_.size();
     recent_triggers_.push_back(trigger);
     while (recent_triggers_.size() > options_.pairing.max_triggers) {
@@ -243,6 +249,7 @@ void LineExtractorNode::onImage(const sensor_msgs::ImageConstPtr& image) {
   const double now_s = ros::Time::now().toSec();
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);
+    last_input_wall_ = ros::WallTime::now();
     if (trigger_sub_.getNumPublishers() == 0 && pairing_.waitingFrames() == 0 &&
         pairing_.queuedTriggers() == 0) {
       // Nobody publishes trigger events: waiting for one would only delay the frame.
@@ -261,6 +268,18 @@ void LineExtractorNode::onImage(const sensor_msgs::ImageConstPtr& image) {
       takeDecided(pairing_.addFrame(FrameRecord{id, image->header.stamp.toSec(), now_s}));
       takeDecided(pairing_.expire(now_s));
     }
+  }
+  processReady();
+}
+
+void LineExtractorNode::onStallTimer(const ros::WallTimerEvent& event) {
+  {
+    std::lock_guard<std::mutex> lock(pairing_mutex_);
+    if (pairing_.waitingFrames() == 0 ||
+        (event.current_real - last_input_wall_).toSec() <= options_.pairing.max_wait_s) {
+      return;
+    }
+    takeDecided(pairing_.flush());
   }
   processReady();
 }

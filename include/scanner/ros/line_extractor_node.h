@@ -79,6 +79,7 @@ class LineExtractorNode {
   void onImage(const sensor_msgs::ImageConstPtr& image);
   void onTrigger(const TriggerEvent::ConstPtr& trigger);
   void onTimer(const ros::TimerEvent& event);
+  void onStallTimer(const ros::WallTimerEvent& event);
   void onReconfigure(LineExtractorConfig& config, uint32_t level);
   // Under pairing_mutex_: moves decided frames, with their trigger messages, to ready_.
   void takeDecided(const std::vector<PairedFrame>& decided);
@@ -96,6 +97,7 @@ class LineExtractorNode {
   ros::Subscriber trigger_sub_;
   ros::Publisher lines_pub_;
   ros::Timer timer_;
+  ros::WallTimer stall_timer_;
 
   std::mutex extractor_mutex_;
   std::shared_ptr<const LineExtractor> extractor_;  // guarded by extractor_mutex_
@@ -110,6 +112,7 @@ class LineExtractorNode {
   uint64_t next_frame_id_ = 0;
   std::deque<Ready> ready_;
   Stats stats_;
+  ros::WallTime last_input_wall_;  // the last image or trigger
 
   std::mutex process_mutex_;
 
