@@ -62,7 +62,7 @@ add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 
 # One thin main per node.
 foreach(node scanner_sim_node line_extractor_node triangulator_node accumulator_node
-    reconstruct_bag)
+    reconstruct_bag images_to_bag)
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
 endforeach()
@@ -81,7 +81,7 @@ foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy ext
 endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
-  triangulator_node accumulator_node reconstruct_bag
+  triangulator_node accumulator_node reconstruct_bag images_to_bag
   render_frame sim_benchmark
   bench_extraction extract_lines scan_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -149,6 +149,13 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_bag_replay reconstruct_bag)
   target_compile_definitions(test_bag_replay PRIVATE
     SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>")
+
+  catkin_add_gtest(test_images_to_bag test/ros/test_images_to_bag.cpp)
+  target_link_libraries(test_images_to_bag scanner_ros gtest_main)
+  add_dependencies(test_images_to_bag reconstruct_bag images_to_bag)
+  target_compile_definitions(test_images_to_bag PRIVATE ${SCANNER_TEST_DEFS}
+    SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>"
+    SCANNER_IMAGES_TO_BAG="$<TARGET_FILE:images_to_bag>")
 
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)
