@@ -12,7 +12,6 @@
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/PointCloud2.h>
-#include <xmlrpcpp/XmlRpc.h>
 
 #include "scanner/SaveCloud.h"
 #include "scanner/ScanProgress.h"
@@ -20,31 +19,18 @@
 #include "scanner/core/geometry.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/topics.h"
+#include "../support/processes.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
 namespace {
 
+using test_support::pidOf;
+
 constexpr double kTwoPi = 2 * kPi;
 const double kSpeed = degToRad(20.0);   // rad/s
 const double kStart = degToRad(350.0);  // the encoder wraps 0.5 s in
 
-// The pid of a running node, asked from the node itself (the XML-RPC getPid of every ROS node).
-int pidOf(const std::string& node) {
-  XmlRpc::XmlRpcValue args, result, payload;
-  args[0] = ros::this_node::getName();
-  args[1] = node;
-  if (!ros::master::execute("lookupNode", args, result, payload, true)) return -1;
-  std::string uri = payload;
-  const size_t host_at = uri.find("://") + 3, port_at = uri.rfind(':');
-  const std::string host = uri.substr(host_at, port_at - host_at);
-  const int port = std::stoi(uri.substr(port_at + 1));
-  XmlRpc::XmlRpcClient client(host.c_str(), port, "/");
-  XmlRpc::XmlRpcValue a, r;
-  a[0] = ros::this_node::getName();
-  if (!client.execute("getPid", a, r) || r.size() < 3) return -1;
-  return static_cast<int>(r[2]);
-}
 
 class AccumulatorNodeTest : public ::testing::Test {
  protected:

@@ -15,16 +15,19 @@
 #include <ros/ros.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
-#include <xmlrpcpp/XmlRpc.h>
 
 #include "scanner/ScanProgress.h"
 #include "scanner/core/calibration.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/ros/topics.h"
+#include "../support/processes.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
 namespace {
+
+using test_support::run;
+using test_support::pidOf;
 
 bool exists(const std::string& path) {
   struct stat st;
@@ -38,31 +41,7 @@ std::string fileBytes(const std::string& path) {
   return ss.str();
 }
 
-int pidOf(const std::string& node) {
-  XmlRpc::XmlRpcValue args, result, payload;
-  args[0] = ros::this_node::getName();
-  args[1] = node;
-  if (!ros::master::execute("lookupNode", args, result, payload, true)) return -1;
-  std::string uri = payload;
-  const size_t host_at = uri.find("://") + 3, port_at = uri.rfind(':');
-  XmlRpc::XmlRpcClient client(uri.substr(host_at, port_at - host_at).c_str(),
-                              std::stoi(uri.substr(port_at + 1)), "/");
-  XmlRpc::XmlRpcValue a, r;
-  a[0] = ros::this_node::getName();
-  if (!client.execute("getPid", a, r) || r.size() < 3) return -1;
-  return static_cast<int>(r[2]);
-}
 
-// Runs a command; returns its exit status and (in *out) what it printed on stdout and stderr.
-int run(const std::string& command, std::string* out) {
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  out->clear();
-  while (fgets(buf, sizeof(buf), p)) *out += buf;
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 class BagReplay : public ::testing::Test {
  protected:

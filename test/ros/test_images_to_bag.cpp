@@ -20,19 +20,13 @@
 #include "scanner/core/scan_cloud.h"
 #include "scanner/sim/renderer.h"
 #include "scanner/sim/scan_evaluation.h"
+#include "../support/processes.h"
 
 namespace scanner {
 namespace {
 
-int run(const std::string& command, std::string* out) {
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  out->clear();
-  while (fgets(buf, sizeof(buf), p)) *out += buf;
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using test_support::run;
+
 
 const std::string kSource = SCANNER_SOURCE_DIR;
 
