@@ -216,7 +216,8 @@ void AccumulatorNode::onPoints(const sensor_msgs::PointCloud2::ConstPtr& cloud) 
   uint64_t held = 0;
   const bool duplicate =
       std::find(recent_stamps_.begin(), recent_stamps_.end(), t) != recent_stamps_.end() ||
-      std::any_of(pending_.begin(), pending_.end(), [t](const Pending& p) { return p.time_s == t; });
+      std::any_of(pending_.begin(), pending_.end(),
+                  [t](const Pending& p) { return p.time_s == t; });
   if (duplicate) {
     ++counters_.duplicates;
     publishProgressLocked(cloud->header.stamp);
@@ -368,7 +369,8 @@ std::string AccumulatorNode::summaryLocked() const {
       << counters_.duplicates << " duplicate, " << counters_.bad_clouds << " bad]";
   }
   if (have_first_frame_) {
-    s << std::fixed << std::setprecision(1) << " in " << (last_frame_wall_ - first_frame_wall_).toSec()
+    s << std::fixed << std::setprecision(1) << " in "
+      << (last_frame_wall_ - first_frame_wall_).toSec()
       << " s wall time (" << (last_frame_s_ - first_frame_s_) << " s of ROS time)";
   }
   return s.str();

@@ -373,7 +373,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
         }
         std::deque<Item> out;
         try {
-          const ros::Time from = bag_begin + ros::Duration().fromNSec(static_cast<int64_t>(k) * slice_ns);
+          const ros::Time from =
+              bag_begin + ros::Duration().fromNSec(static_cast<int64_t>(k) * slice_ns);
           const ros::Time to = from + ros::Duration().fromNSec(slice_ns - 1);
           rosbag::View view(own, rosbag::TopicQuery(wanted), from, to);
           for (const rosbag::MessageInstance& m : view) {

@@ -53,7 +53,8 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
     image_pub_ = it_->advertise(topics::kImage, 4);
     trigger_pub_ = nh.advertise<TriggerEvent>(topics::kTriggerEvents, 64);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>(topics::kJointStates, 400);
-    progress_sub_ = nh.subscribe(topics::kScanProgress, 1000, &BenchPlayerNodelet::onProgress, this);
+    progress_sub_ =
+        nh.subscribe(topics::kScanProgress, 1000, &BenchPlayerNodelet::onProgress, this);
     player_ = std::thread([this] { play(); });
   }
 
@@ -120,8 +121,10 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
       std_msgs::Header header;
       header.stamp = now;
       header.frame_id = topics::kCameraFrame;
-      sensor_msgs::ImagePtr image = cv_bridge::CvImage(header, "bgr8", images[i % frames_]).toImageMsg();
-      copy_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
+      sensor_msgs::ImagePtr image =
+          cv_bridge::CvImage(header, "bgr8", images[i % frames_]).toImageMsg();
+      copy_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0)
+                     .count();
       image_pub_.publish(image);
     }
     const double played_s =

@@ -64,7 +64,8 @@ class AccumulatorNodeTest : public ::testing::Test {
       joints_.publish(js);
     }
   }
-  void publishFrame(double dt, const Point3& p_camera, const std::string& frame = "camera_optical") {
+  void publishFrame(double dt, const Point3& p_camera,
+                    const std::string& frame = "camera_optical") {
     ScanPoint p;
     p.x = static_cast<float>(p_camera.x());
     p.y = static_cast<float>(p_camera.y());

@@ -98,7 +98,8 @@ TEST_F(BagReplay, TheLaunchReplayGivesTheLiveCloudBitForBit) {
                              dir_ + "/replay.ply",
                          &out);
   EXPECT_EQ(status, 0) << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
-  ASSERT_TRUE(exists(dir_ + "/replay.ply")) << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
+  ASSERT_TRUE(exists(dir_ + "/replay.ply"))
+      << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
   EXPECT_TRUE(fileBytes(dir_ + "/live.ply") == fileBytes(dir_ + "/replay.ply"));
 }
 
@@ -142,7 +143,9 @@ TEST_F(BagReplay, MissingTopicsAndAMismatchedCalibrationAreNamed) {
     rosbag::Bag in(dir_ + "/scan.bag"), out(dir_ + "/no_joints.bag", rosbag::bagmode::Write);
     rosbag::View view(in);
     for (const rosbag::MessageInstance& m : view) {
-      if (m.getTopic() != "/joint_states") out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+      if (m.getTopic() != "/joint_states") {
+        out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+      }
     }
   }
   int status = 0;
