@@ -56,7 +56,7 @@ target_compile_options(scanner_sim PRIVATE -fno-math-errno)  # and the sensor lo
 file(GLOB SCANNER_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
 add_library(scanner_ros ${SCANNER_ROS_SOURCES})
 target_include_directories(scanner_ros PUBLIC ${catkin_INCLUDE_DIRS})
-target_link_libraries(scanner_ros PUBLIC scanner_sim scanner_core ${catkin_LIBRARIES})
+target_link_libraries(scanner_ros PUBLIC scanner_sim scanner_core ${catkin_LIBRARIES} PRIVATE lz4)
 add_dependencies(scanner_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 

@@ -39,8 +39,9 @@
        doc="record the raw topics (images, camera_info, trigger events, joint and laser states, the
             calibration and settings in use) into this bag; empty: no bag"/>
   <arg name="record_compression" default="lz4"
-       doc="lz4 (a revolution in about 1 GB; reconstruct_bag about 5 times faster than real
-            time), none (2.5 GB; about 7 times), or bz2 (smallest, slow)"/>
+       doc="lz4 (a default revolution in about 1 GB; reconstruct_bag about 6.5 times faster
+            than real time), none (2.5 GB; then reading the disk limits it), or bz2 (smallest
+            and slowest; reconstruct_bag does not read it, offline_reconstruct.launch does)"/>
   <arg name="min_signal" default="25.0"
        doc="line extractor: least laser signal, 8-bit grey levels (lower for murky water)"/>
   <arg name="high_pass_sigma_px" default="0.0"

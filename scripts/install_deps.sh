@@ -16,7 +16,7 @@ PACKAGES=(
   libsensor-msgs-dev libstd-msgs-dev python3-rostest python3-roslaunch rosbash rviz
   # libraries
   libpcl-dev libopencv-dev libceres-dev libapriltag-dev libeigen3-dev libembree-dev
-  libyaml-cpp-dev libgtest-dev googletest
+  libyaml-cpp-dev libgtest-dev googletest liblz4-dev
   # headless display and screenshots for rviz and rendered frames
   xvfb x11-apps imagemagick
 )

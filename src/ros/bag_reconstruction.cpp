@@ -3,7 +3,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -18,6 +20,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include <lz4frame.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/Image.h>
@@ -314,10 +317,12 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
     result.process_s += seconds(started);
   };
 
-  // One pass in the order the messages arrived. Decoding the bag (LZ4 and its checksums) costs as
-  // much as the line extraction, so reader threads decode it in slices of bag time, each slice
-  // from its own handle of the bag, while the main thread takes the slices in order, pairs,
-  // extracts on the workers and places. At most a few slices are held decoded at once.
+  // One pass in the order the messages were recorded. Decoding the bag costs as much as the line
+  // extraction, and rosbag's own reader decodes at about half of liblz4's speed (its LZ4 and
+  // checksum code), so the chunks are read here: one thread reads them in file order, two decode
+  // them with liblz4 and deserialise their messages, and the main thread takes them in order,
+  // pairs, extracts on the workers and places. The order is the file's, which is the order the
+  // recorder received them in. At most a few chunks are held decoded at once.
   struct Item {
     enum Kind { kImage, kTrigger, kJoint } kind;
     sensor_msgs::ImageConstPtr image;
@@ -325,107 +330,225 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
     sensor_msgs::JointStateConstPtr joint;
     double bag_time_s = 0;
   };
+  std::map<uint32_t, Item::Kind> wanted;  // connection id -> what it carries
   {
-    rosbag::View count_view(bag, rosbag::TopicQuery(image_topic));
-    result.images = count_view.size();
+    rosbag::View all(bag);
+    result.images = rosbag::View(bag, rosbag::TopicQuery(image_topic)).size();
+    for (const rosbag::ConnectionInfo* c : all.getConnections()) {
+      if (c->topic == image_topic) wanted[c->id] = Item::kImage;
+      if (c->topic == trigger_topic) wanted[c->id] = Item::kTrigger;
+      if (c->topic == joint_topic) wanted[c->id] = Item::kJoint;
+    }
   }
-  const std::vector<std::string> wanted = {image_topic, trigger_topic, joint_topic};
-  ros::Time bag_begin, bag_end;
-  {
-    rosbag::View span(bag, rosbag::TopicQuery(wanted));
-    bag_begin = span.getBeginTime();
-    bag_end = span.getEndTime();
-  }
-  const int64_t slice_ns = 500000000;  // half a second: ten frames at 20 frames/s
-  const int64_t span_ns = (bag_end - bag_begin).toNSec();
-  const size_t slices = static_cast<size_t>(span_ns / slice_ns + 1);
-  const int readers = 2;
-  const size_t max_ahead = static_cast<size_t>(readers) + 1;  // decoded slices not yet taken
+  bag.close();
+  struct Chunk {
+    std::string compression;
+    uint32_t size = 0;
+    std::vector<char> data;
+  };
   std::mutex queue_mutex;
   std::condition_variable queue_cv;
-  std::map<size_t, std::deque<Item>> decoded;  // slice -> its messages
-  size_t next_slice = 0;                       // the one the main thread takes next
-  size_t claimed = 0;                          // slices handed to readers
-  bool reader_stop = false;
+  std::deque<std::pair<size_t, std::shared_ptr<Chunk>>> raw;  // read, not yet decoded
+  std::map<size_t, std::deque<Item>> decoded;                 // chunk -> its messages
+  size_t next_chunk = 0;        // the one the main thread takes next
+  size_t chunks_read = 0;       // by the reading thread
+  bool reading_done = false, reader_stop = false;
   std::string reader_error;
-  size_t reader_error_slice = slices;
+  size_t reader_error_chunk = SIZE_MAX;
+  double last_good_time_s = 0;
+  const size_t max_ahead = 8;
+  auto fail_at = [&](size_t k, const std::string& what) {
+    std::lock_guard<std::mutex> lock(queue_mutex);
+    if (k < reader_error_chunk) {
+      reader_error_chunk = k;
+      reader_error = what;
+    }
+    queue_cv.notify_all();
+  };
   const auto read_started = Clock::now();
   std::vector<std::thread> reader_pool;
-  for (int r = 0; r < readers; ++r) {
-    reader_pool.emplace_back([&] {
-      rosbag::Bag own;
-      try {
-        own.open(path, rosbag::bagmode::Read);
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(queue_mutex);
-        reader_error = e.what();
-        reader_error_slice = 0;
-        queue_cv.notify_all();
-        return;
+  // The file, record by record (bag format 2.0): chunks are handed on, the rest skipped.
+  reader_pool.emplace_back([&] {
+    std::ifstream in(path, std::ios::binary);
+    std::string magic(13, '\0');
+    in.read(&magic[0], 13);
+    size_t k = 0;
+    auto field = [](const std::string& header, const std::string& name) -> std::string {
+      size_t p = 0;
+      while (p + 4 <= header.size()) {
+        uint32_t len;
+        std::memcpy(&len, header.data() + p, 4);
+        p += 4;
+        if (p + len > header.size()) break;
+        const std::string f = header.substr(p, len);
+        p += len;
+        const size_t eq = f.find('=');
+        if (eq != std::string::npos && f.compare(0, eq, name) == 0 && eq == name.size()) {
+          return f.substr(eq + 1);
+        }
       }
+      return "";
+    };
+    for (;;) {
+      uint32_t header_len = 0, data_len = 0;
+      if (!in.read(reinterpret_cast<char*>(&header_len), 4)) break;  // the end
+      std::string header(header_len, '\0');
+      if (header_len > (64u << 20) || !in.read(&header[0], header_len) ||
+          !in.read(reinterpret_cast<char*>(&data_len), 4)) {
+        fail_at(k, "a record header is cut off");
+        break;
+      }
+      const std::string op = field(header, "op");
+      if (op.size() != 1 || op[0] != 0x05) {
+        in.seekg(data_len, std::ios::cur);
+        continue;
+      }
+      auto chunk = std::make_shared<Chunk>();
+      chunk->compression = field(header, "compression");
+      const std::string size = field(header, "size");
+      if (size.size() != 4) {
+        fail_at(k, "a chunk header has no size");
+        break;
+      }
+      std::memcpy(&chunk->size, size.data(), 4);
+      chunk->data.resize(data_len);
+      if (!in.read(chunk->data.data(), data_len)) {
+        fail_at(k, "the file ends inside a chunk (it was cut off)");
+        break;
+      }
+      std::unique_lock<std::mutex> lock(queue_mutex);
+      queue_cv.wait(lock, [&] { return reader_stop || k < next_chunk + max_ahead; });
+      if (reader_stop) break;
+      raw.emplace_back(k++, std::move(chunk));
+      chunks_read = k;
+      queue_cv.notify_all();
+    }
+    std::lock_guard<std::mutex> lock(queue_mutex);
+    reading_done = true;
+    queue_cv.notify_all();
+  });
+  for (int w = 0; w < 2; ++w) {
+    reader_pool.emplace_back([&] {
+      LZ4F_dctx* dctx = nullptr;
+      LZ4F_createDecompressionContext(&dctx, LZ4F_VERSION);
+      std::vector<char> plain;
       for (;;) {
         size_t k;
+        std::shared_ptr<Chunk> chunk;
         {
           std::unique_lock<std::mutex> lock(queue_mutex);
-          queue_cv.wait(lock, [&] { return reader_stop || claimed < next_slice + max_ahead; });
-          if (reader_stop || claimed >= slices || claimed >= reader_error_slice) return;
-          k = claimed++;
+          queue_cv.wait(lock, [&] { return reader_stop || !raw.empty() || reading_done; });
+          if (reader_stop || raw.empty()) break;
+          k = raw.front().first;
+          chunk = std::move(raw.front().second);
+          raw.pop_front();
+        }
+        const char* data = chunk->data.data();
+        size_t size = chunk->data.size();
+        if (chunk->compression == "lz4") {
+          plain.resize(chunk->size);
+          LZ4F_decompressOptions_t opt{};
+          opt.skipChecksums = 0;  // a damaged chunk must be found, not read as garbage
+          size_t dst = plain.size(), src = chunk->data.size();
+          LZ4F_resetDecompressionContext(dctx);
+          const size_t r = LZ4F_decompress(dctx, plain.data(), &dst, data, &src, &opt);
+          if (LZ4F_isError(r) || dst != plain.size()) {
+            fail_at(k, std::string("LZ4: ") + (LZ4F_isError(r) ? LZ4F_getErrorName(r)
+                                                                 : "the chunk is short"));
+            break;
+          }
+          data = plain.data();
+          size = plain.size();
+        } else if (chunk->compression != "none") {
+          fail_at(k, "chunks compressed with " + chunk->compression + " are not read here; "
+                     "`rosbag compress --lz4` or `rosbag decompress` the bag first");
+          break;
         }
         std::deque<Item> out;
-        try {
-          const ros::Time from =
-              bag_begin + ros::Duration().fromNSec(static_cast<int64_t>(k) * slice_ns);
-          const ros::Time to = from + ros::Duration().fromNSec(slice_ns - 1);
-          rosbag::View view(own, rosbag::TopicQuery(wanted), from, to);
-          for (const rosbag::MessageInstance& m : view) {
-            Item item;
-            item.bag_time_s = m.getTime().toSec();
-            if (m.getTopic() == joint_topic) {
-              item.kind = Item::kJoint;
-              item.joint = m.instantiate<sensor_msgs::JointState>();
-              if (!item.joint) continue;
-            } else if (m.getTopic() == trigger_topic) {
-              item.kind = Item::kTrigger;
-              item.trigger = m.instantiate<TriggerEvent>();
-              if (!item.trigger) continue;
+        std::string problem;
+        for (size_t p = 0; p + 4 <= size;) {
+          uint32_t header_len, data_len;
+          std::memcpy(&header_len, data + p, 4);
+          if (p + 4 + header_len + 4 > size) { problem = "a message record is cut off"; break; }
+          const std::string header(data + p + 4, header_len);
+          std::memcpy(&data_len, data + p + 4 + header_len, 4);
+          const char* body = data + p + 8 + header_len;
+          p += 8 + header_len + data_len;
+          if (p > size) { problem = "a message record is cut off"; break; }
+          std::string op, conn, time;
+          for (size_t q = 0; q + 4 <= header.size();) {
+            uint32_t len;
+            std::memcpy(&len, header.data() + q, 4);
+            q += 4;
+            const std::string f = header.substr(q, len);
+            q += len;
+            const size_t eq = f.find('=');
+            if (eq == std::string::npos) continue;
+            const std::string name = f.substr(0, eq);
+            if (name == "op") op = f.substr(eq + 1);
+            else if (name == "conn") conn = f.substr(eq + 1);
+            else if (name == "time") time = f.substr(eq + 1);
+          }
+          if (op.size() != 1 || op[0] != 0x02 || conn.size() != 4 || time.size() != 8) continue;
+          uint32_t id, sec, nsec;
+          std::memcpy(&id, conn.data(), 4);
+          std::memcpy(&sec, time.data(), 4);
+          std::memcpy(&nsec, time.data() + 4, 4);
+          const auto kind = wanted.find(id);
+          if (kind == wanted.end()) continue;
+          Item item;
+          item.kind = kind->second;
+          item.bag_time_s = ros::Time(sec, nsec).toSec();
+          ros::serialization::IStream stream(
+              reinterpret_cast<uint8_t*>(const_cast<char*>(body)), data_len);
+          try {
+            if (item.kind == Item::kImage) {
+              auto m = boost::make_shared<sensor_msgs::Image>();
+              ros::serialization::deserialize(stream, *m);
+              item.image = m;
+            } else if (item.kind == Item::kTrigger) {
+              auto m = boost::make_shared<TriggerEvent>();
+              ros::serialization::deserialize(stream, *m);
+              item.trigger = m;
             } else {
-              item.kind = Item::kImage;
-              item.image = m.instantiate<sensor_msgs::Image>();
-              if (!item.image) continue;
+              auto m = boost::make_shared<sensor_msgs::JointState>();
+              ros::serialization::deserialize(stream, *m);
+              item.joint = m;
             }
-            out.push_back(std::move(item));
+          } catch (const ros::Exception& e) {
+            problem = std::string("a message does not deserialise: ") + e.what();
+            break;
           }
-        } catch (const std::exception& e) {
-          std::lock_guard<std::mutex> lock(queue_mutex);
-          if (k < reader_error_slice) {
-            reader_error = e.what();
-            reader_error_slice = k;  // the slices from here on are not used
-          }
-          queue_cv.notify_all();
-          return;
+          out.push_back(std::move(item));
+        }
+        if (!problem.empty()) {
+          fail_at(k, problem);
+          break;
         }
         std::lock_guard<std::mutex> lock(queue_mutex);
         decoded.emplace(k, std::move(out));
         queue_cv.notify_all();
       }
+      LZ4F_freeDecompressionContext(dctx);
     });
   }
-  std::deque<Item> current;  // the slice being consumed
+  std::deque<Item> current;  // the chunk being consumed
   auto nextItem = [&](Item* item) {
     while (current.empty()) {
       std::unique_lock<std::mutex> lock(queue_mutex);
-      if (next_slice >= slices || next_slice >= reader_error_slice) return false;
       queue_cv.wait(lock, [&] {
-        return decoded.count(next_slice) > 0 || next_slice >= reader_error_slice;
+        return decoded.count(next_chunk) > 0 || next_chunk >= reader_error_chunk ||
+               (reading_done && next_chunk >= chunks_read);
       });
-      if (next_slice >= reader_error_slice) return false;
-      current = std::move(decoded[next_slice]);
-      decoded.erase(next_slice);
-      ++next_slice;
+      if (decoded.count(next_chunk) == 0) return false;  // the end, or damage here
+      current = std::move(decoded[next_chunk]);
+      decoded.erase(next_chunk);
+      ++next_chunk;
       queue_cv.notify_all();
     }
     *item = std::move(current.front());
     current.pop_front();
+    last_good_time_s = item->bag_time_s;
     return true;
   };
   for (;;) {
@@ -468,11 +591,11 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   if (!stop) takeDecided(pairing.flush());
   processReady(true);
   placeReady(true);
-  if (!reader_error.empty() && result.problem.empty()) {
+  if (!reader_error.empty() && result.problem.empty() && next_chunk >= reader_error_chunk) {
     std::ostringstream m;
-    m << "the bag is damaged " << std::fixed << std::setprecision(2)
-      << static_cast<double>(reader_error_slice * slice_ns) * 1e-9 << " s after its start ("
-      << reader_error << "); the cloud holds the " << result.frames << " frames before it";
+    m << "the bag is damaged in chunk " << reader_error_chunk << ", after the message recorded at "
+      << std::fixed << std::setprecision(3) << last_good_time_s << " s (" << reader_error
+      << "); the cloud holds the " << result.frames << " frames before it";
     result.problem = m.str();
   }
   if (result.encoder_samples == 0 && result.problem.empty()) {

@@ -1,7 +1,8 @@
 // Offline reconstruction straight from a bag of the raw topics, in one process: the same core code
 // the nodes run (frame pairing, line extraction, triangulation, encoder track, accumulation),
 // in the same order and with the same settings, so that the cloud is the one the live scan made.
-// Line extraction runs on several threads; everything after it runs in frame order.
+// The bag's chunks (uncompressed or LZ4) are read and decoded here on their own threads, in file
+// order; line extraction runs on several threads; everything after it runs in frame order.
 #pragma once
 
 #include <functional>
