@@ -50,6 +50,24 @@ std::optional<std::string> firstString(rosbag::Bag& bag, const std::string& topi
   return std::nullopt;
 }
 
+// The value of field `name` in a bag record header (bag format 2.0: length-prefixed name=value
+// fields); "" when absent.
+std::string recordField(const std::string& header, const std::string& name) {
+  size_t p = 0;
+  while (p + 4 <= header.size()) {
+    uint32_t len;
+    std::memcpy(&len, header.data() + p, 4);
+    p += 4;
+    if (p + len > header.size()) break;
+    if (len > name.size() && header.compare(p, name.size(), name) == 0 &&
+        header[p + name.size()] == '=') {
+      return header.substr(p + name.size() + 1, len - name.size() - 1);
+    }
+    p += len;
+  }
+  return "";
+}
+
 struct Frame {
   sensor_msgs::ImageConstPtr image;
   TriggerEvent::ConstPtr trigger;
@@ -373,22 +391,6 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
     std::string magic(13, '\0');
     in.read(&magic[0], 13);
     size_t k = 0;
-    auto field = [](const std::string& header, const std::string& name) -> std::string {
-      size_t p = 0;
-      while (p + 4 <= header.size()) {
-        uint32_t len;
-        std::memcpy(&len, header.data() + p, 4);
-        p += 4;
-        if (p + len > header.size()) break;
-        const std::string f = header.substr(p, len);
-        p += len;
-        const size_t eq = f.find('=');
-        if (eq != std::string::npos && f.compare(0, eq, name) == 0 && eq == name.size()) {
-          return f.substr(eq + 1);
-        }
-      }
-      return "";
-    };
     for (;;) {
       uint32_t header_len = 0, data_len = 0;
       if (!in.read(reinterpret_cast<char*>(&header_len), 4)) break;  // the end
@@ -398,14 +400,14 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
         fail_at(k, "a record header is cut off");
         break;
       }
-      const std::string op = field(header, "op");
+      const std::string op = recordField(header, "op");
       if (op.size() != 1 || op[0] != 0x05) {
         in.seekg(data_len, std::ios::cur);
         continue;
       }
       auto chunk = std::make_shared<Chunk>();
-      chunk->compression = field(header, "compression");
-      const std::string size = field(header, "size");
+      chunk->compression = recordField(header, "compression");
+      const std::string size = recordField(header, "size");
       if (size.size() != 4) {
         fail_at(k, "a chunk header has no size");
         break;
@@ -475,20 +477,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
           const char* body = data + p + 8 + header_len;
           p += 8 + header_len + data_len;
           if (p > size) { problem = "a message record is cut off"; break; }
-          std::string op, conn, time;
-          for (size_t q = 0; q + 4 <= header.size();) {
-            uint32_t len;
-            std::memcpy(&len, header.data() + q, 4);
-            q += 4;
-            const std::string f = header.substr(q, len);
-            q += len;
-            const size_t eq = f.find('=');
-            if (eq == std::string::npos) continue;
-            const std::string name = f.substr(0, eq);
-            if (name == "op") op = f.substr(eq + 1);
-            else if (name == "conn") conn = f.substr(eq + 1);
-            else if (name == "time") time = f.substr(eq + 1);
-          }
+          const std::string op = recordField(header, "op"), conn = recordField(header, "conn"),
+                            time = recordField(header, "time");
           if (op.size() != 1 || op[0] != 0x02 || conn.size() != 4 || time.size() != 8) continue;
           uint32_t id, sec, nsec;
           std::memcpy(&id, conn.data(), 4);
