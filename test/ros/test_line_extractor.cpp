@@ -174,22 +174,25 @@ TEST_F(LineExtractorTest, BadImagesAreDroppedAndTheNodeKeepsRunning) {
   ASSERT_TRUE(spinUntil([&] { return bad_pub.getNumSubscribers() > 0; }, 30.0));
   // Stamped long before any trigger, so that none can pair with them.
   const ros::Time bad_stamp(0, 500000000);
-  sensor_msgs::Image image;
-  image.header.stamp = bad_stamp;
-  image.header.frame_id = "camera_optical";
-  image.width = 64;
-  image.height = 48;
-  image.encoding = "bgr8";
-  image.step = 64 * 3;
-  image.data.resize(image.step * 10);  // too short for 48 rows
-  bad_pub.publish(image);
-  image.encoding = "no_such_encoding";
-  image.data.resize(image.step * image.height);
-  bad_pub.publish(image);
-  image.encoding = "yuv422";  // known to ROS, not to the extractor
-  image.step = 64 * 2;
-  image.data.resize(image.step * image.height);
-  bad_pub.publish(image);
+  auto publishBad = [&] {
+    sensor_msgs::Image image;
+    image.header.stamp = bad_stamp;
+    image.header.frame_id = "camera_optical";
+    image.width = 64;
+    image.height = 48;
+    image.encoding = "bgr8";
+    image.step = 64 * 3;
+    image.data.resize(image.step * 10);  // too short for 48 rows
+    bad_pub.publish(image);
+    image.encoding = "no_such_encoding";
+    image.data.resize(image.step * image.height);
+    bad_pub.publish(image);
+    image.encoding = "yuv422";  // known to ROS, not to the extractor
+    image.step = 64 * 2;
+    image.data.resize(image.step * image.height);
+    bad_pub.publish(image);
+  };
+  publishBad();
 
   const size_t before = lines_.size();
   ASSERT_TRUE(spinUntil([&] { return lines_.size() >= before + 3; }, 120.0))
@@ -206,8 +209,14 @@ TEST_F(LineExtractorTest, BadImagesAreDroppedAndTheNodeKeepsRunning) {
              w.find(what) != std::string::npos && w.find("camera driver") != std::string::npos;
     });
   };
-  EXPECT_TRUE(spinUntil([&] { return warned("bytes") && warned("yuv422"); }, 10.0))
-      << warnings.size() << " warnings, none about the bad images";
+  // The node's /rosout connection to this test may come up after the first warnings, and they
+  // are throttled (5 s): the bad images are sent again until both kinds have been seen.
+  bool seen = false;
+  for (int attempt = 0; attempt < 6 && !seen; ++attempt) {
+    seen = spinUntil([&] { return warned("bytes") && warned("yuv422"); }, 6.0);
+    if (!seen) publishBad();
+  }
+  EXPECT_TRUE(seen) << warnings.size() << " warnings, none about the bad images";
 }
 
 TEST_F(LineExtractorTest, ReconfigureCoercesAndRebuildsTheExtractor) {
