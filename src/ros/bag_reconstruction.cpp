@@ -298,19 +298,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
           break;
         }
         if (!f.problem.empty()) continue;  // the line extractor drops such images too
-        std_msgs::Header header;
-        header.frame_id = image.header.frame_id;
-        header.stamp = image.header.stamp;
-        uint64_t sequence = 0;
-        int32_t laser_id = -1;
-        if (f.trigger) {
-          header.stamp = f.trigger->header.stamp;
-          sequence = f.trigger->sequence;
-          if (f.trigger->laser_ids.size() == 1) laser_id = f.trigger->laser_ids[0];
-        }
-        LaserLine lines = toLaserLineMsg(f.detections, header, sequence, laser_id,
-                                         cv::Size(image.width, image.height));
-        if (f.trigger) lines.exposure_s = f.trigger->exposure_s;
+        const LaserLine lines = toFrameLaserLine(f.detections, image, f.trigger.get());
+        const int32_t laser_id = lines.laser_id;
         if (laser_id >= 0 && cal.laser(laser_id) == nullptr) {
           result.problem = "the bag's frames come from laser " + std::to_string(laser_id) +
                            " but the calibration has no such laser; give the projector's "

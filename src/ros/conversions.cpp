@@ -153,6 +153,20 @@ cv::Mat toImageMatrix(const sensor_msgs::Image& image) {
   return swapped;
 }
 
+LaserLine toFrameLaserLine(const LineDetections& detections, const sensor_msgs::Image& image,
+                           const TriggerEvent* trigger) {
+  std_msgs::Header header;
+  header.frame_id = image.header.frame_id;
+  header.stamp = trigger ? trigger->header.stamp : image.header.stamp;
+  int32_t laser_id = -1;
+  if (trigger && trigger->laser_ids.size() == 1) laser_id = trigger->laser_ids[0];
+  LaserLine msg = toLaserLineMsg(detections, header, trigger ? trigger->sequence : 0, laser_id,
+                                 cv::Size(static_cast<int>(image.width),
+                                          static_cast<int>(image.height)));
+  if (trigger) msg.exposure_s = trigger->exposure_s;
+  return msg;
+}
+
 ros::Time midExposure(const LaserLine& msg) {
   return msg.header.stamp + ros::Duration(msg.exposure_s / 2);
 }

@@ -329,17 +329,10 @@ void LineExtractorNode::process(const Ready& frame, const LineExtractor& extract
     return;
   }
 
-  std_msgs::Header header;
-  header.frame_id = image.header.frame_id;
-  header.stamp = image.header.stamp;
-  uint64_t sequence = 0;
-  int32_t laser_id = -1;
-  if (frame.trigger) {
-    header.stamp = frame.trigger->header.stamp;
-    sequence = frame.trigger->sequence;
-    // Several lasers in one exposure (coded mode) or none: the line's laser is not known here.
-    if (frame.trigger->laser_ids.size() == 1) laser_id = frame.trigger->laser_ids[0];
-  } else if (trigger_sub_.getNumPublishers() > 0) {
+  auto lines =
+      boost::make_shared<LaserLine>(toFrameLaserLine(detections, image, frame.trigger.get()));
+  const int32_t laser_id = lines->laser_id;
+  if (!frame.trigger && trigger_sub_.getNumPublishers() > 0) {
     uint64_t held = 0;
     if (warn_unpaired_.due(&held)) {
       ROS_WARN_STREAM("line_extractor: a frame stamped "
@@ -350,9 +343,6 @@ void LineExtractorNode::process(const Ready& frame, const LineExtractor& extract
                       << heldBack(held));
     }
   }
-  auto lines = boost::make_shared<LaserLine>(toLaserLineMsg(
-      detections, header, sequence, laser_id, cv::Size(image.width, image.height)));
-  if (frame.trigger) lines->exposure_s = frame.trigger->exposure_s;
   lines_pub_.publish(lines);
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);

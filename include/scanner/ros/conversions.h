@@ -15,6 +15,7 @@
 #include <std_msgs/Header.h>
 
 #include "scanner/LaserLine.h"
+#include "scanner/TriggerEvent.h"
 #include "scanner/core/camera_model.h"
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/scan_cloud.h"
@@ -35,6 +36,12 @@ Intrinsics toIntrinsics(const sensor_msgs::CameraInfo& info);
 // carried.
 LaserLine toLaserLineMsg(const LineDetections& detections, const std_msgs::Header& header,
                          uint64_t sequence, int32_t laser_id, const cv::Size& image_size);
+// The detections of one camera frame as its LaserLine: with the trigger that exposed it, the
+// trigger's exposure start as stamp, its sequence and exposure, and its laser when it fired
+// exactly one (several in one exposure, coded mode, or none: -1); without one, the image's stamp
+// and laser -1. The line extractor node and the offline reconstruction both make them here.
+LaserLine toFrameLaserLine(const LineDetections& detections, const sensor_msgs::Image& image,
+                           const TriggerEvent* trigger);
 // The polylines of a LaserLine (u, v, strength, width; normals zero). Throws
 // std::invalid_argument when its arrays differ in length or line_index is not non-decreasing.
 std::vector<LinePolyline> fromLaserLineMsg(const LaserLine& msg);
