@@ -248,7 +248,6 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
     if (q.status == EncoderTrack::Status::kWait) {
       if (!expired) return;
       ++counters_.encoder_stalled;
-      accumulator_.countDropped();
       if (warn_stall_.due(&held)) {
         ROS_WARN_STREAM("accumulator: dropped a frame at "
                         << std::fixed << std::setprecision(3) << f.time_s
@@ -265,7 +264,6 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
     if (q.status != EncoderTrack::Status::kOk) {
       const bool gap = q.status == EncoderTrack::Status::kGap;
       ++(gap ? counters_.encoder_gap : counters_.too_old);
-      accumulator_.countDropped();
       WarnThrottle& w = gap ? warn_gap_ : warn_old_;
       if (w.due(&held)) {
         ROS_WARN_STREAM("accumulator: dropped a frame at "
@@ -291,7 +289,6 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
     if (!tf_error.empty()) {
       if (!expired) return;
       ++counters_.no_tf;
-      accumulator_.countDropped();
       if (warn_tf_.due(&held)) {
         ROS_WARN_STREAM("accumulator: dropped a frame: no transform " << options_.rotor_frame
                         << " <- '" << f.cloud->header.frame_id << "' in tf within max_wait_s ("
@@ -307,7 +304,6 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
       points = fromPointCloud2(*f.cloud);
     } catch (const std::invalid_argument& e) {
       ++counters_.bad_clouds;
-      accumulator_.countDropped();
       if (warn_bad_.due(&held)) {
         ROS_WARN_STREAM("accumulator: dropped a cloud on " << points_sub_.getTopic() << ": "
                                                            << e.what() << heldBack(held));
@@ -327,7 +323,8 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
     pending_.pop_front();
 
     publishProgressLocked(stamp);
-    const AccumulationProgress& a = accumulator_.progress();
+    AccumulationProgress a = accumulator_.progress();
+    a.dropped_frames = counters_.dropped();
     if (options_.accumulator.revolutions > 0 && a.fraction >= next_progress_log_ && !a.complete) {
       ROS_INFO_STREAM("accumulator: " << progressSummary(a, options_.accumulator.revolutions));
       while (next_progress_log_ <= a.fraction) next_progress_log_ += 0.1;

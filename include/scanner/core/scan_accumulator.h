@@ -25,7 +25,8 @@ struct AccumulationProgress {
   double turned_rad = 0.0;       // joint angle turned since the first frame, absolute
   uint64_t points = 0;           // in the cloud
   uint64_t frames = 0;           // frames accumulated
-  uint64_t dropped_frames = 0;   // frames that could not be placed (see the node's counters)
+  uint64_t dropped_frames = 0;   // frames that could not be placed: the owner's count (the
+                                 // accumulator never sees them), for progressSummary
   uint64_t voxel_rejected = 0;   // points dropped by the voxel filter
   bool complete = false;
 };
@@ -39,7 +40,6 @@ class ScanAccumulator {
   // (unwrapped) joint angle of the frame, for the progress. Returns the points added.
   size_t addFrame(const std::vector<ScanPoint>& camera_points, const Rigid3& base_T_camera,
                   double joint_angle_rad);
-  void countDropped() { ++progress_.dropped_frames; }
 
   const AccumulationProgress& progress() const { return progress_; }
   BlockCloud::Snapshot snapshot() const { return cloud_.snapshot(); }
