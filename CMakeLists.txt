@@ -15,6 +15,9 @@ find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
 find_package(embree 3 REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 # PCL only where it is used (the outlier filter), privately: its headers cost minutes to compile.
 find_package(PCL REQUIRED COMPONENTS common filters kdtree search io)
 
@@ -39,7 +42,8 @@ catkin_package(
 file(GLOB SCANNER_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(scanner_core ${SCANNER_CORE_SOURCES})
 target_include_directories(scanner_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(scanner_core PUBLIC ${OpenCV_LIBS} yaml-cpp PRIVATE ${PCL_LIBRARIES})
+target_link_libraries(scanner_core PUBLIC ${OpenCV_LIBS} yaml-cpp
+  PRIVATE ${PCL_LIBRARIES} Ceres::ceres PkgConfig::APRILTAG)
 target_include_directories(scanner_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(scanner_core PRIVATE ${PCL_DEFINITIONS})
 # Nothing reads errno after maths; without it sqrt inlines in the per-pixel loops.
