@@ -107,7 +107,7 @@ if(CATKIN_ENABLE_TESTING)
   # Core tests link the core library only.
   file(GLOB CORE_TESTS CONFIGURE_DEPENDS test/core/*.cpp)
   catkin_add_gtest(test_core ${CORE_TESTS})
-  target_link_libraries(test_core scanner_core gtest_main)
+  target_link_libraries(test_core scanner_core Ceres::ceres gtest_main)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
   # The extract_lines tool is tested end to end by running it; test_core still links the core only.
   add_dependencies(test_core extract_lines)
