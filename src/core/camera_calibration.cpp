@@ -127,18 +127,25 @@ std::optional<Rigid3> pnp(const TargetDetection& view, const Intrinsics& k) {
   const std::vector<double> dist(k.distortion.begin(), k.distortion.end());
   cv::Mat rvec, tvec;
   try {
+    // IPPE for a flat target; SQPnP, a global solver, for a 3D one (the DLT start of the
+    // iterative solver fails on nearly flat 3D point sets such as a few tags of a ring).
     const bool planar = planeFrame(view.points).has_value();
-    if (!planar && view.size() < 6) return std::nullopt;
-    if (!cv::solvePnP(object, image, camera, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) {
+    if (!cv::solvePnP(object, image, camera, dist, rvec, tvec, false,
+                      planar ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_SQPNP)) {
       return std::nullopt;
     }
+    cv::solvePnPRefineLM(object, image, camera, dist, rvec, tvec);
   } catch (const cv::Exception&) {
     return std::nullopt;
   }
   const double block[6] = {rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2),
                            tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)};
   const Rigid3 pose = poseFromBlock(block);
-  if (!(pose.translation().z() > 0.0)) return std::nullopt;
+  // The target's own origin may lie anywhere (a fixture's is often behind the camera); its
+  // corners must be in front.
+  for (const Point3& p : view.points) {
+    if (!((pose * p).z() > 0.0)) return std::nullopt;
+  }
   return pose;
 }
 
