@@ -78,7 +78,7 @@ set_target_properties(accumulator_node PROPERTIES OUTPUT_NAME accumulator)
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
     in_water_pinhole bench_pipeline
-    scan_eval)
+    scan_eval calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -88,6 +88,7 @@ install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extra
   triangulator_node accumulator_node reconstruct_bag images_to_bag
   render_frame sim_benchmark
   bench_extraction extract_lines scan_eval
+  calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

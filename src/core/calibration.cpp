@@ -1,11 +1,13 @@
 #include "scanner/core/calibration.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <set>
 #include <sstream>
 
+#include "scanner/core/camera_calibration.h"
 #include "scanner/core/yaml_strict.h"
 
 namespace scanner {
@@ -80,6 +82,37 @@ void writeVector(std::ostream& out, const double* v, int n) {
   out << "]";
 }
 
+void writeCamera(std::ostream& out, const Intrinsics& c) {
+  out << "camera:\n  width: " << c.width << "\n  height: " << c.height << "\n  fx: " << c.fx
+      << "\n  fy: " << c.fy << "\n  cx: " << c.cx << "\n  cy: " << c.cy
+      << "\n  distortion_model: plumb_bob\n  distortion: ";
+  writeVector(out, c.distortion.data(), 5);
+  out << "\n";
+}
+
+void writePort(std::ostream& out, const std::optional<FlatPort>& port) {
+  if (!port) {
+    out << "port: ~\n";
+    return;
+  }
+  const FlatPort& p = *port;
+  out << "port:\n  type: flat\n  normal: ";
+  writeVector(out, p.normal.data(), 3);
+  out << "\n  distance_m: " << p.distance_m << "\n  thickness_m: " << p.thickness_m
+      << "\n  refractive_index_air: " << p.n_air << "\n  refractive_index_port: " << p.n_port
+      << "\n  refractive_index_water: " << p.n_water << "\n";
+}
+
+void writeRotorTCamera(std::ostream& out, const Rigid3& rotor_T_camera) {
+  const Eigen::Quaterniond q(rotor_T_camera.linear());
+  const double xyzw[4] = {q.x(), q.y(), q.z(), q.w()};
+  out << "rotor_T_camera:\n  translation: ";
+  writeVector(out, rotor_T_camera.translation().data(), 3);
+  out << "\n  quaternion_xyzw: ";
+  writeVector(out, xyzw, 4);
+  out << "\n";
+}
+
 }  // namespace
 
 std::optional<FlatPort> readOptionalFlatPort(StrictMap& parent, bool with_water_index) {
@@ -129,23 +162,9 @@ Calibration loadCalibration(const std::string& path) {
 std::string calibrationToYaml(const Calibration& cal) {
   std::ostringstream out;
   out << std::setprecision(17);
-  const Intrinsics& c = cal.camera;
   out << "# scanner calibration (DESIGN.md, \"The calibration file\"); metres, radians, pixels.\n";
-  out << "camera:\n  width: " << c.width << "\n  height: " << c.height << "\n  fx: " << c.fx
-      << "\n  fy: " << c.fy << "\n  cx: " << c.cx << "\n  cy: " << c.cy
-      << "\n  distortion_model: plumb_bob\n  distortion: ";
-  writeVector(out, c.distortion.data(), 5);
-  out << "\n";
-  if (cal.port) {
-    const FlatPort& p = *cal.port;
-    out << "port:\n  type: flat\n  normal: ";
-    writeVector(out, p.normal.data(), 3);
-    out << "\n  distance_m: " << p.distance_m << "\n  thickness_m: " << p.thickness_m
-        << "\n  refractive_index_air: " << p.n_air << "\n  refractive_index_port: " << p.n_port
-        << "\n  refractive_index_water: " << p.n_water << "\n";
-  } else {
-    out << "port: ~\n";
-  }
+  writeCamera(out, cal.camera);
+  writePort(out, cal.port);
   out << "lasers:\n";
   for (const Laser& l : cal.lasers) {
     out << "  - id: " << l.id << "\n    name: " << l.name << "\n    color: " << l.color
@@ -153,14 +172,152 @@ std::string calibrationToYaml(const Calibration& cal) {
     writeVector(out, l.plane.normal.data(), 3);
     out << "\n      d: " << l.plane.d << "\n";
   }
-  const Eigen::Quaterniond q(cal.rotor_T_camera.linear());
-  const double xyzw[4] = {q.x(), q.y(), q.z(), q.w()};
-  out << "rotor_T_camera:\n  translation: ";
-  writeVector(out, cal.rotor_T_camera.translation().data(), 3);
-  out << "\n  quaternion_xyzw: ";
-  writeVector(out, xyzw, 4);
-  out << "\nencoder_offset_rad: " << cal.encoder_offset_rad << "\n";
+  writeRotorTCamera(out, cal.rotor_T_camera);
+  out << "encoder_offset_rad: " << cal.encoder_offset_rad << "\n";
   return out.str();
+}
+
+namespace {
+
+double defaultWavelength(const std::string& color) {
+  if (color == "red") return 650.0;
+  if (color == "blue") return 450.0;
+  if (color == "green") return 525.0;
+  return 0.0;
+}
+
+// A laser of a part file: `plane` as [nx, ny, nz, d] or as the calibration file's {normal, d}.
+Laser readLaserPart(StrictMap m) {
+  Laser l;
+  l.id = m.integer("id");
+  if (l.id < 0) m.fail("id", "must be >= 0");
+  l.name = m.text("name", "laser_" + std::to_string(l.id));
+  l.color = m.choice("color", laserColors(), "green");
+  const double fallback = defaultWavelength(l.color);
+  l.wavelength_nm = fallback > 0 ? m.inRange("wavelength_nm", 200.0, 2000.0, fallback)
+                                 : m.inRange("wavelength_nm", 200.0, 2000.0);
+  const YAML::Node plane = m.node("plane");
+  if (plane.IsSequence()) {
+    if (plane.size() != 4) m.fail("plane", "give the plane as [nx, ny, nz, d] (n . X + d = 0)");
+    const Vector3 n(plane[0].as<double>(), plane[1].as<double>(), plane[2].as<double>());
+    if (std::abs(n.norm() - 1.0) > 1e-6) {
+      m.fail("plane", "the normal [nx, ny, nz] must have unit length; its norm is " +
+                          std::to_string(n.norm()));
+    }
+    l.plane.normal = n;
+    l.plane.d = plane[3].as<double>();
+  } else {
+    StrictMap pm(plane, m.source(), m.keyPath("plane"));
+    l.plane.normal = pm.unitVector3("normal");
+    l.plane.d = pm.number("d");
+    pm.finish();
+  }
+  // What calibrate_lasers reports beside the plane; read so that the file stays strict.
+  m.nonNegative("rms_mm", 0.0);
+  m.nonNegative("points", 0.0);
+  m.nonNegative("views", 0.0);
+  m.finish();
+  return l;
+}
+
+}  // namespace
+
+CalibrationParts parseCalibrationParts(const std::string& yaml_text, const std::string& source) {
+  CalibrationParts parts;
+  const YAML::Node node = parseYaml(yaml_text, source);
+  if (node.IsMap() && node["camera_matrix"]) {
+    parts.camera = parseCameraInfoYaml(yaml_text, source);
+    return parts;
+  }
+  StrictMap root(node, source, "");
+  if (root.defined("camera")) parts.camera = readCamera(root.map("camera"));
+  if (root.defined("port")) {
+    parts.has_port = true;
+    parts.port = readOptionalFlatPort(root, true);
+  }
+  if (root.defined("lasers")) {
+    std::set<int> ids;
+    for (auto& laser_map : root.listOfMaps("lasers")) {
+      parts.lasers.push_back(readLaserPart(laser_map));
+      if (!ids.insert(parts.lasers.back().id).second) {
+        root.fail("lasers", "repeats id " + std::to_string(parts.lasers.back().id));
+      }
+    }
+  }
+  if (root.defined("rotor_T_camera")) parts.rotor_T_camera = readTransform(root.map("rotor_T_camera"));
+  if (root.defined("encoder_offset_rad")) {
+    parts.encoder_offset_rad = root.inRange("encoder_offset_rad", -2.0 * kPi, 2.0 * kPi);
+  }
+  root.finish();
+  return parts;
+}
+
+CalibrationParts loadCalibrationParts(const std::string& path) {
+  return parseCalibrationParts(readTextFile(path, "calibration part"), path);
+}
+
+std::string calibrationPartsToYaml(const CalibrationParts& parts) {
+  std::ostringstream out;
+  out << std::setprecision(17);
+  if (parts.camera) writeCamera(out, *parts.camera);
+  if (parts.has_port) writePort(out, parts.port);
+  if (!parts.lasers.empty()) {
+    out << "lasers:\n";
+    for (const Laser& l : parts.lasers) {
+      const double plane[4] = {l.plane.normal.x(), l.plane.normal.y(), l.plane.normal.z(),
+                               l.plane.d};
+      out << "  - {id: " << l.id << ", name: " << l.name << ", color: " << l.color
+          << ", wavelength_nm: " << l.wavelength_nm << ", plane: ";
+      writeVector(out, plane, 4);
+      out << "}\n";
+    }
+  }
+  if (parts.rotor_T_camera) writeRotorTCamera(out, *parts.rotor_T_camera);
+  if (parts.encoder_offset_rad) out << "encoder_offset_rad: " << *parts.encoder_offset_rad << "\n";
+  return out.str();
+}
+
+Calibration mergeCalibrationParts(const std::vector<CalibrationParts>& parts,
+                                  const std::vector<std::string>& sources) {
+  Calibration cal;
+  bool camera = false, axis = false, offset = false;
+  for (const CalibrationParts& part : parts) {
+    if (part.camera) {
+      cal.camera = *part.camera;
+      camera = true;
+    }
+    if (part.has_port) cal.port = part.port;
+    for (const Laser& laser : part.lasers) {
+      auto same = std::find_if(cal.lasers.begin(), cal.lasers.end(),
+                               [&](const Laser& l) { return l.id == laser.id; });
+      if (same != cal.lasers.end()) {
+        *same = laser;
+      } else {
+        cal.lasers.push_back(laser);
+      }
+    }
+    if (part.rotor_T_camera) {
+      cal.rotor_T_camera = *part.rotor_T_camera;
+      axis = true;
+    }
+    if (part.encoder_offset_rad) {
+      cal.encoder_offset_rad = *part.encoder_offset_rad;
+      offset = true;
+    }
+  }
+  std::string names;
+  for (const std::string& s : sources) names += (names.empty() ? "" : ", ") + s;
+  auto missing = [&](const std::string& what, const std::string& tool) {
+    throw ConfigError("none of " + names + " gives " + what + ": run " + tool +
+                      " and pass its output too");
+  };
+  if (!camera) missing("the camera intrinsics", "calibrate_camera");
+  if (cal.lasers.empty()) missing("a laser plane", "calibrate_lasers");
+  if (!axis || !offset) missing("rotor_T_camera and encoder_offset_rad", "calibrate_axis");
+  std::sort(cal.lasers.begin(), cal.lasers.end(),
+            [](const Laser& a, const Laser& b) { return a.id < b.id; });
+  // The merged file must be one the pipeline accepts.
+  return parseCalibration(calibrationToYaml(cal), "the merged calibration");
 }
 
 void saveCalibration(const Calibration& calibration, const std::string& path) {

@@ -108,6 +108,7 @@ LaserViewPoints laserPointsOnTarget(const CameraModel& camera, const Calibration
     if (best < 0) continue;
     out.points.push_back(ray.at(best_t));
     out.boards.push_back(best);
+    out.pixels.push_back(centre);
   }
   if (out.points.empty()) {
     out.rejection = centres.empty() ? "no laser line found in the image"

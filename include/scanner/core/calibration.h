@@ -55,4 +55,27 @@ std::optional<FlatPort> readOptionalFlatPort(StrictMap& parent, bool with_water_
 // Writes calibrationToYaml to `path`; throws ConfigError when it cannot.
 void saveCalibration(const Calibration& calibration, const std::string& path);
 
+// The pieces that the calibration tools write, each optional, merged into one calibration file by
+// calibration_merge. A part file is any of: a camera_info YAML (as ROS camera_calibration writes
+// it); a file with some of the calibration file's top-level keys; a laser list in the short form
+// `lasers: [{id, plane: [nx, ny, nz, d]}]` (name, color and wavelength_nm optional).
+struct CalibrationParts {
+  std::optional<Intrinsics> camera;
+  bool has_port = false;             // the file says something about the port (maybe `port: ~`)
+  std::optional<FlatPort> port;
+  std::vector<Laser> lasers;
+  std::optional<Rigid3> rotor_T_camera;
+  std::optional<double> encoder_offset_rad;
+};
+// Throws ConfigError naming the key, as parseCalibration does.
+CalibrationParts parseCalibrationParts(const std::string& yaml_text, const std::string& source);
+CalibrationParts loadCalibrationParts(const std::string& path);
+// The parts as YAML that parseCalibrationParts reads back (17 significant digits); lasers in the
+// short form with their name, color and wavelength.
+std::string calibrationPartsToYaml(const CalibrationParts& parts);
+// Later parts override earlier ones, laser by laser id. Throws ConfigError naming the section
+// that no part gives (`sources` names the parts in the message).
+Calibration mergeCalibrationParts(const std::vector<CalibrationParts>& parts,
+                                  const std::vector<std::string>& sources);
+
 }  // namespace scanner

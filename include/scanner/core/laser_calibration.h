@@ -23,6 +23,7 @@ struct LaserViewPoints {
   Rigid3 camera_T_target = Rigid3::Identity();
   std::vector<Point3> points;  // camera_optical, metres
   std::vector<int> boards;     // the board each point lies on
+  std::vector<Pixel> pixels;   // the line centre of each point
   int centres = 0;             // line centres given
   std::string rejection;       // why the view gives no points; empty when it does
 };

@@ -1,0 +1,154 @@
+// calibrate_camera: camera intrinsics and distortion from images of a target (or from corner
+// detections exported by other tools), written as the camera_info YAML that ROS
+// camera_calibration writes and camera_info_manager reads; prints a report of every view.
+//
+//   rosrun scanner calibrate_camera --target T.yaml (--images GLOB | --detections DIR)
+//       --output camera.yaml [--width W --height H] [--radial 2|3] [--no-tangential]
+//       [--camera-name NAME] [--compare-opencv] [--report FILE] [--quad-decimate F]
+//
+// Images in water calibrate the seed's in-water pinhole; for the refractive model calibrate in
+// air and then run calibrate_port on in-water views.
+#include <cstdio>
+#include <exception>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "scanner/core/camera_calibration.h"
+#include "scanner/core/target_detection.h"
+#include "tool_support.h"
+
+namespace {
+
+const char* kUsage =
+    "usage: calibrate_camera --target T.yaml (--images GLOB | --detections DIR) --output "
+    "camera.yaml\n"
+    "         [--width W --height H] [--radial 2|3] [--no-tangential] [--camera-name NAME]\n"
+    "         [--compare-opencv] [--report FILE] [--quad-decimate F]\n"
+    "  --images GLOB      images of the target (quote the pattern)\n"
+    "  --detections DIR   corner CSVs (ts,tag_rows,tag_cols,...,tag_id,corner_idx), one per "
+    "image;\n"
+    "                     needs --width and --height\n"
+    "  --radial N         radial coefficients estimated: 2 (k1 k2, default) or 3 (and k3)\n"
+    "  --compare-opencv   also run OpenCV's calibrateCamera on the same detections\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace scanner;
+  tools::ToolArgs args(argc, argv, kUsage, {"no-tangential", "compare-opencv"},
+                       {"target", "images", "detections", "output", "width", "height", "radial",
+                        "camera-name", "report", "quad-decimate"});
+  try {
+    if (args.has("images") == args.has("detections")) {
+      args.fail("give either --images or --detections");
+    }
+    const std::string output = args.get("output");
+    std::vector<TargetDetection> views;
+    int width = static_cast<int>(args.number("width", 0));
+    int height = static_cast<int>(args.number("height", 0));
+    if (args.has("images")) {
+      const CalibrationTarget target = loadTarget(args.get("target"));
+      DetectorOptions options;
+      options.quad_decimate = args.number("quad-decimate", 1.0);
+      const TargetDetector detector(target, options);
+      for (const std::string& file : tools::globFiles(args.get("images"))) {
+        const cv::Mat image = cv::imread(file, cv::IMREAD_UNCHANGED);
+        if (image.empty()) {
+          TargetDetection missing;
+          missing.source = file;
+          missing.rejection = "cannot read the image (not an image file, or damaged)";
+          views.push_back(missing);
+          continue;
+        }
+        if (width == 0) {
+          width = image.cols;
+          height = image.rows;
+        }
+        views.push_back(detector.detect(image, file));
+      }
+    } else {
+      if (width <= 0 || height <= 0) {
+        args.fail("--detections needs --width and --height: the CSVs do not give the image size");
+      }
+      if (args.has("target")) loadTarget(args.get("target"));  // checked, though the CSV has it
+      views = readCornerCsvDirectory(args.get("detections"));
+    }
+    CameraCalibrationOptions options;
+    options.radial_coefficients = static_cast<int>(args.number("radial", 2));
+    if (options.radial_coefficients < 2 || options.radial_coefficients > 3) {
+      args.fail("--radial must be 2 or 3");
+    }
+    options.fix_tangential = args.has("no-tangential");
+    const CameraCalibrationResult result = calibrateCamera(views, width, height, options);
+
+    std::ostringstream report;
+    report.precision(4);
+    report << std::fixed;
+    report << "calibrate_camera: " << views.size() << " views, " << width << "x" << height
+           << "\n"
+           << tools::viewTable(result.views);
+    if (!result.usable) {
+      report << "FAILED: " << result.error << "\n";
+      std::fputs(report.str().c_str(), stderr);
+      if (args.has("report")) tools::writeTextFile(args.get("report"), report.str());
+      return 1;
+    }
+    const Intrinsics& k = result.intrinsics;
+    const auto& s = result.stddev;
+    report << "reprojection RMS " << result.rms_px << " px over " << result.corners_used
+           << " corners in " << result.views_used << " views\n"
+           << "  fx " << k.fx << " +- " << s[0] << "   fy " << k.fy << " +- " << s[1] << " px\n"
+           << "  cx " << k.cx << " +- " << s[2] << "   cy " << k.cy << " +- " << s[3] << " px\n";
+    report.precision(6);
+    report << "  k1 " << k.distortion[0] << " +- " << s[4] << "   k2 " << k.distortion[1]
+           << " +- " << s[5] << "   k3 " << k.distortion[4] << " +- " << s[8] << "\n"
+           << "  p1 " << k.distortion[2] << " +- " << s[6] << "   p2 " << k.distortion[3]
+           << " +- " << s[7] << "\n"
+           << "  solver: " << result.solver_report << "\n";
+    if (args.has("compare-opencv")) {
+      // The same corners of the same views, OpenCV's own solver and distortion terms.
+      std::vector<std::vector<cv::Point3f>> object;
+      std::vector<std::vector<cv::Point2f>> image;
+      for (size_t v = 0; v < views.size(); ++v) {
+        if (!result.views[v].used) continue;
+        object.emplace_back();
+        image.emplace_back();
+        for (size_t i = 0; i < views[v].size(); ++i) {
+          object.back().emplace_back(views[v].points[i].x(), views[v].points[i].y(),
+                                     views[v].points[i].z());
+          image.back().emplace_back(views[v].pixels[i].x(), views[v].pixels[i].y());
+        }
+      }
+      cv::Mat kc, dc;
+      std::vector<cv::Mat> rvecs, tvecs;
+      int flags = options.radial_coefficients < 3 ? cv::CALIB_FIX_K3 : 0;
+      if (options.fix_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+      const bool planar = std::all_of(object.begin(), object.end(), [](const auto& pts) {
+        return std::all_of(pts.begin(), pts.end(), [](const cv::Point3f& p) { return p.z == 0; });
+      });
+      if (!planar) {
+        flags |= cv::CALIB_USE_INTRINSIC_GUESS;
+        kc = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+      }
+      const double rms = cv::calibrateCamera(object, image, cv::Size(width, height), kc, dc,
+                                             rvecs, tvecs, flags);
+      report.precision(4);
+      report << "OpenCV calibrateCamera on the same corners (no outlier removal): RMS " << rms
+             << " px\n  fx " << kc.at<double>(0, 0) << "  fy " << kc.at<double>(1, 1) << "  cx "
+             << kc.at<double>(0, 2) << "  cy " << kc.at<double>(1, 2) << "\n";
+      report.precision(6);
+      report << "  k1 " << dc.at<double>(0) << "  k2 " << dc.at<double>(1) << "  p1 "
+             << dc.at<double>(2) << "  p2 " << dc.at<double>(3) << "  k3 " << dc.at<double>(4)
+             << "\n";
+    }
+    tools::writeTextFile(output, cameraInfoYaml(k, args.get("camera-name", "camera")));
+    report << "wrote " << output << "\n";
+    std::fputs(report.str().c_str(), stdout);
+    if (args.has("report")) tools::writeTextFile(args.get("report"), report.str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate_camera: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
