@@ -10,7 +10,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp nodelet pluginlib std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
-  message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs rosbag)
+  message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs rosbag std_srvs)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
@@ -66,7 +66,7 @@ add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 
 # One thin main per node.
 foreach(node scanner_sim_node line_extractor_node triangulator_node accumulator_node
-    reconstruct_bag images_to_bag)
+    reconstruct_bag images_to_bag calibration_collector_node)
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
 endforeach()
@@ -74,6 +74,7 @@ set_target_properties(scanner_sim_node PROPERTIES OUTPUT_NAME scanner_sim)
 set_target_properties(line_extractor_node PROPERTIES OUTPUT_NAME line_extractor)
 set_target_properties(triangulator_node PROPERTIES OUTPUT_NAME triangulator)
 set_target_properties(accumulator_node PROPERTIES OUTPUT_NAME accumulator)
+set_target_properties(calibration_collector_node PROPERTIES OUTPUT_NAME calibration_collector)
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
@@ -85,7 +86,7 @@ foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy ext
 endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
-  triangulator_node accumulator_node reconstruct_bag images_to_bag
+  triangulator_node accumulator_node reconstruct_bag images_to_bag calibration_collector_node
   render_frame sim_benchmark
   bench_extraction extract_lines scan_eval
   calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge

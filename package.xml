@@ -33,6 +33,9 @@
   <depend>tf2_eigen</depend>
   <depend>geometry_msgs</depend>
   <depend>rosbag</depend>
+  <depend>std_srvs</depend>
+  <depend>libceres-dev</depend>
+  <depend>libapriltag-dev</depend>
   <depend>libpcl-all-dev</depend>
   <exec_depend>rviz</exec_depend>
 

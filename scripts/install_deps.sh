@@ -13,7 +13,7 @@ PACKAGES=(
   libpcl-ros-dev libpcl-conversions-dev libcv-bridge-dev libimage-transport-dev
   librosbag-dev libnodelet-dev pluginlib-dev libdiagnostic-updater-dev libmessage-filters-dev
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
-  libsensor-msgs-dev libstd-msgs-dev python3-rostest python3-roslaunch rosbash rviz
+  libsensor-msgs-dev libstd-msgs-dev libstd-srvs-dev python3-rostest python3-roslaunch rosbash rviz
   # libraries
   libpcl-dev libopencv-dev libceres-dev libapriltag-dev libeigen3-dev libembree-dev
   libyaml-cpp-dev libgtest-dev googletest liblz4-dev

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <exception>
 #include <fstream>
+#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -105,7 +106,7 @@ int main(int argc, char** argv) {
     report.precision(4);
     report << std::fixed << "calibrate_axis: " << views.size() + skipped.size() << " images\n";
     for (const std::string& s : skipped) report << "  REJECTED  " << s << "\n";
-    report << tools::viewTable(result.views);
+    report << viewReportTable(result.views);
     if (!result.usable) {
       report << "FAILED: " << result.error << "\n";
       std::fputs(report.str().c_str(), stderr);

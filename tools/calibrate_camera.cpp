@@ -10,6 +10,7 @@
 // air and then run calibrate_port on in-water views.
 #include <cstdio>
 #include <exception>
+#include <sstream>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -83,29 +84,15 @@ int main(int argc, char** argv) {
     const CameraCalibrationResult result = calibrateCamera(views, width, height, options);
 
     std::ostringstream report;
-    report.precision(4);
-    report << std::fixed;
     report << "calibrate_camera: " << views.size() << " views, " << width << "x" << height
            << "\n"
-           << tools::viewTable(result.views);
+           << cameraCalibrationReport(result);
     if (!result.usable) {
-      report << "FAILED: " << result.error << "\n";
       std::fputs(report.str().c_str(), stderr);
       if (args.has("report")) tools::writeTextFile(args.get("report"), report.str());
       return 1;
     }
     const Intrinsics& k = result.intrinsics;
-    const auto& s = result.stddev;
-    report << "reprojection RMS " << result.rms_px << " px over " << result.corners_used
-           << " corners in " << result.views_used << " views\n"
-           << "  fx " << k.fx << " +- " << s[0] << "   fy " << k.fy << " +- " << s[1] << " px\n"
-           << "  cx " << k.cx << " +- " << s[2] << "   cy " << k.cy << " +- " << s[3] << " px\n";
-    report.precision(6);
-    report << "  k1 " << k.distortion[0] << " +- " << s[4] << "   k2 " << k.distortion[1]
-           << " +- " << s[5] << "   k3 " << k.distortion[4] << " +- " << s[8] << "\n"
-           << "  p1 " << k.distortion[2] << " +- " << s[6] << "   p2 " << k.distortion[3]
-           << " +- " << s[7] << "\n"
-           << "  solver: " << result.solver_report << "\n";
     if (args.has("compare-opencv")) {
       // The same corners of the same views, OpenCV's own solver and distortion terms.
       std::vector<std::vector<cv::Point3f>> object;
@@ -134,7 +121,7 @@ int main(int argc, char** argv) {
       const double rms = cv::calibrateCamera(object, image, cv::Size(width, height), kc, dc,
                                              rvecs, tvecs, flags);
       report.precision(4);
-      report << "OpenCV calibrateCamera on the same corners (no outlier removal): RMS " << rms
+      report << std::fixed << "OpenCV calibrateCamera on the same corners (no outlier removal): RMS " << rms
              << " px\n  fx " << kc.at<double>(0, 0) << "  fy " << kc.at<double>(1, 1) << "  cx "
              << kc.at<double>(0, 2) << "  cy " << kc.at<double>(1, 2) << "\n";
       report.precision(6);

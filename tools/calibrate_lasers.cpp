@@ -8,6 +8,7 @@
 //       [--extractor line_extractor.yaml] --output lasers.yaml [--report FILE]
 #include <cstdio>
 #include <exception>
+#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 

@@ -7,6 +7,7 @@
 //       [--distance-mm 10] --output port.yaml [--report FILE]
 #include <cstdio>
 #include <exception>
+#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -63,7 +64,7 @@ int main(int argc, char** argv) {
     std::ostringstream report;
     report.precision(4);
     report << std::fixed << "calibrate_port: " << views.size() << " in-water views\n"
-           << tools::viewTable(result.views);
+           << viewReportTable(result.views);
     if (!result.usable) {
       report << "FAILED: " << result.error << "\n";
       std::fputs(report.str().c_str(), stderr);

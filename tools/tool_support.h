@@ -9,7 +9,6 @@
 #include <cstdlib>
 #include <map>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -116,28 +115,6 @@ inline CameraModel loadCameraModel(const std::string& camera_path, const std::st
     port = p.port;
   }
   return CameraModel(*camera.camera, port);
-}
-
-// One line per view: what it gave, or why it was not used.
-inline std::string viewTable(const std::vector<ViewReport>& views) {
-  std::ostringstream out;
-  out.precision(3);
-  out << std::fixed;
-  int used = 0;
-  for (const ViewReport& v : views) {
-    out << "  " << (v.used ? "used    " : "REJECTED") << "  " << v.source << ": " << v.corners
-        << " corners";
-    if (v.used) {
-      ++used;
-      out << ", rms " << v.rms_px << " px";
-      if (v.outliers) out << ", " << v.outliers << " outlier corners removed";
-    } else {
-      out << " -- " << v.rejection;
-    }
-    out << "\n";
-  }
-  out << "  " << used << " of " << views.size() << " views used\n";
-  return out.str();
 }
 
 // Writes text to a file, or throws ConfigError saying where it could not.

@@ -651,6 +651,50 @@ std::optional<Rigid3> estimateTargetPose(const CameraModel& camera,
   return poseFromBlock(pose.data());
 }
 
+std::string viewReportTable(const std::vector<ViewReport>& views) {
+  std::ostringstream out;
+  out.precision(3);
+  out << std::fixed;
+  int used = 0;
+  for (const ViewReport& v : views) {
+    out << "  " << (v.used ? "used    " : "REJECTED") << "  " << v.source << ": " << v.corners
+        << " corners";
+    if (v.used) {
+      ++used;
+      out << ", rms " << v.rms_px << " px";
+      if (v.outliers) out << ", " << v.outliers << " outlier corners removed";
+    } else {
+      out << " -- " << v.rejection;
+    }
+    out << "\n";
+  }
+  out << "  " << used << " of " << views.size() << " views used\n";
+  return out.str();
+}
+
+std::string cameraCalibrationReport(const CameraCalibrationResult& result) {
+  std::ostringstream out;
+  out.precision(4);
+  out << std::fixed << viewReportTable(result.views);
+  if (!result.usable) {
+    out << "FAILED: " << result.error << "\n";
+    return out.str();
+  }
+  const Intrinsics& k = result.intrinsics;
+  const auto& s = result.stddev;
+  out << "reprojection RMS " << result.rms_px << " px over " << result.corners_used
+      << " corners in " << result.views_used << " views\n"
+      << "  fx " << k.fx << " +- " << s[0] << "   fy " << k.fy << " +- " << s[1] << " px\n"
+      << "  cx " << k.cx << " +- " << s[2] << "   cy " << k.cy << " +- " << s[3] << " px\n";
+  out.precision(6);
+  out << "  k1 " << k.distortion[0] << " +- " << s[4] << "   k2 " << k.distortion[1] << " +- "
+      << s[5] << "   k3 " << k.distortion[4] << " +- " << s[8] << "\n"
+      << "  p1 " << k.distortion[2] << " +- " << s[6] << "   p2 " << k.distortion[3] << " +- "
+      << s[7] << "\n"
+      << "  solver: " << result.solver_report << "\n";
+  return out.str();
+}
+
 std::string cameraInfoYaml(const Intrinsics& k, const std::string& camera_name) {
   std::ostringstream out;
   out.precision(17);

@@ -93,6 +93,11 @@ std::optional<Rigid3> estimateTargetPose(const CameraModel& camera,
                                          const TargetDetection& detection,
                                          double* rms_px = nullptr);
 
+// One line per view: used with its RMS and outliers, or why it was rejected; then the count.
+std::string viewReportTable(const std::vector<ViewReport>& views);
+// The result for a person: views, RMS, every parameter with its standard deviation, the solver.
+std::string cameraCalibrationReport(const CameraCalibrationResult& result);
+
 // The YAML that ROS camera_calibration writes and camera_info_manager reads (image_width,
 // camera_name, camera_matrix, distortion_model plumb_bob, distortion_coefficients,
 // rectification_matrix, projection_matrix).
