@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "scanner/core/camera_calibration.h"
+#include "scanner/core/geometry.h"
 #include "scanner/core/yaml_strict.h"
 
 namespace scanner {
@@ -318,6 +319,60 @@ Calibration mergeCalibrationParts(const std::vector<CalibrationParts>& parts,
             [](const Laser& a, const Laser& b) { return a.id < b.id; });
   // The merged file must be one the pipeline accepts.
   return parseCalibration(calibrationToYaml(cal), "the merged calibration");
+}
+
+CalibrationErrors calibrationErrors(const Calibration& e, const Calibration& t) {
+  CalibrationErrors out;
+  out.fx_percent = (e.camera.fx - t.camera.fx) / t.camera.fx * 100.0;
+  out.fy_percent = (e.camera.fy - t.camera.fy) / t.camera.fy * 100.0;
+  out.cx_px = e.camera.cx - t.camera.cx;
+  out.cy_px = e.camera.cy - t.camera.cy;
+  auto angle_deg = [](const Vector3& a, const Vector3& b) {
+    return radToDeg(std::atan2(a.cross(b).norm(), a.dot(b)));
+  };
+  if (e.port && t.port) {
+    out.port_compared = true;
+    out.port_normal_deg = angle_deg(e.port->normal, t.port->normal);
+    out.port_distance_mm = (e.port->distance_m - t.port->distance_m) * 1e3;
+  }
+  for (const Laser& laser : e.lasers) {
+    const Laser* truth = t.laser(laser.id);
+    if (!truth) continue;
+    Plane p = laser.plane;
+    if (p.normal.dot(truth->plane.normal) < 0) {
+      p.normal = -p.normal;
+      p.d = -p.d;
+    }
+    out.lasers.push_back({laser.id, angle_deg(p.normal, truth->plane.normal),
+                          (p.d - truth->plane.d) * 1e3});
+  }
+  out.rotor_translation_mm =
+      (e.rotor_T_camera.translation() - t.rotor_T_camera.translation()).norm() * 1e3;
+  out.rotor_rotation_deg = radToDeg(
+      Eigen::AngleAxisd(t.rotor_T_camera.linear().transpose() * e.rotor_T_camera.linear())
+          .angle());
+  out.encoder_offset_deg =
+      radToDeg(std::remainder(e.encoder_offset_rad - t.encoder_offset_rad, 2 * kPi));
+  return out;
+}
+
+std::string calibrationErrorsTable(const CalibrationErrors& e) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(4);
+  out << "  fx " << e.fx_percent << " %, fy " << e.fy_percent << " %\n"
+      << "  cx " << e.cx_px << " px, cy " << e.cy_px << " px\n";
+  if (e.port_compared) {
+    out << "  port normal " << e.port_normal_deg << " deg, distance " << e.port_distance_mm
+        << " mm\n";
+  }
+  for (const auto& l : e.lasers) {
+    out << "  laser " << l.id << " normal " << l.normal_deg << " deg, offset " << l.offset_mm
+        << " mm\n";
+  }
+  out << "  rotor_T_camera translation " << e.rotor_translation_mm << " mm, rotation "
+      << e.rotor_rotation_deg << " deg\n"
+      << "  encoder offset " << e.encoder_offset_deg << " deg\n";
+  return out.str();
 }
 
 void saveCalibration(const Calibration& calibration, const std::string& path) {

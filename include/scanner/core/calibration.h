@@ -55,6 +55,27 @@ std::optional<FlatPort> readOptionalFlatPort(StrictMap& parent, bool with_water_
 // Writes calibrationToYaml to `path`; throws ConfigError when it cannot.
 void saveCalibration(const Calibration& calibration, const std::string& path);
 
+// How far an estimated calibration lies from the truth, each figure as the calibration issue
+// states its target. Lasers are matched by id; a plane and its negation are the same plane.
+struct CalibrationErrors {
+  double fx_percent = 0.0, fy_percent = 0.0;  // (estimated - true) / true * 100
+  double cx_px = 0.0, cy_px = 0.0;
+  bool port_compared = false;                 // both have a port
+  double port_normal_deg = 0.0, port_distance_mm = 0.0;
+  struct LaserError {
+    int id = 0;
+    double normal_deg = 0.0;
+    double offset_mm = 0.0;                   // of d, the plane's distance from the camera centre
+  };
+  std::vector<LaserError> lasers;             // every laser of the estimate that the truth has
+  double rotor_translation_mm = 0.0;          // |t_est - t_true|
+  double rotor_rotation_deg = 0.0;            // angle of R_true^T R_est
+  double encoder_offset_deg = 0.0;
+};
+CalibrationErrors calibrationErrors(const Calibration& estimated, const Calibration& truth);
+// The errors as an aligned table of text, one figure a line.
+std::string calibrationErrorsTable(const CalibrationErrors& errors);
+
 // The pieces that the calibration tools write, each optional, merged into one calibration file by
 // calibration_merge. A part file is any of: a camera_info YAML (as ROS camera_calibration writes
 // it); a file with some of the calibration file's top-level keys; a laser list in the short form
