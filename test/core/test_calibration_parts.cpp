@@ -1,4 +1,6 @@
 // The calibration tools' part files and their merge into the one calibration file.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "scanner/core/calibration.h"
@@ -76,6 +78,31 @@ TEST(CalibrationParts, BadPartsAndMissingSectionsSayWhat) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("calibrate_camera"), std::string::npos) << e.what();
   }
+}
+
+TEST(CalibrationErrors, MeasureKnownPerturbations) {
+  const Calibration truth = loadCalibration(configPath("calibration_sim_truth.yaml"));
+  Calibration e = truth;
+  e.camera.fx *= 1.001;
+  e.camera.cy += 0.5;
+  e.lasers[0].plane.normal = -e.lasers[0].plane.normal;  // the same plane
+  e.lasers[0].plane.d = -e.lasers[0].plane.d;
+  e.lasers[1].plane.d += 0.0004;
+  e.rotor_T_camera.linear() =
+      e.rotor_T_camera.linear() * Eigen::AngleAxisd(0.05 * M_PI / 180, Vector3::UnitY());
+  e.rotor_T_camera.translation().x() += 0.0007;
+  e.encoder_offset_rad = -0.001;
+  const CalibrationErrors errors = calibrationErrors(e, truth);
+  EXPECT_NEAR(errors.fx_percent, 0.1, 1e-9);
+  EXPECT_NEAR(errors.cy_px, 0.5, 1e-12);
+  ASSERT_EQ(errors.lasers.size(), 2u);
+  EXPECT_NEAR(errors.lasers[0].normal_deg, 0.0, 1e-6);
+  EXPECT_NEAR(errors.lasers[0].offset_mm, 0.0, 1e-9);
+  EXPECT_NEAR(errors.lasers[1].offset_mm, 0.4, 1e-9);
+  EXPECT_NEAR(errors.rotor_rotation_deg, 0.05, 1e-9);
+  EXPECT_NEAR(errors.rotor_translation_mm, 0.7, 1e-9);
+  EXPECT_NEAR(errors.encoder_offset_deg, -0.001 * 180 / M_PI, 1e-9);
+  EXPECT_NE(calibrationErrorsTable(errors).find("laser 1"), std::string::npos);
 }
 
 }  // namespace
