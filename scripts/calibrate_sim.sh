@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# The whole calibration in the simulator, against its truth, then scans with what it estimated:
+#   1. camera intrinsics from views of the AprilGrid in air (calibrate_camera);
+#   2. the port's normal and distance from views in water, in-air intrinsics fixed (calibrate_port);
+#   3. both laser planes from the L target in water (calibrate_lasers);
+#   4. the rotation axis from the fixture at 36 joint angles (calibrate_axis);
+#   5. the merged calibration file, compared with the truth (calibration_merge --compare);
+#   6. the seed's way for comparison: an in-water pinhole (with k3) from the in-water views, and the
+#      laser planes and axis through it;
+#   7. a scan with each (rotate_scan.launch calibration:=...), measured by scan_eval.
+#   scripts/calibrate_sim.sh [OUTPUT_DIR] [--no-scan]
+# Assumes a built workspace (scripts/build.sh); OUTPUT_DIR defaults to output/sim_calibration.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
+out=${1:-$repo/output/sim_calibration}
+scan=true
+[ "${2:-}" = "--no-scan" ] && scan=false
+set +u
+# shellcheck disable=SC1091
+source "$ws/devel/setup.bash"
+set -u
+bin="$ws/devel/lib/scanner"
+cfg="$repo/config"
+mkdir -p "$out"
+log() { echo "== $*" | tee -a "$out/summary.txt"; }
+: >"$out/summary.txt"
+
+render() { "$bin/render_calibration_views" "$@" >>"$out/render.log" 2>&1; }
+log "rendering the calibration images (12-bit, with noise)"
+render --target "$cfg/targets/sim_aprilgrid.yaml" --mode camera --medium air --views 20 --seed 1 \
+  --output "$out/air"
+render --target "$cfg/targets/sim_aprilgrid.yaml" --mode camera --medium water --views 20 --seed 2 \
+  --output "$out/water"
+render --target "$cfg/targets/sim_l_target.yaml" --mode lasers --views 6 --seed 3 \
+  --output "$out/lasers"
+render --target "$cfg/targets/sim_fixture.yaml" --mode axis --views 36 --seed 4 \
+  --output "$out/axis"
+truth="$out/lasers/truth_calibration.yaml"  # in water
+
+step() { local name=$1; shift; "$@" >"$out/$name.txt" 2>&1 || { cat "$out/$name.txt"; exit 1; }; tail -n 12 "$out/$name.txt" | tee -a "$out/summary.txt"; }
+log "refractive: camera in air"
+step camera_air "$bin/calibrate_camera" --target "$cfg/targets/sim_aprilgrid.yaml" \
+  --images "$out/air/view_*.png" --output "$out/camera_air.yaml" --compare-opencv
+log "refractive: port from in-water views"
+step port "$bin/calibrate_port" --target "$cfg/targets/sim_aprilgrid.yaml" \
+  --camera "$out/camera_air.yaml" --images "$out/water/view_*.png" --thickness-mm 12 \
+  --output "$out/port.yaml"
+log "refractive: laser planes"
+step lasers "$bin/calibrate_lasers" --target "$cfg/targets/sim_l_target.yaml" \
+  --camera "$out/camera_air.yaml" --port "$out/port.yaml" --color green \
+  --laser "0:$out/lasers/pose_*_laser_0.png" --laser "1:$out/lasers/pose_*_laser_1.png" \
+  --output "$out/lasers.yaml"
+log "refractive: rotation axis"
+step axis "$bin/calibrate_axis" --target "$cfg/targets/sim_fixture.yaml" \
+  --camera "$out/camera_air.yaml" --port "$out/port.yaml" --images "$out/axis/angle_*.png" \
+  --encoder "$out/axis/encoder.csv" --fixture-in-base --output "$out/axis.yaml"
+log "refractive: merged, against the truth"
+step merge "$bin/calibration_merge" "$out/camera_air.yaml" "$out/port.yaml" "$out/lasers.yaml" \
+  "$out/axis.yaml" --output "$out/calibration_refractive.yaml" --compare "$truth"
+
+log "pinhole (the seed's way): camera in water with k3"
+step camera_water "$bin/calibrate_camera" --target "$cfg/targets/sim_aprilgrid.yaml" \
+  --images "$out/water/view_*.png" --radial 3 --output "$out/camera_water_pinhole.yaml"
+step lasers_pinhole "$bin/calibrate_lasers" --target "$cfg/targets/sim_l_target.yaml" \
+  --camera "$out/camera_water_pinhole.yaml" --color green \
+  --laser "0:$out/lasers/pose_*_laser_0.png" --laser "1:$out/lasers/pose_*_laser_1.png" \
+  --output "$out/lasers_pinhole.yaml"
+step axis_pinhole "$bin/calibrate_axis" --target "$cfg/targets/sim_fixture.yaml" \
+  --camera "$out/camera_water_pinhole.yaml" --images "$out/axis/angle_*.png" \
+  --encoder "$out/axis/encoder.csv" --fixture-in-base --output "$out/axis_pinhole.yaml"
+printf 'port: ~\n' >"$out/no_port.yaml"
+step merge_pinhole "$bin/calibration_merge" "$out/camera_water_pinhole.yaml" "$out/no_port.yaml" \
+  "$out/lasers_pinhole.yaml" "$out/axis_pinhole.yaml" --output "$out/calibration_pinhole.yaml"
+
+if [ "$scan" = true ]; then
+  for kind in refractive pinhole; do
+    outlier_mm=10
+    [ "$kind" = pinhole ] && outlier_mm=150  # the pinhole's errors reach tens of mm at 3.5 m
+    log "scan with the $kind calibration"
+    roslaunch scanner rotate_scan.launch calibration:="$out/calibration_$kind.yaml" \
+      output:="$out/scan_$kind.ply" >"$out/scan_$kind.log" 2>&1
+    "$bin/scan_eval" --cloud "$out/scan_$kind.ply" --scene "$cfg/scenes/tank_clear.yaml" \
+      --outlier-mm "$outlier_mm" | tee "$out/scan_eval_$kind.txt" | tee -a "$out/summary.txt"
+  done
+fi
+log "done: $out/summary.txt"
