@@ -101,6 +101,17 @@ if(CATKIN_ENABLE_TESTING)
   # From the repository's real path: the workspace reaches it through a symlink (src/scanner).
   get_filename_component(SCANNER_REPO_REALPATH "${PROJECT_SOURCE_DIR}" REALPATH)
   get_filename_component(SCANNER_SHARED_DATA "${SCANNER_REPO_REALPATH}/../shared/data" ABSOLUTE)
+  # A git worktree elsewhere finds it beside the main checkout.
+  if(NOT IS_DIRECTORY "${SCANNER_SHARED_DATA}")
+    execute_process(COMMAND git -C "${SCANNER_REPO_REALPATH}" rev-parse --path-format=absolute
+                      --git-common-dir
+                    OUTPUT_VARIABLE SCANNER_GIT_COMMON_DIR OUTPUT_STRIP_TRAILING_WHITESPACE
+                    ERROR_QUIET)
+    if(SCANNER_GIT_COMMON_DIR)
+      get_filename_component(SCANNER_MAIN_CHECKOUT "${SCANNER_GIT_COMMON_DIR}" DIRECTORY)
+      get_filename_component(SCANNER_SHARED_DATA "${SCANNER_MAIN_CHECKOUT}/../shared/data" ABSOLUTE)
+    endif()
+  endif()
   set(SCANNER_TEST_DEFS
     SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SCANNER_SHARED_DATA="${SCANNER_SHARED_DATA}")
 
