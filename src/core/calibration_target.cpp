@@ -12,6 +12,9 @@ namespace scanner {
 namespace {
 
 const std::vector<std::string> kTagFamilies = {"tag36h11", "tag25h9", "tag16h5", "tagStandard41h12"};
+// How many tags each family has (libapriltag's ncodes): ids run from 0 to one less.
+const std::map<std::string, int> kTagFamilyCodes = {
+    {"tag36h11", 587}, {"tag25h9", 35}, {"tag16h5", 30}, {"tagStandard41h12", 2115}};
 
 // Kalibr's aprilgrid keys, plus where the board sits in the target (our L target only).
 TargetBoard readAprilGrid(StrictMap& map, bool with_pose) {
@@ -26,6 +29,9 @@ TargetBoard readAprilGrid(StrictMap& map, bool with_pose) {
   board.tag_size_m = map.inRange("tagSize", 1e-3, 2.0);
   board.tag_spacing = map.inRange("tagSpacing", 0.0, 10.0);
   // Kalibr offsets the ids of a second grid with codeOffset; the L target names it firstTagId.
+  if (map.defined("codeOffset") && map.defined("firstTagId")) {
+    map.fail("firstTagId", "give codeOffset (Kalibr's name) or firstTagId, not both");
+  }
   if (map.defined("codeOffset")) {
     board.first_tag_id = map.integer("codeOffset");
   } else {
@@ -158,23 +164,37 @@ CalibrationTarget parseTarget(const std::string& yaml_text, const std::string& s
         if (!corners[k].IsSequence() || corners[k].size() != 3) {
           entry.fail("corners", "corner " + std::to_string(k) + " is not [x, y, z]");
         }
-        for (int j = 0; j < 3; ++j) tag.corners[k][j] = corners[k][j].as<double>();
+        for (int j = 0; j < 3; ++j) {
+          if (!corners[k][j].IsScalar() ||
+              !YAML::convert<double>::decode(corners[k][j], tag.corners[k][j]) ||
+              !std::isfinite(tag.corners[k][j])) {
+            entry.fail("corners", "corner " + std::to_string(k) + " of tag " +
+                                      std::to_string(tag.id) + " has a coordinate that is not a "
+                                      "number: give [x, y, z] in metres");
+          }
+        }
       }
-      // A surveyed tag is a square: equal sides, flat, not degenerate.
+      // A surveyed tag is a square: equal sides, equal diagonals (else a rhombus), flat, not
+      // degenerate.
       double side_min = 1e9, side_max = 0.0;
       for (int k = 0; k < 4; ++k) {
         const double side = (tag.corners[(k + 1) % 4] - tag.corners[k]).norm();
         side_min = std::min(side_min, side);
         side_max = std::max(side_max, side);
       }
+      const double diagonal_a = (tag.corners[2] - tag.corners[0]).norm();
+      const double diagonal_b = (tag.corners[3] - tag.corners[1]).norm();
       const Vector3 normal =
           (tag.corners[1] - tag.corners[0]).cross(tag.corners[3] - tag.corners[0]);
       const double off_plane = normal.norm() > 0
           ? std::abs((tag.corners[2] - tag.corners[0]).dot(normal.normalized())) : 1.0;
-      if (side_min < 1e-3 || side_max > 1.2 * side_min || off_plane > 0.05 * side_min) {
+      if (side_min < 1e-3 || side_max > 1.2 * side_min || off_plane > 0.05 * side_min ||
+          std::abs(diagonal_a - diagonal_b) > 0.1 * side_min) {
         entry.fail("corners", "the 4 corners of tag " + std::to_string(tag.id) +
                               " do not form a square (sides " + std::to_string(side_min) + " to " +
-                              std::to_string(side_max) + " m): check their order and units");
+                              std::to_string(side_max) + " m, diagonals " +
+                              std::to_string(diagonal_a) + " and " + std::to_string(diagonal_b) +
+                              " m): check their order and units");
       }
       entry.finish();
       target.fixture_tags.push_back(tag);
@@ -186,11 +206,24 @@ CalibrationTarget parseTarget(const std::string& yaml_text, const std::string& s
   root.finish();
 
   std::set<int> ids;
+  const bool fixture = type == "apriltag_fixture";
   for (const TargetPoint& p : targetPoints(target)) {
     if (!ids.insert(p.id).second) {
-      root.fail(type == "apriltag_fixture" ? "tags" : "boards",
+      root.fail(fixture ? "tags" : "boards",
                 "tag id " + std::to_string(p.id / 4) + " is used twice: every tag of a target "
-                "needs its own id (set firstTagId of the second board past the first's)");
+                "needs its own id" + (fixture ? std::string(" (fix the tags' id)")
+                                              : " (set firstTagId of the second board past "
+                                                "the first's last tag)"));
+    }
+  }
+  if (type != "checkerboard" && !ids.empty()) {
+    const int codes = kTagFamilyCodes.at(target.tag_family);
+    const int largest = *ids.rbegin() / 4;
+    if (largest >= codes) {
+      root.fail(fixture ? "tags" : type == "aprilgrid" ? "tagCols" : "boards",
+                "the target needs tag id " + std::to_string(largest) + ", but " +
+                    target.tag_family + " has only ids 0.." + std::to_string(codes - 1) +
+                    ": use fewer tags, a lower first id, or a larger family");
     }
   }
   return target;

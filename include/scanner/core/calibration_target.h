@@ -11,9 +11,10 @@
 
 namespace scanner {
 
-// One flat board: a checkerboard or a grid of AprilTags, lying in its own z = 0 plane (x right
-// along the columns, y along the rows; the front face, the one printed, looks along -z), placed in
-// the target frame by target_T_board.
+// One flat board: a checkerboard or a grid of AprilTags, lying in its own z = 0 plane, placed in
+// the target frame by target_T_board. Seen from the front (the printed face, which looks along
+// +z) x runs right along the columns and y up along the rows from corner or tag 0 at the
+// bottom-left, as in Kalibr's aprilgrid (its corner CSVs and the printed PDF agree).
 struct TargetBoard {
   enum class Pattern { kCheckerboard, kAprilGrid };
   Pattern pattern = Pattern::kCheckerboard;
