@@ -118,7 +118,9 @@ if(CATKIN_ENABLE_TESTING)
   # Core tests link the core library only.
   file(GLOB CORE_TESTS CONFIGURE_DEPENDS test/core/*.cpp)
   catkin_add_gtest(test_core ${CORE_TESTS})
-  target_link_libraries(test_core scanner_core gtest_main)
+  # libapriltag too: the detection tests draw their tags from its family tables, and decode
+  # libapriltag's test photos with its own JPEG decoder (in apriltag-utils).
+  target_link_libraries(test_core scanner_core PkgConfig::APRILTAG apriltag-utils gtest_main)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
   # The extract_lines tool is tested end to end by running it; test_core still links the core only.
   add_dependencies(test_core extract_lines)

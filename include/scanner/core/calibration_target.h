@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -69,16 +70,26 @@ CalibrationTarget loadTarget(const std::string& path);
 std::string targetTypeName(CalibrationTarget::Type type);
 
 // What was found of a target in one image: corresponding entries of the vectors belong together.
+// A view that cannot be used keeps what was found and says why in `rejection`: check usable().
 struct TargetDetection {
   std::vector<int> point_ids;
   std::vector<Pixel> pixels;      // OpenCV pixel convention
   std::vector<Point3> points;     // the same corners in the target frame, metres
   std::vector<int> boards;        // the board of each corner
-  int image_width = 0;
+  int image_width = 0;            // pixels; 0 when unknown (corners read from a CSV)
   int image_height = 0;
   std::string source;             // image path or CSV file, for reports
+  std::int64_t stamp_ns = 0;      // when the image was taken, ns; 0 when unknown
+  // Why the view cannot be used, for the calibration report; empty when it can. Starts with
+  // "no target found", "too few corners" or "blurred".
+  std::string rejection;
+  double sharpness_per_px = 0.0;  // edgeSharpness() of the corners found; 0 when not measured
+  int unknown_tags = 0;           // AprilTags seen whose id the target lacks, ignored
+  int duplicate_tags = 0;         // AprilTags of an id seen more than once, all ignored
+  int weak_tags = 0;              // the target's AprilTags decoded with too small a margin, ignored
   bool empty() const { return point_ids.empty(); }
   size_t size() const { return point_ids.size(); }
+  bool usable() const { return rejection.empty() && !empty(); }
 };
 
 }  // namespace scanner
