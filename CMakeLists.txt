@@ -103,13 +103,28 @@ if(CATKIN_ENABLE_TESTING)
   # From the repository's real path: the workspace reaches it through a symlink (src/scanner).
   get_filename_component(SCANNER_REPO_REALPATH "${PROJECT_SOURCE_DIR}" REALPATH)
   get_filename_component(SCANNER_SHARED_DATA "${SCANNER_REPO_REALPATH}/../shared/data" ABSOLUTE)
+  # A git worktree elsewhere finds it beside the main checkout.
+  if(NOT IS_DIRECTORY "${SCANNER_SHARED_DATA}")
+    execute_process(COMMAND git -C "${SCANNER_REPO_REALPATH}" rev-parse --path-format=absolute
+                      --git-common-dir
+                    OUTPUT_VARIABLE SCANNER_GIT_COMMON_DIR OUTPUT_STRIP_TRAILING_WHITESPACE
+                    ERROR_QUIET)
+    if(SCANNER_GIT_COMMON_DIR)
+      get_filename_component(SCANNER_MAIN_CHECKOUT "${SCANNER_GIT_COMMON_DIR}" DIRECTORY)
+      get_filename_component(SCANNER_SHARED_DATA "${SCANNER_MAIN_CHECKOUT}/../shared/data" ABSOLUTE)
+    endif()
+  endif()
   set(SCANNER_TEST_DEFS
     SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SCANNER_SHARED_DATA="${SCANNER_SHARED_DATA}")
 
   # Core tests link the core library only.
   file(GLOB CORE_TESTS CONFIGURE_DEPENDS test/core/*.cpp)
   catkin_add_gtest(test_core ${CORE_TESTS})
-  target_link_libraries(test_core scanner_core Ceres::ceres gtest_main)
+  # Ceres for the residual tests on fixed numbers; libapriltag too: the detection tests draw their
+  # tags from its family tables, and decode libapriltag's test photos with its own JPEG decoder
+  # (in apriltag-utils).
+  target_link_libraries(test_core scanner_core Ceres::ceres PkgConfig::APRILTAG apriltag-utils
+    gtest_main)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
   # The extract_lines tool is tested end to end by running it; test_core still links the core only.
   add_dependencies(test_core extract_lines)
