@@ -355,8 +355,10 @@ CameraCalibrationResult calibrateCamera(const std::vector<TargetDetection>& view
     ViewReport& report = result.views[v];
     report.source = views[v].source;
     report.corners = static_cast<int>(views[v].size());
-    report.used = report.corners >= options.min_corners;
-    if (!report.used) {
+    report.used = report.corners >= options.min_corners && views[v].rejection.empty();
+    if (!views[v].rejection.empty()) {
+      report.rejection = views[v].rejection;  // the detector's reason
+    } else if (!report.used) {
       report.rejection = views[v].empty()
           ? "no target corners"
           : "too few corners (" + std::to_string(report.corners) + ", need " +
@@ -507,10 +509,12 @@ PortCalibrationResult calibratePort(const Intrinsics& in_air, const FlatPort& in
     ViewReport& report = result.views[v];
     report.source = views[v].source;
     report.corners = static_cast<int>(views[v].size());
-    report.used = report.corners >= options.min_corners;
+    report.used = report.corners >= options.min_corners && views[v].rejection.empty();
     if (!report.used) {
-      report.rejection = "too few corners (" + std::to_string(report.corners) + ", need " +
-                         std::to_string(options.min_corners) + ")";
+      report.rejection = !views[v].rejection.empty()
+          ? views[v].rejection
+          : "too few corners (" + std::to_string(report.corners) + ", need " +
+                std::to_string(options.min_corners) + ")";
       continue;
     }
     const std::optional<Rigid3> pose = pnp(views[v], pinhole);
