@@ -53,7 +53,8 @@ target_compile_options(scanner_core PRIVATE -fno-math-errno)
 file(GLOB SCANNER_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(scanner_sim ${SCANNER_SIM_SOURCES})
 target_include_directories(scanner_sim PRIVATE ${EMBREE_INCLUDE_DIRS})
-target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES})
+# libapriltag draws the tags of simulated targets.
+target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES} PkgConfig::APRILTAG)
 target_compile_options(scanner_sim PRIVATE -fno-math-errno)  # and the sensor loops vectorise
 
 # --- ROS layer: conversions, parameters, node and nodelet classes ---------------------------------
@@ -121,7 +122,8 @@ if(CATKIN_ENABLE_TESTING)
 
   file(GLOB SIM_TESTS CONFIGURE_DEPENDS test/sim/*.cpp)
   catkin_add_gtest(test_sim ${SIM_TESTS})
-  target_link_libraries(test_sim scanner_sim gtest_main)
+  # The target tests detect the rendered tags with libapriltag itself.
+  target_link_libraries(test_sim scanner_sim PkgConfig::APRILTAG gtest_main)
   target_compile_definitions(test_sim PRIVATE ${SCANNER_TEST_DEFS})
 
   find_package(rostest REQUIRED)

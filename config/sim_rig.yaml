@@ -57,3 +57,4 @@ encoder:                      # absolute encoder on the joint
   offset_rad: 0.0
 render:
   supersampling: 3            # samples per pixel side where a laser sheet is seen
+  texture_supersampling: 4    # samples per pixel side where a target's print changes

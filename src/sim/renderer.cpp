@@ -10,6 +10,7 @@
 
 #include "scanner/core/geometry.h"
 #include "scanner/sim/mesh_intersector.h"
+#include "scanner/sim/target_texture.h"
 
 namespace scanner {
 namespace sim {
@@ -81,19 +82,28 @@ struct Prim {
   Point3 center;       // plane: unused
   Vector3 axis;        // plane normal, cylinder axis
   double offset = 0;   // plane d
-  Eigen::Matrix3d camera_R_box;  // box only
-  Vector3 half;        // box half sizes
+  Eigen::Matrix3d camera_R_box = Eigen::Matrix3d::Identity();  // box; a target quad's x, y, z
+  Vector3 half = Vector3::Zero();  // box half sizes
   double radius = 0;
   double half_length = 0;
   bool bounded = true;  // planes are not
   Point3 bound_center;
   double bound_radius = 0;
+  const TargetTexture* texture = nullptr;  // target quads: the texture and which quad of it
+  int quad = -1;
 };
 
 struct Hit {
   double t = kInf;
   Vector3 normal = Vector3::UnitZ();  // unit, facing the ray's origin
   int object = -1;
+  // Target quads: whether the printed face was hit, where (texture coordinates), and once the
+  // nearest hit is known, its prim and the print there (white < 0: an untextured surface).
+  bool front = false;
+  Eigen::Vector2d texture_xy = Eigen::Vector2d::Zero();
+  int prim = -1;
+  float white = -1.0f;
+  int32_t cell = 0;
 };
 
 // A laser's sheet and its light for one frame, in camera_optical.
@@ -107,6 +117,7 @@ struct FrameLaser {
   double beta;               // Lambert-Beer at its wavelength, 1/m
   Rgb electrons_scale;       // C_kc of the derivation in renderElectrons
   std::vector<double> albedo;  // reflectance of each scene object at its wavelength
+  std::vector<double> albedo_black;  // and of a target's black print (others: as albedo)
 };
 
 // Inlined: it is the innermost call of the renderer, once per ray and candidate.
@@ -198,6 +209,28 @@ __attribute__((always_inline)) inline bool intersectPrim(const Prim& p, const Po
       if (best >= t_max) return false;
       hit->t = best;
       hit->normal = normal.dot(d) > 0 ? Vector3(-normal) : normal;
+      return true;
+    }
+    case SceneObject::Type::kTarget: {
+      const double denom = p.axis.dot(d);
+      if (std::abs(denom) < 1e-15) return false;
+      const double t = -(p.axis.dot(o) + p.offset) / denom;
+      if (t <= kEps || t >= t_max) return false;
+      const Vector3 q = o + t * d - p.center;
+      Eigen::Vector2d xy(q.dot(p.camera_R_box.col(0)), q.dot(p.camera_R_box.col(1)));
+      const TargetQuad& quad = p.texture->quads()[p.quad];
+      if (quad.projective) {
+        const Eigen::Vector3d h = quad.texture_H_plane * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+        xy = h.head<2>() / h.z();
+      }
+      if (!(xy.x() >= quad.lo.x() && xy.x() < quad.hi.x() && xy.y() >= quad.lo.y() &&
+            xy.y() < quad.hi.y())) {
+        return false;
+      }
+      hit->t = t;
+      hit->normal = denom < 0 ? p.axis : Vector3(-p.axis);
+      hit->front = denom < 0;
+      hit->texture_xy = xy;
       return true;
     }
     case SceneObject::Type::kMesh:
@@ -485,11 +518,46 @@ struct Renderer::Impl {
 
   Frame prepare(const FrameSpec& spec) const {
     Frame f;
+    for (const auto& moved : spec.target_poses) {
+      if (moved.first < 0 || moved.first >= static_cast<int>(scene.objects.size()) ||
+          scene.objects[moved.first].type != SceneObject::Type::kTarget) {
+        throw std::invalid_argument("Renderer: FrameSpec::target_poses names object " +
+                                    std::to_string(moved.first) +
+                                    ", which is not a target of the scene");
+      }
+    }
     f.base_T_camera = rotationAboutZ(spec.joint_angle_rad) * rig.rotor_T_camera;
     const Rigid3 camera_T_base = f.base_T_camera.inverse();
     const Eigen::Matrix3d& r = camera_T_base.linear();
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       const SceneObject& o = scene.objects[i];
+      if (o.type == SceneObject::Type::kTarget) {
+        // Where the frame puts the target, relative to where the scene file does.
+        Rigid3 camera_T_file_base = camera_T_base;
+        for (const auto& [index, base_T_target] : spec.target_poses) {
+          if (index == static_cast<int>(i)) {
+            camera_T_file_base = camera_T_base * base_T_target * o.texture->baseTTarget().inverse();
+          }
+        }
+        // One finite plane per printed quad.
+        const std::vector<TargetQuad>& quads = o.texture->quads();
+        for (size_t q = 0; q < quads.size(); ++q) {
+          Prim p;
+          p.type = o.type;
+          p.object = static_cast<int>(i);
+          const Rigid3 camera_T_quad = camera_T_file_base * quads[q].base_T_quad;
+          p.center = camera_T_quad.translation();
+          p.camera_R_box = camera_T_quad.linear();
+          p.axis = p.camera_R_box.col(2);
+          p.offset = -p.axis.dot(p.center);
+          p.bound_center = camera_T_file_base * quads[q].bound_center;
+          p.bound_radius = quads[q].bound_radius;
+          p.texture = o.texture.get();
+          p.quad = static_cast<int>(q);
+          f.prims.push_back(p);
+        }
+        continue;
+      }
       Prim p;
       p.type = o.type;
       p.object = static_cast<int>(i);
@@ -524,6 +592,8 @@ struct Renderer::Impl {
           f.mesh_prims.push_back(static_cast<int>(f.prims.size()));
           break;
         }
+        case SceneObject::Type::kTarget:
+          break;  // above
       }
       f.prims.push_back(p);
     }
@@ -560,7 +630,11 @@ struct Renderer::Impl {
       const double c = it->power_w * fraction * pixel_area * exposure_s /
                        (photon_energy * 4.0 * s.f_number * s.f_number * it->fan_angle_rad);
       fl.electrons_scale = c * resp;
-      for (const SceneObject& o : scene.objects) fl.albedo.push_back(o.albedo.dot(resp) / resp.sum());
+      for (const SceneObject& o : scene.objects) {
+        fl.albedo.push_back(o.albedo.dot(resp) / resp.sum());
+        fl.albedo_black.push_back(o.texture ? o.texture->black().dot(resp) / resp.sum()
+                                            : fl.albedo.back());
+      }
       f.lasers.push_back(std::move(fl));
     }
     return f;
@@ -576,6 +650,7 @@ struct Renderer::Impl {
       if (intersectPrim(p, o, d, hit->t < t_max ? hit->t : t_max, &h)) {
         *hit = h;
         hit->object = p.object;
+        hit->prim = p.type == SceneObject::Type::kTarget && h.front ? i : -1;
         found = true;
       }
     }
@@ -587,8 +662,17 @@ struct Renderer::Impl {
         hit->t = mh->t;
         hit->normal = f.base_T_camera.linear().transpose() * mh->normal;
         hit->object = mesh_objects[mesh_index];
+        hit->prim = -1;
         found = true;
       }
+    }
+    if (found && hit->prim >= 0) {
+      const Prim& p = f.prims[hit->prim];
+      const TexturePoint print = p.texture->at(p.quad, hit->texture_xy.x(), hit->texture_xy.y());
+      hit->white = print.white;
+      hit->cell = print.cell;
+    } else if (found) {
+      hit->white = -1.0f;
     }
     return found;
   }
@@ -634,7 +718,10 @@ struct Renderer::Impl {
     const int i = static_cast<int>(x);
     const float frac = static_cast<float>(x - i);
     const float* lut = &ambient_lut[3 * static_cast<size_t>(i)];
-    const Rgb& albedo = scene.objects[hit.object].albedo;
+    const SceneObject& object = scene.objects[hit.object];
+    const Rgb albedo = hit.white < 0 ? object.albedo
+                                     : Rgb(object.texture->black() +
+                                           hit.white * (object.albedo - object.texture->black()));
     const double scale = f.ambient_scale * optic / optics_centre;
     Rgb e;
     for (int c = 0; c < 3; ++c) {
@@ -683,7 +770,11 @@ struct Renderer::Impl {
         continue;
       }
       const double g = std::exp(-0.5 * s * s / (fl.sigma * fl.sigma)) / (fl.sigma * kSqrt2Pi);
-      e += fl.albedo[hit.object] * cos_i * g / r_p * std::exp(-fl.beta * (r_p + hit.t)) * optic *
+      const double albedo =
+          hit.white < 0 ? fl.albedo[hit.object]
+                        : fl.albedo_black[hit.object] +
+                              hit.white * (fl.albedo[hit.object] - fl.albedo_black[hit.object]);
+      e += albedo * cos_i * g / r_p * std::exp(-fl.beta * (r_p + hit.t)) * optic *
            fl.electrons_scale;
     }
     return e;
@@ -696,13 +787,24 @@ struct Renderer::Impl {
     std::array<Hit, kTile * kTile> hits;
     // Where each pixel's surface point lies from each sheet: a bit of kNear, kAhead, kBehind.
     std::vector<uint8_t> sheet;
+    // What each pixel centre of the tile and a 1-pixel apron around it sees (textureKey), in
+    // tiles with a target.
+    std::vector<int64_t> keys;
   };
+
+  // Pixels whose centres see the same key see the same reflectance: one texture cell of one
+  // quad, or one untextured object, or nothing.
+  static int64_t textureKey(const Hit& h) {
+    if (h.object < 0) return -1;
+    if (h.white < 0) return -2 - h.object;
+    return (static_cast<int64_t>(h.prim) << 32) | static_cast<uint32_t>(h.cell);
+  }
 
   void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out,
                   Scratch& scratch) const {
     std::vector<int>& candidates = scratch.candidates;
     candidates.clear();
-    bool with_meshes = false;
+    bool with_meshes = false, with_texture = false;
     for (size_t i = 0; i < f.prims.size(); ++i) {
       const Prim& p = f.prims[i];
       if (!p.bounded) {
@@ -719,6 +821,7 @@ struct Renderer::Impl {
         with_meshes = true;
       } else {
         candidates.push_back(static_cast<int>(i));
+        with_texture |= p.type == SceneObject::Type::kTarget;
       }
     }
     const int tw = tile.u1 - tile.u0, th = tile.v1 - tile.v0;
@@ -747,6 +850,30 @@ struct Renderer::Impl {
         }
       }
     }
+    // Where a target is seen, the texture keys of the tile and of the pixels around it: the
+    // pixel's square lies inside the convex hull of its 3 x 3 neighbourhood's centres, and a
+    // texture cell is convex, so when all nine see one cell the pixel sees nothing else. Apron
+    // rays stay inside the tile's cone (its margin is wider than a pixel), so the tile's
+    // candidates serve them.
+    const int kw = tw + 2;
+    if (with_texture) {
+      scratch.keys.assign(static_cast<size_t>(kw * (th + 2)), -1);
+      for (int v = tile.v0 - 1; v <= tile.v1; ++v) {
+        for (int u = tile.u0 - 1; u <= tile.u1; ++u) {
+          int64_t& key = scratch.keys[(v - tile.v0 + 1) * kw + (u - tile.u0 + 1)];
+          if (u >= tile.u0 && u < tile.u1 && v >= tile.v0 && v < tile.v1) {
+            key = textureKey(hits[(v - tile.v0) * tw + (u - tile.u0)]);
+          } else if (u >= 0 && u < width && v >= 0 && v < height) {
+            Hit h;
+            intersect(f, candidates, with_meshes, origin(u, v), direction(u, v), kInf, &h);
+            key = textureKey(h);
+          } else {
+            key = std::numeric_limits<int64_t>::min();  // beyond the image: no constraint
+          }
+        }
+      }
+    }
+    const int nt = rig.texture_supersampling;
     // Pass 2: shade. Where a sheet may pass through the pixel (its distance, over the pixel and
     // its neighbours, spans the sheet's reach) the pixel's area is sampled n x n times, so that
     // the stripe's profile is the pixel-integrated one a real sensor records. Elsewhere no sheet
@@ -768,10 +895,47 @@ struct Renderer::Impl {
           if (lv + 1 < th) seen |= sheet[(i + tw) * nl + k];
           lit = (seen & kNear) || (seen & (kAhead | kBehind)) == (kAhead | kBehind);
         }
+        // Textured when a target's print may change inside the pixel.
+        bool textured = false;
+        if (with_texture && nt > 1) {
+          const int64_t* k = &scratch.keys[(lv + 1) * kw + (lu + 1)];
+          bool any_print = *k >= 0;
+          for (int dv = -1; dv <= 1; ++dv) {
+            for (int du = -1; du <= 1; ++du) {
+              const int64_t other = k[dv * kw + du];
+              if (other == std::numeric_limits<int64_t>::min()) continue;
+              any_print |= other >= 0;
+              textured |= other != *k;
+            }
+          }
+          textured &= any_print;
+        }
         const size_t pixel = static_cast<size_t>(v) * width + u;
         const double optic = optics[pixel];
         Rgb total, laser;
-        if (!lit) {
+        if (textured) {
+          // n x n stratified samples, each at its own x and y offset (n-rooks within the
+          // strata): an edge along a pixel axis is then resolved to 1/n^2 of a pixel, not 1/n.
+          const int samples = std::max(nt, lit ? n : 1);
+          total.setZero();
+          laser.setZero();
+          for (int sy = 0; sy < samples; ++sy) {
+            for (int sx = 0; sx < samples; ++sx) {
+              Point3 o;
+              Vector3 d;
+              Hit h;
+              subpixelRay(u + (sx + (sy + 0.5) / samples) / samples - 0.5,
+                          v + (sy + (sx + 0.5) / samples) / samples - 0.5, &o, &d);
+              intersect(f, candidates, with_meshes, o, d, kInf, &h);
+              Rgb l = backscatterElectrons(f, pixel, o, d, h, optic);
+              if (lit) l += surfaceLaserElectrons(f, o, d, h, optic);
+              total += ambientElectrons(f, h, optic) + l;
+              laser += l;
+            }
+          }
+          total /= samples * samples;
+          laser /= samples * samples;
+        } else if (!lit) {
           const Point3 o = origin(u, v);
           const Vector3 d = direction(u, v);
           laser = backscatterElectrons(f, pixel, o, d, hits[i], optic);

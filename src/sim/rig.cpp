@@ -129,6 +129,11 @@ RigConfig parseRig(const std::string& yaml_text, const std::string& source) {
     if (rig.supersampling < 1 || rig.supersampling > 16) {
       render.fail("supersampling", "must lie in 1..16");
     }
+    rig.texture_supersampling =
+        render.integer("texture_supersampling", rig.texture_supersampling);
+    if (rig.texture_supersampling < 1 || rig.texture_supersampling > 16) {
+      render.fail("texture_supersampling", "must lie in 1..16");
+    }
     render.finish();
   }
   root.finish();

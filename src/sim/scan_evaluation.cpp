@@ -15,6 +15,7 @@
 
 #include "scanner/core/geometry.h"
 #include "scanner/sim/renderer.h"
+#include "scanner/sim/target_texture.h"
 
 namespace scanner {
 namespace sim {
@@ -382,6 +383,7 @@ std::string typeName(SceneObject::Type type) {
     case SceneObject::Type::kSphere: return "sphere";
     case SceneObject::Type::kCylinder: return "cylinder";
     case SceneObject::Type::kMesh: return "mesh";
+    case SceneObject::Type::kTarget: return "target";
   }
   return "unknown";
 }
@@ -397,6 +399,7 @@ double surfaceDistance(const SceneObject& object, const Point3& p) {
     case SceneObject::Type::kBox: return boxDistance(object, p);
     case SceneObject::Type::kCylinder: return cylinderDistance(object, p);
     case SceneObject::Type::kMesh: return object.mesh ? meshBruteForce(*object.mesh, p) : kInf;
+    case SceneObject::Type::kTarget: return object.texture ? object.texture->distance(p) : kInf;
   }
   return kInf;
 }

@@ -2,11 +2,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <utility>
 
+#include "scanner/core/calibration_target.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/yaml_strict.h"
+#include "scanner/sim/target_texture.h"
 
 namespace scanner {
 namespace sim {
@@ -22,8 +25,9 @@ std::string formatNumber(double v) {
 
 // Albedo and ambient are fractions of the incident light, so anything outside 0..1 would create
 // or destroy energy.
-Rgb unitRgb(StrictMap& map, const std::string& key) {
-  const Rgb v = map.vector3(key);
+Rgb unitRgb(StrictMap& map, const std::string& key,
+            const std::optional<Rgb>& fallback = std::nullopt) {
+  const Rgb v = fallback ? map.vector3(key, *fallback) : map.vector3(key);
   for (int i = 0; i < 3; ++i) {
     if (v[i] < 0.0 || v[i] > 1.0) {
       map.fail(key, "element " + std::to_string(i) + " is " + formatNumber(v[i]) +
@@ -81,12 +85,34 @@ Medium parseMedium(StrictMap map) {
 SceneObject parseObject(StrictMap map, const std::string& path, const std::string& base_dir) {
   SceneObject object;
   const std::string type =
-      map.choice("type", {"plane", "box", "sphere", "cylinder", "mesh"});
+      map.choice("type", {"plane", "box", "sphere", "cylinder", "mesh", "target"});
   object.name = map.text("name", "");
   object.label = path + (object.name.empty() ? "" : " " + object.name) + " (" + type + ")";
-  object.albedo = unitRgb(map, "albedo");
+  // A target is printed in two albedos, white and black, instead of one.
+  if (type != "target") object.albedo = unitRgb(map, "albedo");
 
-  if (type == "plane") {
+  if (type == "target") {
+    object.type = SceneObject::Type::kTarget;
+    const fs::path file(map.text("file"));
+    const Rigid3 base_T_target = rigidFromRpyDeg(map.vector3("translation", Vector3::Zero()),
+                                                 map.vector3("rpy_deg", Vector3::Zero()));
+    object.albedo = unitRgb(map, "white", Rgb::Constant(0.8));
+    const Rgb black = unitRgb(map, "black", Rgb::Constant(0.04));
+    const double margin_m = map.defined("margin_m") ? map.inRange("margin_m", 0.0, 10.0) : -1.0;
+    try {
+      auto target = std::make_shared<const CalibrationTarget>(
+          loadTarget((file.is_absolute() ? file : fs::path(base_dir) / file).string()));
+      object.texture =
+          std::make_shared<const TargetTexture>(target, base_T_target, object.albedo, black,
+                                                margin_m);
+    } catch (const ConfigError& e) {
+      map.fail("file", e.what());
+    } catch (const std::invalid_argument& e) {
+      map.fail("file", e.what());
+    }
+    object.center = base_T_target.translation();
+    object.rotation = base_T_target.linear();
+  } else if (type == "plane") {
     object.type = SceneObject::Type::kPlane;
     object.center = map.vector3("point");
     object.normal = direction(map, "normal");

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "scanner/core/calibration_target.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/core/yaml_strict.h"
@@ -31,6 +32,8 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
       EXPECT_NO_THROW(loadRig(path));
     } else if (root["lasers"] && root["camera"]) {
       EXPECT_NO_THROW(loadCalibration(path));
+    } else if (root["target_type"]) {
+      EXPECT_NO_THROW(loadTarget(path));
     } else if (root["segmentation"] || root["steger"]) {
       EXPECT_NO_THROW(loadLineExtractorOptions(path));
     } else {

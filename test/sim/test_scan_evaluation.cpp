@@ -116,6 +116,8 @@ class SurfaceSampler {
                r1 * (1 - r2) * m.vertices[t[1]].cast<double>() +
                r1 * r2 * m.vertices[t[2]].cast<double>();
       }
+      case SceneObject::Type::kTarget:
+        break;  // no test scene of this file holds one
     }
     return o.center;
   }

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -29,6 +30,10 @@ struct FrameSpec {
   std::vector<int> lasers_on;     // ids of the lasers that emit
   std::vector<double> power_percent;  // per entry of lasers_on; empty: all at 100 %
   double exposure_us = -1.0;      // <= 0: the rig's exposure
+  // Targets moved for this frame (a board presented by hand): a `target` object's index in the
+  // scene and the pose of its target frame in scanner_base, in place of the scene file's. Any
+  // other index makes the render throw std::invalid_argument.
+  std::vector<std::pair<int, Rigid3>> target_poses;
 };
 
 class Renderer {

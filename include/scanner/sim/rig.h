@@ -49,6 +49,9 @@ struct RigConfig {
   SensorConfig sensor;
   EncoderConfig encoder;
   int supersampling = 3;  // samples per pixel side where a laser sheet is seen
+  // Samples per pixel side where a printed pattern (a target) changes within the pixel's
+  // neighbourhood: area sampling keeps edges and corners sub-pixel exact.
+  int texture_supersampling = 4;
 };
 
 // Parses rig YAML; throws ConfigError naming the key of anything missing, unknown or impossible.
