@@ -79,7 +79,7 @@ set_target_properties(accumulator_node PROPERTIES OUTPUT_NAME accumulator)
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
     in_water_pinhole bench_pipeline
-    scan_eval)
+    scan_eval render_calibration_views)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -87,7 +87,7 @@ endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
   triangulator_node accumulator_node reconstruct_bag images_to_bag
-  render_frame sim_benchmark
+  render_frame sim_benchmark render_calibration_views
   bench_extraction extract_lines scan_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -125,6 +125,10 @@ if(CATKIN_ENABLE_TESTING)
   # The target tests detect the rendered tags with libapriltag itself.
   target_link_libraries(test_sim scanner_sim PkgConfig::APRILTAG gtest_main)
   target_compile_definitions(test_sim PRIVATE ${SCANNER_TEST_DEFS})
+  # render_calibration_views is tested end to end by running it.
+  add_dependencies(test_sim render_calibration_views)
+  target_compile_definitions(test_sim PRIVATE
+    SCANNER_RENDER_CALIBRATION_VIEWS="$<TARGET_FILE:render_calibration_views>")
 
   find_package(rostest REQUIRED)
   find_package(roslaunch REQUIRED)

@@ -2,12 +2,15 @@
 // found by the detectors a calibration uses (libapriltag, OpenCV's findChessboardCornersSB) where
 // the true corners project, in water through the port.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -15,6 +18,7 @@
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 extern "C" {
@@ -22,6 +26,7 @@ extern "C" {
 #include <apriltag/tag36h11.h>
 }
 
+#include "scanner/core/calibration.h"
 #include "scanner/core/calibration_target.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/yaml_strict.h"
@@ -487,6 +492,133 @@ TEST(SimTargetRender, LaserLineFollowsThePrint) {
               "black (ratio %.1f)\n", white, black, white / black);
   EXPECT_GT(black, 50.0);
   EXPECT_NEAR(white / black, 20.0, 3.0);
+}
+
+// render_calibration_views end to end: the built tool (SCANNER_RENDER_CALIBRATION_VIEWS) run in
+// each mode into a fresh folder; its truth.yaml read back and checked against the images.
+class SimTargetTool : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("render_calibration_views_test_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  // Runs the tool into dir_/name; its exit status.
+  int run(const std::string& name, const std::string& args) const {
+    const std::string command = std::string(SCANNER_RENDER_CALIBRATION_VIEWS) + " --output " +
+                                (dir_ / name).string() + " " + args + " > " +
+                                (dir_ / (name + ".log")).string() + " 2>&1";
+    const int raw = std::system(command.c_str());
+    return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  }
+
+  static Rigid3 matrix(const YAML::Node& node) {
+    Rigid3 t = Rigid3::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) t.matrix()(r, c) = node[r][c].as<double>();
+    }
+    return t;
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(SimTargetTool, CameraViewsCarryTheirPoses) {
+  ASSERT_EQ(run("camera", "--target " + kConfig + "/targets/sim_aprilgrid.yaml --views 2 --seed 4"),
+            0);
+  const YAML::Node truth = loadYamlFile((dir_ / "camera/truth.yaml").string());
+  EXPECT_EQ(truth["mode"].as<std::string>(), "camera");
+  EXPECT_EQ(truth["encoding"].as<std::string>(), "mono16");
+  EXPECT_DOUBLE_EQ(truth["in_air_intrinsics"]["fx"].as<double>(), 12.5e-3 / 5.86e-6);
+  const Calibration calibration = loadCalibration((dir_ / "camera/truth_calibration.yaml").string());
+  ASSERT_TRUE(calibration.port);
+  EXPECT_DOUBLE_EQ(calibration.port->n_water, 1.333);
+  ASSERT_EQ(truth["images"].size(), 2u);
+  const CameraModel camera = calibration.cameraModel();
+  const CalibrationTarget target = loadTarget(kConfig + "/targets/sim_aprilgrid.yaml");
+  for (const YAML::Node& image : truth["images"]) {
+    SCOPED_TRACE(image["file"].as<std::string>());
+    EXPECT_EQ(image["lasers_on"].size(), 0u);
+    const cv::Mat raw = cv::imread((dir_ / "camera" / image["file"].as<std::string>()).string(),
+                                   cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(raw.type(), CV_16UC1);
+    cv::Mat gray;
+    raw.convertTo(gray, CV_8U, 1.0 / 256.0);
+    const Rigid3 camera_T_target = matrix(image["camera_T_target"]);
+    std::map<int, std::optional<Pixel>> corners;
+    for (const TargetPoint& p : targetPoints(target)) {
+      corners[p.id] = camera.project(camera_T_target * p.position);
+    }
+    const TagAgreement a = compareTags(detectTags(gray), corners, camera, 0.0);
+    printAgreement("tool " + image["file"].as<std::string>(), a);
+    EXPECT_GE(a.expected, 20);
+    EXPECT_EQ(a.found, a.expected);
+    EXPECT_LT(a.rms_px, 0.25);
+    EXPECT_EQ(image["corners_in_image"].as<int>() >= 4 * a.expected, true);
+  }
+}
+
+TEST_F(SimTargetTool, LaserViewsHaveOneLaserEach) {
+  ASSERT_EQ(run("lasers", "--mode lasers --target " + kConfig +
+                              "/targets/sim_l_target.yaml --views 1 --bit-depth 8"),
+            0);
+  const YAML::Node truth = loadYamlFile((dir_ / "lasers/truth.yaml").string());
+  ASSERT_EQ(truth["images"].size(), 3u);  // lasers off, laser 0, laser 1
+  cv::Mat off;
+  for (const YAML::Node& image : truth["images"]) {
+    const std::string file = image["file"].as<std::string>();
+    const cv::Mat gray = cv::imread((dir_ / "lasers" / file).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(gray.type(), CV_8UC1) << file;
+    if (image["lasers_on"].size() == 0) {
+      off = gray;
+      continue;
+    }
+    const int id = image["lasers_on"][0].as<int>();
+    EXPECT_NE(file.find("laser_" + std::to_string(id)), std::string::npos);
+    // The line: pixels far brighter than in the lasers-off image of the same pose.
+    ASSERT_FALSE(off.empty());
+    cv::Mat diff;
+    cv::subtract(gray, off, diff, cv::noArray(), CV_16S);
+    const int lit = cv::countNonZero(diff > 40);
+    std::printf("[ SimTarget ] tool %s: %d pixels lit by laser %d\n", file.c_str(), lit, id);
+    EXPECT_GT(lit, 500);
+    EXPECT_EQ(image["camera_T_target"].size(), 4u);
+  }
+}
+
+TEST_F(SimTargetTool, AxisViewsCarryEncoderReadings) {
+  ASSERT_EQ(run("axis", "--mode axis --target " + kConfig + "/targets/sim_fixture.yaml --views 3"),
+            0);
+  const YAML::Node truth = loadYamlFile((dir_ / "axis/truth.yaml").string());
+  ASSERT_EQ(truth["images"].size(), 3u);
+  EXPECT_TRUE(matrix(truth["base_T_target"]).isApprox(Rigid3::Identity()));
+  const RigConfig rig = loadRig(kConfig + "/sim_rig.yaml");
+  const double step = 2.0 * kPi / 4096;
+  double previous = -1.0;
+  for (const YAML::Node& image : truth["images"]) {
+    const double angle = image["joint_angle_rad"].as<double>();
+    const double encoder = image["encoder_rad"].as<double>();
+    // 12-bit counts of the true angle plus 0.3 mrad noise; the offset is 0.
+    EXPECT_NEAR(encoder, angle, step + 5 * rig.encoder.noise_rad);
+    EXPECT_NEAR(std::remainder(encoder / step, 1.0), 0.0, 1e-6);
+    if (previous >= 0) {
+      EXPECT_NEAR(angle - previous, 2.0 * kPi / 3, 1e-12);
+    }
+    previous = angle;
+    // The fixture in camera_optical is scanner_base seen from the camera at that angle.
+    Renderer probe(targetScene("../targets/sim_fixture.yaml"), rig);
+    EXPECT_TRUE(matrix(image["camera_T_target"]).isApprox(probe.baseTCamera(angle).inverse(), 1e-12));
+    EXPECT_GE(image["corners_in_image"].as<int>(), 8);
+  }
+}
+
+TEST_F(SimTargetTool, BadArgumentsExitWithUsage) {
+  EXPECT_EQ(run("bad", "--target " + kConfig + "/targets/sim_aprilgrid.yaml --mode sideways"), 2);
+  EXPECT_EQ(run("bad", "--target " + kConfig + "/targets/sim_aprilgrid.yaml --medium oil"), 2);
+  EXPECT_EQ(run("bad", "--target /no/such/target.yaml"), 1);
 }
 
 }  // namespace
