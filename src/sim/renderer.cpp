@@ -97,14 +97,24 @@ struct Hit {
   double t = kInf;
   Vector3 normal = Vector3::UnitZ();  // unit, facing the ray's origin
   int object = -1;
-  // Target quads: whether the printed face was hit, where (texture coordinates), and once the
-  // nearest hit is known, its prim and the print there (white < 0: an untextured surface).
-  bool front = false;
-  Eigen::Vector2d texture_xy = Eigen::Vector2d::Zero();
+  // Once the nearest hit is known: the target quad whose printed face it is (its prim; -1 for
+  // anything else) and the print there (white < 0: an untextured surface or a quad's back).
   int prim = -1;
   float white = -1.0f;
   int32_t cell = 0;
 };
+
+// Texture coordinates of a point (camera_optical) on a target quad's plane.
+inline Eigen::Vector2d quadTextureCoordinates(const Prim& p, const Point3& point) {
+  const Vector3 q = point - p.center;
+  Eigen::Vector2d xy(q.dot(p.camera_R_box.col(0)), q.dot(p.camera_R_box.col(1)));
+  const TargetQuad& quad = p.texture->quads()[p.quad];
+  if (quad.projective) {
+    const Eigen::Vector3d h = quad.texture_H_plane * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    xy = h.head<2>() / h.z();
+  }
+  return xy;
+}
 
 // A laser's sheet and its light for one frame, in camera_optical.
 struct FrameLaser {
@@ -216,21 +226,14 @@ __attribute__((always_inline)) inline bool intersectPrim(const Prim& p, const Po
       if (std::abs(denom) < 1e-15) return false;
       const double t = -(p.axis.dot(o) + p.offset) / denom;
       if (t <= kEps || t >= t_max) return false;
-      const Vector3 q = o + t * d - p.center;
-      Eigen::Vector2d xy(q.dot(p.camera_R_box.col(0)), q.dot(p.camera_R_box.col(1)));
+      const Eigen::Vector2d xy = quadTextureCoordinates(p, o + t * d);
       const TargetQuad& quad = p.texture->quads()[p.quad];
-      if (quad.projective) {
-        const Eigen::Vector3d h = quad.texture_H_plane * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
-        xy = h.head<2>() / h.z();
-      }
       if (!(xy.x() >= quad.lo.x() && xy.x() < quad.hi.x() && xy.y() >= quad.lo.y() &&
             xy.y() < quad.hi.y())) {
         return false;
       }
       hit->t = t;
       hit->normal = denom < 0 ? p.axis : Vector3(-p.axis);
-      hit->front = denom < 0;
-      hit->texture_xy = xy;
       return true;
     }
     case SceneObject::Type::kMesh:
@@ -648,9 +651,11 @@ struct Renderer::Impl {
       const Prim& p = f.prims[i];
       if (p.type == SceneObject::Type::kMesh) continue;
       if (intersectPrim(p, o, d, hit->t < t_max ? hit->t : t_max, &h)) {
-        *hit = h;
+        hit->t = h.t;
+        hit->normal = h.normal;
         hit->object = p.object;
-        hit->prim = p.type == SceneObject::Type::kTarget && h.front ? i : -1;
+        // The printed face looks out along the quad's +z (its axis).
+        hit->prim = p.type == SceneObject::Type::kTarget && p.axis.dot(d) < 0 ? i : -1;
         found = true;
       }
     }
@@ -668,7 +673,8 @@ struct Renderer::Impl {
     }
     if (found && hit->prim >= 0) {
       const Prim& p = f.prims[hit->prim];
-      const TexturePoint print = p.texture->at(p.quad, hit->texture_xy.x(), hit->texture_xy.y());
+      const Eigen::Vector2d xy = quadTextureCoordinates(p, o + hit->t * d);
+      const TexturePoint print = p.texture->at(p.quad, xy.x(), xy.y());
       hit->white = print.white;
       hit->cell = print.cell;
     } else if (found) {
