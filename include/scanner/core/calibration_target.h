@@ -11,9 +11,10 @@
 
 namespace scanner {
 
-// One flat board: a checkerboard or a grid of AprilTags, lying in its own z = 0 plane (x right
-// along the columns, y along the rows; the front face, the one printed, looks along -z), placed in
-// the target frame by target_T_board.
+// One flat board: a checkerboard or a grid of AprilTags, lying in its own z = 0 plane (x along the
+// columns, y along the rows; the printed face is the one +z looks out of, so that seen from the
+// front x runs right and y up, as Kalibr's aprilgrid has it), placed in the target frame by
+// target_T_board.
 struct TargetBoard {
   enum class Pattern { kCheckerboard, kAprilGrid };
   Pattern pattern = Pattern::kCheckerboard;
