@@ -53,7 +53,8 @@ target_compile_options(scanner_core PRIVATE -fno-math-errno)
 file(GLOB SCANNER_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(scanner_sim ${SCANNER_SIM_SOURCES})
 target_include_directories(scanner_sim PRIVATE ${EMBREE_INCLUDE_DIRS})
-target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES})
+# libapriltag draws the tags of simulated targets.
+target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES} PkgConfig::APRILTAG)
 target_compile_options(scanner_sim PRIVATE -fno-math-errno)  # and the sensor loops vectorise
 
 # --- ROS layer: conversions, parameters, node and nodelet classes ---------------------------------
@@ -79,7 +80,8 @@ set_target_properties(calibration_collector_node PROPERTIES OUTPUT_NAME calibrat
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
     in_water_pinhole bench_pipeline
-    scan_eval calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge)
+    scan_eval calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
+    render_calibration_views)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -87,7 +89,7 @@ endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
   triangulator_node accumulator_node reconstruct_bag images_to_bag calibration_collector_node
-  render_frame sim_benchmark
+  render_frame sim_benchmark render_calibration_views
   bench_extraction extract_lines scan_eval
   calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -138,8 +140,13 @@ if(CATKIN_ENABLE_TESTING)
 
   file(GLOB SIM_TESTS CONFIGURE_DEPENDS test/sim/*.cpp)
   catkin_add_gtest(test_sim ${SIM_TESTS})
-  target_link_libraries(test_sim scanner_sim gtest_main)
+  # The target tests detect the rendered tags with libapriltag itself.
+  target_link_libraries(test_sim scanner_sim PkgConfig::APRILTAG gtest_main)
   target_compile_definitions(test_sim PRIVATE ${SCANNER_TEST_DEFS})
+  # render_calibration_views is tested end to end by running it.
+  add_dependencies(test_sim render_calibration_views)
+  target_compile_definitions(test_sim PRIVATE
+    SCANNER_RENDER_CALIBRATION_VIEWS="$<TARGET_FILE:render_calibration_views>")
 
   find_package(rostest REQUIRED)
   find_package(roslaunch REQUIRED)
