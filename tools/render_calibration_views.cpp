@@ -18,7 +18,7 @@
 //   axis    the target (an apriltag_fixture) fixed in scanner_base, its frame scanner_base unless
 //           --fixture-pose (metres, degrees) moves it; N joint angles (default 36) evenly over 360
 //           degrees from a random start, each with the encoder's reading (the rig's encoder model:
-//           noise, then quantisation, then offset).
+//           noise, then quantisation, then offset), also in encoder.csv for calibrate_axis.
 // The scene (default config/scenes/calib_tank.yaml) gives the medium, ambient light and the tank;
 // its own target objects are left out, --target takes their place. --medium overrides its medium
 // (air: no attenuation, no backscatter, refractive index 1). The sensor is the rig's, with its bit
@@ -377,6 +377,9 @@ int run(const Options& o) {
   } else {
     std::normal_distribution<double> gaussian(0.0, 1.0);
     const double start = uniform(0.0, 2.0 * kPi / n);
+    // The readings also as calibrate_axis reads them.
+    std::ofstream encoder_csv(fs::path(o.output) / "encoder.csv");
+    encoder_csv << std::setprecision(17) << "image,encoder_rad\n";
     for (int i = 0; i < n; ++i) {
       const double angle = start + 2.0 * kPi * i / n;
       const double reading = sim::encoderReading(rig.encoder, angle, gaussian(rng));
@@ -384,6 +387,7 @@ int run(const Options& o) {
       extra << std::setprecision(17) << "    encoder_rad: " << reading << "\n";
       char name[64];
       std::snprintf(name, sizeof(name), "angle_%03d.png", i);
+      encoder_csv << name << "," << reading << "\n";
       entries.push_back(
           views.render(name, angle, o.base_T_fixture, {}, 0.0, o.seed * 1000 + i, extra.str()));
     }
