@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole calibration in the simulator, against its truth, then scans with what it estimated:
-#   1. camera intrinsics from views of the AprilGrid in air (calibrate_camera);
+#   1. camera intrinsics from views of the AprilGrid in air, the camera out of its housing
+#      (calibrate_camera);
 #   2. the port's normal and distance from views in water, in-air intrinsics fixed (calibrate_port);
 #   3. both laser planes from the L target in water (calibrate_lasers);
 #   4. the rotation axis from the fixture at 36 joint angles (calibrate_axis);
@@ -27,11 +28,12 @@ log() { echo "== $*" | tee -a "$out/summary.txt"; }
 
 render() { "$bin/render_calibration_views" "$@" >>"$out/render.log" 2>&1; }
 log "rendering the calibration images (12-bit, with noise)"
-render --target "$cfg/targets/sim_aprilgrid.yaml" --mode camera --medium air --views 20 --seed 1 \
-  --output "$out/air"
+render --target "$cfg/targets/sim_aprilgrid.yaml" --mode camera --medium air --no-port --views 20 \
+  --seed 1 --output "$out/air"
 render --target "$cfg/targets/sim_aprilgrid.yaml" --mode camera --medium water --views 20 --seed 2 \
   --output "$out/water"
-render --target "$cfg/targets/sim_l_target.yaml" --mode lasers --views 6 --seed 3 \
+# Colour, as the rig's camera is: the green laser stands out from the grey print.
+render --target "$cfg/targets/sim_l_target.yaml" --mode lasers --views 6 --seed 3 --encoding bgr \
   --output "$out/lasers"
 render --target "$cfg/targets/sim_fixture.yaml" --mode axis --views 36 --seed 4 \
   --output "$out/axis"

@@ -12,6 +12,7 @@
 // estimated. Without it the fixture's pose is estimated, and the offset is held at --offset-rad
 // (default 0) with the camera at --camera-height-m (default 0) on the axis: the choices that make
 // scanner_base's x and origin.
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <fstream>
@@ -28,7 +29,8 @@ namespace {
 const char* kUsage =
     "usage: calibrate_axis --target fixture.yaml --camera camera.yaml [--port port.yaml]\n"
     "         --images GLOB --encoder encoder.csv [--fixture-in-base] [--offset-rad R]\n"
-    "         [--camera-height-m H] --output axis.yaml [--report FILE]\n";
+    "         [--camera-height-m H] [--encoder-bits 12] --output axis.yaml [--report FILE]\n"
+    "  --encoder-bits N   the encoder's resolution: each view may turn within its step\n";
 
 std::string baseName(const std::string& path) {
   const size_t slash = path.find_last_of('/');
@@ -66,7 +68,7 @@ int main(int argc, char** argv) {
   using namespace scanner;
   tools::ToolArgs args(argc, argv, kUsage, {"fixture-in-base"},
                        {"target", "camera", "port", "images", "encoder", "offset-rad",
-                        "camera-height-m", "output", "report", "quad-decimate"});
+                        "camera-height-m", "output", "report", "quad-decimate", "encoder-bits"});
   try {
     const CalibrationTarget target = loadTarget(args.get("target"));
     const CameraModel camera = tools::loadCameraModel(args.get("camera"), args.get("port", ""));
@@ -100,6 +102,10 @@ int main(int argc, char** argv) {
     if (args.has("fixture-in-base")) options.base_T_fixture = Rigid3::Identity();
     options.initial_encoder_offset_rad = args.number("offset-rad", 0.0);
     options.camera_height_m = args.number("camera-height-m", 0.0);
+    if (args.has("encoder-bits")) {
+      options.encoder_sigma_rad = 2 * kPi / std::pow(2.0, args.number("encoder-bits", 12)) /
+                                  std::sqrt(12.0);
+    }
     const AxisCalibrationResult result = calibrateAxis(camera, views, options);
 
     std::ostringstream report;
@@ -115,7 +121,8 @@ int main(int argc, char** argv) {
     const Vector3 t = result.rotor_T_camera.translation();
     const auto& s = result.stddev;
     report << "residual RMS " << result.rms_px << " px over " << result.corners_used
-           << " corners in " << result.views_used << " views\n"
+           << " corners in " << result.views_used << " views; the views' encoder errors "
+           << result.encoder_error_rms_rad * 1e3 << " mrad RMS\n"
            << "  camera in scanner_rotor: [" << t.x() << ", " << t.y() << ", " << t.z()
            << "] m, +- [" << s[2] * 1e3 << ", " << s[3] * 1e3 << ", " << s[4] * 1e3 << "] mm\n"
            << "  tilt " << result.tilt_deg << " +- " << s[0] << " deg, roll " << result.roll_deg

@@ -3,7 +3,9 @@
 //   render_calibration_views --target FILE --output DIR [--mode camera|lasers|axis] [--views N]
 //       [--seed S] [--rig FILE] [--scene FILE] [--medium water|air] [--bit-depth 8|12]
 //       [--encoding mono|bgr] [--no-noise] [--laser-power-percent P]
-//       [--fixture-pose X,Y,Z,ROLL,PITCH,YAW]
+//       [--fixture-pose X,Y,Z,ROLL,PITCH,YAW] [--no-port]
+// --no-port renders the bare camera, out of its housing: how in-air intrinsics are calibrated
+// before the camera goes behind its port (a flat port refracts in air too).
 // Modes:
 //   camera  N views (default 30) of the target at random, well-spread poses in front of the camera
 //           at joint angle 0, as a person presents a board: its area fills 20-70 % of the image
@@ -78,6 +80,7 @@ int usage(const std::string& error) {
          "           [--views N] [--seed S] [--rig FILE] [--scene FILE] [--medium water|air]\n"
          "           [--bit-depth 8|12] [--encoding mono|bgr] [--no-noise]\n"
          "           [--laser-power-percent P] [--fixture-pose X,Y,Z,ROLL,PITCH,YAW]\n"
+         "           [--no-port]\n"
          "(see the header of tools/render_calibration_views.cpp for the output format)\n";
   return 2;
 }
@@ -91,6 +94,7 @@ struct Options {
   int bit_depth = 12;
   std::string encoding = "mono";
   bool noise = true;
+  bool no_port = false;  // the bare camera, out of its housing (in-air intrinsics)
   double laser_power_percent = 30.0;
   Rigid3 base_T_fixture = Rigid3::Identity();
 };
@@ -262,6 +266,7 @@ int run(const Options& o) {
   const auto target = std::make_shared<const CalibrationTarget>(loadTarget(o.target_path));
   sim::RigConfig rig = sim::loadRig(o.rig_path);
   rig.sensor.bit_depth = o.bit_depth;
+  if (o.no_port) rig.port.reset();
   sim::Scene scene = sim::loadScene(o.scene_path);
   if (!o.medium.empty() && o.medium != scene.medium.type) {
     scene.medium.type = o.medium;
@@ -441,6 +446,7 @@ int main(int argc, char** argv) {
       else if (a == "--bit-depth") o.bit_depth = std::stoi(value());
       else if (a == "--encoding") o.encoding = value();
       else if (a == "--no-noise") o.noise = false;
+      else if (a == "--no-port") o.no_port = true;
       else if (a == "--laser-power-percent") o.laser_power_percent = std::stod(value());
       else if (a == "--fixture-pose") {
         const std::vector<double> v = numberList(value(), 6, "--fixture-pose");

@@ -15,6 +15,8 @@ namespace scanner {
 namespace {
 
 constexpr double kRayleighMedian = 1.1774100225154747;
+// Beyond this from the surface a triangulated centre is not on the laser line at all.
+constexpr double kAgreementOutlierM = 0.02;
 
 double median(std::vector<double> values) {
   if (values.empty()) return 0.0;
@@ -241,6 +243,8 @@ LaserAgreement laserAgreement(const CameraModel& camera, const Plane& surface,
       const std::optional<double> t = intersect(ray, sheet);
       if (!t) continue;
       const double e = surface.signedDistance(ray.at(*t));
+      // A centre that is not on the laser line (an edge of the print) lands far off.
+      if (std::abs(e) > kAgreementOutlierM) continue;
       sum += e;
       sum2 += e * e;
       ++*count;
@@ -443,11 +447,12 @@ AxisCalibrationResult calibrateAxis(const CameraModel& camera, const std::vector
   }
   std::vector<std::vector<bool>> active(views.size());
   for (size_t v = 0; v < views.size(); ++v) active[v].assign(views[v].detection.size(), true);
+  std::vector<double> encoder_error(views.size(), 0.0);
   auto error_px = [&](size_t v, size_t i) {
     double r[3];
     residuals::AxisRayError(rays[v][i], views[v].detection.points[i], views[v].encoder_rad,
                             focal)(tilt_roll.data(), translation.data(), &offset,
-                                   fixture_block.data(), r);
+                                   fixture_block.data(), &encoder_error[v], r);
     return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
   };
   std::unique_ptr<ceres::Problem> problem;
@@ -461,7 +466,15 @@ AxisCalibrationResult calibrateAxis(const CameraModel& camera, const std::vector
             residuals::AxisRayError::Create(rays[v][i], views[v].detection.points[i],
                                             views[v].encoder_rad, focal),
             new ceres::HuberLoss(options.huber_px), tilt_roll.data(), translation.data(), &offset,
-            fixture_block.data());
+            fixture_block.data(), &encoder_error[v]);
+      }
+      if (options.encoder_sigma_rad > 0) {
+        problem->AddResidualBlock(
+            residuals::EncoderPriorError::Create(options.encoder_sigma_rad,
+                                                 options.corner_sigma_px),
+            nullptr, &encoder_error[v]);
+      } else {
+        problem->SetParameterBlockConstant(&encoder_error[v]);
       }
     }
     if (surveyed) {
@@ -516,6 +529,9 @@ AxisCalibrationResult calibrateAxis(const CameraModel& camera, const std::vector
   }
   result.corners_used = count;
   result.rms_px = count ? std::sqrt(sum / count) : 0.0;
+  double encoder_sum = 0.0;
+  for (size_t v : good) encoder_sum += encoder_error[v] * encoder_error[v];
+  result.encoder_error_rms_rad = std::sqrt(encoder_sum / good.size());
   result.tilt_deg = radToDeg(tilt_roll[0]);
   result.roll_deg = radToDeg(tilt_roll[1]);
   result.rotor_T_camera.linear() = mountRotation(tilt_roll[0], tilt_roll[1]);

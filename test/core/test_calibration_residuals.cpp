@@ -102,19 +102,33 @@ TEST(CalibrationResiduals, AxisRayJointAngleAndOffset) {
   double r[3];
   // A level camera looks along rotor x: the base point (2, -0.002, 0.001) at joint 0 is optical
   // (0.002, -0.001, 2).
+  const double no_error = 0.0;
   AxisRayError(ray, Point3(2, -0.002, 0.001), 0.0, 1000.0)(level, at_axis, &no_offset,
-                                                          kIdentityPose, r);
+                                                          kIdentityPose, &no_error, r);
   EXPECT_NEAR(r[0], 1.0, 1e-12);
   EXPECT_NEAR(r[1], -0.5, 1e-12);
   // At an encoder reading of pi/2 the camera looks along base y.
   AxisRayError(ray, Point3(0, 2, 0), M_PI / 2, 1000.0)(level, at_axis, &no_offset, kIdentityPose,
-                                                      r);
+                                                      &no_error, r);
   EXPECT_NEAR(std::hypot(r[0], r[1]), 0.0, 1e-9);
   // An offset of pi/2 takes that back: the joint is at 0 and base x is seen again.
   const double quarter = M_PI / 2;
   AxisRayError(ray, Point3(2, 0, 0), M_PI / 2, 1000.0)(level, at_axis, &quarter, kIdentityPose,
-                                                      r);
+                                                      &no_error, r);
   EXPECT_NEAR(std::hypot(r[0], r[1]), 0.0, 1e-9);
+  // So does an encoder error of -pi/2 for this view alone.
+  const double minus_quarter = -M_PI / 2;
+  AxisRayError(ray, Point3(2, 0, 0), M_PI / 2, 1000.0)(level, at_axis, &no_offset, kIdentityPose,
+                                                      &minus_quarter, r);
+  EXPECT_NEAR(std::hypot(r[0], r[1]), 0.0, 1e-9);
+}
+
+TEST(CalibrationResiduals, EncoderPrior) {
+  // An error of one sigma weighs as much as one sigma of corner noise.
+  const double error = 0.0005;
+  double r;
+  EncoderPriorError(0.0005, 0.2)(&error, &r);
+  EXPECT_NEAR(r, 0.2, 1e-15);
 }
 
 TEST(CalibrationResiduals, RotorToCameraMatchesTheRigMountConvention) {

@@ -251,9 +251,11 @@ TEST(AxisCalibration, SurveyedFixtureGivesTheMountAndTheEncoderOffset) {
   EXPECT_NEAR(result.roll_deg, 1.0, 0.02);
   EXPECT_NEAR((result.rotor_T_camera.translation() - truth.position).norm(), 0.0, 5e-4);
   EXPECT_NEAR(result.encoder_offset_rad, truth.offset_rad, degToRad(0.02));
-  // The 12-bit encoder's steps (1.53 mrad, sigma 0.44 mrad) move the ring's corners by about
-  // 2133 px * 0.44e-3 * 1.25 = 1.2 px; with the 0.28 px of pixel noise, 1.2 px in all.
-  EXPECT_NEAR(result.rms_px, 1.2, 0.15);
+  // Each view turns by what its corners show: the residual is the pixel noise (0.28 px), not the
+  // 1.2 px that the 12-bit encoder's steps (1.53 mrad, sigma 0.44 mrad) would leave, and the
+  // fitted encoder errors are those steps.
+  EXPECT_NEAR(result.rms_px, 0.28, 0.05);
+  EXPECT_NEAR(result.encoder_error_rms_rad, 2 * M_PI / 4096 / std::sqrt(12.0), 0.00015);
   EXPECT_GT(result.stddev[5], 0.0);
 }
 

@@ -202,11 +202,11 @@ struct AxisRayError {
 
   template <typename T>
   bool operator()(const T* tilt_roll, const T* translation, const T* encoder_offset,
-                  const T* base_T_fixture, T* residual) const {
+                  const T* base_T_fixture, const T* encoder_error, T* residual) const {
     T p_base[3];
     transformPoint(base_T_fixture, point, p_base);
-    // scanner_rotor = Rz(joint)^T scanner_base, joint = encoder - offset.
-    const T joint = T(encoder_rad) - encoder_offset[0];
+    // scanner_rotor = Rz(joint)^T scanner_base, joint = encoder - offset + this view's error.
+    const T joint = T(encoder_rad) - encoder_offset[0] + encoder_error[0];
     const T c = ceres::cos(joint), s = ceres::sin(joint);
     const T p_rotor[3] = {c * p_base[0] + s * p_base[1], -s * p_base[0] + c * p_base[1],
                           p_base[2]};
@@ -223,7 +223,8 @@ struct AxisRayError {
                                            2,   // camera tilt, roll on the rotor, rad
                                            3,   // camera position in scanner_rotor, m
                                            1,   // encoder offset, rad
-                                           6>(  // base_T_fixture
+                                           6,   // base_T_fixture
+                                           1>(  // this view's encoder error, rad
         new AxisRayError(ray_camera, point_fixture, encoder_rad, focal_px));
   }
 
@@ -231,6 +232,28 @@ struct AxisRayError {
   const double direction[3];
   const double point[3];
   const double encoder_rad, focal_px;
+};
+
+// A view's encoder error against the encoder's own uncertainty (quantisation and noise), scaled
+// to the pixel residuals: error / sigma_rad * sigma_px. It lets each view turn by what its
+// fixture corners show while the encoder readings still fix the offset on average.
+struct EncoderPriorError {
+  EncoderPriorError(double sigma_rad, double sigma_px) : scale(sigma_px / sigma_rad) {}
+
+  template <typename T>
+  bool operator()(const T* encoder_error, T* residual) const {
+    residual[0] = T(scale) * encoder_error[0];
+    return true;
+  }
+
+  static ceres::CostFunction* Create(double sigma_rad, double sigma_px) {
+    return new ceres::AutoDiffCostFunction<EncoderPriorError,
+                                           1,   // scaled error, ~px
+                                           1>(  // this view's encoder error, rad
+        new EncoderPriorError(sigma_rad, sigma_px));
+  }
+
+  const double scale;
 };
 
 // Signed distance of a laser point from its sheet n . X + d = 0, metres: the laser-plane fit.

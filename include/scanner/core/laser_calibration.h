@@ -70,7 +70,8 @@ struct LaserAgreement {
   double disagreement_m() const { return mean_a_m - mean_b_m; }
 };
 // Triangulates each laser's centres with its plane (rays through the camera model) and measures
-// them against `surface` (camera_optical).
+// them against `surface` (camera_optical); centres that land over 20 mm off it are not on the
+// laser line and are left out.
 LaserAgreement laserAgreement(const CameraModel& camera, const Plane& surface,
                               const Plane& plane_a, const std::vector<Pixel>& centres_a,
                               const Plane& plane_b, const std::vector<Pixel>& centres_b);
@@ -91,6 +92,11 @@ struct AxisCalibrationOptions {
   // Without a surveyed fixture the rotor frame's origin along the axis is a choice: the camera
   // centre lies at this height in scanner_rotor.
   double camera_height_m = 0.0;
+  // The encoder's uncertainty per reading (quantisation step / sqrt(12) and noise): each view may
+  // turn by what its corners show, held to its reading with this sigma. 0: the readings are
+  // taken as exact.
+  double encoder_sigma_rad = 2.0 * 3.14159265358979 / 4096 / 3.4641016151377544;
+  double corner_sigma_px = 0.2;  // the corners' noise, to weigh the readings against them
   double huber_px = 1.0;
   double outlier_sigmas = 5.0;
   double min_outlier_px = 0.5;
@@ -108,6 +114,7 @@ struct AxisCalibrationResult {
   // Standard deviations: tilt, roll (deg), position x, y, z (m), encoder offset (deg); 0 where held.
   std::array<double, 6> stddev{};
   double rms_px = 0.0;
+  double encoder_error_rms_rad = 0.0;  // of the views' fitted encoder errors
   int corners_used = 0;
   int views_used = 0;
   std::vector<ViewReport> views;
