@@ -5,6 +5,7 @@
 //   rosrun scanner calibrate_camera --target T.yaml (--images GLOB | --detections DIR)
 //       --output camera.yaml [--width W --height H] [--radial 2|3] [--no-tangential]
 //       [--camera-name NAME] [--compare-opencv] [--report FILE] [--quad-decimate F]
+//       [--outlier-sigmas S]
 //
 // Images in water calibrate the seed's in-water pinhole; for the refractive model calibrate in
 // air and then run calibrate_port on in-water views.
@@ -25,13 +26,14 @@ const char* kUsage =
     "usage: calibrate_camera --target T.yaml (--images GLOB | --detections DIR) --output "
     "camera.yaml\n"
     "         [--width W --height H] [--radial 2|3] [--no-tangential] [--camera-name NAME]\n"
-    "         [--compare-opencv] [--report FILE] [--quad-decimate F]\n"
+    "         [--compare-opencv] [--report FILE] [--quad-decimate F] [--outlier-sigmas S]\n"
     "  --images GLOB      images of the target (quote the pattern)\n"
     "  --detections DIR   corner CSVs (ts,tag_rows,tag_cols,...,tag_id,corner_idx), one per "
     "image;\n"
     "                     needs --width and --height\n"
     "  --radial N         radial coefficients estimated: 2 (k1 k2, default) or 3 (and k3)\n"
-    "  --compare-opencv   also run OpenCV's calibrateCamera on the same detections\n";
+    "  --compare-opencv   also run OpenCV's calibrateCamera on the same detections\n"
+    "  --outlier-sigmas S corners beyond S robust sigmas are outliers (5; 1e9: keep all)\n";
 
 }  // namespace
 
@@ -39,7 +41,7 @@ int main(int argc, char** argv) {
   using namespace scanner;
   tools::ToolArgs args(argc, argv, kUsage, {"no-tangential", "compare-opencv"},
                        {"target", "images", "detections", "output", "width", "height", "radial",
-                        "camera-name", "report", "quad-decimate"});
+                        "camera-name", "report", "quad-decimate", "outlier-sigmas"});
   try {
     if (args.has("images") == args.has("detections")) {
       args.fail("give either --images or --detections");
@@ -81,6 +83,7 @@ int main(int argc, char** argv) {
       args.fail("--radial must be 2 or 3");
     }
     options.fix_tangential = args.has("no-tangential");
+    options.outlier_sigmas = args.number("outlier-sigmas", options.outlier_sigmas);
     const CameraCalibrationResult result = calibrateCamera(views, width, height, options);
 
     std::ostringstream report;

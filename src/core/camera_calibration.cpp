@@ -476,8 +476,8 @@ CameraCalibrationResult calibrateCamera(const std::vector<TargetDetection>& view
   if (dof > 0) {
     const double variance = sum / dof;
     ceres::Covariance::Options cov_options;
-    cov_options.algorithm_type = ceres::DENSE_SVD;
-    cov_options.null_space_rank = -1;
+    // Sparse: every view's pose is its own block, and hundreds of views make a dense SVD slow.
+    cov_options.algorithm_type = ceres::SPARSE_QR;
     ceres::Covariance covariance(cov_options);
     std::vector<std::pair<const double*, const double*>> blocks = {
         {intrinsics.data(), intrinsics.data()}, {distortion.data(), distortion.data()}};
@@ -600,8 +600,8 @@ PortCalibrationResult calibratePort(const Intrinsics& in_air, const FlatPort& in
   if (dof > 0) {
     const double variance = sum / dof;
     ceres::Covariance::Options cov_options;
-    cov_options.algorithm_type = ceres::DENSE_SVD;
-    cov_options.null_space_rank = -1;
+    // Sparse: every view's pose is its own block, and hundreds of views make a dense SVD slow.
+    cov_options.algorithm_type = ceres::SPARSE_QR;
     ceres::Covariance covariance(cov_options);
     std::vector<std::pair<const double*, const double*>> blocks = {
         {normal.data(), normal.data()}, {&distance, &distance}};
