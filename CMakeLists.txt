@@ -148,6 +148,16 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_sim PRIVATE
     SCANNER_RENDER_CALIBRATION_VIEWS="$<TARGET_FILE:render_calibration_views>")
 
+  # The whole calibration in the simulator through the tools (scripts/calibrate_sim.sh), about a
+  # minute: its own executable, so that test_sim stays quick.
+  catkin_add_gtest(test_calibration_pipeline test/calibration/test_calibration_pipeline.cpp
+    TIMEOUT 900)
+  target_link_libraries(test_calibration_pipeline scanner_core gtest_main)
+  target_compile_definitions(test_calibration_pipeline PRIVATE ${SCANNER_TEST_DEFS}
+    SCANNER_TOOLS_DIR="$<TARGET_FILE_DIR:render_calibration_views>")
+  add_dependencies(test_calibration_pipeline render_calibration_views calibrate_camera
+    calibrate_port calibrate_lasers calibrate_axis calibration_merge)
+
   find_package(rostest REQUIRED)
   find_package(roslaunch REQUIRED)
   file(GLOB LAUNCH_FILES CONFIGURE_DEPENDS launch/*.launch)

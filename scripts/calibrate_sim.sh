@@ -10,17 +10,14 @@
 #      laser planes and axis through it;
 #   7. a scan with each (rotate_scan.launch calibration:=...), measured by scan_eval.
 #   scripts/calibrate_sim.sh [OUTPUT_DIR] [--no-scan]
-# Assumes a built workspace (scripts/build.sh); OUTPUT_DIR defaults to output/sim_calibration.
+# Assumes a built workspace (scripts/build.sh), or the tools' folder in SCANNER_BIN (the test
+# does that); OUTPUT_DIR defaults to output/sim_calibration.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
 out=${1:-$repo/output/sim_calibration}
 scan=true
 [ "${2:-}" = "--no-scan" ] && scan=false
-set +u
-# shellcheck disable=SC1091
-source "$ws/devel/setup.bash"
-set -u
-bin="$ws/devel/lib/scanner"
+bin="${SCANNER_BIN:-$ws/devel/lib/scanner}"
 cfg="$repo/config"
 mkdir -p "$out"
 log() { echo "== $*" | tee -a "$out/summary.txt"; }
@@ -75,6 +72,10 @@ step merge_pinhole "$bin/calibration_merge" "$out/camera_water_pinhole.yaml" "$o
   "$out/lasers_pinhole.yaml" "$out/axis_pinhole.yaml" --output "$out/calibration_pinhole.yaml"
 
 if [ "$scan" = true ]; then
+  set +u
+  # shellcheck disable=SC1091
+  source "$ws/devel/setup.bash"
+  set -u
   for kind in refractive pinhole; do
     outlier_mm=10
     [ "$kind" = pinhole ] && outlier_mm=150  # the pinhole's errors reach tens of mm at 3.5 m

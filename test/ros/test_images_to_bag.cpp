@@ -104,7 +104,9 @@ TEST(ImagesToBag, TheRealTurntableSequenceBecomesABag) {
     } else if (m.instantiate<TriggerEvent>()) {
       ++triggers;
     } else if (auto js = m.instantiate<sensor_msgs::JointState>()) {
-      if (joints < csv_angles.size()) EXPECT_DOUBLE_EQ(js->position[0], -csv_angles[joints]);
+      if (joints < csv_angles.size()) {
+        EXPECT_DOUBLE_EQ(js->position[0], -csv_angles[joints]);
+      }
       last_angle = js->position[0];
       ++joints;
     }
