@@ -187,6 +187,9 @@ if(CATKIN_ENABLE_TESTING)
 
   add_rostest_gtest(test_triangulator test/ros/triangulator.test test/ros/test_triangulator.cpp)
   target_link_libraries(test_triangulator scanner_ros)
+  add_rostest_gtest(test_calibration_collector test/ros/calibration_collector.test
+    test/ros/test_calibration_collector.cpp)
+  target_link_libraries(test_calibration_collector scanner_ros)
 
   add_rostest_gtest(test_bag_replay test/ros/bag_replay.test test/ros/test_bag_replay.cpp)
   target_link_libraries(test_bag_replay scanner_ros)

@@ -13,6 +13,7 @@
   <arg name="frames_dir" default="" doc="folder for every frame as PNG"/>
   <arg name="noise" default="true" doc="sensor noise"/>
   <arg name="exit_when_done" default="false" doc="stop everything when the revolutions are done"/>
+  <arg name="lasers" default="true" doc="fire the lasers (false: plain images, for calibration)"/>
 
   <param name="/use_sim_time" value="true"/>
   <node pkg="scanner" type="scanner_sim" name="scanner_sim" output="screen"
@@ -28,5 +29,6 @@
     <param name="frames_dir" value="$(arg frames_dir)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="shutdown_when_done" value="$(arg exit_when_done)"/>
+    <param name="lasers" value="$(arg lasers)"/>
   </node>
 </launch>

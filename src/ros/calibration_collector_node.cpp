@@ -27,6 +27,7 @@ CalibrationCollectorOptions readCalibrationCollectorOptions(const ros::NodeHandl
   }
   o.camera_name = params.optional<std::string>("camera_name", o.camera_name);
   o.image_transport = params.optional<std::string>("image_transport", o.image_transport);
+  o.solve_on_shutdown = params.optional<bool>("solve_on_shutdown", o.solve_on_shutdown);
   params.rejectUnknown();
   return o;
 }
@@ -83,10 +84,11 @@ void CalibrationCollectorNode::onImage(const sensor_msgs::ImageConstPtr& msg) {
     count(std::string("unsupported image: ") + e.what());
     return;
   }
-  if (width_ == 0) {
+  // The size is the first view's with a target: an odd frame before it does not set it.
+  if (width_ == 0 && detection.usable()) {
     width_ = image.cols;
     height_ = image.rows;
-  } else if (image.cols != width_ || image.rows != height_) {
+  } else if (width_ != 0 && (image.cols != width_ || image.rows != height_)) {
     count("image size changed: " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
           " after " + std::to_string(width_) + "x" + std::to_string(height_));
     return;
@@ -127,8 +129,31 @@ bool CalibrationCollectorNode::onCapture(std_srvs::Trigger::Request&,
   return true;
 }
 
+CalibrationCollectorNode::~CalibrationCollectorNode() {
+  size_t kept;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    kept = kept_.size();
+  }
+  if (!options_.solve_on_shutdown || kept == solved_views_ || kept == 0) return;
+  std::string message;
+  solve(&message);
+  // ROS may be shutting down: the log goes to the console as well.
+  std::fprintf(stderr, "calibration_collector: on shutdown, %s\n", message.c_str());
+}
+
 bool CalibrationCollectorNode::onCalibrate(std_srvs::Trigger::Request&,
                                            std_srvs::Trigger::Response& response) {
+  response.success = solve(&response.message);
+  if (response.success) {
+    ROS_INFO_STREAM("calibration_collector: " << response.message);
+  } else {
+    ROS_WARN_STREAM("calibration_collector: " << response.message);
+  }
+  return true;
+}
+
+bool CalibrationCollectorNode::solve(std::string* message) {
   std::vector<TargetDetection> views;
   int width, height, frames;
   std::map<std::string, int> rejected;
@@ -139,6 +164,7 @@ bool CalibrationCollectorNode::onCalibrate(std_srvs::Trigger::Request&,
     height = height_;
     frames = frames_;
     rejected = rejected_;
+    solved_views_ = kept_.size();
   }
   CameraCalibrationOptions options;
   options.radial_coefficients = options_.radial_coefficients;
@@ -150,24 +176,24 @@ bool CalibrationCollectorNode::onCalibrate(std_srvs::Trigger::Request&,
   const std::string report_path = options_.output_dir + "/report.txt";
   std::ofstream(report_path) << report.str();
   if (!result.usable) {
-    response.success = false;
-    response.message = result.error + " (report: " + report_path + ")";
-    ROS_WARN_STREAM("calibration_collector: " << response.message);
-    return true;
+    *message = result.error + " (report: " + report_path + ")";
+    return false;
   }
   const std::string camera_path = options_.output_dir + "/camera.yaml";
   std::ofstream out(camera_path);
   out << cameraInfoYaml(result.intrinsics, options_.camera_name);
   out.close();
-  response.success = static_cast<bool>(out);
-  std::ostringstream message;
-  message.precision(4);
-  message << std::fixed << "wrote " << camera_path << ": fx " << result.intrinsics.fx << " fy "
-          << result.intrinsics.fy << " cx " << result.intrinsics.cx << " cy "
-          << result.intrinsics.cy << ", RMS " << result.rms_px << " px over "
-          << result.views_used << " views (report: " << report_path << ")";
-  response.message = response.success ? message.str() : "cannot write " + camera_path;
-  ROS_INFO_STREAM("calibration_collector: " << response.message);
+  if (!out) {
+    *message = "cannot write " + camera_path;
+    return false;
+  }
+  std::ostringstream text;
+  text.precision(4);
+  text << std::fixed << "wrote " << camera_path << ": fx " << result.intrinsics.fx << " fy "
+       << result.intrinsics.fy << " cx " << result.intrinsics.cx << " cy "
+       << result.intrinsics.cy << ", RMS " << result.rms_px << " px over " << result.views_used
+       << " views (report: " << report_path << ")";
+  *message = text.str();
   return true;
 }
 

@@ -72,6 +72,7 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   o.truth_dir = p.optional<std::string>("truth_dir", o.truth_dir);
   o.frames_dir = p.optional<std::string>("frames_dir", o.frames_dir);
   o.shutdown_when_done = p.optional<bool>("shutdown_when_done", o.shutdown_when_done);
+  o.lasers = p.optional<bool>("lasers", o.lasers);
   o.camera_frame = p.optional<std::string>("camera_frame", o.camera_frame);
   if (o.camera_frame.empty() || o.camera_frame[0] == '/') {
     throw std::invalid_argument("parameter 'camera_frame' must be a frame id without a leading /");
@@ -240,8 +241,10 @@ void SimNode::loop() {
     if (options_.trigger_mode == "internal") {
       const double start = first_frame + next_frame * frame_period;
       if (start <= t_end_ && start + exposure_s + options_.image_latency_s <= t) {
-        // The cross-line schedule: one laser per frame, in turn.
-        const std::vector<int> lasers = {laser_ids[next_frame % laser_ids.size()]};
+        // The cross-line schedule: one laser per frame, in turn (none for calibration images).
+        const std::vector<int> lasers =
+            options_.lasers ? std::vector<int>{laser_ids[next_frame % laser_ids.size()]}
+                            : std::vector<int>{};
         TriggerEvent trigger;
         trigger.header.stamp = ros::Time(start);
         trigger.sequence = next_frame;

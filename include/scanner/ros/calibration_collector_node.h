@@ -40,10 +40,11 @@ struct CalibrationCollectorOptions {
   int radial_coefficients = 2;
   std::string camera_name = "camera";
   std::string image_transport = "raw";
+  bool solve_on_shutdown = true;  // views kept since the last solve are solved when it stops
 };
 
 // Reads the private parameters (target, output_dir, auto_capture, min_distance, quad_decimate,
-// radial_coefficients, camera_name, image_transport); throws std::invalid_argument naming the
+// radial_coefficients, camera_name, image_transport, solve_on_shutdown); throws std::invalid_argument naming the
 // parameter, also for unknown ones.
 CalibrationCollectorOptions readCalibrationCollectorOptions(const ros::NodeHandle& private_nh);
 
@@ -53,6 +54,9 @@ class CalibrationCollectorNode {
   // std::runtime_error), subscribes and advertises.
   CalibrationCollectorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                            const CalibrationCollectorOptions& options);
+  // Solves once more when views were kept since the last solve (solve_on_shutdown), so that
+  // stopping the launch file does not lose them.
+  ~CalibrationCollectorNode();
   CalibrationCollectorNode(const CalibrationCollectorNode&) = delete;
   CalibrationCollectorNode& operator=(const CalibrationCollectorNode&) = delete;
 
@@ -60,6 +64,8 @@ class CalibrationCollectorNode {
   void onImage(const sensor_msgs::ImageConstPtr& msg);
   bool onCapture(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response);
   bool onCalibrate(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response);
+  // Solves over the kept views and writes camera.yaml and report.txt; false and why on failure.
+  bool solve(std::string* message);
   void count(const std::string& reason);
 
   CalibrationCollectorOptions options_;
@@ -77,6 +83,7 @@ class CalibrationCollectorNode {
   int frames_ = 0;
   int width_ = 0, height_ = 0;
   bool capture_next_ = false;
+  size_t solved_views_ = 0;  // kept views at the last solve
   std::string status_ = "show the target to the camera";
 };
 

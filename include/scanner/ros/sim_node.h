@@ -42,6 +42,7 @@ struct SimNodeOptions {
   std::string truth_dir;             // "": no files; else calibration.yaml and frames.csv there
   std::string frames_dir;            // "": no files; else every frame as PNG there
   bool shutdown_when_done = false;   // node only: exit once the revolutions are done
+  bool lasers = true;                // internal trigger: false fires none (calibration images)
   std::string camera_frame = "camera_optical";
 };
 
