@@ -18,33 +18,15 @@
 namespace scanner {
 namespace {
 
+using residuals::kRayleighMedian;
+using residuals::median;
+using residuals::poseBlock;
+using residuals::poseFromBlock;
+
 using residuals::kPoseSize;
 
-// The median of a 2D error's norm over its sigma for a 2D Gaussian (Rayleigh median).
-constexpr double kRayleighMedian = 1.1774100225154747;
 
-double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
 
-std::array<double, kPoseSize> poseBlock(const Rigid3& a_T_b) {
-  const Eigen::AngleAxisd aa(a_T_b.linear());
-  const Vector3 r = aa.angle() * aa.axis();
-  const Vector3& t = a_T_b.translation();
-  return {r.x(), r.y(), r.z(), t.x(), t.y(), t.z()};
-}
-
-Rigid3 poseFromBlock(const double* block) {
-  const Vector3 r(block[0], block[1], block[2]);
-  Rigid3 pose = Rigid3::Identity();
-  const double angle = r.norm();
-  if (angle > 0) pose.linear() = Eigen::AngleAxisd(angle, r / angle).toRotationMatrix();
-  pose.translation() = Vector3(block[3], block[4], block[5]);
-  return pose;
-}
 
 // A view's corners lie on one plane: the plane frame (origin at their centroid) when they do.
 std::optional<Rigid3> planeFrame(const std::vector<Point3>& points) {

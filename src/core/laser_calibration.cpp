@@ -14,16 +14,14 @@
 namespace scanner {
 namespace {
 
-constexpr double kRayleighMedian = 1.1774100225154747;
+using residuals::kRayleighMedian;
+using residuals::median;
+using residuals::poseBlock;
+using residuals::poseFromBlock;
+
 // Beyond this from the surface a triangulated centre is not on the laser line at all.
 constexpr double kAgreementOutlierM = 0.02;
 
-double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
 
 // The printed area of a board in its own coordinates: [x0, x1] x [y0, y1].
 struct BoardExtent {
@@ -283,21 +281,6 @@ Eigen::Matrix3d meanRotation(const std::vector<Eigen::Matrix3d>& rotations) {
   return r;
 }
 
-std::array<double, residuals::kPoseSize> poseBlock(const Rigid3& a_T_b) {
-  const Eigen::AngleAxisd aa(a_T_b.linear());
-  const Vector3 r = aa.angle() * aa.axis();
-  const Vector3& t = a_T_b.translation();
-  return {r.x(), r.y(), r.z(), t.x(), t.y(), t.z()};
-}
-
-Rigid3 poseFromBlock(const double* block) {
-  const Vector3 r(block[0], block[1], block[2]);
-  Rigid3 pose = Rigid3::Identity();
-  const double angle = r.norm();
-  if (angle > 0) pose.linear() = Eigen::AngleAxisd(angle, r / angle).toRotationMatrix();
-  pose.translation() = Vector3(block[3], block[4], block[5]);
-  return pose;
-}
 
 }  // namespace
 

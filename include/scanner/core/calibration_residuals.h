@@ -4,6 +4,10 @@
 // Pulls in Ceres: include only from .cpp files.
 #pragma once
 
+#include <algorithm>
+#include <array>
+#include <vector>
+
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/rotation.h>
 
@@ -17,6 +21,34 @@ constexpr int kPoseSize = 6;
 // Intrinsics block: fx, fy, cx, cy (px). Distortion block: k1, k2, p1, p2, k3 (plumb_bob).
 constexpr int kIntrinsicsSize = 4;
 constexpr int kDistortionSize = 5;
+
+// A rigid transform as a pose block, and back.
+inline std::array<double, kPoseSize> poseBlock(const Rigid3& a_T_b) {
+  const Eigen::AngleAxisd aa(a_T_b.linear());
+  const Vector3 r = aa.angle() * aa.axis();
+  const Vector3& t = a_T_b.translation();
+  return {r.x(), r.y(), r.z(), t.x(), t.y(), t.z()};
+}
+
+inline Rigid3 poseFromBlock(const double* block) {
+  const Vector3 r(block[0], block[1], block[2]);
+  Rigid3 pose = Rigid3::Identity();
+  const double angle = r.norm();
+  if (angle > 0) pose.linear() = Eigen::AngleAxisd(angle, r / angle).toRotationMatrix();
+  pose.translation() = Vector3(block[3], block[4], block[5]);
+  return pose;
+}
+
+// The median of the solvers' residual statistics (0 for none).
+inline double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  return values[mid];
+}
+
+// The median of a 2D error's norm over its sigma for a 2D Gaussian (Rayleigh median).
+constexpr double kRayleighMedian = 1.1774100225154747;
 
 // a_T_b applied to a point of frame b: the pose block's rotation, then its translation.
 template <typename T, typename P>
