@@ -1,5 +1,7 @@
 // The 360-degree cloud: placement in scanner_base, voxel filter, progress, and reading the cloud
 // while it grows.
+#include <malloc.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -99,16 +101,27 @@ size_t residentBytes() {
   return kb * 1024;
 }
 
+// Bytes the heap has handed out: unlike the resident size, it does not depend on how much freed
+// memory earlier tests left for malloc to reuse.
+size_t heapBytesInUse() {
+  const struct mallinfo2 info = mallinfo2();
+  return info.uordblks + info.hblkhd;
+}
+
 TEST(BlockCloud, TenMillionPointsTakeWellUnderAGigabyte) {
   const size_t before = residentBytes();
+  const size_t heap_before = heapBytesInUse();
   ScanAccumulator acc(AccumulatorOptions{});
   std::vector<ScanPoint> frame(10000, at(1, 2, 3));
   for (int i = 0; i < 1000; ++i) acc.addFrame(frame, Rigid3::Identity(), 1e-3 * i);
   ASSERT_EQ(acc.size(), 10000000u);
   const double grown = static_cast<double>(residentBytes() - before);
-  std::printf("10 million points: %.0f MB resident\n", grown / 1e6);
-  EXPECT_LT(grown, 0.4e9);  // 32 bytes a point is 320 MB
-  EXPECT_GT(grown, 0.3e9);  // and the points are really there
+  const double heap = static_cast<double>(heapBytesInUse() - heap_before);
+  std::printf("10 million points: %.0f MB allocated, resident grew by %.0f MB\n", heap / 1e6,
+              grown / 1e6);
+  EXPECT_LT(heap, 0.4e9);   // 32 bytes a point is 320 MB
+  EXPECT_GT(heap, 0.3e9);   // and the points are really there
+  EXPECT_LT(grown, 0.4e9);  // nothing else grew beside them
 }
 
 }  // namespace
