@@ -11,7 +11,8 @@
 #   7. a scan with each (rotate_scan.launch calibration:=...), measured by scan_eval.
 #   scripts/calibrate_sim.sh [OUTPUT_DIR] [--no-scan]
 # Assumes a built workspace (scripts/build.sh), or the tools' folder in SCANNER_BIN (the test
-# does that); OUTPUT_DIR defaults to output/sim_calibration.
+# does that); OUTPUT_DIR defaults to output/sim_calibration. SCANNER_RIG picks another rig file
+# (its port must be 12 mm thick, as calibrate_port is told).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
 out=${1:-$repo/output/sim_calibration}
@@ -19,11 +20,12 @@ scan=true
 [ "${2:-}" = "--no-scan" ] && scan=false
 bin="${SCANNER_BIN:-$ws/devel/lib/scanner}"
 cfg="$repo/config"
+rig="${SCANNER_RIG:-$cfg/sim_rig.yaml}"
 mkdir -p "$out"
 log() { echo "== $*" | tee -a "$out/summary.txt"; }
 : >"$out/summary.txt"
 
-render() { "$bin/render_calibration_views" "$@" >>"$out/render.log" 2>&1; }
+render() { "$bin/render_calibration_views" --rig "$rig" "$@" >>"$out/render.log" 2>&1; }
 log "rendering the calibration images (12-bit, with noise)"
 render --target "$cfg/targets/sim_aprilgrid.yaml" --mode camera --medium air --no-port --views 20 \
   --seed 1 --output "$out/air"
@@ -80,7 +82,7 @@ if [ "$scan" = true ]; then
     outlier_mm=10
     [ "$kind" = pinhole ] && outlier_mm=150  # the pinhole's errors reach tens of mm at 3.5 m
     log "scan with the $kind calibration"
-    roslaunch scanner rotate_scan.launch calibration:="$out/calibration_$kind.yaml" \
+    roslaunch scanner rotate_scan.launch rig:="$rig" calibration:="$out/calibration_$kind.yaml" \
       output:="$out/scan_$kind.ply" >"$out/scan_$kind.log" 2>&1
     "$bin/scan_eval" --cloud "$out/scan_$kind.ply" --scene "$cfg/scenes/tank_clear.yaml" \
       --outlier-mm "$outlier_mm" | tee "$out/scan_eval_$kind.txt" | tee -a "$out/summary.txt"
