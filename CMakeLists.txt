@@ -79,7 +79,7 @@ set_target_properties(calibration_collector_node PROPERTIES OUTPUT_NAME calibrat
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
-    in_water_pinhole bench_pipeline
+    in_water_pinhole bench_pipeline reconstruct_turntable
     scan_eval calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
     render_calibration_views)
   add_executable(${tool} tools/${tool}.cpp)
@@ -92,6 +92,7 @@ install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extra
   render_frame sim_benchmark render_calibration_views
   bench_extraction extract_lines scan_eval
   calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
+  reconstruct_turntable
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
