@@ -1,22 +1,35 @@
-// The turntable reconstruction: the axis and angles files (the real set's and broken ones),
-// placing points by angle on fixed numbers, the agreement metric on synthetic stripes with a known
-// answer, the top's height and texture.
+// The turntable reconstruction: the axis and angles files, placing points by angle on fixed
+// numbers, the agreement metric on synthetic stripes with a known answer, the top's height and
+// texture, and the real turntable_vase set reconstructed with our own calibration of
+// stripe_on_checkerboard.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "scanner/core/camera_calibration.h"
 #include "scanner/core/geometry.h"
+#include "scanner/core/laser_calibration.h"
+#include "scanner/core/line_extraction_config.h"
+#include "scanner/core/target_detection.h"
 #include "scanner/core/turntable.h"
 #include "scanner/core/yaml_strict.h"
 
 namespace scanner {
 namespace {
 
-const std::string kVase = std::string(SCANNER_SHARED_DATA) + "/real/turntable_vase";
+namespace fs = std::filesystem;
+const std::string kReal = std::string(SCANNER_SHARED_DATA) + "/real";
+const std::string kVase = kReal + "/turntable_vase";
 
 // The ConfigError text of parsing `yaml`, or "" when it parses.
 std::string axisError(const std::string& yaml) {
@@ -364,6 +377,214 @@ TEST(TurntableAgreement, UnrolledAboutTheAxisTheCurvatureBiasGoes) {
   EXPECT_GT(c.evaluated, points.size() * 9 / 10);
   curved.unroll_about_axis = false;
   EXPECT_THROW(viewAgreement(points, views, curved), std::invalid_argument);
+}
+
+// --- the real turntable_vase set ------------------------------------------------------------
+
+std::vector<std::string> imagesIn(const std::string& dir) {
+  std::vector<std::string> out;
+  if (!fs::is_directory(dir)) return out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() == ".png") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Our calibration of the camera and the laser from stripe_on_checkerboard, with the core
+// functions that calibrate_camera and calibrate_lasers run, and the vase's photos triangulated
+// with it: made once for the tests below.
+class TurntableVase : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const auto start = std::chrono::steady_clock::now();
+    const std::vector<std::string> boards = imagesIn(kReal + "/stripe_on_checkerboard/images");
+    const std::vector<std::string> photos = imagesIn(kVase + "/images");
+    if (boards.size() != 14 || photos.size() != 72) return;  // no data: the tests skip
+    data_ = true;
+    const std::string config = std::string(SCANNER_SOURCE_DIR) + "/config/";
+    const CalibrationTarget target = loadTarget(config + "targets/checkerboard_stripe.yaml");
+    const TargetDetector detector(target);
+    const LineExtractor extractor(
+        loadLineExtractorOptions(config + "line_extractor_red_turntable.yaml"));
+    std::vector<cv::Mat> images;
+    std::vector<TargetDetection> detections;
+    for (const std::string& path : boards) {
+      images.push_back(cv::imread(path, cv::IMREAD_UNCHANGED));
+      detections.push_back(detector.detect(images.back(), path));
+    }
+    const CameraCalibrationResult camera_fit =
+        calibrateCamera(detections, images[0].cols, images[0].rows);
+    if (!camera_fit.usable) {
+      error_ = "the camera calibration failed: " + camera_fit.error;
+      return;
+    }
+    camera_rms_px_ = camera_fit.rms_px;
+    const CameraModel camera(camera_fit.intrinsics);
+    std::vector<LaserViewPoints> laser_views;
+    for (size_t i = 0; i < boards.size(); ++i) {
+      if (!detections[i].usable()) continue;
+      const std::optional<Rigid3> pose = estimateTargetPose(camera, detections[i]);
+      if (!pose) continue;
+      std::vector<Pixel> centres;
+      for (const LinePolyline& line : extractor.extract(images[i], "bgr8").lines) {
+        for (const LinePoint& p : line.points) centres.emplace_back(p.u, p.v);
+      }
+      laser_views.push_back(laserPointsOnTarget(camera, target, *pose, centres));
+    }
+    const LaserPlaneResult plane_fit = fitLaserPlane(laser_views);
+    if (!plane_fit.usable) {
+      error_ = "the laser plane fit failed: " + plane_fit.error;
+      return;
+    }
+    plane_rms_m_ = plane_fit.rms_m;
+    Calibration calibration;
+    calibration.camera = camera_fit.intrinsics;
+    Laser laser;
+    laser.plane = plane_fit.plane;
+    calibration.lasers.push_back(laser);
+    TriangulationOptions options;
+    options.min_range_m = 0.05;
+    options.max_range_m = 3.0;
+    const Triangulator triangulator(calibration, options);
+    const std::vector<TurntableAngle> angles = loadTurntableAngles(kVase + "/turntable_angles.csv");
+    views_ = new std::vector<TurntableView>;
+    greys_ = new std::vector<cv::Mat>;
+    camera_ = new CameraModel(camera);
+    for (size_t i = 0; i < photos.size(); ++i) {
+      const cv::Mat image = cv::imread(photos[i], cv::IMREAD_UNCHANGED);
+      TurntableView view = turntableViewFromImage(image, "bgr8", extractor, triangulator, 0,
+                                                  static_cast<double>(i));
+      view.angle_rad = turntableAngleOf(angles, photos[i]);
+      views_->push_back(std::move(view));
+      greys_->emplace_back();
+      cv::cvtColor(image, greys_->back(), cv::COLOR_BGR2GRAY);
+    }
+    std::printf("[ figures  ] calibration and triangulation of 72 photos took %.1f s\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  static void TearDownTestSuite() {
+    delete views_;
+    delete greys_;
+    delete camera_;
+    views_ = nullptr;
+    greys_ = nullptr;
+    camera_ = nullptr;
+  }
+  void SetUp() override {
+    if (!data_) {
+      GTEST_SKIP() << "no stripe_on_checkerboard or turntable_vase photos: the real data sets "
+                      "belong in ../shared/data/real/ beside the repository";
+    }
+    ASSERT_TRUE(views_ != nullptr) << error_;
+  }
+
+  // The working volume of reconstruct_turntable's defaults, with the axis point on the top.
+  static TurntableVolume volume() { return TurntableVolume{0.150, 0.003, 0.250}; }
+
+  static bool data_;
+  static std::string error_;  // why the calibration failed
+  static double camera_rms_px_, plane_rms_m_;
+  static std::vector<TurntableView>* views_;  // all 72 photos, camera frame
+  static std::vector<cv::Mat>* greys_;
+  static CameraModel* camera_;
+};
+bool TurntableVase::data_ = false;
+std::string TurntableVase::error_;
+double TurntableVase::camera_rms_px_ = 0, TurntableVase::plane_rms_m_ = 0;
+std::vector<TurntableView>* TurntableVase::views_ = nullptr;
+std::vector<cv::Mat>* TurntableVase::greys_ = nullptr;
+CameraModel* TurntableVase::camera_ = nullptr;
+
+// reconstruct_turntable's figure: point to local surface, unrolled, with the profile, 8 mm.
+ViewAgreementOptions surfaceAgreement() {
+  ViewAgreementOptions o;
+  o.radius_m = 0.008;
+  o.unroll_about_axis = true;
+  o.fit_profile_curvature = true;
+  return o;
+}
+
+ViewAgreement agreementOf(const TurntableAxis& axis, const std::vector<TurntableView>& views,
+                          double sign, const TurntableVolume& volume,
+                          std::vector<ScanPoint>* cloud = nullptr) {
+  std::vector<int> view_of_point;
+  const std::vector<ScanPoint> c = placeTurntableViews(axis, views, sign, volume, &view_of_point);
+  if (cloud) *cloud = c;
+  return viewAgreement(c, view_of_point, surfaceAgreement());
+}
+
+std::string figures(const ViewAgreement& a) {
+  char text[160];
+  std::snprintf(text, sizeof(text), "median %.3f RMS %.3f p95 %.3f mm over %zu of %zu",
+                a.median_m * 1e3, a.rms_m * 1e3, a.p95_m * 1e3, a.evaluated, a.points);
+  return text;
+}
+
+// All 72 photos (the whole set takes about 3 s to triangulate, the calibration about 15 s).
+TEST_F(TurntableVase, OverlappingViewsAgreeAndOnlyWithTheRightSign) {
+  // The calibration as calibrate_camera and calibrate_lasers report it: 0.188 px, 0.114 mm.
+  EXPECT_LT(camera_rms_px_, 0.25);
+  EXPECT_LT(plane_rms_m_, 0.0002);
+  const TurntableAxis given = loadTurntableAxis(kVase + "/turntable_axis.yaml");
+  // Our laser sees the top 5.1 mm below the authors' axis point (measured -5.12 mm): their
+  // board pose and our calibration differ in scale by 2 %.
+  const std::optional<double> top = laserTopHeight(given, *views_, 0.15);
+  ASSERT_TRUE(top.has_value());
+  EXPECT_GT(*top, -0.0065);
+  EXPECT_LT(*top, -0.0035);
+  const TurntableAxis axis = axisOntoTop(given, *top);
+  EXPECT_NEAR(axis.point_m.norm() / given.point_m.norm(), 1.020, 0.005);
+
+  std::vector<ScanPoint> cloud;
+  const ViewAgreement right = agreementOf(axis, *views_, 1.0, volume(), &cloud);
+  const ViewAgreement wrong = agreementOf(axis, *views_, -1.0, volume());
+  TurntableVolume given_volume = volume();
+  given_volume.min_height_m += *top;
+  const ViewAgreement as_given = agreementOf(given, *views_, 1.0, given_volume);
+  std::printf("[ figures  ] camera RMS %.3f px, plane RMS %.3f mm, top %.2f mm; %zu points\n"
+              "[ figures  ] sign +1: %s\n[ figures  ] sign -1: %s\n"
+              "[ figures  ] authors' axis point as given, sign +1: %s\n",
+              camera_rms_px_, plane_rms_m_ * 1e3, *top * 1e3, cloud.size(), figures(right).c_str(),
+              figures(wrong).c_str(), figures(as_given).c_str());
+  // Measured 23379 points, 22242 of them evaluated.
+  EXPECT_GT(cloud.size(), 20000u);
+  EXPECT_GT(right.evaluated, cloud.size() * 9 / 10);
+  // Measured median 0.131, RMS 0.303, p95 0.502 mm.
+  EXPECT_LT(right.median_m, 0.00018);
+  EXPECT_LT(right.rms_m, 0.0004);
+  EXPECT_LT(right.p95_m, 0.0007);
+  // Reversed: median 0.156, RMS 0.754, p95 1.945 mm. With one laser sheet 5 mm from the axis a
+  // reversed turn makes a mirrored, slightly twisted vase whose neighbouring lines still agree
+  // with each other; only what is seen from two sides (the rim, the handles, the inside) tells,
+  // so the median hardly moves and the tail grows.
+  EXPECT_GT(wrong.median_m, right.median_m);
+  EXPECT_GT(wrong.rms_m, 2.0 * right.rms_m);
+  EXPECT_GT(wrong.p95_m, 2.5 * right.p95_m);
+  // The authors' axis point as given: median 0.252, RMS 1.219, p95 2.824 mm.
+  EXPECT_GT(as_given.rms_m, 2.5 * right.rms_m);
+
+  // The photos alone: the top's texture mapped from photo to photo agrees only with sign +1
+  // (measured median 0.981 against 0.254 over 12 pairs).
+  std::vector<double> ncc_right, ncc_wrong;
+  for (size_t v = 0; v + 1 < views_->size(); v += 6) {
+    for (const double sign : {1.0, -1.0}) {
+      const TextureAgreement t = topTextureAgreement(
+          *camera_, axis, 0.0, (*greys_)[v], (*views_)[v].angle_rad, (*greys_)[v + 1],
+          (*views_)[v + 1].angle_rad, sign, 0.08, 0.15);
+      (sign > 0 ? ncc_right : ncc_wrong).push_back(t.ncc);
+    }
+  }
+  EXPECT_GT(*std::min_element(ncc_right.begin(), ncc_right.end()), 0.9);
+  EXPECT_LT(*std::max_element(ncc_wrong.begin(), ncc_wrong.end()), 0.5);
+
+  // The vase: measured 122.4 mm high, body 111.4 mm across (its narrowest direction at the
+  // belly), 141.1 mm with the handles. Projected into the photos the cloud covers the vase's
+  // outline (reconstruct_turntable --overlays).
+  const TurntableObjectSize size = turntableObjectSize(cloud);
+  EXPECT_NEAR(size.height_m, 0.1224, 0.003);
+  EXPECT_NEAR(size.body_width_m, 0.1114, 0.003);
+  EXPECT_NEAR(size.max_width_m, 0.1411, 0.004);
 }
 
 }  // namespace
