@@ -13,7 +13,6 @@
 #include <exception>
 #include <sstream>
 
-#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "scanner/core/camera_calibration.h"
@@ -98,38 +97,15 @@ int main(int argc, char** argv) {
     const Intrinsics& k = result.intrinsics;
     if (args.has("compare-opencv")) {
       // The same corners of the same views, OpenCV's own solver and distortion terms.
-      std::vector<std::vector<cv::Point3f>> object;
-      std::vector<std::vector<cv::Point2f>> image;
-      for (size_t v = 0; v < views.size(); ++v) {
-        if (!result.views[v].used) continue;
-        object.emplace_back();
-        image.emplace_back();
-        for (size_t i = 0; i < views[v].size(); ++i) {
-          object.back().emplace_back(views[v].points[i].x(), views[v].points[i].y(),
-                                     views[v].points[i].z());
-          image.back().emplace_back(views[v].pixels[i].x(), views[v].pixels[i].y());
-        }
-      }
-      cv::Mat kc, dc;
-      std::vector<cv::Mat> rvecs, tvecs;
-      int flags = options.radial_coefficients < 3 ? cv::CALIB_FIX_K3 : 0;
-      if (options.fix_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
-      const bool planar = std::all_of(object.begin(), object.end(), [](const auto& pts) {
-        return std::all_of(pts.begin(), pts.end(), [](const cv::Point3f& p) { return p.z == 0; });
-      });
-      if (!planar) {
-        flags |= cv::CALIB_USE_INTRINSIC_GUESS;
-        kc = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
-      }
-      const double rms = cv::calibrateCamera(object, image, cv::Size(width, height), kc, dc,
-                                             rvecs, tvecs, flags);
+      const OpenCvCalibration cv = openCvCalibration(views, result, width, height, options);
+      const Intrinsics& c = cv.intrinsics;
       report.precision(4);
-      report << std::fixed << "OpenCV calibrateCamera on the same corners (no outlier removal): RMS " << rms
-             << " px\n  fx " << kc.at<double>(0, 0) << "  fy " << kc.at<double>(1, 1) << "  cx "
-             << kc.at<double>(0, 2) << "  cy " << kc.at<double>(1, 2) << "\n";
+      report << std::fixed << "OpenCV calibrateCamera on the same corners (no outlier removal): "
+             << "RMS " << cv.rms_px << " px\n  fx " << c.fx << "  fy " << c.fy << "  cx " << c.cx
+             << "  cy " << c.cy << "\n";
       report.precision(6);
-      report << "  k1 " << dc.at<double>(0) << "  k2 " << dc.at<double>(1) << "  p1 "
-             << dc.at<double>(2) << "  p2 " << dc.at<double>(3) << "  k3 " << dc.at<double>(4)
+      report << "  k1 " << c.distortion[0] << "  k2 " << c.distortion[1] << "  p1 "
+             << c.distortion[2] << "  p2 " << c.distortion[3] << "  k3 " << c.distortion[4]
              << "\n";
     }
     tools::writeTextFile(output, cameraInfoYaml(k, args.get("camera-name", "camera")));

@@ -227,6 +227,28 @@ std::string robustRounds(const std::vector<TargetDetection>& views,
   return brief;
 }
 
+// The poses of the used views into their reports, and the squared errors of their active
+// corners summed (count in *count): the RMS and the covariance's variance both come from it.
+double finishUsedViews(const std::vector<TargetDetection>& views,
+                       const std::vector<std::array<double, kPoseSize>>& poses,
+                       const RobustState& state,
+                       const std::function<double(size_t, size_t)>& error_px,
+                       std::vector<ViewReport>* reports, int* count) {
+  double sum = 0.0;
+  *count = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    if (!(*reports)[v].used) continue;
+    (*reports)[v].camera_T_target = poseFromBlock(poses[v].data());
+    for (size_t i = 0; i < views[v].size(); ++i) {
+      if (!state.active[v][i]) continue;
+      const double e = error_px(v, i);
+      sum += e * e;
+      ++*count;
+    }
+  }
+  return sum;
+}
+
 void finishViewStats(const std::vector<ViewReport>& reports, int* views_used) {
   *views_used = 0;
   for (const ViewReport& r : reports) *views_used += r.used ? 1 : 0;
@@ -422,19 +444,8 @@ CameraCalibrationResult calibrateCamera(const std::vector<TargetDetection>& view
     return result;
   }
 
-  double sum = 0.0;
   int count = 0;
-  for (size_t v = 0; v < views.size(); ++v) {
-    ViewReport& report = result.views[v];
-    if (!report.used) continue;
-    report.camera_T_target = poseFromBlock(poses[v].data());
-    for (size_t i = 0; i < views[v].size(); ++i) {
-      if (!state.active[v][i]) continue;
-      const double e = error_px(v, i);
-      sum += e * e;
-      ++count;
-    }
-  }
+  const double sum = finishUsedViews(views, poses, state, error_px, &result.views, &count);
   result.corners_used = count;
   result.rms_px = count > 0 ? std::sqrt(sum / count) : 0.0;
   result.intrinsics.width = width;
@@ -554,18 +565,8 @@ PortCalibrationResult calibratePort(const Intrinsics& in_air, const FlatPort& in
     result.error = "the Ceres solve failed: " + result.solver_report;
     return result;
   }
-  double sum = 0.0;
   int count = 0;
-  for (size_t v = 0; v < views.size(); ++v) {
-    if (!result.views[v].used) continue;
-    result.views[v].camera_T_target = poseFromBlock(poses[v].data());
-    for (size_t i = 0; i < views[v].size(); ++i) {
-      if (!state.active[v][i]) continue;
-      const double e = error_px(v, i);
-      sum += e * e;
-      ++count;
-    }
-  }
+  const double sum = finishUsedViews(views, poses, state, error_px, &result.views, &count);
   result.corners_used = count;
   result.rms_px = count > 0 ? std::sqrt(sum / count) : 0.0;
   result.port = initial;
@@ -635,6 +636,46 @@ std::optional<Rigid3> estimateTargetPose(const CameraModel& camera,
     *rms_px = std::sqrt(sum / std::max<size_t>(1, detection.size()));
   }
   return poseFromBlock(pose.data());
+}
+
+OpenCvCalibration openCvCalibration(const std::vector<TargetDetection>& views,
+                                    const CameraCalibrationResult& ours, int width, int height,
+                                    const CameraCalibrationOptions& options) {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  bool planar = true;
+  for (size_t v = 0; v < views.size() && v < ours.views.size(); ++v) {
+    if (!ours.views[v].used) continue;
+    object.emplace_back();
+    image.emplace_back();
+    for (size_t i = 0; i < views[v].size(); ++i) {
+      const Point3& p = views[v].points[i];
+      object.back().emplace_back(p.x(), p.y(), p.z());
+      image.back().emplace_back(views[v].pixels[i].x(), views[v].pixels[i].y());
+      planar = planar && p.z() == 0.0;
+    }
+  }
+  int flags = options.radial_coefficients < 3 ? cv::CALIB_FIX_K3 : 0;
+  if (options.fix_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  cv::Mat k, d;
+  if (!planar) {
+    // OpenCV needs a start for a 3D target: ours.
+    flags |= cv::CALIB_USE_INTRINSIC_GUESS;
+    const Intrinsics& o = ours.intrinsics;
+    k = (cv::Mat_<double>(3, 3) << o.fx, 0, o.cx, 0, o.fy, o.cy, 0, 0, 1);
+  }
+  std::vector<cv::Mat> rvecs, tvecs;
+  OpenCvCalibration out;
+  out.rms_px = cv::calibrateCamera(object, image, cv::Size(width, height), k, d, rvecs, tvecs,
+                                   flags);
+  out.intrinsics.width = width;
+  out.intrinsics.height = height;
+  out.intrinsics.fx = k.at<double>(0, 0);
+  out.intrinsics.fy = k.at<double>(1, 1);
+  out.intrinsics.cx = k.at<double>(0, 2);
+  out.intrinsics.cy = k.at<double>(1, 2);
+  for (int i = 0; i < 5 && i < d.cols * d.rows; ++i) out.intrinsics.distortion[i] = d.at<double>(i);
+  return out;
 }
 
 std::string viewReportTable(const std::vector<ViewReport>& views) {

@@ -5,7 +5,6 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "scanner/core/camera_calibration.h"
@@ -13,6 +12,7 @@
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/core/target_detection.h"
+#include "../support/image_files.h"
 
 namespace scanner {
 namespace {
@@ -22,17 +22,7 @@ namespace fs = std::filesystem;
 const std::string kReal = std::string(SCANNER_SHARED_DATA) + "/real";
 const std::string kConfig = std::string(SCANNER_SOURCE_DIR) + "/config";
 
-std::vector<std::string> imagesIn(const std::string& dir) {
-  std::vector<std::string> files;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string ext = e.path().extension().string();
-    if (ext == ".png" || ext == ".jpg" || ext == ".JPG" || ext == ".bmp") {
-      files.push_back(e.path().string());
-    }
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
+using test_support::imagesIn;
 
 // Every image of a folder through the detector, once per test suite.
 struct Views {
@@ -53,36 +43,6 @@ Views detectAll(const std::string& target_file, const std::string& dir) {
     v.detections.push_back(detector.detect(v.images.back(), file));
   }
   return v;
-}
-
-struct OpenCvResult {
-  double rms = 0, fx = 0, fy = 0, cx = 0, cy = 0;
-};
-
-OpenCvResult openCvOnTheSameCorners(const std::vector<TargetDetection>& views,
-                                    const CameraCalibrationResult& ours, int width, int height) {
-  std::vector<std::vector<cv::Point3f>> object;
-  std::vector<std::vector<cv::Point2f>> image;
-  for (size_t v = 0; v < views.size(); ++v) {
-    if (!ours.views[v].used) continue;
-    object.emplace_back();
-    image.emplace_back();
-    for (size_t i = 0; i < views[v].size(); ++i) {
-      object.back().emplace_back(views[v].points[i].x(), views[v].points[i].y(),
-                                 views[v].points[i].z());
-      image.back().emplace_back(views[v].pixels[i].x(), views[v].pixels[i].y());
-    }
-  }
-  cv::Mat k, d;
-  std::vector<cv::Mat> r, t;
-  OpenCvResult out;
-  out.rms = cv::calibrateCamera(object, image, cv::Size(width, height), k, d, r, t,
-                                cv::CALIB_FIX_K3);
-  out.fx = k.at<double>(0, 0);
-  out.fy = k.at<double>(1, 1);
-  out.cx = k.at<double>(0, 2);
-  out.cy = k.at<double>(1, 2);
-  return out;
 }
 
 class StripeOnCheckerboard : public ::testing::Test {
@@ -110,15 +70,16 @@ TEST_F(StripeOnCheckerboard, CameraAgreesWithOpenCv) {
   EXPECT_EQ(r.views_used, 13);
   EXPECT_NE(r.views[13].rejection.find("no target found"), std::string::npos);
   EXPECT_LT(r.rms_px, 0.22);  // measured 0.188
-  const OpenCvResult cv = openCvOnTheSameCorners(views_->detections, r, views_->width,
-                                                 views_->height);
+  const OpenCvCalibration opencv =
+      openCvCalibration(views_->detections, r, views_->width, views_->height);
+  const Intrinsics& cv = opencv.intrinsics;
   // Measured: fx 819.54 +- 0.34 against OpenCV's 818.89 (OpenCV keeps the outlier corners that
   // we remove, RMS 0.211 px).
   EXPECT_NEAR(r.intrinsics.fx, cv.fx, 3 * r.stddev[0] + 0.2);
   EXPECT_NEAR(r.intrinsics.fy, cv.fy, 3 * r.stddev[1] + 0.2);
   EXPECT_NEAR(r.intrinsics.cx, cv.cx, 3 * r.stddev[2] + 0.2);
   EXPECT_NEAR(r.intrinsics.cy, cv.cy, 3 * r.stddev[3] + 0.3);
-  EXPECT_LE(r.rms_px, cv.rms);
+  EXPECT_LE(r.rms_px, opencv.rms_px);
 }
 
 TEST_F(StripeOnCheckerboard, LaserPlaneFitsTheLineOnEveryBoard) {
@@ -155,7 +116,8 @@ TEST(GreenLaserDesktop, CameraFromTheChessboardAndTheLaserPlaneFromTheHandHeldBo
   ASSERT_TRUE(r.usable) << r.error;
   EXPECT_EQ(r.views_used, 27);
   EXPECT_LT(r.rms_px, 0.16);  // measured 0.124
-  const OpenCvResult cv = openCvOnTheSameCorners(views.detections, r, views.width, views.height);
+  const Intrinsics cv =
+      openCvCalibration(views.detections, r, views.width, views.height).intrinsics;
   EXPECT_NEAR(r.intrinsics.fx, cv.fx, 3 * r.stddev[0] + 0.2);
   EXPECT_NEAR(r.intrinsics.cy, cv.cy, 3 * r.stddev[3] + 0.2);
 

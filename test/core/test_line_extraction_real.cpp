@@ -17,6 +17,7 @@
 
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/line_extraction_config.h"
+#include "../support/image_files.h"
 
 namespace scanner {
 namespace {
@@ -32,17 +33,7 @@ LineExtractor shippedExtractor(const std::string& name) {
   return LineExtractor(loadLineExtractorOptions(path));
 }
 
-// The images of a set, sorted; empty when the folder is missing.
-std::vector<std::string> imagesIn(const std::string& dir) {
-  std::vector<std::string> out;
-  if (!fs::is_directory(dir)) return out;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string ext = e.path().extension().string();
-    if (ext == ".png" || ext == ".jpg") out.push_back(e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using test_support::imagesIn;
 
 // The photos are 8-bit colour, some with an alpha channel that holds no light.
 LineDetections extractFile(const LineExtractor& extractor, const std::string& path) {

@@ -26,6 +26,7 @@
 #include "scanner/core/calibration_target.h"
 #include "scanner/core/target_detection.h"
 #include "scanner/core/yaml_strict.h"
+#include "../support/image_files.h"
 
 namespace scanner {
 namespace {
@@ -35,17 +36,7 @@ namespace fs = std::filesystem;
 const std::string kReal = std::string(SCANNER_SHARED_DATA) + "/real";
 const std::string kTargets = std::string(SCANNER_SOURCE_DIR) + "/config/targets/";
 
-// The images of a set, sorted; empty when the folder is missing.
-std::vector<std::string> imagesIn(const std::string& dir) {
-  std::vector<std::string> out;
-  if (!fs::is_directory(dir)) return out;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string ext = e.path().extension().string();
-    if (ext == ".png" || ext == ".jpg") out.push_back(e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using test_support::imagesIn;
 
 std::string nameOf(const std::string& path) { return fs::path(path).filename().string(); }
 

@@ -23,6 +23,7 @@
 #include "scanner/core/target_detection.h"
 #include "scanner/core/turntable.h"
 #include "scanner/core/yaml_strict.h"
+#include "../support/image_files.h"
 
 namespace scanner {
 namespace {
@@ -381,15 +382,7 @@ TEST(TurntableAgreement, UnrolledAboutTheAxisTheCurvatureBiasGoes) {
 
 // --- the real turntable_vase set ------------------------------------------------------------
 
-std::vector<std::string> imagesIn(const std::string& dir) {
-  std::vector<std::string> out;
-  if (!fs::is_directory(dir)) return out;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.path().extension() == ".png") out.push_back(e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using test_support::imagesIn;
 
 // Our calibration of the camera and the laser from stripe_on_checkerboard, with the core
 // functions that calibrate_camera and calibrate_lasers run, and the vase's photos triangulated

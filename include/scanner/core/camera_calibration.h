@@ -93,6 +93,16 @@ std::optional<Rigid3> estimateTargetPose(const CameraModel& camera,
                                          const TargetDetection& detection,
                                          double* rms_px = nullptr);
 
+// OpenCV's calibrateCamera on the corners of the views our solve used (all of them: OpenCV
+// removes no outliers), with the same distortion terms, to compare against.
+struct OpenCvCalibration {
+  double rms_px = 0.0;
+  Intrinsics intrinsics;
+};
+OpenCvCalibration openCvCalibration(const std::vector<TargetDetection>& views,
+                                    const CameraCalibrationResult& ours, int width, int height,
+                                    const CameraCalibrationOptions& options = {});
+
 // One line per view: used with its RMS and outliers, or why it was rejected; then the count.
 std::string viewReportTable(const std::vector<ViewReport>& views);
 // The result for a person: views, RMS, every parameter with its standard deviation, the solver.
