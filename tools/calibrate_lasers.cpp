@@ -61,8 +61,12 @@ int main(int argc, char** argv) {
     }
     for (const std::string& spec : args.all("laser")) {
       const size_t colon = spec.find(':');
-      if (colon == std::string::npos) args.fail("--laser takes ID:GLOB, e.g. --laser '0:a_*.png'");
-      inputs.push_back({std::stoi(spec.substr(0, colon)), spec.substr(colon + 1)});
+      const std::string id = colon == std::string::npos ? "" : spec.substr(0, colon);
+      if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos) {
+        args.fail("--laser takes ID:GLOB with a laser id >= 0, e.g. --laser '0:a_*.png'; got " +
+                  spec);
+      }
+      inputs.push_back({std::stoi(id), spec.substr(colon + 1)});
     }
     if (inputs.empty()) args.fail("give --images GLOB or --laser ID:GLOB");
     LineExtractorOptions line_options;

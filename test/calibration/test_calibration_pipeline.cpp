@@ -2,6 +2,8 @@
 // render_calibration_views images, then calibrate_camera, calibrate_port, calibrate_lasers,
 // calibrate_axis and calibration_merge), measured against the simulator's truth with the
 // calibration issue's figures.
+#include <sys/wait.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -48,6 +50,47 @@ TEST(CalibrationPipeline, EveryEstimateMeetsItsFigureAgainstTheTruth) {
   const Calibration pinhole = loadCalibration((out / "calibration_pinhole.yaml").string());
   EXPECT_FALSE(pinhole.port.has_value());
   EXPECT_GT(pinhole.camera.fx, truth.camera.fx * 1.25);  // the view narrows by about n_water
+}
+
+// Runs a shell command; its exit status and what it printed (both streams).
+int run(const std::string& command, std::string* output) {
+  const std::string path = (fs::temp_directory_path() / "scanner_tool_output.txt").string();
+  const int status = std::system((command + " > '" + path + "' 2>&1").c_str());
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  *output = text.str();
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(CalibrationTools, BadInputGetsAClearErrorAndNoOutput) {
+  const std::string bin = std::string(SCANNER_TOOLS_DIR) + "/";
+  const std::string targets = std::string(SCANNER_SOURCE_DIR) + "/config/targets/";
+  const std::string out = (fs::temp_directory_path() / "scanner_bad_camera.yaml").string();
+  fs::remove(out);
+  std::string text;
+  // A glob that matches nothing.
+  EXPECT_EQ(run(bin + "calibrate_camera --target " + targets + "sim_aprilgrid.yaml --images "
+                "'/nonexistent/*.png' --output " + out, &text), 2);
+  EXPECT_NE(text.find("no file matches /nonexistent/*.png"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
+  // Corner CSVs without the image size.
+  EXPECT_EQ(run(bin + "calibrate_camera --detections /tmp --output " + out, &text), 2);
+  EXPECT_NE(text.find("needs --width and --height"), std::string::npos) << text;
+  // A typo'd option.
+  EXPECT_EQ(run(bin + "calibrate_axis --targt x", &text), 2);
+  EXPECT_NE(text.find("unknown option --targt"), std::string::npos) << text;
+  // A laser given without its id.
+  EXPECT_EQ(run(bin + "calibrate_lasers --target " + targets + "sim_l_target.yaml --camera " +
+                std::string(SCANNER_SOURCE_DIR) + "/config/calibration_sim_truth.yaml --laser "
+                "'lasers/*.png' --output " + out, &text), 2);
+  EXPECT_NE(text.find("--laser takes ID:GLOB"), std::string::npos) << text;
+  // A merge without the camera says which tool to run.
+  const std::string lasers = (fs::temp_directory_path() / "scanner_lasers_only.yaml").string();
+  std::ofstream(lasers) << "lasers:\n  - {id: 0, plane: [0, 0, 1, -1]}\n";
+  EXPECT_EQ(run(bin + "calibration_merge " + lasers + " --output " + out, &text), 2);
+  EXPECT_NE(text.find("run calibrate_camera"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace
