@@ -468,10 +468,7 @@ CameraCalibrationResult calibrateCamera(const std::vector<TargetDetection>& view
   const int dof = 2 * count - free_params;
   if (dof > 0) {
     const double variance = sum / dof;
-    ceres::Covariance::Options cov_options;
-    // Sparse: every view's pose is its own block, and hundreds of views make a dense SVD slow.
-    cov_options.algorithm_type = ceres::SPARSE_QR;
-    ceres::Covariance covariance(cov_options);
+    ceres::Covariance covariance(residuals::covarianceOptions(true));
     std::vector<std::pair<const double*, const double*>> blocks = {
         {intrinsics.data(), intrinsics.data()}, {distortion.data(), distortion.data()}};
     if (covariance.Compute(blocks, problem.get())) {
@@ -582,21 +579,16 @@ PortCalibrationResult calibratePort(const Intrinsics& in_air, const FlatPort& in
   const int dof = 2 * count - (3 + kPoseSize * views_used);
   if (dof > 0) {
     const double variance = sum / dof;
-    ceres::Covariance::Options cov_options;
-    // Sparse: every view's pose is its own block, and hundreds of views make a dense SVD slow.
-    cov_options.algorithm_type = ceres::SPARSE_QR;
-    ceres::Covariance covariance(cov_options);
+    ceres::Covariance covariance(residuals::covarianceOptions(true));
     std::vector<std::pair<const double*, const double*>> blocks = {
         {normal.data(), normal.data()}, {&distance, &distance}};
     if (covariance.Compute(blocks, problem.get())) {
       double cn[9], cd;
       covariance.GetCovarianceBlock(normal.data(), normal.data(), cn);
       covariance.GetCovarianceBlock(&distance, &distance, &cd);
-      // The normal's covariance lies across it: its two eigenvalues there, as angles.
-      Eigen::Map<Eigen::Matrix3d> c(cn);
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c * variance);
-      result.stddev[0] = radToDeg(std::sqrt(std::max(0.0, eig.eigenvalues()(2))));
-      result.stddev[1] = radToDeg(std::sqrt(std::max(0.0, eig.eigenvalues()(1))));
+      const std::array<double, 2> normal_sigma = residuals::normalSigmasRad(cn, variance);
+      result.stddev[0] = radToDeg(normal_sigma[0]);
+      result.stddev[1] = radToDeg(normal_sigma[1]);
       result.stddev[2] = std::sqrt(std::max(0.0, cd * variance));
     }
   }

@@ -208,10 +208,7 @@ LaserPlaneResult fitLaserPlane(const std::vector<LaserViewPoints>& views,
 
   const int dof = result.inliers - 3;
   if (dof > 0) {
-    ceres::Covariance::Options cov_options;
-    cov_options.algorithm_type = ceres::DENSE_SVD;
-    cov_options.null_space_rank = -1;
-    ceres::Covariance covariance(cov_options);
+    ceres::Covariance covariance(residuals::covarianceOptions(false));
     std::vector<std::pair<const double*, const double*>> blocks = {
         {normal.data(), normal.data()}, {&d, &d}};
     if (covariance.Compute(blocks, &problem)) {
@@ -219,9 +216,7 @@ LaserPlaneResult fitLaserPlane(const std::vector<LaserViewPoints>& views,
       covariance.GetCovarianceBlock(normal.data(), normal.data(), cn);
       covariance.GetCovarianceBlock(&d, &d, &cd);
       const double variance = sum / dof;
-      Eigen::Map<Eigen::Matrix3d> c(cn);
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c * variance);
-      result.stddev[0] = radToDeg(std::sqrt(std::max(0.0, eig.eigenvalues()(2))));
+      result.stddev[0] = radToDeg(residuals::normalSigmasRad(cn, variance)[0]);
       result.stddev[1] = std::sqrt(std::max(0.0, cd * variance));
     }
   }
@@ -525,10 +520,7 @@ AxisCalibrationResult calibrateAxis(const CameraModel& camera, const std::vector
   const int free = 2 + (surveyed ? 3 + 1 : 2 + residuals::kPoseSize);
   const int dof = 2 * count - free;
   if (dof > 0) {
-    ceres::Covariance::Options cov_options;
-    cov_options.algorithm_type = ceres::DENSE_SVD;
-    cov_options.null_space_rank = -1;
-    ceres::Covariance covariance(cov_options);
+    ceres::Covariance covariance(residuals::covarianceOptions(false));
     std::vector<std::pair<const double*, const double*>> blocks = {
         {tilt_roll.data(), tilt_roll.data()}, {translation.data(), translation.data()}};
     if (surveyed) blocks.push_back({&offset, &offset});

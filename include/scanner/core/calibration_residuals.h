@@ -6,9 +6,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/covariance.h>
 #include <ceres/rotation.h>
 
 #include "scanner/core/types.h"
@@ -45,6 +48,28 @@ inline double median(std::vector<double> values) {
   const size_t mid = values.size() / 2;
   std::nth_element(values.begin(), values.begin() + mid, values.end());
   return values[mid];
+}
+
+// Covariance options for the solvers: sparse QR where every view has its own pose block (hundreds
+// of views make a dense SVD slow), a dense SVD for the small problems.
+inline ceres::Covariance::Options covarianceOptions(bool sparse) {
+  ceres::Covariance::Options options;
+  if (sparse) {
+    options.algorithm_type = ceres::SPARSE_QR;
+  } else {
+    options.algorithm_type = ceres::DENSE_SVD;
+    options.null_space_rank = -1;
+  }
+  return options;
+}
+
+// The standard deviations (rad) of a unit normal's direction, largest first: the square roots of
+// its covariance's two eigenvalues across it (3x3 block in the ambient space, scaled by variance).
+inline std::array<double, 2> normalSigmasRad(const double covariance[9], double variance) {
+  const Eigen::Map<const Eigen::Matrix3d> c(covariance);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c * variance);
+  return {std::sqrt(std::max(0.0, eig.eigenvalues()(2))),
+          std::sqrt(std::max(0.0, eig.eigenvalues()(1)))};
 }
 
 // The median of a 2D error's norm over its sigma for a 2D Gaussian (Rayleigh median).
