@@ -10,7 +10,8 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp nodelet pluginlib std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
-  message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs rosbag std_srvs)
+  message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs rosbag std_srvs
+  diagnostic_updater)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
@@ -26,8 +27,10 @@ add_message_files(FILES
   LaserState.msg
   FrameTruth.msg
   LaserLine.msg
-  ScanProgress.msg)
-add_service_files(FILES SaveCloud.srv)
+  ScanProgress.msg
+  JointCommand.msg
+  LaserSettings.msg)
+add_service_files(FILES SaveCloud.srv SetLaserPower.srv)
 generate_messages(DEPENDENCIES std_msgs)
 # Run-time tunables; the .cfg is its own generator (#!/usr/bin/env python3, executable).
 generate_dynamic_reconfigure_options(cfg/LineExtractor.cfg)
@@ -49,12 +52,17 @@ target_compile_definitions(scanner_core PRIVATE ${PCL_DEFINITIONS})
 # Nothing reads errno after maths; without it sqrt inlines in the per-pixel loops.
 target_compile_options(scanner_core PRIVATE -fno-math-errno)
 
+# --- The microcontroller's logic (C++11, no heap, no STL: it builds for the board too) -----------
+add_library(scanner_firmware STATIC firmware/src/protocol.cpp firmware/src/firmware.cpp)
+target_include_directories(scanner_firmware PUBLIC firmware/src)
+set_target_properties(scanner_firmware PROPERTIES CXX_STANDARD 11 POSITION_INDEPENDENT_CODE ON)
+
 # --- ROS-free simulator: scene, renderer, water and sensor models --------------------------------
 file(GLOB SCANNER_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(scanner_sim ${SCANNER_SIM_SOURCES})
 target_include_directories(scanner_sim PRIVATE ${EMBREE_INCLUDE_DIRS})
 # libapriltag draws the tags of simulated targets.
-target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES} PkgConfig::APRILTAG)
+target_link_libraries(scanner_sim PUBLIC scanner_core scanner_firmware PRIVATE ${EMBREE_LIBRARIES} PkgConfig::APRILTAG)
 target_compile_options(scanner_sim PRIVATE -fno-math-errno)  # and the sensor loops vectorise
 
 # --- ROS layer: conversions, parameters, node and nodelet classes ---------------------------------

@@ -34,6 +34,7 @@
   <depend>geometry_msgs</depend>
   <depend>rosbag</depend>
   <depend>std_srvs</depend>
+  <depend>diagnostic_updater</depend>
   <depend>libceres-dev</depend>
   <depend>libapriltag-dev</depend>
   <depend>libpcl-all-dev</depend>

@@ -3,15 +3,24 @@
        roslaunch scanner rotate_scan.launch [sim:=true] [scene:=FILE] [calibration:=FILE]
                  [output:=FILE.ply] [revolutions:=1] [speed_deg_s:=20] [rviz:=auto]
 
-     The chain runs as nodelets in one manager, so camera frames are never copied between
-     processes: (scanner_sim, or the hardware drivers) -> line_extractor -> triangulator ->
-     accumulator. The accumulator places each frame with the encoder angle at its exposure and saves
+     The microcontroller's nodes (launch/scanner_devices.launch) trigger the camera, fire the
+     lasers on their schedule and turn the joint: trigger_sync publishes each exposure's time and
+     laser, joint_driver the encoder. In the simulator they drive the same firmware inside
+     scanner_sim. The image chain runs as nodelets in one manager, so camera frames are never
+     copied between processes: (scanner_sim, or the camera driver) -> line_extractor ->
+     triangulator -> accumulator. The accumulator places each frame with the encoder angle at its exposure and saves
      the cloud (binary PLY, and PCD beside it) when the revolutions are done, then everything stops
      and a summary is printed. Ctrl-C saves what the scan has so far. -->
 <launch>
   <arg name="sim" default="true"
-       doc="true: scanner_sim stands in for the hardware; false: the camera, trigger and joint
-            drivers must publish camera/image_raw, trigger_events and joint_states"/>
+       doc="true: scanner_sim stands in for the camera and the microcontroller; false: the
+            microcontroller on its serial ports, and a camera driver publishing camera/image_raw"/>
+  <arg name="trigger_port" default="/dev/ttyACM0" doc="hardware: the trigger channel's port"/>
+  <arg name="laser_port" default="/dev/ttyACM1" doc="hardware: the laser channel's port"/>
+  <arg name="joint_port" default="/dev/ttyACM2" doc="hardware: the joint channel's port"/>
+  <arg name="schedule" default="alternate"
+       doc="laser schedule: alternate, alternate_ambient (with a frame of ambient light), all"/>
+  <arg name="exposure_us" default="400" doc="exposure (the trigger pulse's width), us"/>
   <arg name="scene" default="$(find scanner)/config/scenes/tank_clear.yaml" doc="sim: scene YAML"/>
   <arg name="rig" default="$(find scanner)/config/sim_rig.yaml" doc="sim: rig YAML"/>
   <arg name="calibration" default="$(find scanner)/config/calibration_sim_truth.yaml"
@@ -20,7 +29,7 @@
        doc="the cloud file (binary PLY); the PCD is written beside it; empty: not saved"/>
   <arg name="revolutions" default="1" doc="joint revolutions, then the scan is saved; 0: until Ctrl-C"/>
   <arg name="speed_deg_s" default="20" doc="joint speed, deg/s"/>
-  <arg name="frame_rate_hz" default="20" doc="sim: camera frame rate (simulated time)"/>
+  <arg name="frame_rate_hz" default="20" doc="camera frame rate (the trigger's)"/>
   <arg name="noise" default="true" doc="sim: sensor noise"/>
   <arg name="encoding" default="bgr8"
        doc="sim: the camera's pixel format (bgr8, bayer_rggb8 as the Blackfly sends it raw, ...)"/>
@@ -60,14 +69,24 @@
         args="load scanner/SimNodelet scanner_manager" required="true">
     <param name="scene" value="$(arg scene)"/>
     <param name="rig" value="$(arg rig)"/>
-    <param name="revolutions" value="$(arg revolutions)"/>
-    <param name="speed_deg_s" value="$(arg speed_deg_s)"/>
-    <param name="frame_rate_hz" value="$(arg frame_rate_hz)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="encoding" value="$(arg encoding)"/>
-    <param name="trigger_mode" value="internal"/>
-    <param name="shutdown_when_done" value="false"/>
+    <param name="trigger_mode" value="firmware"/>
   </node>
+
+  <include file="$(find scanner)/launch/scanner_devices.launch">
+    <arg name="device" value="$(eval 'sim' if sim else 'serial')"/>
+    <arg name="trigger_port" value="$(arg trigger_port)"/>
+    <arg name="laser_port" value="$(arg laser_port)"/>
+    <arg name="joint_port" value="$(arg joint_port)"/>
+    <arg name="calibration" value="$(arg calibration)"/>
+    <arg name="schedule" value="$(arg schedule)"/>
+    <arg name="rate_hz" value="$(arg frame_rate_hz)"/>
+    <arg name="exposure_us" value="$(arg exposure_us)"/>
+    <arg name="sweep_speed_deg_s" value="$(arg speed_deg_s)"/>
+    <arg name="sweep_revolutions" value="$(arg revolutions)"/>
+    <arg name="required" value="true"/>
+  </include>
 
   <include file="$(find scanner)/launch/line_extractor.launch">
     <arg name="manager" value="scanner_manager"/>
@@ -96,7 +115,8 @@
   <!-- Everything downstream can be redone from these (reconstruct_bag, offline_reconstruct.launch). -->
   <node if="$(eval record != '')" pkg="rosbag" type="record" name="recorder" output="screen"
         args="$(arg record_flag) --buffsize=1024 -O $(arg record) /camera/image_raw /camera/camera_info
-              /trigger_events /joint_states /laser_state /calibration /scan_settings"/>
+              /trigger_events /joint_states /laser_state /laser_settings /calibration /scan_settings
+              /diagnostics"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find scanner)/rviz/rotate_scan.rviz"/>

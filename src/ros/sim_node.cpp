@@ -19,6 +19,8 @@
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
 #include "scanner/sim/renderer.h"
+#include "scanner/sim/sim_device.h"
+#include <std_msgs/UInt8MultiArray.h>
 
 namespace scanner {
 namespace {
@@ -50,10 +52,13 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   o.encoding = p.optional<std::string>("encoding", o.encoding);
   sim::pixelFormatFromName(o.encoding);  // throws, listing the supported encodings
   o.trigger_mode = p.optional<std::string>("trigger_mode", o.trigger_mode);
-  if (o.trigger_mode != "internal" && o.trigger_mode != "external") {
+  if (o.trigger_mode != "internal" && o.trigger_mode != "external" &&
+      o.trigger_mode != "firmware") {
     throw std::invalid_argument("parameter 'trigger_mode' is '" + o.trigger_mode +
-                                "'; use internal (the simulator triggers itself) or external "
-                                "(it waits for " + std::string(topics::kTriggerEvents) + ")");
+                                "'; use internal (the simulator triggers itself), external "
+                                "(it waits for " + std::string(topics::kTriggerEvents) +
+                                ") or firmware (trigger_sync, laser_controller and joint_driver "
+                                "drive the simulated microcontroller)");
   }
   o.frame_rate_hz = p.inRange("frame_rate_hz", o.frame_rate_hz, 0.1, 200.0);
   o.speed_deg_s = p.inRange("speed_deg_s", o.speed_deg_s, -360.0, 360.0);
@@ -74,6 +79,11 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   o.shutdown_when_done = p.optional<bool>("shutdown_when_done", o.shutdown_when_done);
   o.lasers = p.optional<bool>("lasers", o.lasers);
   o.camera_frame = p.optional<std::string>("camera_frame", o.camera_frame);
+  o.device_clock_offset_s = p.inRange("device_clock_offset_s", o.device_clock_offset_s, 0.0, 1e6);
+  o.device_clock_drift_ppm =
+      p.inRange("device_clock_drift_ppm", o.device_clock_drift_ppm, -1000.0, 1000.0);
+  o.link_latency_s = p.inRange("link_latency_s", o.link_latency_s, 0.0, 0.5);
+  o.link_jitter_s = p.inRange("link_jitter_s", o.link_jitter_s, 0.0, 0.5);
   if (o.camera_frame.empty() || o.camera_frame[0] == '/') {
     throw std::invalid_argument("parameter 'camera_frame' must be a frame id without a leading /");
   }
@@ -109,12 +119,17 @@ SimNode::SimNode(ros::NodeHandle nh, const SimNodeOptions& options)
 
   image_pub_ = it_.advertise(topics::kImage, 4);
   info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>(topics::kCameraInfo, 4);
-  joint_pub_ = nh_.advertise<sensor_msgs::JointState>(topics::kJointStates, 100);
+  // In firmware mode joint_driver publishes the encoder, and trigger_sync the trigger events.
+  if (options_.trigger_mode != "firmware") {
+    joint_pub_ = nh_.advertise<sensor_msgs::JointState>(topics::kJointStates, 100);
+  }
   laser_pub_ = nh_.advertise<LaserState>(topics::kLaserState, 10);
   truth_pub_ = nh_.advertise<FrameTruth>(topics::kFrameTruth, 10);
   clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
   if (options_.trigger_mode == "external") {
     trigger_sub_ = nh_.subscribe(topics::kTriggerEvents, 100, &SimNode::onTrigger, this);
+  } else if (options_.trigger_mode == "firmware") {
+    startDevice();
   } else {
     trigger_pub_ = nh_.advertise<TriggerEvent>(topics::kTriggerEvents, 100);
   }
@@ -142,6 +157,60 @@ void SimNode::onTrigger(const TriggerEvent::ConstPtr& trigger) {
   triggers_.push_back(trigger);
 }
 
+void SimNode::startDevice() {
+  sim::SimDeviceOptions d;
+  d.time_origin_s = kStartTime_s;
+  d.clock_offset_s = options_.device_clock_offset_s;
+  d.clock_drift_ppm = options_.device_clock_drift_ppm;
+  d.link_latency_s = options_.link_latency_s;
+  d.link_jitter_s = options_.link_jitter_s;
+  d.start_angle_rad = degToRad(options_.start_angle_deg);
+  d.encoder_noise = options_.noise;
+  d.seed = static_cast<uint32_t>(options_.seed);
+  device_ = std::make_unique<sim::SimDevice>(renderer_->rig(), d);
+  for (uint8_t ch = 0; ch < scanner_fw::kChannelCount; ++ch) {
+    link_pubs_.push_back(nh_.advertise<std_msgs::UInt8MultiArray>(
+        topics::simDeviceTopic(ch, false), 1000));
+    link_subs_.push_back(nh_.subscribe<std_msgs::UInt8MultiArray>(
+        topics::simDeviceTopic(ch, true), 1000,
+        [this, ch](const std_msgs::UInt8MultiArray::ConstPtr& msg) {
+          // note: the spinner's threads; the clock thread drains the queue.
+          std::lock_guard<std::mutex> lock(link_mutex_);
+          link_in_.emplace_back(ch, msg->data);
+        }, ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+  }
+}
+
+void SimNode::stepDevice(double t) {
+  std::deque<std::pair<uint8_t, std::vector<uint8_t>>> in;
+  {
+    std::lock_guard<std::mutex> lock(link_mutex_);
+    in.swap(link_in_);
+  }
+  for (const auto& chunk : in) device_->fromHost(chunk.first, chunk.second, t);
+  for (const sim::SimExposure& e : device_->advanceTo(t)) exposures_.push_back(e);
+  for (const sim::SimBytes& b : device_->toHost(t)) {
+    std_msgs::UInt8MultiArray msg;
+    msg.data = b.data;
+    link_pubs_[b.channel].publish(msg);
+  }
+  const auto& rig = renderer_->rig();
+  while (!exposures_.empty() &&
+         exposures_.front().start_s + exposures_.front().exposure_s + options_.image_latency_s <= t) {
+    const sim::SimExposure e = exposures_.front();
+    exposures_.pop_front();
+    std::vector<int> lasers;
+    std::vector<double> power;
+    for (size_t i = 0; i < rig.lasers.size(); ++i) {
+      if (e.lasers_mask & (1u << i)) {
+        lasers.push_back(rig.lasers[i].laser.id);
+        power.push_back(e.power_percent[i]);
+      }
+    }
+    renderAndPublish(e.sequence, e.start_s, e.exposure_s, lasers, power);
+  }
+}
+
 void SimNode::publishEncoder(double t) {
   // The seed is fixed per sample time so a run is repeatable.
   std::mt19937_64 rng(static_cast<uint64_t>(options_.seed) * 1000003u +
@@ -159,11 +228,13 @@ void SimNode::publishEncoder(double t) {
 }
 
 void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double exposure_s,
-                               const std::vector<int>& lasers) {
+                               const std::vector<int>& lasers,
+                               const std::vector<double>& power_percent) {
   const double mid = exposure_start + 0.5 * exposure_s;
   sim::FrameSpec frame;
-  frame.joint_angle_rad = jointAngleAt(mid);
+  frame.joint_angle_rad = device_ ? device_->jointAngleAt(mid) : jointAngleAt(mid);
   frame.lasers_on = lasers;
+  frame.power_percent = power_percent;
   frame.exposure_us = exposure_s * 1e6;
   const cv::Mat image =
       renderer_->render(frame, format_, static_cast<uint64_t>(options_.seed) * 7919u + sequence,
@@ -184,7 +255,11 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
     state.laser_ids.push_back(l.id);
     const bool on = std::find(lasers.begin(), lasers.end(), l.id) != lasers.end();
     state.on.push_back(on);
-    state.power_percent.push_back(on ? 100.0f : 0.0f);
+    const auto at = std::find(lasers.begin(), lasers.end(), l.id);
+    state.power_percent.push_back(
+        !on ? 0.0f
+            : power_percent.empty() ? 100.0f
+                                    : static_cast<float>(power_percent[at - lasers.begin()]));
   }
   laser_pub_.publish(state);
 
@@ -193,7 +268,10 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
   truth.header.stamp = ros::Time(exposure_start);
   truth.sequence = sequence;
   truth.joint_angle_rad = frame.joint_angle_rad;
-  truth.encoder_angle_rad = sim::encoderReading(encoder, jointAngleAt(mid - encoder.latency_s), 0);
+  truth.encoder_angle_rad = sim::encoderReading(
+      encoder, device_ ? device_->jointAngleAt(mid - encoder.latency_s)
+                       : jointAngleAt(mid - encoder.latency_s),
+      0);
   truth.laser_ids_on = lasers;
   truth_pub_.publish(truth);
 
@@ -233,12 +311,14 @@ void SimNode::loop() {
     rosgraph_msgs::Clock clock;
     clock.clock = ros::Time(t);
     clock_pub_.publish(clock);
-    while (next_encoder <= t) {
+    while (!device_ && next_encoder <= t) {
       publishEncoder(next_encoder);
       next_encoder += encoder_period;
     }
 
-    if (options_.trigger_mode == "internal") {
+    if (device_) {
+      stepDevice(t);
+    } else if (options_.trigger_mode == "internal") {
       const double start = first_frame + next_frame * frame_period;
       if (start <= t_end_ && start + exposure_s + options_.image_latency_s <= t) {
         // The cross-line schedule: one laser per frame, in turn (none for calibration images).
@@ -270,7 +350,7 @@ void SimNode::loop() {
       }
     }
 
-    if (!done_ && t > t_end_ + 0.5) {
+    if (!device_ && !done_ && t > t_end_ + 0.5) {
       done_ = true;
       ROS_INFO_STREAM("scanner_sim: joint finished " << options_.revolutions
                                                      << " revolution(s); rendered " << frames_

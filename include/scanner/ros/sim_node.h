@@ -21,6 +21,8 @@ namespace scanner {
 
 namespace sim {
 class Renderer;
+class SimDevice;
+struct SimExposure;
 enum class PixelFormat;
 }
 
@@ -28,7 +30,10 @@ struct SimNodeOptions {
   std::string scene_path;            // required: scene YAML
   std::string rig_path;              // required: rig YAML
   std::string encoding = "bgr8";     // image encoding (bgr8, mono8, bayer_rggb8, ...16)
-  std::string trigger_mode = "internal";  // internal: drives itself; external: waits for triggers
+  // internal: drives itself; external: renders the trigger events it is sent; firmware: the
+  // microcontroller's firmware runs inside (sim/sim_device.h) and trigger_sync, laser_controller
+  // and joint_driver drive it over the simulated serial links (topics::simDeviceTopic).
+  std::string trigger_mode = "internal";
   double frame_rate_hz = 20.0;       // internal mode, in simulated time
   double speed_deg_s = 10.0;         // joint speed
   double start_angle_deg = 0.0;
@@ -44,6 +49,11 @@ struct SimNodeOptions {
   bool shutdown_when_done = false;   // node only: exit once the revolutions are done
   bool lasers = true;                // internal trigger: false fires none (calibration images)
   std::string camera_frame = "camera_optical";
+  // firmware mode: the device's clock and links (sim::SimDeviceOptions).
+  double device_clock_offset_s = 1000.0;
+  double device_clock_drift_ppm = 40.0;
+  double link_latency_s = 0.0005;
+  double link_jitter_s = 0.002;
 };
 
 // Reads and validates the private parameters; throws std::invalid_argument naming the parameter.
@@ -65,7 +75,10 @@ class SimNode {
   double jointAngleAt(double t) const;
   void publishEncoder(double t);
   void renderAndPublish(uint64_t sequence, double exposure_start, double exposure_s,
-                        const std::vector<int>& lasers);
+                        const std::vector<int>& lasers,
+                        const std::vector<double>& power_percent = {});
+  void startDevice();
+  void stepDevice(double t);  // firmware mode: one clock step of the device and its links
 
   SimNodeOptions options_;
   ros::NodeHandle nh_;
@@ -78,6 +91,14 @@ class SimNode {
   ros::Publisher info_pub_, joint_pub_, clock_pub_, laser_pub_, truth_pub_, trigger_pub_;
   ros::Subscriber trigger_sub_;
   std::ofstream truth_csv_;
+
+  // firmware mode. note: device_ is used by the clock thread only; the link callbacks queue.
+  std::unique_ptr<sim::SimDevice> device_;
+  std::vector<ros::Subscriber> link_subs_;
+  std::vector<ros::Publisher> link_pubs_;
+  std::mutex link_mutex_;
+  std::deque<std::pair<uint8_t, std::vector<uint8_t>>> link_in_;
+  std::deque<sim::SimExposure> exposures_;  // ended, waiting for their image's readout
 
   // Triggers from the callback threads, consumed by the clock thread.
   std::mutex trigger_mutex_;

@@ -1,6 +1,8 @@
 // Default topic names, relative so that a namespace or remap moves them all, in one place.
 #pragma once
 
+#include <string>
+
 namespace scanner {
 namespace topics {
 
@@ -20,6 +22,16 @@ constexpr char kScanProgress[] = "scan_progress";    // scanner/ScanProgress
 constexpr char kSaveCloud[] = "save_cloud";          // service scanner/SaveCloud
 constexpr char kCalibration[] = "calibration";       // std_msgs/String, latched: the YAML in use
 constexpr char kScanSettings[] = "scan_settings";    // std_msgs/String, latched: ScanSettings YAML
+
+// The simulated serial links to the firmware inside scanner_sim (std_msgs/UInt8MultiArray):
+// sim/device/<channel>/to_device and .../from_device, channel one of kDeviceChannels.
+constexpr const char* kDeviceChannels[] = {"trigger", "laser", "joint"};  // firmware Channel order
+inline std::string simDeviceTopic(int channel, bool to_device) {
+  return std::string("sim/device/") + kDeviceChannels[channel] +
+         (to_device ? "/to_device" : "/from_device");
+}
+constexpr char kJointCommand[] = "joint_command";      // scanner/JointCommand
+constexpr char kLaserSettings[] = "laser_settings";    // scanner/LaserSettings, latched
 
 constexpr char kJointName[] = "scanner_joint";
 

@@ -1,0 +1,83 @@
+// trigger_sync: starts and stops the microcontroller's camera trigger pulses and publishes one
+// scanner/TriggerEvent per pulse, stamped with the exposure start in ROS time (the device's clock
+// mapped by the link's offset-and-drift estimate) and the lasers the schedule fired. It pairs the
+// camera's frames (their camera_info) with the pulses, as line_extractor does, to count frames
+// without a trigger and triggers without a frame. Diagnostics: the pulse rate, stamps, the link,
+// the pairing.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <std_srvs/Trigger.h>
+
+#include "scanner/core/frame_pairing.h"
+#include "scanner/ros/device_link.h"
+
+namespace scanner {
+
+struct TriggerSyncOptions {
+  DeviceLinkOptions link;
+  double rate_hz = 20.0;          // trigger pulses per second (the camera's frame rate)
+  double exposure_us = 400.0;     // the trigger pulse's width: the exposure (trigger-width mode)
+  bool start = true;              // start the pulses as soon as the device answers
+  std::vector<int> outputs;       // required: the laser id wired to each laser output (bit i)
+  FramePairingOptions pairing;    // frames (camera_info stamps) against pulses
+};
+
+// Reads and validates the private parameters; throws std::invalid_argument naming the parameter.
+TriggerSyncOptions readTriggerSyncOptions(const ros::NodeHandle& private_nh);
+
+// The laser ids of a device mask through `outputs` (bit i -> outputs[i]; bits beyond are ignored).
+std::vector<int> laserIdsOfMask(uint16_t mask, const std::vector<int>& outputs);
+
+class TriggerSyncNode {
+ public:
+  TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const TriggerSyncOptions& options);
+  // Stops the pulses (best effort) and closes the link.
+  ~TriggerSyncNode();
+  TriggerSyncNode(const TriggerSyncNode&) = delete;
+  TriggerSyncNode& operator=(const TriggerSyncNode&) = delete;
+
+ private:
+  void onDeviceEvent(const scanner_fw::Frame& frame, double host_receive_s);
+  void onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& info);
+  void supervise();  // keeps the device in the wanted state (after a connect, reset or watchdog)
+  bool onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  bool onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  void pairingDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat);
+
+  TriggerSyncOptions options_;
+  ros::NodeHandle nh_;
+  ros::Publisher event_pub_;
+  ros::Subscriber info_sub_;
+  ros::ServiceServer start_srv_, stop_srv_;
+  ros::WallTimer supervise_timer_, diagnostics_timer_;
+  diagnostic_updater::Updater updater_;
+  double min_rate_hz_, max_rate_hz_;
+  std::unique_ptr<diagnostic_updater::TopicDiagnostic> event_diag_;
+  std::unique_ptr<FirmwareLink> link_;
+
+  std::atomic<bool> want_running_;
+  std::atomic<bool> running_{false};  // the device confirmed the start since the last connect
+  std::atomic<bool> reconnected_{false};
+
+  // note: pairing_ and the counters are shared by the link thread and the spinner's callbacks.
+  std::mutex mutex_;
+  FramePairing pairing_;
+  uint64_t pulses_ = 0;
+  uint64_t pulses_lost_ = 0;     // gaps in the device's pulse sequence (bytes lost on the link)
+  uint64_t unmapped_ = 0;        // pulses before the clock mapping was known: not published
+  bool have_sequence_ = false;
+  uint32_t last_sequence_ = 0;
+  double last_stamp_s_ = 0.0;
+};
+
+}  // namespace scanner

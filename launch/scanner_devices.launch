@@ -1,0 +1,60 @@
+<!-- The microcontroller's three nodes: trigger_sync (camera trigger, trigger_events), laser_controller
+     (schedule, power, arming; its heartbeat feeds the lasers' watchdog) and joint_driver (stepper,
+     encoder, joint_states). With device:=sim they drive the firmware inside scanner_sim
+     (trigger_mode firmware); with device:=serial the microcontroller on its three serial ports
+     (docs/serial_protocol.md).
+
+       roslaunch scanner scanner_devices.launch device:=serial trigger_port:=/dev/ttyACM0
+                 laser_port:=/dev/ttyACM1 joint_port:=/dev/ttyACM2 calibration:=FILE -->
+<launch>
+  <arg name="device" default="sim" doc="sim (scanner_sim in trigger_mode firmware) or serial"/>
+  <arg name="trigger_port" default="/dev/ttyACM0" doc="serial: the trigger channel's port"/>
+  <arg name="laser_port" default="/dev/ttyACM1" doc="serial: the laser channel's port"/>
+  <arg name="joint_port" default="/dev/ttyACM2" doc="serial: the joint channel's port"/>
+  <arg name="baud" default="115200" doc="serial: baud rate (USB CDC ignores it)"/>
+  <arg name="calibration" doc="the calibration; every laser the schedule fires must be in it"/>
+  <arg name="laser_outputs" default="[0, 1]" doc="the laser id wired to each laser output"/>
+  <arg name="schedule" default="alternate"
+       doc="alternate (A, B, A, ...), alternate_ambient (and a frame with none), all, or steps
+            like '0 | 1 | -'"/>
+  <arg name="power_percent" default="[100, 100]" doc="PWM power per output"/>
+  <arg name="watchdog_s" default="0.2" doc="the firmware's laser watchdog"/>
+  <arg name="rate_hz" default="20" doc="camera trigger rate"/>
+  <arg name="exposure_us" default="400" doc="trigger pulse width = exposure"/>
+  <arg name="sweep_speed_deg_s" default="0" doc="> 0: turn sweep_revolutions at this speed, then stop"/>
+  <arg name="sweep_revolutions" default="1"/>
+  <arg name="sweep_start_delay_s" default="1.0" doc="after the first encoder sample"/>
+  <arg name="required" default="false" doc="stop the whole launch when one of them exits"/>
+
+  <node pkg="scanner" type="trigger_sync" name="trigger_sync" output="screen"
+        required="$(arg required)">
+    <param name="device" value="$(arg device)"/>
+    <param name="port" value="$(arg trigger_port)" if="$(eval device == 'serial')"/>
+    <param name="baud" value="$(arg baud)"/>
+    <param name="rate_hz" value="$(arg rate_hz)"/>
+    <param name="exposure_us" value="$(arg exposure_us)"/>
+    <rosparam param="outputs" subst_value="true">$(arg laser_outputs)</rosparam>
+  </node>
+
+  <node pkg="scanner" type="laser_controller" name="laser_controller" output="screen"
+        required="$(arg required)">
+    <param name="device" value="$(arg device)"/>
+    <param name="port" value="$(arg laser_port)" if="$(eval device == 'serial')"/>
+    <param name="baud" value="$(arg baud)"/>
+    <param name="calibration" value="$(arg calibration)"/>
+    <param name="schedule" value="$(arg schedule)"/>
+    <param name="watchdog_s" value="$(arg watchdog_s)"/>
+    <rosparam param="outputs" subst_value="true">$(arg laser_outputs)</rosparam>
+    <rosparam param="power_percent" subst_value="true">$(arg power_percent)</rosparam>
+  </node>
+
+  <node pkg="scanner" type="joint_driver" name="joint_driver" output="screen"
+        required="$(arg required)">
+    <param name="device" value="$(arg device)"/>
+    <param name="port" value="$(arg joint_port)" if="$(eval device == 'serial')"/>
+    <param name="baud" value="$(arg baud)"/>
+    <param name="sweep_speed_deg_s" value="$(arg sweep_speed_deg_s)"/>
+    <param name="sweep_revolutions" value="$(arg sweep_revolutions)"/>
+    <param name="sweep_start_delay_s" value="$(arg sweep_start_delay_s)"/>
+  </node>
+</launch>

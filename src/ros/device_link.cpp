@@ -1,0 +1,134 @@
+#include "scanner/ros/device_link.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "scanner/devices/serial_port.h"
+#include "scanner/ros/params.h"
+#include "scanner/ros/topics.h"
+
+namespace scanner {
+
+DeviceLinkOptions readDeviceLinkOptions(ParamReader* p) {
+  DeviceLinkOptions o;
+  o.device = p->optional<std::string>("device", o.device);
+  if (o.device != "sim" && o.device != "serial") {
+    throw std::invalid_argument("parameter 'device' is '" + o.device +
+                                "'; use sim (scanner_sim in trigger_mode firmware) or serial "
+                                "(the microcontroller on the port given by 'port')");
+  }
+  o.port = p->optional<std::string>("port", o.port);
+  if (o.device == "serial" && o.port.empty()) {
+    throw std::invalid_argument("parameter 'port' is required with device serial: the "
+                                "microcontroller's serial port, e.g. /dev/ttyACM0 (ls "
+                                "/dev/serial/by-id lists the connected devices)");
+  }
+  o.baud = p->optional<int>("baud", o.baud);
+  o.heartbeat_period_s = p->inRange("heartbeat_period_s", o.heartbeat_period_s, 0.005, 0.15);
+  o.retry_period_s = p->inRange("retry_period_s", o.retry_period_s, 0.1, 60.0);
+  return o;
+}
+
+std::string describeDevice(const DeviceLinkOptions& options) {
+  return options.device == "serial" ? "serial " + options.port : "simulator";
+}
+
+std::unique_ptr<FirmwareLink> makeFirmwareLink(ros::NodeHandle nh, const DeviceLinkOptions& options,
+                                               uint8_t channel, const std::string& node_name) {
+  FirmwareLink::LinkFactory factory;
+  if (options.device == "serial") {
+    SerialPortOptions port;
+    port.path = options.port;
+    port.baud = options.baud;
+    factory = [port]() { return std::make_unique<SerialPort>(port); };
+  } else {
+    factory = [nh, channel]() { return std::make_unique<SimByteLink>(nh, channel); };
+  }
+  FirmwareLinkOptions link;
+  link.channel = channel;
+  link.heartbeat_period_s = options.heartbeat_period_s;
+  link.retry_period_s = options.retry_period_s;
+  // The host's clock is ROS time, so in simulation the device's clock maps to simulated time.
+  auto result = std::make_unique<FirmwareLink>(
+      factory, []() { return ros::Time::now().toSec(); }, link);
+  result->onLog([node_name](bool error, const std::string& message) {
+    if (error) {
+      ROS_ERROR_STREAM(node_name << ": " << message);
+    } else {
+      ROS_INFO_STREAM(node_name << ": " << message);
+    }
+  });
+  return result;
+}
+
+void linkDiagnostics(const LinkStatus& s, diagnostic_updater::DiagnosticStatusWrapper* stat) {
+  using diagnostic_msgs::DiagnosticStatus;
+  if (!s.connected) {
+    stat->summary(DiagnosticStatus::ERROR,
+                  "not connected" + (s.error.empty() ? std::string() : ": " + s.error));
+  } else if (!s.answering) {
+    stat->summaryf(DiagnosticStatus::ERROR,
+                   "the device stopped answering (nothing for %.1f s); its watchdog makes its "
+                   "outputs safe (lasers off, trigger and joint stopped)", s.last_reply_age_s);
+  } else if (s.device_errors > 0 || s.parse_errors > 0) {
+    stat->summaryf(DiagnosticStatus::WARN, "connected; %lu device error(s), %lu bad frame(s)",
+                   static_cast<unsigned long>(s.device_errors),
+                   static_cast<unsigned long>(s.parse_errors));
+  } else {
+    stat->summary(DiagnosticStatus::OK, "connected");
+  }
+  stat->add("last reply age (s)", s.last_reply_age_s);
+  stat->add("heartbeats sent", s.heartbeats_sent);
+  stat->add("heartbeat replies", s.heartbeat_replies);
+  stat->add("missed replies", s.missed_replies);
+  stat->add("NACKs", s.nacks);
+  stat->add("device errors", s.device_errors);
+  stat->add("bad frames from the device", s.parse_errors);
+  stat->add("reconnects", s.reconnects);
+  stat->add("device restarts (clock resets)", s.clock_resets);
+  stat->add("clock valid", s.clock.valid);
+  stat->add("clock offset (s)", s.clock.offset_s);
+  stat->add("clock drift (ppm)", s.clock.drift_ppm);
+  stat->add("clock uncertainty (ms)", s.clock.uncertainty_s * 1e3);
+  stat->add("round trip median (ms)", s.clock.round_trip_median_s * 1e3);
+  if (!s.error.empty()) stat->add("last connection error", s.error);
+}
+
+SimByteLink::SimByteLink(ros::NodeHandle nh, uint8_t channel) : channel_(channel) {
+  pub_ = nh.advertise<std_msgs::UInt8MultiArray>(topics::simDeviceTopic(channel, true), 1000);
+  sub_ = nh.subscribe(topics::simDeviceTopic(channel, false), 1000, &SimByteLink::onBytes, this,
+                      ros::TransportHints().tcpNoDelay());
+}
+
+void SimByteLink::write(const uint8_t* data, size_t size) {
+  std_msgs::UInt8MultiArray msg;
+  msg.data.assign(data, data + size);
+  pub_.publish(msg);
+}
+
+size_t SimByteLink::read(uint8_t* buffer, size_t capacity, double timeout_s) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  arrived_.wait_for(lock, std::chrono::duration<double>(std::max(0.0, timeout_s)),
+                    [this] { return !bytes_.empty(); });
+  size_t n = 0;
+  while (n < capacity && !bytes_.empty()) {
+    buffer[n++] = bytes_.front();
+    bytes_.pop_front();
+  }
+  return n;
+}
+
+std::string SimByteLink::describe() const {
+  return "simulator link " + topics::simDeviceTopic(channel_, true);
+}
+
+void SimByteLink::onBytes(const std_msgs::UInt8MultiArray::ConstPtr& msg) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    bytes_.insert(bytes_.end(), msg->data.begin(), msg->data.end());
+  }
+  arrived_.notify_one();
+}
+
+}  // namespace scanner

@@ -1,0 +1,274 @@
+#include "scanner/ros/joint_driver_node.h"
+
+#include <cmath>
+
+#include <sensor_msgs/JointState.h>
+
+#include "scanner/core/geometry.h"
+#include "scanner/devices/device_commands.h"
+#include "scanner/ros/params.h"
+#include "scanner/ros/topics.h"
+
+namespace scanner {
+
+JointDriverOptions readJointDriverOptions(const ros::NodeHandle& private_nh) {
+  ParamReader p(private_nh);
+  JointDriverOptions o;
+  o.link = readDeviceLinkOptions(&p);
+  o.joint_name = p.optional<std::string>("joint_name", o.joint_name);
+  o.encoder_bits = p.optional<int>("encoder_bits", o.encoder_bits);
+  if (o.encoder_bits < 4 || o.encoder_bits > 16) {
+    throw std::invalid_argument("parameter 'encoder_bits' must lie in 4..16 (the protocol's "
+                                "count is 16 bits)");
+  }
+  o.max_speed_deg_s = p.inRange("max_speed_deg_s", o.max_speed_deg_s, 0.1, 360.0);
+  o.max_accel_deg_s2 = p.inRange("max_accel_deg_s2", o.max_accel_deg_s2, 0.1, 3600.0);
+  const auto limits = p.optional<std::vector<double>>("position_limits_deg", {});
+  if (!limits.empty()) {
+    if (limits.size() != 2 || !(limits[0] < limits[1])) {
+      throw std::invalid_argument("parameter 'position_limits_deg' must be [min, max] with min < "
+                                  "max, or absent for a joint that turns freely");
+    }
+    o.position_limited = true;
+    o.min_position_deg = limits[0];
+    o.max_position_deg = limits[1];
+  }
+  o.home_on_start = p.optional<bool>("home_on_start", o.home_on_start);
+  o.sweep_speed_deg_s = p.inRange("sweep_speed_deg_s", o.sweep_speed_deg_s, -360.0, 360.0);
+  if (std::abs(o.sweep_speed_deg_s) > o.max_speed_deg_s) {
+    throw std::invalid_argument("parameter 'sweep_speed_deg_s' exceeds 'max_speed_deg_s' (" +
+                                std::to_string(o.max_speed_deg_s) + ")");
+  }
+  o.sweep_revolutions = p.inRange("sweep_revolutions", o.sweep_revolutions, 0.0, 1000.0);
+  o.sweep_extra_deg = p.inRange("sweep_extra_deg", o.sweep_extra_deg, 0.0, 360.0);
+  o.sweep_start_delay_s = p.inRange("sweep_start_delay_s", o.sweep_start_delay_s, 0.0, 3600.0);
+  if (o.position_limited && o.sweep_speed_deg_s != 0.0) {
+    throw std::invalid_argument("a sweep turns the joint freely; it cannot be combined with "
+                                "'position_limits_deg'");
+  }
+  o.min_rate_hz = p.inRange("min_rate_hz", o.min_rate_hz, 1.0, 10000.0);
+  p.rejectUnknown();
+  return o;
+}
+
+double encoderAngleRad(int32_t turns, uint16_t count, int encoder_bits) {
+  return (static_cast<double>(turns) + std::ldexp(static_cast<double>(count), -encoder_bits)) *
+         2.0 * kPi;
+}
+
+JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
+                                 const JointDriverOptions& options)
+    : options_(options),
+      nh_(nh),
+      updater_(nh, private_nh),
+      min_rate_hz_(options.min_rate_hz),
+      max_rate_hz_(1e9) {
+  joint_pub_ = nh_.advertise<sensor_msgs::JointState>(topics::kJointStates, 400);
+  command_sub_ = nh_.subscribe(topics::kJointCommand, 10, &JointDriverNode::onCommand, this);
+  home_srv_ = private_nh.advertiseService("home", &JointDriverNode::onHome, this);
+  stop_srv_ = private_nh.advertiseService("stop", &JointDriverNode::onStop, this);
+  updater_.setHardwareID(describeDevice(options_.link));
+  joint_diag_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
+      topics::kJointStates, updater_,
+      diagnostic_updater::FrequencyStatusParam(&min_rate_hz_, &max_rate_hz_, 0.0, 10),
+      diagnostic_updater::TimeStampStatusParam(-0.5, 0.05));
+  updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    linkDiagnostics(link_->status(), &stat);
+  });
+  updater_.add("joint", this, &JointDriverNode::jointDiagnostics);
+
+  link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kJointChannel, "joint_driver");
+  link_->onEvent([this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); });
+  link_->onConnect([this]() { reconnected_ = true; });
+  link_->start();
+  supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), [this](const ros::WallTimerEvent&) {
+    supervise();
+  });
+  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) {
+    updater_.update();
+  });
+  ROS_INFO_STREAM("joint_driver: " << describeDevice(options_.link) << ", limits "
+                                   << options_.max_speed_deg_s << " deg/s, "
+                                   << options_.max_accel_deg_s2 << " deg/s^2");
+}
+
+JointDriverNode::~JointDriverNode() {
+  supervise_timer_.stop();
+  std::string error;
+  if (link_->status().connected && !jointStop(*link_, &error)) {
+    ROS_WARN_STREAM("joint_driver: could not stop the joint on shutdown (" << error
+                    << "); the device's watchdog stops it");
+  }
+  link_.reset();
+}
+
+void JointDriverNode::onDeviceEvent(const scanner_fw::Frame& frame) {
+  if (const auto e = decodeError(frame)) {
+    ROS_WARN_STREAM("joint_driver: the device reports " << errorCodeName(e->code) << " ("
+                                                        << e->errors_total << " so far)");
+    return;
+  }
+  const auto sample = decodeEncoderSample(frame);
+  if (!sample) return;
+  const auto stamp = link_->toHost(sample->time_us);
+  std::lock_guard<std::mutex> lock(mutex_);
+  position_rad_ = encoderAngleRad(sample->turns, sample->count, options_.encoder_bits);
+  speed_rad_s_ = sample->speed_urad_s * 1e-6;
+  flags_ = sample->flags;
+  if (!stamp || *stamp <= 0.0) {
+    ++unmapped_;
+    return;
+  }
+  if (!first_sample_s_) first_sample_s_ = *stamp;
+  sensor_msgs::JointState js;
+  js.header.stamp = ros::Time(*stamp);
+  js.name = {options_.joint_name};
+  js.position = {position_rad_};
+  js.velocity = {speed_rad_s_};
+  joint_pub_.publish(js);
+  joint_diag_->tick(js.header.stamp);
+  ++samples_;
+}
+
+void JointDriverNode::supervise() {
+  const LinkStatus status = link_->status();
+  if (!status.answering) {
+    limits_sent_ = false;
+    return;
+  }
+  if (reconnected_.exchange(false)) limits_sent_ = false;
+  std::string error;
+  if (!limits_sent_) {
+    if (!jointLimits(*link_, degToRad(options_.max_speed_deg_s), degToRad(options_.max_accel_deg_s2),
+                     &error)) {
+      ROS_WARN_STREAM_THROTTLE(5.0, "joint_driver: cannot set the joint's limits: " << error);
+      return;
+    }
+    limits_sent_ = true;
+  }
+  if (start_done_) return;
+  std::optional<double> first;
+  double position;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    first = first_sample_s_;
+    position = position_rad_;
+  }
+  if (!first) return;
+  if (options_.home_on_start) {
+    JointCommand home;
+    home.mode = JointCommand::HOME;
+    if (!execute(home, &error)) ROS_WARN_STREAM("joint_driver: cannot home: " << error);
+    start_done_ = true;
+  } else if (options_.sweep_speed_deg_s != 0.0) {
+    if (ros::Time::now().toSec() < *first + options_.sweep_start_delay_s) return;
+    JointCommand sweep;
+    if (options_.sweep_revolutions > 0.0) {
+      sweep.mode = JointCommand::POSITION;
+      const double turn = degToRad(options_.sweep_revolutions * 360.0 + options_.sweep_extra_deg);
+      sweep.position_rad = position + std::copysign(turn, options_.sweep_speed_deg_s);
+      sweep.max_speed_rad_s = degToRad(std::abs(options_.sweep_speed_deg_s));
+    } else {  // turn until stopped
+      sweep.mode = JointCommand::VELOCITY;
+      sweep.velocity_rad_s = degToRad(options_.sweep_speed_deg_s);
+    }
+    if (execute(sweep, &error)) {
+      ROS_INFO_STREAM("joint_driver: sweeping " << options_.sweep_revolutions << " revolution(s) at "
+                                                << options_.sweep_speed_deg_s << " deg/s");
+    } else {
+      ROS_ERROR_STREAM("joint_driver: cannot start the sweep: " << error);
+    }
+    start_done_ = true;
+  } else {
+    start_done_ = true;
+  }
+}
+
+bool JointDriverNode::execute(const JointCommand& c, std::string* error) {
+  const double max_speed = degToRad(options_.max_speed_deg_s);
+  switch (c.mode) {
+    case JointCommand::VELOCITY:
+      if (!(std::abs(c.velocity_rad_s) <= max_speed)) {
+        *error = "velocity " + std::to_string(c.velocity_rad_s) + " rad/s exceeds the limit of " +
+                 std::to_string(max_speed) + " rad/s (max_speed_deg_s)";
+        return false;
+      }
+      if (options_.position_limited && c.velocity_rad_s != 0.0) {
+        *error = "the joint has position limits; send position commands instead of velocities";
+        return false;
+      }
+      return jointVelocity(*link_, c.velocity_rad_s, error);
+    case JointCommand::POSITION: {
+      const double deg = radToDeg(c.position_rad);
+      if (!std::isfinite(c.position_rad) ||
+          (options_.position_limited &&
+           (deg < options_.min_position_deg || deg > options_.max_position_deg))) {
+        *error = "position " + std::to_string(deg) + " deg lies outside the limits [" +
+                 std::to_string(options_.min_position_deg) + ", " +
+                 std::to_string(options_.max_position_deg) + "] deg (position_limits_deg)";
+        return false;
+      }
+      if (!(c.max_speed_rad_s >= 0.0 && c.max_speed_rad_s <= max_speed)) {
+        *error = "max_speed_rad_s must lie in 0.." + std::to_string(max_speed);
+        return false;
+      }
+      return jointPosition(*link_, c.position_rad, c.max_speed_rad_s, error);
+    }
+    case JointCommand::STOP:
+      return jointStop(*link_, error);
+    case JointCommand::HOME:
+      if (!(c.max_speed_rad_s >= 0.0 && c.max_speed_rad_s <= max_speed)) {
+        *error = "max_speed_rad_s must lie in 0.." + std::to_string(max_speed);
+        return false;
+      }
+      return jointHome(*link_, c.max_speed_rad_s, error);
+    default:
+      *error = "unknown mode " + std::to_string(c.mode) + "; use VELOCITY, POSITION, STOP or HOME";
+      return false;
+  }
+}
+
+void JointDriverNode::onCommand(const JointCommand::ConstPtr& command) {
+  std::string error;
+  if (!execute(*command, &error)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++refused_;
+    last_refusal_ = error;
+    ROS_WARN_STREAM_THROTTLE(2.0, "joint_driver: command on " << command_sub_.getTopic()
+                                                              << " refused: " << error);
+  }
+}
+
+bool JointDriverNode::onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  JointCommand home;
+  home.mode = JointCommand::HOME;
+  std::string error;
+  res.success = execute(home, &error);
+  res.message = res.success ? "homing" : error;
+  return true;
+}
+
+bool JointDriverNode::onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  std::string error;
+  res.success = jointStop(*link_, &error);
+  res.message = res.success ? "stopping" : error;
+  return true;
+}
+
+void JointDriverNode::jointDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  using diagnostic_msgs::DiagnosticStatus;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (refused_ > 0) {
+    stat.summary(DiagnosticStatus::WARN, "last command refused: " + last_refusal_);
+  } else {
+    stat.summary(DiagnosticStatus::OK, (flags_ & scanner_fw::kJointMoving) ? "moving" : "at rest");
+  }
+  stat.add("position (deg)", radToDeg(position_rad_));
+  stat.add("speed (deg/s)", radToDeg(speed_rad_s_));
+  stat.add("homed", static_cast<bool>(flags_ & scanner_fw::kJointHomed));
+  stat.add("encoder samples published", samples_);
+  stat.add("samples before the clock was known", unmapped_);
+  stat.add("commands refused", refused_);
+}
+
+}  // namespace scanner

@@ -1,0 +1,242 @@
+#include "scanner/ros/laser_controller_node.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "scanner/LaserSettings.h"
+#include "scanner/core/calibration.h"
+#include "scanner/devices/device_commands.h"
+#include "scanner/ros/params.h"
+#include "scanner/ros/topics.h"
+
+namespace scanner {
+
+LaserControllerOptions readLaserControllerOptions(const ros::NodeHandle& private_nh) {
+  ParamReader p(private_nh);
+  LaserControllerOptions o;
+  o.link = readDeviceLinkOptions(&p);
+  o.calibration_path = p.required<std::string>("calibration");
+  const Calibration calibration = loadCalibration(o.calibration_path);
+  for (const Laser& l : calibration.lasers) o.calibrated_ids.push_back(l.id);
+  o.outputs = p.required<std::vector<int>>("outputs");
+  checkLaserOutputs(o.outputs, o.calibrated_ids, o.calibration_path);
+  o.schedule = parseLaserSchedule(p.optional<std::string>("schedule", "alternate"), o.outputs);
+  o.power_percent = p.optional<std::vector<double>>(
+      "power_percent", std::vector<double>(o.outputs.size(), 100.0));
+  if (o.power_percent.size() != o.outputs.size()) {
+    throw std::invalid_argument("parameter 'power_percent' has " +
+                                std::to_string(o.power_percent.size()) + " entries; give one per "
+                                "output (" + std::to_string(o.outputs.size()) + ")");
+  }
+  for (double v : o.power_percent) {
+    if (!(v >= 0.0 && v <= 100.0)) {
+      throw std::invalid_argument("parameter 'power_percent' must lie in 0..100, got " +
+                                  std::to_string(v));
+    }
+  }
+  o.enable = p.optional<bool>("enable", o.enable);
+  o.watchdog_s = p.inRange("watchdog_s", o.watchdog_s, 0.05, 5.0);
+  if (o.link.heartbeat_period_s > 0.5 * o.watchdog_s) {
+    throw std::invalid_argument("parameter 'heartbeat_period_s' must be at most half of "
+                                "'watchdog_s' or the lasers' watchdog trips between heartbeats");
+  }
+  p.rejectUnknown();
+  return o;
+}
+
+LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
+                                         const LaserControllerOptions& options)
+    : options_(options), nh_(nh), updater_(nh, private_nh), want_enabled_(options.enable) {
+  settings_pub_ = nh_.advertise<LaserSettings>(topics::kLaserSettings, 1, true);
+  enable_srv_ = private_nh.advertiseService("enable", &LaserControllerNode::onEnable, this);
+  disable_srv_ = private_nh.advertiseService("disable", &LaserControllerNode::onDisable, this);
+  power_srv_ = private_nh.advertiseService("set_power", &LaserControllerNode::onSetPower, this);
+  updater_.setHardwareID(describeDevice(options_.link));
+  updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    linkDiagnostics(link_->status(), &stat);
+  });
+  updater_.add("lasers", this, &LaserControllerNode::lasersDiagnostics);
+
+  link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kLaserChannel, "laser_controller");
+  link_->onEvent([this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); });
+  link_->onConnect([this]() { reconnected_ = true; });
+  link_->start();
+  supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), [this](const ros::WallTimerEvent&) {
+    supervise();
+  });
+  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) {
+    updater_.update();
+  });
+  settings_timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
+    publishSettings();
+  });
+  publishSettings();
+  ROS_INFO_STREAM("laser_controller: " << describeDevice(options_.link) << ", schedule "
+                                       << scheduleToString(options_.schedule) << ", watchdog "
+                                       << options_.watchdog_s * 1e3 << " ms"
+                                       << (options_.enable ? "" : "; disarmed until ~enable"));
+}
+
+LaserControllerNode::~LaserControllerNode() {
+  supervise_timer_.stop();
+  want_enabled_ = false;
+  std::string error;
+  if (link_->status().connected && !laserDisable(*link_, &error)) {
+    ROS_WARN_STREAM("laser_controller: could not disarm the lasers on shutdown (" << error
+                    << "); the device's watchdog switches them off within "
+                    << options_.watchdog_s * 1e3 << " ms");
+  } else {
+    ROS_INFO_STREAM("laser_controller: lasers disarmed");
+  }
+  link_.reset();
+}
+
+bool LaserControllerNode::configure(std::string* error) {
+  if (!setWatchdog(*link_, options_.watchdog_s, error)) return false;
+  for (size_t i = 0; i < options_.outputs.size(); ++i) {
+    if (!laserPower(*link_, static_cast<uint8_t>(i), options_.power_percent[i], error)) return false;
+  }
+  return laserSchedule(*link_, scheduleMasks(options_.schedule, options_.outputs), error);
+}
+
+void LaserControllerNode::supervise() {
+  const LinkStatus status = link_->status();
+  if (!status.answering) {
+    configured_ = false;
+    return;
+  }
+  if (reconnected_.exchange(false)) configured_ = false;
+  std::string error;
+  if (!configured_) {
+    if (!configure(&error)) {
+      ROS_WARN_STREAM_THROTTLE(5.0, "laser_controller: cannot configure the lasers: " << error);
+      return;
+    }
+    configured_ = true;
+  }
+  const bool armed = status.state_flags & scanner_fw::kFlagLasersArmed;
+  bool was_armed;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    was_armed = armed_;
+    armed_ = armed;
+  }
+  if (was_armed != armed) publishSettings();
+  if (want_enabled_ && !armed && status.heartbeat_replies > 0) {
+    const bool fault = status.state_flags & scanner_fw::kFlagLaserFault;
+    if (laserEnable(*link_, &error)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (fault) {
+        ++rearms_;
+        ROS_WARN_STREAM("laser_controller: the device disarmed the lasers (" << fault_
+                        << "); armed again");
+      } else {
+        ROS_INFO_STREAM("laser_controller: lasers armed");
+      }
+      armed_ = true;
+    } else {
+      ROS_WARN_STREAM_THROTTLE(5.0, "laser_controller: cannot arm the lasers: " << error);
+    }
+  } else if (!want_enabled_ && armed) {
+    if (!laserDisable(*link_, &error)) {
+      ROS_WARN_STREAM_THROTTLE(5.0, "laser_controller: cannot disarm the lasers: " << error);
+    }
+  }
+}
+
+void LaserControllerNode::onDeviceEvent(const scanner_fw::Frame& frame) {
+  const auto e = decodeError(frame);
+  if (!e) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++faults_;
+  fault_ = errorCodeName(e->code);
+  ROS_WARN_STREAM("laser_controller: the device reports " << fault_ << " (" << e->errors_total
+                  << " on this channel); it switched the lasers off");
+}
+
+void LaserControllerNode::publishSettings() {
+  LaserSettings msg;
+  msg.header.stamp = ros::Time::now();
+  msg.enabled = want_enabled_;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    msg.armed = armed_;
+    msg.fault = fault_;
+  }
+  for (size_t i = 0; i < options_.outputs.size(); ++i) {
+    msg.laser_ids.push_back(options_.outputs[i]);
+    msg.power_percent.push_back(static_cast<float>(options_.power_percent[i]));
+  }
+  msg.schedule_steps = static_cast<uint32_t>(options_.schedule.steps.size());
+  for (size_t k = 0; k < options_.schedule.steps.size(); ++k) {
+    for (int id : options_.schedule.steps[k]) {
+      msg.schedule_step.push_back(static_cast<uint32_t>(k));
+      msg.schedule_laser_ids.push_back(id);
+    }
+  }
+  settings_pub_.publish(msg);
+}
+
+void LaserControllerNode::lasersDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  using diagnostic_msgs::DiagnosticStatus;
+  const LinkStatus link = link_->status();
+  std::lock_guard<std::mutex> lock(mutex_);
+  const bool armed = link.state_flags & scanner_fw::kFlagLasersArmed;
+  if (want_enabled_ && !armed) {
+    stat.summary(DiagnosticStatus::WARN,
+                 "lasers wanted but not armed" + (fault_.empty() ? "" : " (last fault: " + fault_ + ")"));
+  } else {
+    stat.summary(DiagnosticStatus::OK, armed ? "armed" : "disarmed");
+  }
+  stat.add("enabled", static_cast<bool>(want_enabled_));
+  stat.add("armed", armed);
+  stat.add("schedule", scheduleToString(options_.schedule));
+  stat.add("watchdog (ms)", options_.watchdog_s * 1e3);
+  stat.add("faults reported", faults_);
+  stat.add("re-armed after a fault", rearms_);
+  stat.add("last fault", fault_);
+}
+
+bool LaserControllerNode::onEnable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  want_enabled_ = true;
+  std::string error;
+  res.success = configured_ && laserEnable(*link_, &error);
+  res.message = res.success ? "armed"
+                            : configured_ ? "cannot arm the lasers: " + error
+                                          : "the device is not configured yet; the lasers are "
+                                            "armed as soon as it answers";
+  publishSettings();
+  return true;
+}
+
+bool LaserControllerNode::onDisable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  want_enabled_ = false;
+  std::string error;
+  res.success = laserDisable(*link_, &error);
+  res.message = res.success ? "disarmed" : "cannot disarm the lasers: " + error;
+  publishSettings();
+  return true;
+}
+
+bool LaserControllerNode::onSetPower(SetLaserPower::Request& req, SetLaserPower::Response& res) {
+  const auto at = std::find(options_.outputs.begin(), options_.outputs.end(), req.laser_id);
+  if (at == options_.outputs.end()) {
+    res.success = false;
+    res.message = "laser " + std::to_string(req.laser_id) + " is wired to no output";
+    return true;
+  }
+  if (!(req.percent >= 0.0f && req.percent <= 100.0f)) {
+    res.success = false;
+    res.message = "percent must lie in 0..100";
+    return true;
+  }
+  const size_t output = static_cast<size_t>(at - options_.outputs.begin());
+  std::string error;
+  res.success = laserPower(*link_, static_cast<uint8_t>(output), req.percent, &error);
+  if (res.success) options_.power_percent[output] = req.percent;
+  res.message = res.success ? "set" : "cannot set the power: " + error;
+  publishSettings();
+  return true;
+}
+
+}  // namespace scanner

@@ -1,0 +1,212 @@
+#include "scanner/ros/trigger_sync_node.h"
+
+#include "scanner/TriggerEvent.h"
+#include "scanner/devices/device_commands.h"
+#include "scanner/ros/params.h"
+#include "scanner/ros/topics.h"
+
+namespace scanner {
+
+TriggerSyncOptions readTriggerSyncOptions(const ros::NodeHandle& private_nh) {
+  ParamReader p(private_nh);
+  TriggerSyncOptions o;
+  o.link = readDeviceLinkOptions(&p);
+  o.rate_hz = p.inRange("rate_hz", o.rate_hz, 0.1, 100.0);
+  o.exposure_us = p.inRange("exposure_us", o.exposure_us, 10.0, 1e6);
+  if (o.exposure_us * 1e-6 >= 1.0 / o.rate_hz) {
+    throw std::invalid_argument("parameter 'exposure_us' (" + std::to_string(o.exposure_us) +
+                                ") must be shorter than the trigger period (1 / rate_hz = " +
+                                std::to_string(1e6 / o.rate_hz) + " us)");
+  }
+  o.start = p.optional<bool>("start", o.start);
+  o.outputs = p.required<std::vector<int>>("outputs");
+  if (o.outputs.empty() || o.outputs.size() > scanner_fw::kMaxLasers) {
+    throw std::invalid_argument("parameter 'outputs' must list the laser id of each of the 1.." +
+                                std::to_string(scanner_fw::kMaxLasers) +
+                                " laser outputs, e.g. [0, 1]");
+  }
+  o.pairing.max_latency_s = p.inRange("max_latency_s", o.pairing.max_latency_s, 1e-4, 1.0);
+  o.pairing.max_wait_s = p.inRange("max_wait_s", o.pairing.max_wait_s, 0.0, 10.0);
+  p.rejectUnknown();
+  return o;
+}
+
+std::vector<int> laserIdsOfMask(uint16_t mask, const std::vector<int>& outputs) {
+  std::vector<int> ids;
+  for (size_t i = 0; i < outputs.size() && i < 16; ++i) {
+    if (mask & (1u << i)) ids.push_back(outputs[i]);
+  }
+  return ids;
+}
+
+TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
+                                 const TriggerSyncOptions& options)
+    : options_(options),
+      nh_(nh),
+      updater_(nh, private_nh),
+      min_rate_hz_(options.rate_hz * 0.95),
+      max_rate_hz_(options.rate_hz * 1.05),
+      want_running_(options.start),
+      pairing_(options.pairing) {
+  event_pub_ = nh_.advertise<TriggerEvent>(topics::kTriggerEvents, 100);
+  info_sub_ = nh_.subscribe(topics::kCameraInfo, 100, &TriggerSyncNode::onCameraInfo, this);
+  start_srv_ = private_nh.advertiseService("start", &TriggerSyncNode::onStart, this);
+  stop_srv_ = private_nh.advertiseService("stop", &TriggerSyncNode::onStop, this);
+
+  updater_.setHardwareID(describeDevice(options_.link));
+  event_diag_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
+      topics::kTriggerEvents, updater_,
+      diagnostic_updater::FrequencyStatusParam(&min_rate_hz_, &max_rate_hz_, 0.0, 10),
+      // The exposure lies before the event's arrival by the link's latency: up to 0.5 s is fine.
+      diagnostic_updater::TimeStampStatusParam(-0.5, 0.05));
+  updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    linkDiagnostics(link_->status(), &stat);
+  });
+  updater_.add("frame pairing", this, &TriggerSyncNode::pairingDiagnostics);
+
+  link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kTriggerChannel, "trigger_sync");
+  link_->onEvent([this](const scanner_fw::Frame& f, double t) { onDeviceEvent(f, t); });
+  link_->onConnect([this]() { reconnected_ = true; });
+  link_->start();
+  supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) {
+    supervise();
+  });
+  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) {
+    updater_.update();
+  });
+  ROS_INFO_STREAM("trigger_sync: " << describeDevice(options_.link) << ", " << options_.rate_hz
+                                   << " Hz, exposure " << options_.exposure_us << " us"
+                                   << (options_.start ? "" : "; waiting for ~start"));
+}
+
+TriggerSyncNode::~TriggerSyncNode() {
+  supervise_timer_.stop();
+  std::string error;
+  if (running_ && !triggerStop(*link_, &error)) {
+    ROS_WARN_STREAM("trigger_sync: could not stop the trigger on shutdown (" << error
+                    << "); the device's watchdog stops it");
+  }
+  link_.reset();
+  std::lock_guard<std::mutex> lock(mutex_);
+  const FramePairingStats& s = pairing_.stats();
+  ROS_INFO_STREAM("trigger_sync: " << pulses_ << " pulses published, " << pulses_lost_
+                                   << " lost on the link, " << unmapped_ << " before the clock "
+                                   "was known; frames: " << s.paired << " with a trigger, "
+                                   << s.unknown << " without; " << s.triggers_unmatched
+                                   << " trigger(s) without a frame");
+}
+
+void TriggerSyncNode::supervise() {
+  const LinkStatus status = link_->status();
+  if (!status.answering) {
+    running_ = false;
+    return;
+  }
+  if (reconnected_.exchange(false)) running_ = false;
+  const bool device_running = status.state_flags & scanner_fw::kFlagTriggering;
+  if (running_ && !device_running && status.heartbeat_replies > 0) {
+    // The device stopped by itself: its watchdog, or it restarted.
+    ROS_WARN_STREAM("trigger_sync: the device stopped triggering (watchdog or restart); "
+                    "starting again");
+    running_ = false;
+  }
+  std::string error;
+  if (want_running_ && !running_) {
+    if (triggerStart(*link_, 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error)) {
+      running_ = true;
+      ROS_INFO_STREAM("trigger_sync: triggering at " << options_.rate_hz << " Hz");
+    } else {
+      ROS_WARN_STREAM_THROTTLE(5.0, "trigger_sync: cannot start the trigger: " << error);
+    }
+  } else if (!want_running_ && device_running) {
+    if (triggerStop(*link_, &error)) {
+      running_ = false;
+    } else {
+      ROS_WARN_STREAM_THROTTLE(5.0, "trigger_sync: cannot stop the trigger: " << error);
+    }
+  }
+}
+
+void TriggerSyncNode::onDeviceEvent(const scanner_fw::Frame& frame, double) {
+  if (frame.type == scanner_fw::kError) {
+    if (const auto e = decodeError(frame)) {
+      ROS_WARN_STREAM("trigger_sync: the device reports " << errorCodeName(e->code) << " ("
+                                                          << e->errors_total << " so far)");
+    }
+    return;
+  }
+  const auto pulse = decodeTriggerEvent(frame);
+  if (!pulse) return;
+  const auto stamp = link_->toHost(pulse->start_us);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (have_sequence_ && pulse->sequence > last_sequence_ + 1) {
+    pulses_lost_ += pulse->sequence - last_sequence_ - 1;
+  }
+  have_sequence_ = true;
+  last_sequence_ = pulse->sequence;
+  if (!stamp || *stamp <= 0.0) {
+    ++unmapped_;
+    return;
+  }
+  TriggerEvent event;
+  event.header.stamp = ros::Time(*stamp);
+  event.sequence = pulse->sequence;
+  event.exposure_s = pulse->exposure_us * 1e-6;
+  event.laser_ids = laserIdsOfMask(pulse->laser_mask, options_.outputs);
+  event_pub_.publish(event);
+  event_diag_->tick(event.header.stamp);
+  ++pulses_;
+  last_stamp_s_ = *stamp;
+  pairing_.addTrigger(TriggerRecord{pulses_, *stamp, pulse->sequence});
+}
+
+void TriggerSyncNode::onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& info) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double now = ros::Time::now().toSec();
+  pairing_.addFrame(FrameRecord{info->header.seq, info->header.stamp.toSec(), now});
+  pairing_.expire(now);
+}
+
+void TriggerSyncNode::pairingDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  pairing_.expire(ros::Time::now().toSec());
+  const FramePairingStats& s = pairing_.stats();
+  using diagnostic_msgs::DiagnosticStatus;
+  if (s.frames == 0) {
+    stat.summary(DiagnosticStatus::OK, "no camera frames seen (camera_info)");
+  } else if (s.unknown > 0 || s.triggers_unmatched > 1) {
+    stat.summaryf(DiagnosticStatus::WARN, "%lu frame(s) without a trigger, %lu trigger(s) without "
+                  "a frame", static_cast<unsigned long>(s.unknown),
+                  static_cast<unsigned long>(s.triggers_unmatched));
+  } else {
+    stat.summary(DiagnosticStatus::OK, "every frame has its trigger");
+  }
+  stat.add("pulses published", pulses_);
+  stat.add("pulses lost on the link", pulses_lost_);
+  stat.add("pulses before the clock was known", unmapped_);
+  stat.add("frames", s.frames);
+  stat.add("frames with a trigger", s.paired);
+  stat.add("frames without a trigger", s.unknown);
+  stat.add("triggers without a frame", s.triggers_unmatched);
+}
+
+bool TriggerSyncNode::onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  want_running_ = true;
+  std::string error;
+  res.success = running_ ||
+                triggerStart(*link_, 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error);
+  if (res.success) running_ = true;
+  res.message = res.success ? "triggering" : "cannot start the trigger: " + error;
+  return true;
+}
+
+bool TriggerSyncNode::onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  want_running_ = false;
+  std::string error;
+  res.success = triggerStop(*link_, &error);
+  if (res.success) running_ = false;
+  res.message = res.success ? "stopped" : "cannot stop the trigger: " + error;
+  return true;
+}
+
+}  // namespace scanner
