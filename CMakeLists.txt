@@ -75,7 +75,8 @@ add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 
 # One thin main per node.
 foreach(node scanner_sim_node line_extractor_node triangulator_node accumulator_node
-    reconstruct_bag images_to_bag calibration_collector_node)
+    reconstruct_bag images_to_bag calibration_collector_node trigger_sync laser_controller
+    joint_driver)
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
 endforeach()
@@ -97,6 +98,7 @@ endforeach()
 
 install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
   triangulator_node accumulator_node reconstruct_bag images_to_bag calibration_collector_node
+  trigger_sync laser_controller joint_driver
   render_frame sim_benchmark render_calibration_views
   bench_extraction extract_lines scan_eval
   calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
@@ -175,6 +177,8 @@ if(CATKIN_ENABLE_TESTING)
     if(launch_name STREQUAL "offline_reconstruct.launch")
       # Its bag and output have no defaults: the check needs values to resolve them.
       roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES bag:=/tmp/x.bag output:=/tmp/x.ply)
+    elseif(launch_name STREQUAL "scanner_devices.launch")
+      roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES calibration:=/tmp/x.yaml)
     else()
       roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES)
     endif()
@@ -212,6 +216,17 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_images_to_bag PRIVATE ${SCANNER_TEST_DEFS}
     SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>"
     SCANNER_IMAGES_TO_BAG="$<TARGET_FILE:images_to_bag>")
+
+  # The microcontroller's nodes against the firmware inside the simulator, and over serial against
+  # the emulated device on pseudo-terminals.
+  add_rostest_gtest(test_sim_devices test/ros/sim_devices.test test/ros/test_sim_devices.cpp)
+  target_link_libraries(test_sim_devices scanner_ros)
+  add_dependencies(test_sim_devices scanner_sim_node trigger_sync laser_controller joint_driver)
+  add_rostest_gtest(test_devices_emulated test/ros/devices_emulated.test
+    test/ros/test_devices_emulated.cpp)
+  target_link_libraries(test_devices_emulated scanner_ros)
+  add_dependencies(test_devices_emulated firmware_emulator trigger_sync laser_controller
+    joint_driver)
 
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)

@@ -25,10 +25,13 @@
   <arg name="sweep_revolutions" default="1"/>
   <arg name="sweep_start_delay_s" default="1.0" doc="after the first encoder sample"/>
   <arg name="required" default="false" doc="stop the whole launch when one of them exits"/>
+  <arg name="respawn" default="false" doc="restart a node that exits (not with required)"/>
+  <arg name="retry_period_s" default="2.0" doc="between attempts to open a missing port"/>
 
   <node pkg="scanner" type="trigger_sync" name="trigger_sync" output="screen"
-        required="$(arg required)">
+        required="$(arg required)" respawn="$(arg respawn)" respawn_delay="1">
     <param name="device" value="$(arg device)"/>
+    <param name="retry_period_s" value="$(arg retry_period_s)"/>
     <param name="port" value="$(arg trigger_port)" if="$(eval device == 'serial')"/>
     <param name="baud" value="$(arg baud)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
@@ -37,8 +40,9 @@
   </node>
 
   <node pkg="scanner" type="laser_controller" name="laser_controller" output="screen"
-        required="$(arg required)">
+        required="$(arg required)" respawn="$(arg respawn)" respawn_delay="1">
     <param name="device" value="$(arg device)"/>
+    <param name="retry_period_s" value="$(arg retry_period_s)"/>
     <param name="port" value="$(arg laser_port)" if="$(eval device == 'serial')"/>
     <param name="baud" value="$(arg baud)"/>
     <param name="calibration" value="$(arg calibration)"/>
@@ -49,8 +53,9 @@
   </node>
 
   <node pkg="scanner" type="joint_driver" name="joint_driver" output="screen"
-        required="$(arg required)">
+        required="$(arg required)" respawn="$(arg respawn)" respawn_delay="1">
     <param name="device" value="$(arg device)"/>
+    <param name="retry_period_s" value="$(arg retry_period_s)"/>
     <param name="port" value="$(arg joint_port)" if="$(eval device == 'serial')"/>
     <param name="baud" value="$(arg baud)"/>
     <param name="sweep_speed_deg_s" value="$(arg sweep_speed_deg_s)"/>
