@@ -38,6 +38,13 @@ catkin_package(
   CATKIN_DEPENDS roscpp nodelet std_msgs sensor_msgs message_runtime dynamic_reconfigure tf2_ros
   DEPENDS OpenCV)
 
+# --- The microcontroller's logic (firmware/): plain C++11, no ROS, no heap ------------------------
+# The same sources build for the board (firmware/board_teensy); here for the emulator, the
+# simulator and the tests. Host code includes "firmware.h" / "protocol.h".
+add_library(scanner_firmware STATIC firmware/src/protocol.cpp firmware/src/firmware.cpp)
+set_target_properties(scanner_firmware PROPERTIES CXX_STANDARD 11 POSITION_INDEPENDENT_CODE ON)
+target_include_directories(scanner_firmware PUBLIC firmware/src)
+
 # --- ROS-free core: geometry, camera and port models, calibration file ---------------------------
 file(GLOB SCANNER_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(scanner_core ${SCANNER_CORE_SOURCES})
@@ -133,6 +140,10 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_core extract_lines)
   target_compile_definitions(test_core PRIVATE
     SCANNER_EXTRACT_LINES="$<TARGET_FILE:extract_lines>")
+
+  # The firmware's logic against a fake board; links the firmware library only.
+  catkin_add_gtest(test_firmware firmware/test/test_firmware.cpp)
+  target_link_libraries(test_firmware scanner_firmware gtest_main)
 
   # PCL reads what we write; PCL's io only here.
   catkin_add_gtest(test_pcd_with_pcl test/pcl/test_pcd_with_pcl.cpp)

@@ -49,8 +49,8 @@ struct FirmwareConfig {
 
 // Counters of one channel, as kStatus reports them.
 struct ChannelCounters {
-  uint32_t frames_ok = 0;
-  uint32_t errors = 0;
+  uint32_t frames_ok = 0;       // well-formed commands (CRC, type and length right), refused or not
+  uint32_t errors = 0;          // every kError and kNack sent on the channel (watchdog trips too)
   uint32_t crc_errors = 0;
   uint32_t truncated = 0;
   uint32_t watchdog_trips = 0;
@@ -58,14 +58,20 @@ struct ChannelCounters {
 
 class Firmware {
  public:
+  // Does not touch the board: its set-up leaves the trigger low, the lasers off and the stepper at
+  // rest. A laser_count or encoder_bits beyond the hardware's range is held to that range.
   Firmware(Board& board, const FirmwareConfig& config);
 
   // Bytes received from the host on a channel at now_us.
   void receive(uint8_t channel, const uint8_t* data, uint16_t size, uint64_t now_us);
   // Runs the timers (trigger edges, watchdogs, joint control, encoder samples). Call at least
   // every 100 us on a board; the simulator calls it at every deadline (nextDeadline_us()).
+  // An edge comes at the first tick at or after its time; kTriggerEvent reports the scheduled
+  // time (t0 + k * period, t0 the kTriggerStart's arrival) and its sequence counts the pulses
+  // since power-up (0 for the first), so that a device restart shows as a jump back.
   void tick(uint64_t now_us);
-  // The next time at which tick() has something to do (a trigger edge, an encoder sample).
+  // The next time at which tick() has something to do: a trigger edge, an encoder sample or a
+  // watchdog expiry (a truncated frame is noticed at the first tick after its timeout).
   uint64_t nextDeadline_us() const;
 
   // State, for the emulator, the simulator and tests.
@@ -89,6 +95,11 @@ class Firmware {
   };
 
   void handleFrame(uint8_t channel, const Frame& frame, uint64_t now_us);
+  // The commands of each role; kOk is acknowledged, anything else refused with that code.
+  ErrorCode anyChannelCommand(uint8_t channel, const Frame& frame);
+  ErrorCode triggerCommand(const Frame& frame, uint64_t now_us);
+  ErrorCode laserCommand(const Frame& frame);
+  ErrorCode jointCommand(const Frame& frame);
   void protocolError(uint8_t channel, ErrorCode code);
   void send(uint8_t channel, uint8_t type, uint8_t seq, const uint8_t* payload, uint8_t size);
   void ack(uint8_t channel, const Frame& request);
@@ -97,9 +108,16 @@ class Firmware {
   void laserFault();
   void applyLasers();
   void stopTrigger();
-  void startPulse(uint64_t now_us);
+  void startPulse(uint64_t start_us);  // start_us: the scheduled time, on the period's grid
   void endPulse(uint64_t now_us);
   void runJoint(uint64_t now_us);
+  void updateEncoder();  // reads the board's encoder and unwraps it into turns_
+  void arrive();         // a position move or homing is within a count of its target
+  uint8_t jointFlags() const;
+  double countsPerRev() const { return static_cast<double>(1UL << config_.encoder_bits); }
+  double uradToCounts(double urad) const;
+  double maxSpeedCounts() const;  // counts/s
+  double maxAccelCounts() const;  // counts/s^2
   void sendEncoderSample(uint64_t now_us);
   int64_t encoderCounts() const;  // multi-turn, counts from the home (or power-up) zero
   void checkWatchdogs(uint64_t now_us);
@@ -144,6 +162,7 @@ class Firmware {
   int32_t zero_raw_ = 0;        // raw count taken as zero (homing sets it to 0)
   bool have_raw_ = false;
   uint64_t last_joint_us_ = 0;
+  float step_rate_ = 0.0f;      // last sent to the board, microsteps/s (the board starts at rest)
   uint64_t next_sample_us_ = 0;
 };
 
