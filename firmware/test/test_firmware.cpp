@@ -51,10 +51,21 @@ TEST(Crc16, CcittFalseCheckValue) {
 }
 
 TEST(Framing, HeartbeatFrameBytes) {
-  // The worked example of docs/serial_protocol.md; its CRC from Python's binascii.crc_hqx(.., 0xFFFF).
+  // The worked examples of docs/serial_protocol.md; their CRCs from Python's
+  // binascii.crc_hqx(data, 0xFFFF), not from crc16().
   const std::vector<uint8_t> expected = {0xA5, 0x5A, 0x04, 0x01, 0x07, 0x78,
                                          0x56, 0x34, 0x12, 0x86, 0xC2};
   EXPECT_EQ(frameOf(kHeartbeat, 7, Bytes().u32(0x12345678).v), expected);
+  // The reply at 1 000 000 us, armed and triggering; a trigger start and a schedule.
+  EXPECT_EQ(frameOf(kHeartbeatReply, 7, Bytes().u32(0x12345678).u64(1000000).u8(0x03).v),
+            std::vector<uint8_t>({0xA5, 0x5A, 0x0D, 0x81, 0x07, 0x78, 0x56, 0x34, 0x12, 0x40,
+                                  0x42, 0x0F, 0x00, 0x00, 0x00, 0x00, 0x00, 0x03, 0xD0, 0x2A}));
+  EXPECT_EQ(frameOf(kTriggerStart, 8, Bytes().u32(20000).u32(5000).v),
+            std::vector<uint8_t>({0xA5, 0x5A, 0x08, 0x10, 0x08, 0x20, 0x4E, 0x00, 0x00, 0x88,
+                                  0x13, 0x00, 0x00, 0x2C, 0x1D}));
+  EXPECT_EQ(frameOf(kLaserSchedule, 9, Bytes().u8(2).u16(0x1).u16(0x2).v),
+            std::vector<uint8_t>({0xA5, 0x5A, 0x05, 0x20, 0x09, 0x02, 0x01, 0x00, 0x02, 0x00,
+                                  0xC1, 0x0B}));
 }
 
 TEST(Framing, EncodeRefusesAPayloadBeyondTheMaximum) {
