@@ -859,6 +859,27 @@ TEST_F(FirmwareTest, PositionMoveArrivesWithinOneCount) {
   EXPECT_EQ(fw->stateFlags() & kFlagJointMoving, 0);
 }
 
+TEST_F(FirmwareTest, PositionMoveArrivesWhenTickedOnlyAtTheDeadlines) {
+  // The simulator's loop: a tick at each deadline only (the encoder samples, every 5 ms).
+  board.initial_counts = 100.0;
+  start();
+  runTo(1000, 1000000000);
+  send(kJointChannel, kJointPosition, Bytes().i32(154933).u32(0));  // one count ahead: 101
+  runTo(500000, 1000000000);
+  EXPECT_NEAR(board.trueCounts(), 101.0, 0.5);
+  EXPECT_EQ(board.rate(), 0.0f);
+  EXPECT_TRUE(readSample(sentOf(kJointChannel, kEncoderSample).back().frame).flags & kJointAtTarget);
+  send(kJointChannel, kJointPosition, Bytes().i32(7823302).u32(0));  // 5100
+  for (uint64_t t = 550000; t <= 9000000; t += 50000) {
+    runTo(t, 1000000000);
+    send(kJointChannel, kHeartbeat, Bytes().u32(1));
+  }
+  const Sample last = readSample(sentOf(kJointChannel, kEncoderSample).back().frame);
+  EXPECT_EQ(last.flags, kJointAtTarget);
+  EXPECT_NEAR(board.trueCounts(), 5100.0, 1.0);
+  EXPECT_EQ(board.rate(), 0.0f);
+}
+
 TEST_F(FirmwareTest, HomingTakesTheShortWayAndZeroesTheTurns) {
   board.initial_counts = 3000.0;  // nearest zero: 1096 counts ahead
   start();
