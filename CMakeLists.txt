@@ -59,11 +59,6 @@ target_compile_definitions(scanner_core PRIVATE ${PCL_DEFINITIONS})
 # Nothing reads errno after maths; without it sqrt inlines in the per-pixel loops.
 target_compile_options(scanner_core PRIVATE -fno-math-errno)
 
-# --- The microcontroller's logic (C++11, no heap, no STL: it builds for the board too) -----------
-add_library(scanner_firmware STATIC firmware/src/protocol.cpp firmware/src/firmware.cpp)
-target_include_directories(scanner_firmware PUBLIC firmware/src)
-set_target_properties(scanner_firmware PROPERTIES CXX_STANDARD 11 POSITION_INDEPENDENT_CODE ON)
-
 # --- ROS-free simulator: scene, renderer, water and sensor models --------------------------------
 file(GLOB SCANNER_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(scanner_sim ${SCANNER_SIM_SOURCES})
