@@ -1,0 +1,146 @@
+// The host side of one channel of the scanner's microcontroller (firmware/src/protocol.h): opens
+// the channel's byte link and keeps it open (retrying), sends heartbeats that feed the channel's
+// watchdog and the clock sync, sends commands and waits for their replies, and hands the device's
+// events to a handler. ROS-free.
+//
+// Threading: one link thread (start()) opens, reads, parses and sends heartbeats. The handlers
+// run on that thread, so they must not call command() or request() (which wait for that thread)
+// and must return quickly. command(), request(), status() and toHost() may be called from any
+// thread, concurrently.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "protocol.h"
+#include "scanner/core/clock_sync.h"
+#include "scanner/devices/byte_link.h"
+
+namespace scanner {
+
+// A snapshot of one channel's link.
+struct LinkStatus {
+  bool connected = false;
+  std::string error;  // the last connection error ("" while none), kept after a reconnect
+  double last_reply_age_s = std::numeric_limits<double>::infinity();  // since any device frame
+  uint64_t heartbeats_sent = 0;
+  uint64_t heartbeat_replies = 0;
+  uint64_t missed_replies = 0;  // requests and heartbeats with no reply within reply_timeout_s
+  uint64_t nacks = 0;
+  uint64_t device_errors = 0;   // kError events from the device
+  uint64_t reconnects = 0;      // opens after the first one
+  uint64_t parse_errors = 0;    // bytes from the device that did not make a valid frame
+  uint8_t state_flags = 0;      // scanner_fw::StateFlags of the latest kHeartbeatReply/kStatus
+  ClockSyncEstimate clock;      // device -> host clock
+};
+
+struct FirmwareLinkOptions {
+  uint8_t channel = scanner_fw::kTriggerChannel;  // for messages: scanner_fw::Channel
+  double heartbeat_period_s = 0.05;  // must be well below the firmware's watchdog (200 ms lasers)
+  double reply_timeout_s = 0.25;     // a command or request with no reply this long fails
+  double retry_period_s = 2.0;       // between attempts to open the link
+  double stale_after_s = 0.5;        // no frame from the device this long -> "device not answering"
+  ClockSyncOptions clock;
+};
+
+// "trigger", "laser", "joint" ("channel 7" otherwise).
+std::string channelName(uint8_t channel);
+// "kTriggerStart", "kHeartbeatReply", ... ("type 0x7a" otherwise).
+std::string messageTypeName(uint8_t type);
+
+class FirmwareLink {
+ public:
+  using LinkFactory = std::function<std::unique_ptr<ByteLink>()>;  // opens the link; throws DeviceError
+  using HostClock = std::function<double()>;  // the host's clock, seconds (ROS time in a node)
+  // A device event (kTriggerEvent, kEncoderSample, kError) and the host time it was read at.
+  using EventHandler = std::function<void(const scanner_fw::Frame& frame, double host_receive_s)>;
+  using LogHandler = std::function<void(bool error, const std::string& message)>;
+
+  // Does not open the link yet (start()). Throws std::invalid_argument for non-positive periods
+  // or timeouts, or an unknown channel.
+  FirmwareLink(LinkFactory factory, HostClock clock, FirmwareLinkOptions options);
+  // Stops the thread and closes the link (the device's watchdog then makes its outputs safe).
+  ~FirmwareLink();
+  FirmwareLink(const FirmwareLink&) = delete;
+  FirmwareLink& operator=(const FirmwareLink&) = delete;
+
+  // Handlers; set them before start(). They run on the link thread (see the top).
+  void onEvent(EventHandler handler);
+  void onConnect(std::function<void()> handler);  // after each successful open
+  void onLog(LogHandler handler);  // connection changes; each distinct open error once
+
+  // Starts the link thread: opens the link (retrying every retry_period_s), reads and parses, and
+  // sends a heartbeat every heartbeat_period_s. Throws std::logic_error when called twice.
+  void start();
+
+  // Sends a command and waits for its kAck. False with *error otherwise, e.g. "NACK bad argument
+  // for kTriggerStart", "no reply to kTriggerStart within 0.25 s", "not connected: <reason>".
+  // Thread-safe; error may be null.
+  bool command(uint8_t type, const uint8_t* payload, uint8_t size, std::string* error);
+  // Sends a request and waits for any reply with its seq (kGetStatus -> kStatus; a kNack fails).
+  bool request(uint8_t type, const uint8_t* payload, uint8_t size, scanner_fw::Frame* reply,
+               std::string* error);
+
+  LinkStatus status() const;
+  // The host time (seconds, HostClock's) of a device instant, through the clock sync fed by the
+  // heartbeat replies; empty before the first reply.
+  std::optional<double> toHost(uint64_t device_us) const;
+  const FirmwareLinkOptions& options() const { return options_; }
+
+ private:
+  struct Pending;
+  void run();
+  bool openLink();
+  void closeLink(const std::string& reason);
+  void handleFrame(const scanner_fw::Frame& frame, double host_receive_s);
+  void sendHeartbeat(double now_s);
+  bool sendFrame(uint8_t type, uint8_t seq, const uint8_t* payload, uint8_t size);
+  bool transact(uint8_t type, const uint8_t* payload, uint8_t size, bool want_ack,
+                scanner_fw::Frame* reply, std::string* error);
+  void logOnce(bool error, const std::string& message);
+  void expireHeartbeats(double now_s);
+
+  LinkFactory factory_;
+  HostClock clock_;
+  FirmwareLinkOptions options_;
+  EventHandler on_event_;
+  std::function<void()> on_connect_;
+  LogHandler on_log_;
+
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+
+  // Guards everything below. The link itself is written only by the link thread and by senders
+  // under write_mutex_.
+  mutable std::mutex mutex_;
+  std::condition_variable replied_;
+  std::mutex write_mutex_;
+  std::unique_ptr<ByteLink> link_;
+  LinkStatus status_;
+  double last_frame_host_s_ = -1.0;  // < 0: none yet
+  std::string last_logged_error_;
+  ClockSync clock_sync_;
+  uint64_t last_device_us_ = 0;
+  bool have_device_us_ = false;
+  uint8_t next_seq_ = 0;
+  uint32_t heartbeat_token_ = 0;
+  struct HeartbeatInFlight {
+    uint8_t seq;
+    uint32_t token;
+    double send_s;
+  };
+  std::deque<HeartbeatInFlight> heartbeats_in_flight_;  // oldest first
+  Pending* pending_ = nullptr;  // the one request waiting for its reply (requests queue on it)
+  std::mutex request_mutex_;    // one request in flight at a time
+};
+
+}  // namespace scanner
