@@ -4,12 +4,14 @@
 // events to a handler. ROS-free.
 //
 // Threading: one link thread (start()) opens, reads, parses and sends heartbeats. The handlers
-// run on that thread, so they must not call command() or request() (which wait for that thread)
-// and must return quickly. command(), request(), status() and toHost() may be called from any
-// thread, concurrently.
+// run on that thread and should return quickly. They may call command() and request(): on the
+// link thread these serve the link themselves while they wait, so further events can reach the
+// event handler from inside a handler. command(), request(), status() and toHost() may be called
+// from any thread, concurrently.
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -29,8 +31,9 @@ namespace scanner {
 
 // A snapshot of one channel's link.
 struct LinkStatus {
-  bool connected = false;
-  std::string error;  // the last connection error ("" while none), kept after a reconnect
+  bool connected = false;  // the link is open
+  bool answering = false;  // connected, and a frame from the device within stale_after_s
+  std::string error;  // the last connection error, or "device not answering ..."; "" while none
   double last_reply_age_s = std::numeric_limits<double>::infinity();  // since any device frame
   uint64_t heartbeats_sent = 0;
   uint64_t heartbeat_replies = 0;
@@ -39,6 +42,7 @@ struct LinkStatus {
   uint64_t device_errors = 0;   // kError events from the device
   uint64_t reconnects = 0;      // opens after the first one
   uint64_t parse_errors = 0;    // bytes from the device that did not make a valid frame
+  uint64_t clock_resets = 0;    // the device's clock went back (it restarted)
   uint8_t state_flags = 0;      // scanner_fw::StateFlags of the latest kHeartbeatReply/kStatus
   ClockSyncEstimate clock;      // device -> host clock
 };
@@ -97,17 +101,34 @@ class FirmwareLink {
   const FirmwareLinkOptions& options() const { return options_; }
 
  private:
-  struct Pending;
+  struct Pending {
+    uint8_t seq = 0;
+    bool done = false;
+    scanner_fw::Frame reply;
+    std::string failure;  // set instead of reply when the link went down
+  };
+  struct HeartbeatInFlight {
+    uint32_t token;
+    double send_s;                                 // HostClock
+    std::chrono::steady_clock::time_point sent;    // for the reply timeout
+  };
+
   void run();
   bool openLink();
   void closeLink(const std::string& reason);
+  // One pass of the link thread over an open link: waits up to max_wait_s for bytes, parses them,
+  // sends the heartbeat when due and expires the heartbeats left unanswered.
+  void serviceOnce(double max_wait_s);
   void handleFrame(const scanner_fw::Frame& frame, double host_receive_s);
-  void sendHeartbeat(double now_s);
-  bool sendFrame(uint8_t type, uint8_t seq, const uint8_t* payload, uint8_t size);
+  void sendHeartbeat();
+  // Writes one frame; false (and the link marked broken) when it could not be written.
+  bool sendFrame(uint8_t type, uint8_t seq, const uint8_t* payload, uint8_t size,
+                 std::string* error);
   bool transact(uint8_t type, const uint8_t* payload, uint8_t size, bool want_ack,
                 scanner_fw::Frame* reply, std::string* error);
-  void logOnce(bool error, const std::string& message);
-  void expireHeartbeats(double now_s);
+  void log(bool error, const std::string& message);
+  std::string where() const;  // "trigger channel (serial /dev/x at 115200 baud)"
+  bool onLinkThread() const;
 
   LinkFactory factory_;
   HostClock clock_;
@@ -118,29 +139,32 @@ class FirmwareLink {
 
   std::thread thread_;
   std::atomic<bool> stop_{false};
+  std::mutex stop_mutex_;
+  std::condition_variable stop_cv_;  // wakes the retry wait
 
-  // Guards everything below. The link itself is written only by the link thread and by senders
-  // under write_mutex_.
+  // Lock order: request_mutex_, then write_mutex_, then mutex_.
+  std::mutex request_mutex_;  // one command or request in flight at a time
+  std::mutex write_mutex_;    // guards link_ for writers; the link thread resets it under this
+  std::unique_ptr<ByteLink> link_;
+  std::string link_description_;
+  // Guards everything below.
   mutable std::mutex mutex_;
   std::condition_variable replied_;
-  std::mutex write_mutex_;
-  std::unique_ptr<ByteLink> link_;
   LinkStatus status_;
-  double last_frame_host_s_ = -1.0;  // < 0: none yet
-  std::string last_logged_error_;
+  std::string broken_;  // a writer's failure, for the link thread to close the link on
+  std::string last_open_error_;  // logged once until it changes
+  bool stale_logged_ = false;
+  std::chrono::steady_clock::time_point last_frame_;  // any valid frame from the device
+  bool have_frame_ = false;
+  std::chrono::steady_clock::time_point next_heartbeat_;
   ClockSync clock_sync_;
   uint64_t last_device_us_ = 0;
   bool have_device_us_ = false;
   uint8_t next_seq_ = 0;
   uint32_t heartbeat_token_ = 0;
-  struct HeartbeatInFlight {
-    uint8_t seq;
-    uint32_t token;
-    double send_s;
-  };
   std::deque<HeartbeatInFlight> heartbeats_in_flight_;  // oldest first
-  Pending* pending_ = nullptr;  // the one request waiting for its reply (requests queue on it)
-  std::mutex request_mutex_;    // one request in flight at a time
+  Pending* pending_ = nullptr;  // the command or request waiting for its reply
+  scanner_fw::FrameParser parser_;  // link thread only
 };
 
 }  // namespace scanner
