@@ -154,6 +154,7 @@ class FirmwareLink {
   std::string broken_;  // a writer's failure, for the link thread to close the link on
   std::string last_open_error_;  // logged once until it changes
   bool stale_logged_ = false;
+  bool opened_ = false;  // the link was open once: later opens are reconnects
   std::chrono::steady_clock::time_point last_frame_;  // any valid frame from the device
   bool have_frame_ = false;
   std::chrono::steady_clock::time_point next_heartbeat_;
