@@ -81,6 +81,7 @@ std::optional<EncoderSampleRaw> decodeEncoderSample(const fw::Frame& frame) {
 }
 
 std::optional<fw::StatusPayload> decodeStatus(const fw::Frame& frame) {
+  // The fields take 31 of the 33 bytes; the rest are reserved.
   if (frame.type != fw::kStatus || frame.size != fw::kStatusPayloadSize) return std::nullopt;
   fw::PayloadReader r(frame.payload, frame.size);
   fw::StatusPayload s;
@@ -93,7 +94,7 @@ std::optional<fw::StatusPayload> decodeStatus(const fw::Frame& frame) {
   s.watchdog_trips = r.u32();
   s.pulses = r.u32();
   s.laser_faults = r.u32();
-  if (!r.ok()) return std::nullopt;
+  if (!r.ok(false)) return std::nullopt;
   return s;
 }
 

@@ -352,6 +352,19 @@ void EmulatedDevice::run() {
     }
     const timespec timeout{0, static_cast<long>(wait_ns)};
     const int ready = ::ppoll(fds, scanner_fw::kChannelCount, &timeout, nullptr);
+
+    std::lock_guard<std::mutex> lock(mutex_);
+    now_ns = realtimeNs();
+    const uint64_t now_us = deviceUsAtNs(now_ns);
+    // A late wake-up (a busy host) runs the timers at their own deadlines first, as the board's
+    // timer interrupts would: the edges stay on the period's grid, and only the bytes are late.
+    uint64_t last_deadline_us = 0;
+    for (int i = 0; i < 1000; ++i) {
+      const uint64_t deadline_us = firmware_->nextDeadline_us();
+      if (deadline_us >= now_us || deadline_us <= last_deadline_us) break;
+      atDeviceTime(deadline_us, [&] { firmware_->tick(deadline_us); });
+      last_deadline_us = deadline_us;
+    }
     if (ready > 0) {
       for (uint8_t ch = 0; ch < scanner_fw::kChannelCount; ++ch) {
         if (!(fds[ch].revents & POLLIN)) continue;
@@ -359,18 +372,13 @@ void EmulatedDevice::run() {
         // EIO: every slave descriptor was closed (the host hung up). Keep serving: the host can
         // open the port again. We hold a slave open ourselves, so this is rare.
         if (n <= 0) continue;
-        std::lock_guard<std::mutex> lock(mutex_);
         counters_.bytes_received += static_cast<uint64_t>(n);
-        const uint64_t device_us = deviceUsAtNs(realtimeNs());
-        atDeviceTime(device_us, [&] {
-          firmware_->receive(ch, buffer, static_cast<uint16_t>(n), device_us);
+        atDeviceTime(now_us, [&] {
+          firmware_->receive(ch, buffer, static_cast<uint16_t>(n), now_us);
         });
       }
     }
-    std::lock_guard<std::mutex> lock(mutex_);
-    now_ns = realtimeNs();
-    const uint64_t device_us = deviceUsAtNs(now_ns);
-    atDeviceTime(device_us, [&] { firmware_->tick(device_us); });
+    atDeviceTime(now_us, [&] { firmware_->tick(now_us); });
     flushOutgoing(now_ns);
   }
 }
