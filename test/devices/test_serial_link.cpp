@@ -164,6 +164,9 @@ TEST_F(SerialLinkTest, HeartbeatsGetRepliesAndTheClockEstimateMatchesTheEmulator
     ASSERT_TRUE(mapped.has_value());
     worst_s = std::max(worst_s, std::abs(*mapped - device_->deviceToHost(d)));
   }
+  const double h = device_->deviceToHost(now_us);
+  EXPECT_NEAR(static_cast<double>(device_->hostToDevice(h)), static_cast<double>(now_us), 1.0);
+  EXPECT_NEAR(h, EmulatedDevice::realtimeNow(), 0.05);
   // The host's drift is host rate / device rate - 1: the device runs 40 ppm fast.
   const double true_drift_ppm = (1.0 / (1.0 + 40e-6) - 1.0) * 1e6;
   std::printf("clock estimate over 6 s with 2 ms reply jitter: max |error| %.1f us, drift %.1f ppm "
@@ -173,7 +176,7 @@ TEST_F(SerialLinkTest, HeartbeatsGetRepliesAndTheClockEstimateMatchesTheEmulator
               s.clock.round_trip_median_s * 1e3, s.clock.uncertainty_s * 1e6);
   // The replies wait 0..2 ms and the requests almost nothing, so the fastest quarter's midpoints
   // sit ~1/4 of their 0..0.5 ms reply delay early (~0.1 ms); their slope over 6 s is good to
-  // ~10 ppm, 0.03 ms at the ends. Measured ~0.1-0.2 ms; 0.5 ms leaves a loaded machine's
+  // ~10 ppm, 0.03 ms at the ends. Measured 0.18-0.22 ms; 0.5 ms leaves a loaded machine's
   // scheduling delays room and is still 1/50 of a 41 Hz frame.
   EXPECT_LT(worst_s, 0.5e-3);
   EXPECT_NEAR(s.clock.drift_ppm, true_drift_ppm, 40.0);
@@ -353,11 +356,16 @@ TEST_F(SerialLinkTest, ALinkRetriesAMissingPortLoggingItOnceAndConnectsWhenItApp
   std::vector<std::string> logs;
   std::mutex mutex;
   int connects = 0;
+  std::string connect_error = "not run";
   link.onLog([&](bool error, const std::string& message) {
     std::lock_guard<std::mutex> lock(mutex);
     logs.push_back((error ? "E " : "I ") + message);
   });
-  link.onConnect([&] { ++connects; });
+  // A handler may send commands: they are served on the link thread itself.
+  link.onConnect([&] {
+    ++connects;
+    if (setWatchdog(link, 0.5, &connect_error)) connect_error.clear();
+  });
   link.start();
   sleepFor(0.55);  // ~5 attempts
   std::string error;
@@ -377,6 +385,7 @@ TEST_F(SerialLinkTest, ALinkRetriesAMissingPortLoggingItOnceAndConnectsWhenItApp
   ASSERT_EQ(::symlink(device_->slavePath(fw::kTriggerChannel).c_str(), path.c_str()), 0);
   ASSERT_TRUE(waitFor([&] { return link.status().heartbeat_replies >= 3; }, 1.0));
   EXPECT_EQ(connects, 1);
+  EXPECT_EQ(connect_error, "");
   EXPECT_TRUE(link.status().connected);
   EXPECT_EQ(link.status().error, "");
   EXPECT_EQ(link.status().reconnects, 0u);  // the first open is not a reconnect
@@ -406,6 +415,41 @@ TEST_F(SerialLinkTest, ReconnectsAfterTheLinkIsDestroyedAndRecreated) {
   ASSERT_TRUE(status.has_value()) << error;
   EXPECT_EQ(status->watchdog_trips, 1u);
   EXPECT_EQ(status->errors, device_->counters(fw::kLaserChannel).errors);
+}
+
+TEST_F(SerialLinkTest, ADeviceRestartIsAReconnectAndRestartsTheClockSync) {
+  auto link = makeLink(fw::kLaserChannel);
+  link->start();
+  ASSERT_TRUE(waitForReplies(*link, 5));
+  // The device resets: its ports vanish, and it comes back with its clock at 10 s.
+  device_.reset();
+  ASSERT_TRUE(waitFor([&] { return !link->status().connected; }, 1.0));
+  EmulatedDeviceOptions options;
+  options.link_dir = dir_ + "/links";
+  options.clock_offset_s = 10.0;
+  options.seed = 8;
+  device_ = std::make_unique<EmulatedDevice>(options);
+  device_->start();
+  ASSERT_TRUE(waitFor([&] { return link->status().clock_resets == 1; }, 2.0));
+  ASSERT_TRUE(waitFor([&] { return link->status().clock.exchanges >= 10; }, 2.0));
+  const LinkStatus s = link->status();
+  EXPECT_TRUE(s.connected);
+  EXPECT_EQ(s.reconnects, 1u);
+  const uint64_t now_us = device_->deviceNowUs();
+  ASSERT_LT(now_us, 20'000'000u);
+  // Only the new device's exchanges: its clock mapped within the jitter's bracket.
+  EXPECT_NEAR(*link->toHost(now_us), device_->deviceToHost(now_us), 2e-3);
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  ASSERT_GE(logs_.size(), 4u);
+  EXPECT_EQ(logs_[0].rfind("I connected the laser channel", 0), 0u) << logs_[0];
+  EXPECT_EQ(logs_[1].rfind("E lost the laser channel (serial " + device_->linkPath(fw::kLaserChannel) +
+                               " at 115200 baud): serial",
+                           0),
+            0u)
+      << logs_[1];
+  bool restarted = false;
+  for (const std::string& l : logs_) restarted |= l.find("restarted (its clock went back") != std::string::npos;
+  EXPECT_TRUE(restarted);
 }
 
 TEST_F(SerialLinkTest, CommandFailuresSayWhy) {
