@@ -64,6 +64,12 @@ target_include_directories(scanner_sim PRIVATE ${EMBREE_INCLUDE_DIRS})
 target_link_libraries(scanner_sim PUBLIC scanner_core PRIVATE ${EMBREE_LIBRARIES} PkgConfig::APRILTAG)
 target_compile_options(scanner_sim PRIVATE -fno-math-errno)  # and the sensor loops vectorise
 
+# --- ROS-free device layer: serial ports, the microcontroller's links, the emulated device -------
+file(GLOB SCANNER_DEVICES_SOURCES CONFIGURE_DEPENDS src/devices/*.cpp)
+add_library(scanner_devices ${SCANNER_DEVICES_SOURCES})
+find_package(Threads REQUIRED)
+target_link_libraries(scanner_devices PUBLIC scanner_core scanner_firmware Threads::Threads)
+
 # --- ROS layer: conversions, parameters, node and nodelet classes ---------------------------------
 file(GLOB SCANNER_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
 add_library(scanner_ros ${SCANNER_ROS_SOURCES})
@@ -93,13 +99,16 @@ foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy ext
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# The microcontroller on pseudo-terminals: the device layer only.
+add_executable(firmware_emulator tools/firmware_emulator.cpp)
+target_link_libraries(firmware_emulator scanner_devices)
 
-install(TARGETS scanner_core scanner_sim scanner_ros scanner_sim_node line_extractor_node
-  triangulator_node accumulator_node reconstruct_bag images_to_bag calibration_collector_node
+install(TARGETS scanner_core scanner_sim scanner_devices scanner_ros scanner_sim_node
+  line_extractor_node triangulator_node accumulator_node reconstruct_bag images_to_bag calibration_collector_node
   render_frame sim_benchmark render_calibration_views
   bench_extraction extract_lines scan_eval
   calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
-  reconstruct_turntable
+  reconstruct_turntable firmware_emulator
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -159,6 +168,11 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_sim render_calibration_views)
   target_compile_definitions(test_sim PRIVATE
     SCANNER_RENDER_CALIBRATION_VIEWS="$<TARGET_FILE:render_calibration_views>")
+
+  # The host's device code against the emulated microcontroller on pseudo-terminals (~15 s).
+  file(GLOB DEVICES_TESTS CONFIGURE_DEPENDS test/devices/*.cpp)
+  catkin_add_gtest(test_devices ${DEVICES_TESTS} TIMEOUT 120)
+  target_link_libraries(test_devices scanner_devices gtest_main)
 
   # The whole calibration in the simulator through the tools (scripts/calibrate_sim.sh), about a
   # minute: its own executable, so that test_sim stays quick.
