@@ -40,10 +40,15 @@ double toNumber(const std::string& key, const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::map<std::string, bool> known = {
-      {"link-dir", true}, {"log", true},   {"clock-offset-s", true},      {"drift-ppm", true},
-      {"jitter-s", true}, {"seed", true},  {"lasers", true},              {"joint-angle-rad", true},
-      {"encoder-noise-counts", true}};
+  const std::map<std::string, bool> known = {{"link-dir", true},
+                                             {"log", true},
+                                             {"clock-offset-s", true},
+                                             {"drift-ppm", true},
+                                             {"jitter-s", true},
+                                             {"seed", true},
+                                             {"lasers", true},
+                                             {"joint-angle-rad", true},
+                                             {"encoder-noise-counts", true}};
   std::map<std::string, std::string> values;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -65,7 +70,8 @@ int main(int argc, char** argv) {
   if (values.count("log")) options.log_path = values["log"];
   if (values.count("clock-offset-s")) {
     options.clock_offset_s = toNumber("clock-offset-s", values["clock-offset-s"]);
-    if (options.clock_offset_s < 0) fail("--clock-offset-s must be >= 0 (the device clock is unsigned)");
+    if (options.clock_offset_s < 0)
+      fail("--clock-offset-s must be >= 0 (the device clock is unsigned)");
   }
   if (values.count("drift-ppm")) options.drift_ppm = toNumber("drift-ppm", values["drift-ppm"]);
   if (values.count("jitter-s")) {
@@ -102,22 +108,24 @@ int main(int argc, char** argv) {
       std::printf("firmware_emulator: %s -> %s\n", device.linkPath(ch).c_str(),
                   device.slavePath(ch).c_str());
     }
-    std::printf("firmware_emulator: device clock offset %.6f s, drift %+.3f ppm, reply jitter "
-                "%.4f s, %d laser(s); SIGINT or SIGTERM stops\n",
-                options.clock_offset_s, options.drift_ppm, options.reply_jitter_s,
-                options.firmware.laser_count);
+    std::printf(
+        "firmware_emulator: device clock offset %.6f s, drift %+.3f ppm, reply jitter "
+        "%.4f s, %d laser(s); SIGINT or SIGTERM stops\n",
+        options.clock_offset_s, options.drift_ppm, options.reply_jitter_s,
+        options.firmware.laser_count);
     std::fflush(stdout);
     int received = 0;
     sigwait(&signals, &received);
     device.stop();
     const scanner::EmulatedDeviceCounters c = device.deviceCounters();
-    std::printf("firmware_emulator: stopped (%s): %u pulses, %llu watchdog trips, %llu bytes in, "
-                "%llu out, %llu dropped\n",
-                received == SIGINT ? "SIGINT" : "SIGTERM", device.pulses(),
-                static_cast<unsigned long long>(c.watchdog_trips),
-                static_cast<unsigned long long>(c.bytes_received),
-                static_cast<unsigned long long>(c.bytes_sent),
-                static_cast<unsigned long long>(c.bytes_dropped));
+    std::printf(
+        "firmware_emulator: stopped (%s): %u pulses, %llu watchdog trips, %llu bytes in, "
+        "%llu out, %llu dropped\n",
+        received == SIGINT ? "SIGINT" : "SIGTERM", device.pulses(),
+        static_cast<unsigned long long>(c.watchdog_trips),
+        static_cast<unsigned long long>(c.bytes_received),
+        static_cast<unsigned long long>(c.bytes_sent),
+        static_cast<unsigned long long>(c.bytes_dropped));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firmware_emulator: %s\n", e.what());
     return 1;

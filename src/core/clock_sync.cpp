@@ -31,8 +31,9 @@ double median(std::vector<double> values) {
 
 ClockSync::ClockSync(const ClockSyncOptions& options) : options_(options) {
   if (!(options_.window_s > 0.0)) {
-    throw std::invalid_argument("ClockSync: window_s must be > 0 (seconds of exchanges kept), got " +
-                                std::to_string(options_.window_s));
+    throw std::invalid_argument(
+        "ClockSync: window_s must be > 0 (seconds of exchanges kept), got " +
+        std::to_string(options_.window_s));
   }
   if (!(options_.keep_fraction > 0.0 && options_.keep_fraction <= 1.0)) {
     throw std::invalid_argument(

@@ -42,16 +42,26 @@ bool send(FirmwareLink& link, uint8_t type, const uint8_t* payload, uint8_t size
 
 std::string errorCodeName(uint8_t code) {
   switch (code) {
-    case fw::kOk: return "ok";
-    case fw::kBadCrc: return "bad CRC";
-    case fw::kBadLength: return "bad length";
-    case fw::kUnknownType: return "unknown type";
-    case fw::kWrongChannel: return "wrong channel";
-    case fw::kBadArgument: return "bad argument";
-    case fw::kNotAllowed: return "not allowed";
-    case fw::kTruncated: return "truncated";
-    case fw::kWatchdog: return "watchdog";
-    default: return "error " + std::to_string(code);
+    case fw::kOk:
+      return "ok";
+    case fw::kBadCrc:
+      return "bad CRC";
+    case fw::kBadLength:
+      return "bad length";
+    case fw::kUnknownType:
+      return "unknown type";
+    case fw::kWrongChannel:
+      return "wrong channel";
+    case fw::kBadArgument:
+      return "bad argument";
+    case fw::kNotAllowed:
+      return "not allowed";
+    case fw::kTruncated:
+      return "truncated";
+    case fw::kWatchdog:
+      return "watchdog";
+    default:
+      return "error " + std::to_string(code);
   }
 }
 
@@ -178,8 +188,8 @@ bool triggerStart(FirmwareLink& link, double period_s, double exposure_s, std::s
                            " must be > 0 and shorter than the period " + number(period_s) + " s");
   }
   uint8_t payload[fw::kMaxPayload];
-  return send(link, fw::kTriggerStart, payload, buildTriggerStart(*period_us, *exposure_us, payload),
-              error);
+  return send(link, fw::kTriggerStart, payload,
+              buildTriggerStart(*period_us, *exposure_us, payload), error);
 }
 
 bool triggerStop(FirmwareLink& link, std::string* error) {
@@ -188,8 +198,8 @@ bool triggerStop(FirmwareLink& link, std::string* error) {
 
 bool laserSchedule(FirmwareLink& link, const std::vector<uint16_t>& masks, std::string* error) {
   if (masks.empty() || masks.size() > fw::kMaxScheduleSteps) {
-    return fail(error, "laserSchedule: " + std::to_string(masks.size()) +
-                           " masks; give 1.." + std::to_string(fw::kMaxScheduleSteps) +
+    return fail(error, "laserSchedule: " + std::to_string(masks.size()) + " masks; give 1.." +
+                           std::to_string(fw::kMaxScheduleSteps) +
                            " (pulse k fires masks[k % size])");
   }
   uint8_t payload[fw::kMaxPayload];
@@ -220,8 +230,8 @@ bool laserDisable(FirmwareLink& link, std::string* error) {
 bool setWatchdog(FirmwareLink& link, double timeout_s, std::string* error) {
   const auto ms = toWire<uint16_t>(timeout_s * 1e3);
   if (!ms || *ms < 50 || *ms > 5000) {
-    return fail(error, "setWatchdog: timeout_s " + number(timeout_s) +
-                           " is out of range; give 0.05..5 s");
+    return fail(error,
+                "setWatchdog: timeout_s " + number(timeout_s) + " is out of range; give 0.05..5 s");
   }
   uint8_t payload[fw::kMaxPayload];
   return send(link, fw::kSetWatchdog, payload, buildSetWatchdog(*ms, payload), error);
@@ -230,8 +240,9 @@ bool setWatchdog(FirmwareLink& link, double timeout_s, std::string* error) {
 bool jointVelocity(FirmwareLink& link, double rad_s, std::string* error) {
   const auto v = toWire<int32_t>(rad_s * 1e6);
   if (!v) {
-    return fail(error, "jointVelocity: rad_s " + number(rad_s) + " does not fit the protocol's "
-                       "micro-radians per second (|v| < 2147 rad/s)");
+    return fail(error, "jointVelocity: rad_s " + number(rad_s) +
+                           " does not fit the protocol's "
+                           "micro-radians per second (|v| < 2147 rad/s)");
   }
   uint8_t payload[fw::kMaxPayload];
   return send(link, fw::kJointVelocity, payload, buildJointVelocity(*v, payload), error);

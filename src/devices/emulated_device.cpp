@@ -58,8 +58,8 @@ class EmulatedDevice::Board : public scanner_fw::Board {
     const int bits = device_.options_.firmware.encoder_bits;
     const double revolution = static_cast<double>(1u << bits);
     double counts = device_.joint_angle_rad_ / kTwoPi * revolution;
-    if (device_.options_.encoder_noise_counts > 0.0) counts += noise_(device_.rng_) *
-                                                               device_.options_.encoder_noise_counts;
+    if (device_.options_.encoder_noise_counts > 0.0)
+      counts += noise_(device_.rng_) * device_.options_.encoder_noise_counts;
     const long long raw = std::llround(counts);
     const long long m = 1LL << bits;
     return static_cast<uint16_t>(((raw % m) + m) % m);
@@ -155,7 +155,8 @@ EmulatedDevice::EmulatedDevice(const EmulatedDeviceOptions& options)
     if (::symlink(name, c.link_path.c_str()) != 0) {
       const std::string why = errnoText();
       cleanup();
-      throw DeviceError("emulated device: cannot create the link " + c.link_path + " (" + why + ")");
+      throw DeviceError("emulated device: cannot create the link " + c.link_path + " (" + why +
+                        ")");
     }
   }
 
@@ -254,8 +255,8 @@ double EmulatedDevice::realtimeNow() { return static_cast<double>(realtimeNs()) 
 
 uint64_t EmulatedDevice::deviceUsAtNs(int64_t realtime_ns) const {
   const double elapsed_us = static_cast<double>(realtime_ns - start_ns_) * 1e-3;
-  return static_cast<uint64_t>(std::llround(options_.clock_offset_s * 1e6 +
-                                            elapsed_us * (1.0 + options_.drift_ppm * 1e-6)));
+  return static_cast<uint64_t>(
+      std::llround(options_.clock_offset_s * 1e6 + elapsed_us * (1.0 + options_.drift_ppm * 1e-6)));
 }
 
 uint64_t EmulatedDevice::deviceNowUs() const { return deviceUsAtNs(realtimeNs()); }
@@ -342,8 +343,8 @@ void EmulatedDevice::run() {
       }
       for (const Channel& c : channels_) {
         if (!c.outgoing.empty()) {
-          wait_ns = std::min<int64_t>(wait_ns, std::max<int64_t>(0, c.outgoing.front().release_ns -
-                                                                        now_ns));
+          wait_ns = std::min<int64_t>(wait_ns,
+                                      std::max<int64_t>(0, c.outgoing.front().release_ns - now_ns));
         }
       }
     }
@@ -373,9 +374,8 @@ void EmulatedDevice::run() {
         // open the port again. We hold a slave open ourselves, so this is rare.
         if (n <= 0) continue;
         counters_.bytes_received += static_cast<uint64_t>(n);
-        atDeviceTime(now_us, [&] {
-          firmware_->receive(ch, buffer, static_cast<uint16_t>(n), now_us);
-        });
+        atDeviceTime(now_us,
+                     [&] { firmware_->receive(ch, buffer, static_cast<uint16_t>(n), now_us); });
       }
     }
     atDeviceTime(now_us, [&] { firmware_->tick(now_us); });

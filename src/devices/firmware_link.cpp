@@ -25,9 +25,9 @@ SteadyClock::duration toDuration(double seconds) {
 
 // The parser's inter-byte timeout runs on the steady clock: the host clock may be simulated.
 uint64_t steadyMicros() {
-  return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                   SteadyClock::now().time_since_epoch())
-                                   .count());
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(SteadyClock::now().time_since_epoch())
+          .count());
 }
 
 std::string formatSeconds(double s) {
@@ -45,36 +45,61 @@ bool isReply(uint8_t type) {
 
 std::string channelName(uint8_t channel) {
   switch (channel) {
-    case scanner_fw::kTriggerChannel: return "trigger";
-    case scanner_fw::kLaserChannel: return "laser";
-    case scanner_fw::kJointChannel: return "joint";
-    default: return "channel " + std::to_string(channel);
+    case scanner_fw::kTriggerChannel:
+      return "trigger";
+    case scanner_fw::kLaserChannel:
+      return "laser";
+    case scanner_fw::kJointChannel:
+      return "joint";
+    default:
+      return "channel " + std::to_string(channel);
   }
 }
 
 std::string messageTypeName(uint8_t type) {
   switch (type) {
-    case scanner_fw::kHeartbeat: return "kHeartbeat";
-    case scanner_fw::kGetStatus: return "kGetStatus";
-    case scanner_fw::kSetWatchdog: return "kSetWatchdog";
-    case scanner_fw::kTriggerStart: return "kTriggerStart";
-    case scanner_fw::kTriggerStop: return "kTriggerStop";
-    case scanner_fw::kLaserSchedule: return "kLaserSchedule";
-    case scanner_fw::kLaserPower: return "kLaserPower";
-    case scanner_fw::kLaserEnable: return "kLaserEnable";
-    case scanner_fw::kLaserDisable: return "kLaserDisable";
-    case scanner_fw::kJointVelocity: return "kJointVelocity";
-    case scanner_fw::kJointPosition: return "kJointPosition";
-    case scanner_fw::kJointStop: return "kJointStop";
-    case scanner_fw::kJointHome: return "kJointHome";
-    case scanner_fw::kJointLimits: return "kJointLimits";
-    case scanner_fw::kAck: return "kAck";
-    case scanner_fw::kHeartbeatReply: return "kHeartbeatReply";
-    case scanner_fw::kStatus: return "kStatus";
-    case scanner_fw::kNack: return "kNack";
-    case scanner_fw::kTriggerEvent: return "kTriggerEvent";
-    case scanner_fw::kEncoderSample: return "kEncoderSample";
-    case scanner_fw::kError: return "kError";
+    case scanner_fw::kHeartbeat:
+      return "kHeartbeat";
+    case scanner_fw::kGetStatus:
+      return "kGetStatus";
+    case scanner_fw::kSetWatchdog:
+      return "kSetWatchdog";
+    case scanner_fw::kTriggerStart:
+      return "kTriggerStart";
+    case scanner_fw::kTriggerStop:
+      return "kTriggerStop";
+    case scanner_fw::kLaserSchedule:
+      return "kLaserSchedule";
+    case scanner_fw::kLaserPower:
+      return "kLaserPower";
+    case scanner_fw::kLaserEnable:
+      return "kLaserEnable";
+    case scanner_fw::kLaserDisable:
+      return "kLaserDisable";
+    case scanner_fw::kJointVelocity:
+      return "kJointVelocity";
+    case scanner_fw::kJointPosition:
+      return "kJointPosition";
+    case scanner_fw::kJointStop:
+      return "kJointStop";
+    case scanner_fw::kJointHome:
+      return "kJointHome";
+    case scanner_fw::kJointLimits:
+      return "kJointLimits";
+    case scanner_fw::kAck:
+      return "kAck";
+    case scanner_fw::kHeartbeatReply:
+      return "kHeartbeatReply";
+    case scanner_fw::kStatus:
+      return "kStatus";
+    case scanner_fw::kNack:
+      return "kNack";
+    case scanner_fw::kTriggerEvent:
+      return "kTriggerEvent";
+    case scanner_fw::kEncoderSample:
+      return "kEncoderSample";
+    case scanner_fw::kError:
+      return "kError";
     default: {
       char text[16];
       std::snprintf(text, sizeof(text), "type 0x%02x", type);
@@ -90,7 +115,8 @@ FirmwareLink::FirmwareLink(LinkFactory factory, HostClock clock, FirmwareLinkOpt
       clock_sync_(options_.clock) {
   if (!factory_ || !clock_) throw std::invalid_argument("FirmwareLink: no link factory or clock");
   if (options_.channel >= scanner_fw::kChannelCount) {
-    throw std::invalid_argument("FirmwareLink: unknown channel " + std::to_string(options_.channel) +
+    throw std::invalid_argument("FirmwareLink: unknown channel " +
+                                std::to_string(options_.channel) +
                                 " (0 trigger, 1 laser, 2 joint)");
   }
   auto positive = [](double v, const char* name) {
@@ -142,7 +168,8 @@ void FirmwareLink::run() {
     if (!link_) {
       if (!openLink()) {
         std::unique_lock<std::mutex> lock(stop_mutex_);
-        stop_cv_.wait_for(lock, toDuration(options_.retry_period_s), [this] { return stop_.load(); });
+        stop_cv_.wait_for(lock, toDuration(options_.retry_period_s),
+                          [this] { return stop_.load(); });
       }
       continue;
     }
@@ -383,7 +410,8 @@ void FirmwareLink::handleFrame(const scanner_fw::Frame& frame, double host_recei
         ++status_.parse_errors;
       }
     } else if (isReply(frame.type)) {
-      if (frame.type == scanner_fw::kStatus && frame.size >= 1) status_.state_flags = frame.payload[0];
+      if (frame.type == scanner_fw::kStatus && frame.size >= 1)
+        status_.state_flags = frame.payload[0];
       if (frame.type == scanner_fw::kNack) ++status_.nacks;
       // A reply that nobody waits for (it came after its timeout) is dropped.
       if (pending_ && !pending_->done && pending_->seq == frame.seq) {

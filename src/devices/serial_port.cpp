@@ -80,14 +80,15 @@ SerialPort::SerialPort(const SerialPortOptions& options) : options_(options) {
       case EBUSY:
         throw DeviceError("serial port " + path +
                           " is in use by another program (it holds the port exclusively); "
-                          "stop it (fuser -v " + path + " names it)");
+                          "stop it (fuser -v " +
+                          path + " names it)");
       case EISDIR:
-        throw DeviceError(path + " is not a serial port (a directory); set `port` to the device, "
-                                 "e.g. /dev/ttyACM0 or /dev/serial/by-id/...");
+        throw DeviceError(path +
+                          " is not a serial port (a directory); set `port` to the device, "
+                          "e.g. /dev/ttyACM0 or /dev/serial/by-id/...");
       case ENXIO:
       case ENODEV:
-        throw DeviceError("serial port " + path +
-                          ": no device behind it (" + errnoText(error) +
+        throw DeviceError("serial port " + path + ": no device behind it (" + errnoText(error) +
                           "); the device was unplugged or reset, check the cable");
       default:
         throw DeviceError("serial port " + path + ": cannot open (" + errnoText(error) + ")");
@@ -102,8 +103,9 @@ SerialPort::SerialPort(const SerialPortOptions& options) : options_(options) {
 
   struct stat st;
   if (::fstat(fd_, &st) != 0 || !S_ISCHR(st.st_mode)) {
-    fail(path + " is not a serial port (not a character device); set `port` to the device, "
-                "e.g. /dev/ttyACM0 or /dev/serial/by-id/...");
+    fail(path +
+         " is not a serial port (not a character device); set `port` to the device, "
+         "e.g. /dev/ttyACM0 or /dev/serial/by-id/...");
   }
   termios tio;
   if (::tcgetattr(fd_, &tio) != 0) {
@@ -115,8 +117,8 @@ SerialPort::SerialPort(const SerialPortOptions& options) : options_(options) {
   // TIOCEXCL refuses further opens (except by root); the advisory lock also catches root's and
   // other well-behaved programs' opens (the same lock minicom, screen and pyserial take).
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-    fail("serial port " + path +
-         " is in use by another program; stop it (fuser -v " + path + " names it)");
+    fail("serial port " + path + " is in use by another program; stop it (fuser -v " + path +
+         " names it)");
   }
   if (::ioctl(fd_, TIOCEXCL) != 0) {
     const int error = errno;
@@ -135,8 +137,8 @@ SerialPort::SerialPort(const SerialPortOptions& options) : options_(options) {
   tio.c_cc[VMIN] = 0;
   tio.c_cc[VTIME] = 0;
   if (::cfsetispeed(&tio, speed) != 0 || ::cfsetospeed(&tio, speed) != 0) {
-    fail("serial port " + path + ": cannot set " + std::to_string(options_.baud) + " baud; use one of " +
-         supportedBauds());
+    fail("serial port " + path + ": cannot set " + std::to_string(options_.baud) +
+         " baud; use one of " + supportedBauds());
   }
   if (::tcsetattr(fd_, TCSANOW, &tio) != 0) {
     const int error = errno;
@@ -177,7 +179,8 @@ void SerialPort::write(const uint8_t* data, size_t size) {
                         " s (its input is full); is it running? Reset it");
     }
     if (r < 0 || (p.revents & (POLLERR | POLLHUP | POLLNVAL))) {
-      throw DeviceError(describe() + ": the link is gone (hang-up while writing); the device was "
+      throw DeviceError(describe() +
+                        ": the link is gone (hang-up while writing); the device was "
                         "unplugged or reset, check the cable");
     }
   }

@@ -21,7 +21,8 @@ struct TrueClock {
   double drift_ppm = 40.0;
   double toHost(double device_s) const { return offset_s + (1.0 + drift_ppm * 1e-6) * device_s; }
   uint64_t deviceUsAt(double host_s) const {
-    return static_cast<uint64_t>(std::llround((host_s - offset_s) / (1.0 + drift_ppm * 1e-6) * 1e6));
+    return static_cast<uint64_t>(
+        std::llround((host_s - offset_s) / (1.0 + drift_ppm * 1e-6) * 1e6));
   }
 };
 
@@ -63,9 +64,8 @@ class ClockSyncSimulation : public ::testing::Test {
   // cannot see, the bias of any estimate from these exchanges.
   double hiddenAsymmetry(double fraction) const {
     std::vector<std::pair<double, double>> legs = legs_;
-    std::sort(legs.begin(), legs.end(), [](const auto& l, const auto& r) {
-      return l.first + l.second < r.first + r.second;
-    });
+    std::sort(legs.begin(), legs.end(),
+              [](const auto& l, const auto& r) { return l.first + l.second < r.first + r.second; });
     const size_t n = static_cast<size_t>(std::ceil(fraction * legs.size()));
     double sum = 0.0;
     for (size_t i = 0; i < n; ++i) sum += 0.5 * (legs[i].first - legs[i].second);
@@ -91,11 +91,11 @@ TEST_F(ClockSyncSimulation, MapsTheWindowWithinTwoTenthsOfAMillisecondUnderAsymm
   EXPECT_GE(e.used, 250u);  // a few of the fastest quarter dropped as outliers at most
   const double error_s = maxError(sync, start_s, end_s);
   const double asymmetry_s = hiddenAsymmetry(0.25);
-  std::printf("clock sync, 60 s window: max |toHost error| %.1f us (hidden asymmetry of the fastest "
-              "quarter %.1f us), drift %.2f ppm (truth 40), residual rms %.1f us, uncertainty "
-              "%.1f us\n",
-              error_s * 1e6, asymmetry_s * 1e6, e.drift_ppm, e.residual_rms_s * 1e6,
-              e.uncertainty_s * 1e6);
+  std::printf(
+      "clock sync, 60 s window: max |toHost error| %.1f us (hidden asymmetry of the fastest "
+      "quarter %.1f us), drift %.2f ppm (truth 40), residual rms %.1f us, uncertainty "
+      "%.1f us\n",
+      error_s * 1e6, asymmetry_s * 1e6, e.drift_ppm, e.residual_rms_s * 1e6, e.uncertainty_s * 1e6);
   // What bounds the error: (1) the midpoints' hidden asymmetry, half of up - down over the fitted
   // exchanges, the same sign for all of them (a bias no fit can see): ~0.1 ms in this model;
   // (2) the slope's noise, residual rms / (sqrt(used) * std(device times)) = 0.3 ms / (17 * 17 s)

@@ -111,7 +111,8 @@ class SerialLinkTest : public ::testing::Test {
   }
 
   // A link on a channel of the emulator, started; its log lines are kept in logs_.
-  std::unique_ptr<FirmwareLink> makeLink(uint8_t channel, std::atomic<double>* last_write_s = nullptr,
+  std::unique_ptr<FirmwareLink> makeLink(uint8_t channel,
+                                         std::atomic<double>* last_write_s = nullptr,
                                          double retry_period_s = 0.1) {
     FirmwareLinkOptions options;
     options.channel = channel;
@@ -169,11 +170,12 @@ TEST_F(SerialLinkTest, HeartbeatsGetRepliesAndTheClockEstimateMatchesTheEmulator
   EXPECT_NEAR(h, EmulatedDevice::realtimeNow(), 0.05);
   // The host's drift is host rate / device rate - 1: the device runs 40 ppm fast.
   const double true_drift_ppm = (1.0 / (1.0 + 40e-6) - 1.0) * 1e6;
-  std::printf("clock estimate over 6 s with 2 ms reply jitter: max |error| %.1f us, drift %.1f ppm "
-              "(truth %.1f), %zu of %zu exchanges fitted, round trip median %.2f ms, uncertainty "
-              "%.1f us\n",
-              worst_s * 1e6, s.clock.drift_ppm, true_drift_ppm, s.clock.used, s.clock.exchanges,
-              s.clock.round_trip_median_s * 1e3, s.clock.uncertainty_s * 1e6);
+  std::printf(
+      "clock estimate over 6 s with 2 ms reply jitter: max |error| %.1f us, drift %.1f ppm "
+      "(truth %.1f), %zu of %zu exchanges fitted, round trip median %.2f ms, uncertainty "
+      "%.1f us\n",
+      worst_s * 1e6, s.clock.drift_ppm, true_drift_ppm, s.clock.used, s.clock.exchanges,
+      s.clock.round_trip_median_s * 1e3, s.clock.uncertainty_s * 1e6);
   // The replies wait 0..2 ms and the requests almost nothing, so the fastest quarter's midpoints
   // sit ~1/4 of their 0..0.5 ms reply delay early (~0.1 ms); their slope over 6 s is good to
   // ~10 ppm, 0.03 ms at the ends. Measured 0.18-0.22 ms; 0.5 ms leaves a loaded machine's
@@ -232,10 +234,11 @@ TEST_F(SerialLinkTest, TriggerPulsesAt41HzArriveInSequenceStampedAsTheEmulatorLo
     worst_latency_s = std::max(worst_latency_s, receive_s - *stamp);
     least_latency_s = std::min(least_latency_s, receive_s - *stamp);
   }
-  std::printf("%zu pulses at 41 Hz: max |stamp - logged edge| %.1f us, edge vs start_us %.0f us, "
-              "receive latency %.2f .. %.2f ms\n",
-              pulses.size(), worst_stamp_s * 1e6, worst_edge_us, least_latency_s * 1e3,
-              worst_latency_s * 1e3);
+  std::printf(
+      "%zu pulses at 41 Hz: max |stamp - logged edge| %.1f us, edge vs start_us %.0f us, "
+      "receive latency %.2f .. %.2f ms\n",
+      pulses.size(), worst_stamp_s * 1e6, worst_edge_us, least_latency_s * 1e3,
+      worst_latency_s * 1e3);
   // The emulator runs a late tick at its deadline: the edge is on the period's grid, where the
   // firmware says the exposure started.
   EXPECT_LE(worst_edge_us, 1.0);
@@ -263,8 +266,8 @@ TEST_F(SerialLinkTest, LaserScheduleAlternatesAndTheWatchdogSwitchesOffWithoutHe
   EXPECT_TRUE(device_->lasersArmed());
   ASSERT_TRUE(triggerStart(*trigger, 1.0 / 41.0, 0.005, &error)) << error;
   sleepFor(1.0);
-  EXPECT_TRUE(waitFor([&] { return (laser->status().state_flags & fw::kFlagLasersArmed) != 0; },
-                      0.5));
+  EXPECT_TRUE(
+      waitFor([&] { return (laser->status().state_flags & fw::kFlagLasersArmed) != 0; }, 0.5));
 
   // Without the laser channel's heartbeats, the lasers must be off within its 200 ms watchdog.
   laser.reset();
@@ -295,15 +298,57 @@ TEST_F(SerialLinkTest, LaserScheduleAlternatesAndTheWatchdogSwitchesOffWithoutHe
   }
   ASSERT_GT(trip_s, 0.0) << "no laser watchdog trip in the emulator's log";
   const double reaction_s = trip_s - last_laser_write_s.load();
-  std::printf("laser watchdog: tripped %.1f ms after the last heartbeat (%.1f ms after the link "
-              "was destroyed); %zu alternating pulses before\n",
-              reaction_s * 1e3, (trip_s - destroyed_s) * 1e3, masks_on.size());
+  std::printf(
+      "laser watchdog: tripped %.1f ms after the last heartbeat (%.1f ms after the link "
+      "was destroyed); %zu alternating pulses before\n",
+      reaction_s * 1e3, (trip_s - destroyed_s) * 1e3, masks_on.size());
   // 200 ms of the firmware's watchdog on the device clock, plus the tick's lateness and the pty's
   // delivery; never before its time.
   EXPECT_GE(reaction_s, 0.199);
   EXPECT_LE(reaction_s, 0.200 + 0.030);
   EXPECT_GE(device_->laserFaults(), 1u);
   EXPECT_GE(device_->counters(fw::kLaserChannel).watchdog_trips, 1u);
+}
+
+TEST_F(SerialLinkTest, TheJointTurnsAndItsEncoderSamplesReadTheTrueAngle) {
+  auto joint = makeLink(fw::kJointChannel);
+  std::mutex mutex;
+  std::vector<EncoderSampleRaw> samples;
+  joint->onEvent([&](const fw::Frame& frame, double) {
+    if (auto s = decodeEncoderSample(frame)) {
+      std::lock_guard<std::mutex> lock(mutex);
+      samples.push_back(*s);
+    }
+  });
+  joint->start();
+  ASSERT_TRUE(waitForReplies(*joint, 2));
+  std::string error;
+  ASSERT_TRUE(jointVelocity(*joint, 0.5, &error)) << error;
+  sleepFor(1.0);
+  ASSERT_TRUE(jointStop(*joint, &error)) << error;
+  ASSERT_TRUE(waitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return !samples.empty() && !(samples.back().flags & fw::kJointMoving);
+      },
+      1.0));
+  sleepFor(0.05);
+  const double true_rad = device_->jointAngleRad();
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_GE(samples.size(), 200u);  // 200 Hz for over a second
+  const EncoderSampleRaw& last = samples.back();
+  const double kCountRad = 2 * M_PI / 4096;
+  const double read_rad = (last.turns * 4096.0 + last.count) * kCountRad;
+  // 0.5 rad/s for ~1 s, less the ramps (100 deg/s^2 takes 0.29 s to reach 0.5 rad/s).
+  EXPECT_GT(true_rad, 0.35);
+  EXPECT_LT(true_rad, 0.55);
+  EXPECT_NEAR(read_rad, true_rad, kCountRad);  // at rest: the encoder's quantisation only
+  bool reached_speed = false;
+  for (const EncoderSampleRaw& s : samples) reached_speed |= s.speed_urad_s == 500000;
+  EXPECT_TRUE(reached_speed);
+  for (size_t i = 1; i < samples.size(); ++i) {
+    EXPECT_GT(samples[i].time_us, samples[i - 1].time_us);
+  }
 }
 
 TEST_F(SerialLinkTest, PortErrorsSayWhatIsWrongAndHowToFixIt) {
@@ -351,8 +396,11 @@ TEST_F(SerialLinkTest, ALinkRetriesAMissingPortLoggingItOnceAndConnectsWhenItApp
   options.channel = fw::kTriggerChannel;
   options.retry_period_s = 0.1;
   const std::string path = dir_ + "/later";
-  FirmwareLink link([path] { return std::make_unique<SerialPort>(SerialPortOptions{path, 115200}); },
-                    &EmulatedDevice::realtimeNow, options);
+  FirmwareLink link(
+      [path] {
+        return std::make_unique<SerialPort>(SerialPortOptions{path, 115200});
+      },
+      &EmulatedDevice::realtimeNow, options);
   std::vector<std::string> logs;
   std::mutex mutex;
   int connects = 0;
@@ -400,7 +448,8 @@ TEST_F(SerialLinkTest, ReconnectsAfterTheLinkIsDestroyedAndRecreated) {
   ASSERT_TRUE(waitForReplies(*link, 3));
   const double offset_s = link->status().clock.offset_s;
   link.reset();  // closes the port: the device's laser watchdog trips
-  ASSERT_TRUE(waitFor([&] { return device_->counters(fw::kLaserChannel).watchdog_trips >= 1; }, 1.0));
+  ASSERT_TRUE(
+      waitFor([&] { return device_->counters(fw::kLaserChannel).watchdog_trips >= 1; }, 1.0));
 
   link = makeLink(fw::kLaserChannel);
   link->start();
@@ -408,7 +457,7 @@ TEST_F(SerialLinkTest, ReconnectsAfterTheLinkIsDestroyedAndRecreated) {
   const LinkStatus s = link->status();
   EXPECT_TRUE(s.connected);
   EXPECT_EQ(s.missed_replies, 0u);
-  EXPECT_EQ(s.parse_errors, 0u);  // nothing stale from the closed session
+  EXPECT_EQ(s.parse_errors, 0u);                  // nothing stale from the closed session
   EXPECT_NEAR(s.clock.offset_s, offset_s, 5e-3);  // the same device clock
   std::string error;
   const auto status = getStatus(*link, &error);
@@ -442,13 +491,14 @@ TEST_F(SerialLinkTest, ADeviceRestartIsAReconnectAndRestartsTheClockSync) {
   std::lock_guard<std::mutex> lock(log_mutex_);
   ASSERT_GE(logs_.size(), 4u);
   EXPECT_EQ(logs_[0].rfind("I connected the laser channel", 0), 0u) << logs_[0];
-  EXPECT_EQ(logs_[1].rfind("E lost the laser channel (serial " + device_->linkPath(fw::kLaserChannel) +
-                               " at 115200 baud): serial",
+  EXPECT_EQ(logs_[1].rfind("E lost the laser channel (serial " +
+                               device_->linkPath(fw::kLaserChannel) + " at 115200 baud): serial",
                            0),
             0u)
       << logs_[1];
   bool restarted = false;
-  for (const std::string& l : logs_) restarted |= l.find("restarted (its clock went back") != std::string::npos;
+  for (const std::string& l : logs_)
+    restarted |= l.find("restarted (its clock went back") != std::string::npos;
   EXPECT_TRUE(restarted);
 }
 
@@ -485,7 +535,7 @@ TEST_F(SerialLinkTest, CommandFailuresSayWhy) {
   EXPECT_GE(link->status().missed_replies, 3u);
 }
 
-// ---- The typed helpers on fixed bytes -------------------------------------------------------------
+// ---- The typed helpers on fixed bytes -----------------------------------------------------------
 
 fw::Frame frameOf(uint8_t type, const uint8_t* payload, uint8_t size) {
   fw::Frame f;

@@ -19,14 +19,14 @@ namespace scanner {
 // "truncated", "watchdog" ("error 42" otherwise).
 std::string errorCodeName(uint8_t code);
 
-// ---- Event decoders (empty when the frame is of another type or its payload size is wrong) -------
+// ---- Event decoders: empty when the frame is of another type or its payload size is wrong ------
 
 // kTriggerEvent: one camera exposure.
 struct TriggerPulse {
-  uint32_t sequence = 0;     // pulse counter since power-up
-  uint64_t start_us = 0;     // exposure start, device clock
+  uint32_t sequence = 0;  // pulse counter since power-up
+  uint64_t start_us = 0;  // exposure start, device clock
   uint32_t exposure_us = 0;
-  uint16_t laser_mask = 0;   // the schedule's lasers for this pulse (bit i: laser i)
+  uint16_t laser_mask = 0;  // the schedule's lasers for this pulse (bit i: laser i)
 };
 std::optional<TriggerPulse> decodeTriggerEvent(const scanner_fw::Frame& frame);
 
@@ -50,7 +50,7 @@ struct DeviceErrorEvent {
 };
 std::optional<DeviceErrorEvent> decodeError(const scanner_fw::Frame& frame);
 
-// ---- Commands: each sends one message on `link` and waits for its kAck ---------------------------
+// ---- Commands: each sends one message on `link` and waits for its kAck -------------------------
 // False with *error (FirmwareLink::command's, or "period_s 0.001 is out of range ...") on failure;
 // arguments are range-checked here before anything is sent. error may be null.
 
@@ -81,7 +81,7 @@ bool jointLimits(FirmwareLink& link, double max_speed_rad_s, double max_accel_ra
 // kGetStatus -> kStatus.
 std::optional<scanner_fw::StatusPayload> getStatus(FirmwareLink& link, std::string* error);
 
-// ---- Payload builders (the senders use these; tests and the simulator may too) -------------------
+// ---- Payload builders: the senders use these; tests and the simulator may too -----------------
 // Each writes the payload into out (at least kMaxPayload bytes) and returns its size. Values are
 // converted and rounded, not range-checked.
 uint8_t buildTriggerStart(uint32_t period_us, uint32_t exposure_us, uint8_t* out);

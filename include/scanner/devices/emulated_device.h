@@ -29,12 +29,12 @@
 namespace scanner {
 
 struct EmulatedDeviceOptions {
-  std::string link_dir;               // required: where the channel links are made (created if missing)
+  std::string link_dir;  // required: where the channel links are made (created if missing)
   scanner_fw::FirmwareConfig firmware;
-  double clock_offset_s = 1000.0;     // the device clock at start, seconds
-  double drift_ppm = 40.0;            // the device clock's rate error: + runs fast
-  double reply_jitter_s = 0.002;      // device -> host bytes wait uniform 0..this (order kept)
-  uint32_t seed = 1;                  // of the jitter and the encoder noise
+  double clock_offset_s = 1000.0;  // the device clock at start, seconds
+  double drift_ppm = 40.0;         // the device clock's rate error: + runs fast
+  double reply_jitter_s = 0.002;   // device -> host bytes wait uniform 0..this (order kept)
+  uint32_t seed = 1;               // of the jitter and the encoder noise
   double initial_joint_angle_rad = 0.0;
   double encoder_noise_counts = 0.0;  // standard deviation of the encoder's reading, counts
   // CSV of every laser output change, trigger edge and watchdog trip: host_time_s (CLOCK_REALTIME,

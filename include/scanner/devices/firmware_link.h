@@ -39,12 +39,12 @@ struct LinkStatus {
   uint64_t heartbeat_replies = 0;
   uint64_t missed_replies = 0;  // requests and heartbeats with no reply within reply_timeout_s
   uint64_t nacks = 0;
-  uint64_t device_errors = 0;   // kError events from the device
-  uint64_t reconnects = 0;      // opens after the first one
-  uint64_t parse_errors = 0;    // bytes from the device that did not make a valid frame
-  uint64_t clock_resets = 0;    // the device's clock went back (it restarted)
-  uint8_t state_flags = 0;      // scanner_fw::StateFlags of the latest kHeartbeatReply/kStatus
-  ClockSyncEstimate clock;      // device -> host clock
+  uint64_t device_errors = 0;  // kError events from the device
+  uint64_t reconnects = 0;     // opens after the first one
+  uint64_t parse_errors = 0;   // bytes from the device that did not make a valid frame
+  uint64_t clock_resets = 0;   // the device's clock went back (it restarted)
+  uint8_t state_flags = 0;     // scanner_fw::StateFlags of the latest kHeartbeatReply/kStatus
+  ClockSyncEstimate clock;     // device -> host clock
 };
 
 struct FirmwareLinkOptions {
@@ -63,8 +63,10 @@ std::string messageTypeName(uint8_t type);
 
 class FirmwareLink {
  public:
-  using LinkFactory = std::function<std::unique_ptr<ByteLink>()>;  // opens the link; throws DeviceError
-  using HostClock = std::function<double()>;  // the host's clock, seconds (ROS time in a node)
+  // Opens the link; throws DeviceError.
+  using LinkFactory = std::function<std::unique_ptr<ByteLink>()>;
+  // The host's clock, seconds (ROS time in a node, so that simulated time works).
+  using HostClock = std::function<double()>;
   // A device event (kTriggerEvent, kEncoderSample, kError) and the host time it was read at.
   using EventHandler = std::function<void(const scanner_fw::Frame& frame, double host_receive_s)>;
   using LogHandler = std::function<void(bool error, const std::string& message)>;
@@ -109,8 +111,8 @@ class FirmwareLink {
   };
   struct HeartbeatInFlight {
     uint32_t token;
-    double send_s;                                 // HostClock
-    std::chrono::steady_clock::time_point sent;    // for the reply timeout
+    double send_s;                               // HostClock
+    std::chrono::steady_clock::time_point sent;  // for the reply timeout
   };
 
   void run();
@@ -151,7 +153,7 @@ class FirmwareLink {
   mutable std::mutex mutex_;
   std::condition_variable replied_;
   LinkStatus status_;
-  std::string broken_;  // a writer's failure, for the link thread to close the link on
+  std::string broken_;           // a writer's failure, for the link thread to close the link on
   std::string last_open_error_;  // logged once until it changes
   bool stale_logged_ = false;
   bool opened_ = false;  // the link was open once: later opens are reconnects
@@ -164,7 +166,7 @@ class FirmwareLink {
   uint8_t next_seq_ = 0;
   uint32_t heartbeat_token_ = 0;
   std::deque<HeartbeatInFlight> heartbeats_in_flight_;  // oldest first
-  Pending* pending_ = nullptr;  // the command or request waiting for its reply
+  Pending* pending_ = nullptr;      // the command or request waiting for its reply
   scanner_fw::FrameParser parser_;  // link thread only
 };
 
