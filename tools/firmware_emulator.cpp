@@ -21,9 +21,10 @@ const char* kUsage =
     "usage: firmware_emulator --link-dir DIR [--log FILE] [--clock-offset-s X] [--drift-ppm Y]\n"
     "    [--jitter-s Z] [--seed N] [--lasers N] [--joint-angle-rad A] [--encoder-noise-counts C]\n"
     "  Emulates the scanner's microcontroller on pseudo-terminals DIR/trigger, DIR/laser and\n"
-    "  DIR/joint until SIGINT/SIGTERM. Device clock: offset X s (default 1000), drift Y ppm\n"
-    "  (default 40); replies delayed by uniform 0..Z s (default 0.002); --log writes a CSV of\n"
-    "  every trigger edge, laser change and watchdog trip (host_time_s,device_us,event,value).\n";
+    "  DIR/joint until SIGINT/SIGTERM; SIGUSR1 mutes or unmutes its replies. Device clock:\n"
+    "  offset X s (default 1000), drift Y ppm (default 40); replies delayed by uniform 0..Z s\n"
+    "  (default 0.002); --log writes a CSV of every trigger edge, laser change and watchdog\n"
+    "  trip (host_time_s,device_us,event,value).\n";
 
 [[noreturn]] void fail(const std::string& message) {
   std::fprintf(stderr, "%sfirmware_emulator: %s\n", kUsage, message.c_str());
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   try {
@@ -115,7 +117,13 @@ int main(int argc, char** argv) {
         options.firmware.laser_count);
     std::fflush(stdout);
     int received = 0;
-    sigwait(&signals, &received);
+    // SIGUSR1 mutes the device, or unmutes it: a broken transmit line, for tests of a device
+    // that stops answering.
+    while (sigwait(&signals, &received) == 0 && received == SIGUSR1) {
+      device.setMuted(!device.muted());
+      std::printf("firmware_emulator: %s\n", device.muted() ? "muted (sends nothing)" : "unmuted");
+      std::fflush(stdout);
+    }
     device.stop();
     const scanner::EmulatedDeviceCounters c = device.deviceCounters();
     std::printf(

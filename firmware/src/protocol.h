@@ -99,7 +99,8 @@ enum JointFlags : uint8_t {
 constexpr uint8_t kMaxLasers = 16;         // laser outputs (bits of a mask)
 constexpr uint8_t kMaxScheduleSteps = 8;
 
-// kStatus payload, little-endian on the wire in this order (33 bytes).
+// kStatus payload, little-endian on the wire in this order: 31 bytes of fields, then 2 reserved
+// zero bytes (33 bytes).
 struct StatusPayload {
   uint8_t state_flags = 0;
   uint16_t lasers_on = 0;          // the laser outputs on at this moment

@@ -316,6 +316,10 @@ void EmulatedDevice::flushOutgoing(int64_t now_ns) {
       c.outgoing.pop_front();
     }
     if (n == 0) continue;
+    if (muted_) {  // the device's transmit line is broken: it runs, but nothing reaches the host
+      counters_.bytes_dropped += n;
+      continue;
+    }
     const ssize_t written = ::write(c.master_fd, buffer, n);
     const size_t sent = written > 0 ? static_cast<size_t>(written) : 0;
     counters_.bytes_sent += sent;
@@ -382,5 +386,13 @@ void EmulatedDevice::run() {
     flushOutgoing(now_ns);
   }
 }
+
+}  // namespace scanner
+
+namespace scanner {
+
+void EmulatedDevice::setMuted(bool muted) { muted_ = muted; }
+
+bool EmulatedDevice::muted() const { return muted_; }
 
 }  // namespace scanner

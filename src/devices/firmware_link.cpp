@@ -129,6 +129,7 @@ FirmwareLink::FirmwareLink(LinkFactory factory, HostClock clock, FirmwareLinkOpt
   positive(options_.reply_timeout_s, "reply_timeout_s");
   positive(options_.retry_period_s, "retry_period_s");
   positive(options_.stale_after_s, "stale_after_s");
+  positive(options_.probe_period_s, "probe_period_s");
 }
 
 FirmwareLink::~FirmwareLink() {
@@ -284,7 +285,7 @@ void FirmwareLink::serviceOnce(double max_wait_s) {
 
   const auto now = SteadyClock::now();
   bool due = false;
-  std::string stale_message;
+  std::string stale_message, waiting_message;
   bool answering_again = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -298,24 +299,35 @@ void FirmwareLink::serviceOnce(double max_wait_s) {
       status_.answering = false;
       if (!stale_logged_) {
         stale_logged_ = true;
-        stale_message = "device not answering on the " + where() + ": no reply for " +
-                        formatSeconds(options_.stale_after_s) +
-                        " s; is the firmware running? (power-cycle the board)";
-        status_.error = stale_message;
+        if (have_frame_) {
+          stale_message = "device not answering on the " + where() + ": no reply for " +
+                          formatSeconds(options_.stale_after_s) +
+                          " s; is the firmware running? (power-cycle the board)";
+        } else {
+          // Not an error yet: the device (or the simulator) may still be starting.
+          waiting_message = "waiting for the device to answer on the " + where();
+        }
+        status_.error = have_frame_ ? stale_message : waiting_message;
       }
     } else if (stale_logged_ && have_frame_) {
       stale_logged_ = false;
       answering_again = true;
+      status_.answering = true;
       status_.error.clear();
+      next_heartbeat_ = now;  // back from probes to heartbeats at once
     }
     due = now >= next_heartbeat_;
     if (due) {
-      next_heartbeat_ += toDuration(options_.heartbeat_period_s);
+      // A device that does not answer gets a probe now and then instead of the heartbeat: if
+      // only its replies are lost, its watchdog trips and it makes its outputs safe (lasers off).
+      next_heartbeat_ += toDuration(stale_logged_ ? options_.probe_period_s
+                                                  : options_.heartbeat_period_s);
       // After a stall (a slow handler) the schedule restarts instead of bursting to catch up.
       if (next_heartbeat_ < now) next_heartbeat_ = now + toDuration(options_.heartbeat_period_s);
     }
   }
   if (!stale_message.empty()) log(true, stale_message);
+  if (!waiting_message.empty()) log(false, waiting_message);
   if (answering_again) log(false, "the device answers again on the " + where());
   if (due) sendHeartbeat();
 }

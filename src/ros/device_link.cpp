@@ -62,7 +62,11 @@ std::unique_ptr<FirmwareLink> makeFirmwareLink(ros::NodeHandle nh, const DeviceL
   return result;
 }
 
-void linkDiagnostics(const LinkStatus& s, diagnostic_updater::DiagnosticStatusWrapper* stat) {
+void linkDiagnostics(const LinkStatus& s, diagnostic_updater::DiagnosticStatusWrapper* stat,
+                     LinkStatus* previous) {
+  const uint64_t new_errors = s.device_errors - std::min(s.device_errors, previous->device_errors);
+  const uint64_t new_bad = s.parse_errors - std::min(s.parse_errors, previous->parse_errors);
+  *previous = s;
   using diagnostic_msgs::DiagnosticStatus;
   if (!s.connected) {
     stat->summary(DiagnosticStatus::ERROR,
@@ -71,10 +75,10 @@ void linkDiagnostics(const LinkStatus& s, diagnostic_updater::DiagnosticStatusWr
     stat->summaryf(DiagnosticStatus::ERROR,
                    "the device stopped answering (nothing for %.1f s); its watchdog makes its "
                    "outputs safe (lasers off, trigger and joint stopped)", s.last_reply_age_s);
-  } else if (s.device_errors > 0 || s.parse_errors > 0) {
-    stat->summaryf(DiagnosticStatus::WARN, "connected; %lu device error(s), %lu bad frame(s)",
-                   static_cast<unsigned long>(s.device_errors),
-                   static_cast<unsigned long>(s.parse_errors));
+  } else if (new_errors > 0 || new_bad > 0) {
+    stat->summaryf(DiagnosticStatus::WARN,
+                   "connected; %lu device error(s), %lu bad frame(s) since the last report",
+                   static_cast<unsigned long>(new_errors), static_cast<unsigned long>(new_bad));
   } else {
     stat->summary(DiagnosticStatus::OK, "connected");
   }

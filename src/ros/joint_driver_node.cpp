@@ -73,7 +73,7 @@ JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
       diagnostic_updater::FrequencyStatusParam(&min_rate_hz_, &max_rate_hz_, 0.0, 10),
       diagnostic_updater::TimeStampStatusParam(-0.5, 0.05));
   updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
-    linkDiagnostics(link_->status(), &stat);
+    linkDiagnostics(link_->status(), &stat, &reported_link_);
   });
   updater_.add("joint", this, &JointDriverNode::jointDiagnostics);
 
@@ -95,7 +95,7 @@ JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 JointDriverNode::~JointDriverNode() {
   supervise_timer_.stop();
   std::string error;
-  if (link_->status().connected && !jointStop(*link_, &error)) {
+  if (link_->status().answering && !jointStop(*link_, &error)) {
     ROS_WARN_STREAM("joint_driver: could not stop the joint on shutdown (" << error
                     << "); the device's watchdog stops it");
   }

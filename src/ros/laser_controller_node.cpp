@@ -53,7 +53,7 @@ LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle pri
   power_srv_ = private_nh.advertiseService("set_power", &LaserControllerNode::onSetPower, this);
   updater_.setHardwareID(describeDevice(options_.link));
   updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
-    linkDiagnostics(link_->status(), &stat);
+    linkDiagnostics(link_->status(), &stat, &reported_link_);
   });
   updater_.add("lasers", this, &LaserControllerNode::lasersDiagnostics);
 
@@ -81,7 +81,10 @@ LaserControllerNode::~LaserControllerNode() {
   supervise_timer_.stop();
   want_enabled_ = false;
   std::string error;
-  if (link_->status().connected && !laserDisable(*link_, &error)) {
+  if (!link_->status().answering) {
+    ROS_INFO_STREAM("laser_controller: the device does not answer; its watchdog has switched the "
+                    "lasers off");
+  } else if (!laserDisable(*link_, &error)) {
     ROS_WARN_STREAM("laser_controller: could not disarm the lasers on shutdown (" << error
                     << "); the device's watchdog switches them off within "
                     << options_.watchdog_s * 1e3 << " ms");
@@ -122,13 +125,17 @@ void LaserControllerNode::supervise() {
     armed_ = armed;
   }
   if (was_armed != armed) publishSettings();
-  if (want_enabled_ && !armed && status.heartbeat_replies > 0) {
+  // The flags come with the heartbeat replies: after a command, wait for a reply sent after it.
+  if (status.heartbeat_replies < replies_at_command_ + 2) return;
+  if (want_enabled_ && !armed) {
     const bool fault = status.state_flags & scanner_fw::kFlagLaserFault;
+    replies_at_command_ = status.heartbeat_replies;
     if (laserEnable(*link_, &error)) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (fault) {
         ++rearms_;
-        ROS_WARN_STREAM("laser_controller: the device disarmed the lasers (" << fault_
+        ROS_WARN_STREAM("laser_controller: the device disarmed the lasers ("
+                        << (fault_.empty() ? "a fault it could not report" : fault_)
                         << "); armed again");
       } else {
         ROS_INFO_STREAM("laser_controller: lasers armed");
@@ -138,6 +145,7 @@ void LaserControllerNode::supervise() {
       ROS_WARN_STREAM_THROTTLE(5.0, "laser_controller: cannot arm the lasers: " << error);
     }
   } else if (!want_enabled_ && armed) {
+    replies_at_command_ = status.heartbeat_replies;
     if (!laserDisable(*link_, &error)) {
       ROS_WARN_STREAM_THROTTLE(5.0, "laser_controller: cannot disarm the lasers: " << error);
     }
@@ -199,6 +207,7 @@ void LaserControllerNode::lasersDiagnostics(diagnostic_updater::DiagnosticStatus
 
 bool LaserControllerNode::onEnable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_enabled_ = true;
+  replies_at_command_ = link_->status().heartbeat_replies;
   std::string error;
   res.success = configured_ && laserEnable(*link_, &error);
   res.message = res.success ? "armed"
@@ -211,6 +220,7 @@ bool LaserControllerNode::onEnable(std_srvs::Trigger::Request&, std_srvs::Trigge
 
 bool LaserControllerNode::onDisable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_enabled_ = false;
+  replies_at_command_ = link_->status().heartbeat_replies;
   std::string error;
   res.success = laserDisable(*link_, &error);
   res.message = res.success ? "disarmed" : "cannot disarm the lasers: " + error;

@@ -60,7 +60,7 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
       // The exposure lies before the event's arrival by the link's latency: up to 0.5 s is fine.
       diagnostic_updater::TimeStampStatusParam(-0.5, 0.05));
   updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
-    linkDiagnostics(link_->status(), &stat);
+    linkDiagnostics(link_->status(), &stat, &reported_link_);
   });
   updater_.add("frame pairing", this, &TriggerSyncNode::pairingDiagnostics);
 
@@ -82,7 +82,7 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 TriggerSyncNode::~TriggerSyncNode() {
   supervise_timer_.stop();
   std::string error;
-  if (running_ && !triggerStop(*link_, &error)) {
+  if (running_ && link_->status().answering && !triggerStop(*link_, &error)) {
     ROS_WARN_STREAM("trigger_sync: could not stop the trigger on shutdown (" << error
                     << "); the device's watchdog stops it");
   }
@@ -104,7 +104,9 @@ void TriggerSyncNode::supervise() {
   }
   if (reconnected_.exchange(false)) running_ = false;
   const bool device_running = status.state_flags & scanner_fw::kFlagTriggering;
-  if (running_ && !device_running && status.heartbeat_replies > 0) {
+  // The flags come with the heartbeat replies: after a command, wait for a reply sent after it.
+  if (status.heartbeat_replies < replies_at_command_ + 2) return;
+  if (running_ && !device_running) {
     // The device stopped by itself: its watchdog, or it restarted.
     ROS_WARN_STREAM("trigger_sync: the device stopped triggering (watchdog or restart); "
                     "starting again");
@@ -112,6 +114,7 @@ void TriggerSyncNode::supervise() {
   }
   std::string error;
   if (want_running_ && !running_) {
+    replies_at_command_ = status.heartbeat_replies;
     if (triggerStart(*link_, 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error)) {
       running_ = true;
       ROS_INFO_STREAM("trigger_sync: triggering at " << options_.rate_hz << " Hz");
@@ -119,6 +122,7 @@ void TriggerSyncNode::supervise() {
       ROS_WARN_STREAM_THROTTLE(5.0, "trigger_sync: cannot start the trigger: " << error);
     }
   } else if (!want_running_ && device_running) {
+    replies_at_command_ = status.heartbeat_replies;
     if (triggerStop(*link_, &error)) {
       running_ = false;
     } else {
@@ -192,6 +196,7 @@ void TriggerSyncNode::pairingDiagnostics(diagnostic_updater::DiagnosticStatusWra
 
 bool TriggerSyncNode::onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_running_ = true;
+  replies_at_command_ = link_->status().heartbeat_replies;
   std::string error;
   res.success = running_ ||
                 triggerStart(*link_, 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error);
@@ -202,6 +207,7 @@ bool TriggerSyncNode::onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Re
 
 bool TriggerSyncNode::onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_running_ = false;
+  replies_at_command_ = link_->status().heartbeat_replies;
   std::string error;
   res.success = triggerStop(*link_, &error);
   if (res.success) running_ = false;

@@ -259,6 +259,41 @@ TEST_F(DevicesEmulatedTest, StoppingTheTriggerDarkensTheLasers) {
   EXPECT_TRUE(lasersFiring(5.0));
 }
 
+// A device whose replies stop (its transmit line broken): the nodes report it in their
+// diagnostics, fall back to a probe a second, and the firmware's watchdog switches the lasers off.
+// When it answers again the lasers are armed again.
+TEST_F(DevicesEmulatedTest, ADeviceThatStopsAnsweringIsReportedAndItsLasersGoOff) {
+  ASSERT_TRUE(lasersFiring(30.0)) << diagnosticsText();
+  // The emulator is no ROS node: found by its command line.
+  std::string pids;
+  test_support::run("pgrep -f 'firmware_emulator --link-dir'", &pids);
+  const int emulator = std::atoi(pids.c_str());
+  ASSERT_GT(emulator, 0);
+  ASSERT_EQ(::kill(emulator, SIGUSR1), 0);
+  const double muted = realtimeNow();
+  const char* link = "laser_controller: device link";
+  ASSERT_TRUE(spinUntil([&] {
+    return diagnostics_.count(link) &&
+           diagnostics_[link].level == diagnostic_msgs::DiagnosticStatus::ERROR &&
+           diagnostics_[link].message.find("stopped answering") != std::string::npos;
+  }, 5.0)) << diagnosticsText();
+  spinUntil([] { return false; }, 1.5);
+  double trip = 0, last_on = 0;
+  for (const LogEvent& e : readLog(log_path_)) {
+    if (e.event == "watchdog" && e.value == 1 && e.host_s > muted && trip == 0) trip = e.host_s;
+    if (e.event == "lasers" && e.value != 0) last_on = e.host_s;
+  }
+  std::printf("muted device: the laser watchdog tripped %.0f ms after the replies stopped; the "
+              "last laser pulse began %.0f ms after\n", (trip - muted) * 1e3, (last_on - muted) * 1e3);
+  ASSERT_GT(trip, 0.0) << "the lasers stayed armed on a device that does not answer";
+  // The host notices after stale_after_s (0.5 s) and stops its heartbeats; 200 ms later it trips.
+  EXPECT_LT(trip - muted, 0.5 + 0.2 + 0.15);
+  EXPECT_LE(last_on, trip);
+  ASSERT_EQ(::kill(emulator, SIGUSR1), 0);
+  EXPECT_TRUE(lasersFiring(10.0)) << "not armed again after the device answered\n"
+                                  << diagnosticsText();
+}
+
 // Ctrl-C: the node disarms the lasers itself before it exits. SIGKILL: nothing of the node runs,
 // and the firmware's 200 ms watchdog switches them off. (The launch respawns the node.)
 TEST_F(DevicesEmulatedTest, LasersGoOffWhenTheControllerStopsOrIsKilled) {
@@ -289,7 +324,9 @@ TEST_F(DevicesEmulatedTest, LasersGoOffWhenTheControllerStopsOrIsKilled) {
       // Disarmed by the node within a few frames, long before a watchdog could (>= 150 ms); the
       // channel's watchdog trips later anyway, once the node has closed its port.
       EXPECT_LT(last_on - sent, 0.1) << "the lasers kept firing after Ctrl-C";
-      if (trip > 0) EXPECT_LT(last_on, trip - 0.05);
+      if (trip > 0) {
+        EXPECT_LT(last_on, trip - 0.05);
+      }
     }
   }
 }
@@ -299,8 +336,10 @@ TEST_F(DevicesEmulatedTest, LasersGoOffWhenTheControllerStopsOrIsKilled) {
 TEST_F(DevicesEmulatedTest, BadPortAndBadScheduleAreReportedClearly) {
   std::string out;
   const int missing = test_support::run(
+      // roscpp takes no lists on the command line: the outputs go to the parameter server.
+      "rosparam set /trigger_missing/outputs '[0, 1]' && "
       "timeout 4 rosrun scanner trigger_sync __name:=trigger_missing _device:=serial "
-      "_port:=/tmp/scanner_no_such_port _outputs:=[0,1] _retry_period_s:=0.25 "
+      "_port:=/tmp/scanner_no_such_port _retry_period_s:=0.25 "
       "trigger_events:=/unused_trigger_events camera/camera_info:=/unused_info",
       &out);
   EXPECT_EQ(missing, 124) << "it should keep running and retrying:\n" << out;
@@ -313,14 +352,16 @@ TEST_F(DevicesEmulatedTest, BadPortAndBadScheduleAreReportedClearly) {
   EXPECT_NE(out.find("/tmp/scanner_no_such_port"), std::string::npos) << out;
 
   const int bad = test_support::run(
+      "rosparam set /laser_bad/outputs '[0, 1]' && "
       "timeout 20 rosrun scanner laser_controller __name:=laser_bad _device:=sim _calibration:=" +
-          calibration_ + " _outputs:=[0,1] '_schedule:=0 | 5'",
+          calibration_ + " '_schedule:=0 | 5'",
       &out);
   EXPECT_EQ(bad, 1) << out;
   EXPECT_NE(out.find("laser 5, which is wired to no output"), std::string::npos) << out;
   const int uncalibrated = test_support::run(
-      "timeout 20 rosrun scanner laser_controller __name:=laser_bad _device:=sim _calibration:=" +
-          calibration_ + " _outputs:=[0,7]",
+      "rosparam set /laser_bad2/outputs '[0, 7]' && "
+      "timeout 20 rosrun scanner laser_controller __name:=laser_bad2 _device:=sim _calibration:=" +
+          calibration_,
       &out);
   EXPECT_EQ(uncalibrated, 1) << out;
   EXPECT_NE(out.find("drives laser 7, which the calibration"), std::string::npos) << out;

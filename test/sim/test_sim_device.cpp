@@ -19,6 +19,8 @@ using namespace scanner_fw;
 RigConfig testRig() {
   RigConfig rig;
   SimLaser a, b;
+  a.origin_camera = b.origin_camera = Point3::Zero();
+  a.central_direction = b.central_direction = Point3::UnitZ();
   a.laser.id = 0;
   b.laser.id = 1;
   rig.lasers = {a, b};

@@ -88,6 +88,10 @@ class EmulatedDevice {
   double deviceToHost(uint64_t device_us) const;
   uint64_t hostToDevice(double host_s) const;
   uint64_t deviceNowUs() const;  // the device clock now
+  // Muted, the device keeps running (its watchdogs too) but sends nothing to the host, as with a
+  // broken transmit line: the host must notice that it stopped answering.
+  void setMuted(bool muted);
+  bool muted() const;
   // CLOCK_REALTIME in seconds (the clock of deviceToHost).
   static double realtimeNow();
 
@@ -132,6 +136,7 @@ class EmulatedDevice {
 
   std::thread thread_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> muted_{false};
   bool started_ = false;
 };
 

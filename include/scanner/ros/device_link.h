@@ -42,8 +42,10 @@ std::unique_ptr<FirmwareLink> makeFirmwareLink(ros::NodeHandle nh, const DeviceL
                                                uint8_t channel, const std::string& node_name);
 
 // Fills a diagnostic status from a link: OK when connected and answering, ERROR when the port
-// cannot be opened or the device stopped answering (with the reason), WARN on device errors.
-void linkDiagnostics(const LinkStatus& status, diagnostic_updater::DiagnosticStatusWrapper* stat);
+// cannot be opened or the device stopped answering (with the reason), WARN on device errors since
+// the status in *previous (which it then replaces: the last report's).
+void linkDiagnostics(const LinkStatus& status, diagnostic_updater::DiagnosticStatusWrapper* stat,
+                     LinkStatus* previous);
 
 // The simulator's stand-in for a serial port: bytes to scanner_sim on
 // topics::simDeviceTopic(channel, true) and from it on (channel, false). read() waits for the

@@ -12,6 +12,7 @@
 #include <string>
 
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/publisher.h>
 #include <diagnostic_updater/update_functions.h>
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
@@ -70,6 +71,7 @@ class JointDriverNode {
   double min_rate_hz_, max_rate_hz_;
   std::unique_ptr<diagnostic_updater::TopicDiagnostic> joint_diag_;
   std::unique_ptr<FirmwareLink> link_;
+  LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
   std::atomic<bool> limits_sent_{false};
   std::atomic<bool> reconnected_{false};

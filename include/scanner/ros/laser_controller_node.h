@@ -62,10 +62,12 @@ class LaserControllerNode {
   ros::WallTimer supervise_timer_, diagnostics_timer_, settings_timer_;
   diagnostic_updater::Updater updater_;
   std::unique_ptr<FirmwareLink> link_;
+  LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
   std::atomic<bool> want_enabled_;
   std::atomic<bool> configured_{false};  // since the last connect
   std::atomic<bool> reconnected_{false};
+  std::atomic<uint64_t> replies_at_command_{0};  // heartbeat replies when the last arm/disarm was sent
   // note: the strings and counters are shared by the link thread, the timers and the services.
   std::mutex mutex_;
   std::string fault_;           // the last fault the device reported

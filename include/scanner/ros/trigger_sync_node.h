@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/publisher.h>
 #include <diagnostic_updater/update_functions.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -64,10 +65,12 @@ class TriggerSyncNode {
   double min_rate_hz_, max_rate_hz_;
   std::unique_ptr<diagnostic_updater::TopicDiagnostic> event_diag_;
   std::unique_ptr<FirmwareLink> link_;
+  LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
   std::atomic<bool> want_running_;
   std::atomic<bool> running_{false};  // the device confirmed the start since the last connect
   std::atomic<bool> reconnected_{false};
+  std::atomic<uint64_t> replies_at_command_{0};  // heartbeat replies when the last start/stop was sent
 
   // note: pairing_ and the counters are shared by the link thread and the spinner's callbacks.
   std::mutex mutex_;
