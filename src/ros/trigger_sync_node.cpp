@@ -161,12 +161,29 @@ void TriggerSyncNode::onDeviceEvent(const scanner_fw::Frame& frame, double) {
   event_diag_->tick(event.header.stamp);
   ++pulses_;
   last_stamp_s_ = *stamp;
-  pairing_.addTrigger(TriggerRecord{pulses_, *stamp, pulse->sequence});
+  // Until the camera's first frame there is nothing to pair: pulses then are not "lost frames".
+  const TriggerRecord record{pulses_, *stamp, pulse->sequence};
+  if (camera_seen_) {
+    pairing_.addTrigger(record);
+  } else {
+    before_camera_.push_back(record);
+    if (before_camera_.size() > 16) before_camera_.pop_front();
+  }
 }
 
 void TriggerSyncNode::onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& info) {
   std::lock_guard<std::mutex> lock(mutex_);
   const double now = ros::Time::now().toSec();
+  if (!camera_seen_) {
+    // The first frame's own pulse came before it: the pulses that could have exposed it join.
+    camera_seen_ = true;
+    for (const TriggerRecord& t : before_camera_) {
+      if (t.exposure_start_s >= info->header.stamp.toSec() - options_.pairing.max_latency_s) {
+        pairing_.addTrigger(t);
+      }
+    }
+    before_camera_.clear();
+  }
   pairing_.addFrame(FrameRecord{info->header.seq, info->header.stamp.toSec(), now});
   pairing_.expire(now);
 }

@@ -13,6 +13,7 @@
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/JointState.h>
 #include <std_srvs/Trigger.h>
 
@@ -188,6 +189,65 @@ TEST_F(DevicesEmulatedTest, TriggerRateClockAndScheduleHold) {
     EXPECT_EQ(diagnostics_[name].level, diagnostic_msgs::DiagnosticStatus::OK)
         << name << ": " << diagnostics_[name].message;
   }
+}
+
+// trigger_sync pairs the camera's frames (camera_info) with its pulses: a frame lost by the camera
+// leaves its trigger without a frame, a frame no pulse exposed is a frame without a trigger, and
+// the diagnostics count both.
+TEST_F(DevicesEmulatedTest, FramesArePairedWithTheirTriggersAndTheMisfitsCounted) {
+  ASSERT_TRUE(lasersFiring(30.0)) << diagnosticsText();
+  ros::Publisher info_pub = nh_.advertise<sensor_msgs::CameraInfo>(topics::kCameraInfo, 100);
+  ASSERT_TRUE(spinUntil([&] { return info_pub.getNumSubscribers() > 0; }, 10.0));
+  auto value = [&](const std::string& key) {
+    const auto& s = diagnostics_["trigger_sync: frame pairing"];
+    for (const auto& kv : s.values) {
+      if (kv.key == key) return std::stoll(kv.value);
+    }
+    return -1LL;
+  };
+  const size_t first = triggers_.size();
+  size_t published = 0, lost = 0, extra = 0, next = first;
+  uint32_t seq = 0;
+  spinUntil([&] {
+    for (; next < triggers_.size(); ++next) {
+      const TriggerEvent& t = triggers_[next];
+      sensor_msgs::CameraInfo info;
+      info.header.seq = seq++;
+      // The camera's own stamp: the end of the exposure plus readout and transfer.
+      info.header.stamp = t.header.stamp + ros::Duration(t.exposure_s + 0.015);
+      if ((next - first) % 7 == 3) {
+        ++lost;  // the camera dropped this frame
+      } else {
+        info_pub.publish(info);
+        ++published;
+      }
+      if ((next - first) % 11 == 5 && (next - first) % 7 != 3) {
+        // A frame no trigger exposed (e.g. a software trigger), 5 ms after the last one.
+        info.header.stamp += ros::Duration(0.005);
+        info.header.seq = seq++;
+        info_pub.publish(info);
+        ++extra;
+      }
+    }
+    return next - first >= 200;
+  }, 20.0);
+  // The first report after the last frames are decided, before the pulses that follow (the
+  // camera has stopped, so they do lack frames) overflow the 64 kept.
+  const double last_frame = realtimeNow();
+  ASSERT_TRUE(spinUntil([&] {
+    if (realtimeNow() < last_frame + 0.2) diagnostics_.erase("trigger_sync: frame pairing");
+    return diagnostics_.count("trigger_sync: frame pairing") > 0;
+  }, 5.0));
+  std::printf("pairing: %zu frames published, %zu lost, %zu extra; trigger_sync counts %lld with "
+              "a trigger, %lld without, %lld triggers without a frame\n",
+              published, lost, extra, value("frames with a trigger"),
+              value("frames without a trigger"), value("triggers without a frame"));
+  EXPECT_EQ(value("frames without a trigger"), static_cast<long long>(extra));
+  EXPECT_EQ(value("frames with a trigger"), static_cast<long long>(published));
+  // The last pulses of the run may still wait for their frame.
+  EXPECT_NEAR(value("triggers without a frame"), static_cast<long long>(lost), 1);
+  EXPECT_EQ(diagnostics_["trigger_sync: frame pairing"].level,
+            diagnostic_msgs::DiagnosticStatus::WARN);
 }
 
 TEST_F(DevicesEmulatedTest, JointStreamsAtTwoHundredHertzAndFollowsCommands) {

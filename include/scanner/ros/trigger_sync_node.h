@@ -7,6 +7,7 @@
 #pragma once
 
 #include <atomic>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -79,6 +80,8 @@ class TriggerSyncNode {
   uint64_t pulses_lost_ = 0;     // gaps in the device's pulse sequence (bytes lost on the link)
   uint64_t unmapped_ = 0;        // pulses before the clock mapping was known: not published
   bool have_sequence_ = false;
+  bool camera_seen_ = false;     // a camera_info has arrived: pulses are paired from then on
+  std::deque<TriggerRecord> before_camera_;  // the last pulses before that
   uint32_t last_sequence_ = 0;
   double last_stamp_s_ = 0.0;
 };
