@@ -99,6 +99,32 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
       nh_(nh),
       track_(options.encoder),
       accumulator_(options.accumulator) {
+  diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "none");
+  // One progress message per frame placed.
+  progress_diag_ = &diagnostics_->addStream(topics::kScanProgress, 0.5, 1e9, 2.0);
+  diagnostics_->add("scan", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    const Counters c = counters();
+    const AccumulationProgress a = progress();
+    using diagnostic_msgs::DiagnosticStatus;
+    if (c.dropped() > 0) {
+      stat.summaryf(DiagnosticStatus::WARN, "%lu frame(s) dropped",
+                    static_cast<unsigned long>(c.dropped()));
+    } else {
+      stat.summary(DiagnosticStatus::OK, a.complete ? "complete" : "accumulating");
+    }
+    stat.add("fraction", a.fraction);
+    stat.add("points", a.points);
+    stat.add("frames in", c.frames_in);
+    stat.add("frames placed", a.frames);
+    stat.add("dropped: encoder stalled", c.encoder_stalled);
+    stat.add("dropped: encoder gap", c.encoder_gap);
+    stat.add("dropped: before the encoder history", c.too_old);
+    stat.add("dropped: no tf", c.no_tf);
+    stat.add("dropped: duplicates", c.duplicates);
+    stat.add("dropped: bad clouds", c.bad_clouds);
+    stat.add("out of order (placed)", c.out_of_order);
+    stat.add("joint_states without the joint", c.joint_missing);
+  });
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh_);
   if (options_.publish_tf) {
     tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
@@ -138,6 +164,7 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 }
 
 AccumulatorNode::~AccumulatorNode() {
+  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
   timer_.stop();
   points_sub_.shutdown();
   joint_sub_.shutdown();
@@ -345,6 +372,7 @@ void AccumulatorNode::publishProgressLocked(const ros::Time& stamp) {
   msg->dropped_frames = counters_.dropped();
   msg->complete = a.complete;
   progress_pub_.publish(msg);
+  progress_diag_->tick(stamp);
 }
 
 void AccumulatorNode::finishLocked(const std::string& why) {

@@ -59,23 +59,19 @@ double encoderAngleRad(int32_t turns, uint16_t count, int encoder_bits) {
 JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                                  const JointDriverOptions& options)
     : options_(options),
-      nh_(nh),
-      updater_(nh, private_nh),
-      min_rate_hz_(options.min_rate_hz),
-      max_rate_hz_(1e9) {
+      nh_(nh) {
   joint_pub_ = nh_.advertise<sensor_msgs::JointState>(topics::kJointStates, 400);
   command_sub_ = nh_.subscribe(topics::kJointCommand, 10, &JointDriverNode::onCommand, this);
   home_srv_ = private_nh.advertiseService("home", &JointDriverNode::onHome, this);
   stop_srv_ = private_nh.advertiseService("stop", &JointDriverNode::onStop, this);
-  updater_.setHardwareID(describeDevice(options_.link));
-  joint_diag_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
-      topics::kJointStates, updater_,
-      diagnostic_updater::FrequencyStatusParam(&min_rate_hz_, &max_rate_hz_, 0.0, 10),
-      diagnostic_updater::TimeStampStatusParam(-0.5, 0.05));
-  updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, describeDevice(options_.link));
+  joint_diag_ = &diagnostics_->addStream(topics::kJointStates, options_.min_rate_hz, 1e9, 0.5);
+  diagnostics_->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
     linkDiagnostics(link_->status(), &stat, &reported_link_);
   });
-  updater_.add("joint", this, &JointDriverNode::jointDiagnostics);
+  diagnostics_->add("joint", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    jointDiagnostics(stat);
+  });
 
   link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kJointChannel, "joint_driver");
   link_->onEvent([this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); });
@@ -84,15 +80,13 @@ JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), [this](const ros::WallTimerEvent&) {
     supervise();
   });
-  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) {
-    updater_.update();
-  });
   ROS_INFO_STREAM("joint_driver: " << describeDevice(options_.link) << ", limits "
                                    << options_.max_speed_deg_s << " deg/s, "
                                    << options_.max_accel_deg_s2 << " deg/s^2");
 }
 
 JointDriverNode::~JointDriverNode() {
+  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
   supervise_timer_.stop();
   std::string error;
   if (link_->status().answering && !jointStop(*link_, &error)) {

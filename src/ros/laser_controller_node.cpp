@@ -46,16 +46,20 @@ LaserControllerOptions readLaserControllerOptions(const ros::NodeHandle& private
 
 LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                                          const LaserControllerOptions& options)
-    : options_(options), nh_(nh), updater_(nh, private_nh), want_enabled_(options.enable) {
+    : options_(options),
+      nh_(nh),
+      want_enabled_(options.enable) {
   settings_pub_ = nh_.advertise<LaserSettings>(topics::kLaserSettings, 1, true);
   enable_srv_ = private_nh.advertiseService("enable", &LaserControllerNode::onEnable, this);
   disable_srv_ = private_nh.advertiseService("disable", &LaserControllerNode::onDisable, this);
   power_srv_ = private_nh.advertiseService("set_power", &LaserControllerNode::onSetPower, this);
-  updater_.setHardwareID(describeDevice(options_.link));
-  updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, describeDevice(options_.link));
+  diagnostics_->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
     linkDiagnostics(link_->status(), &stat, &reported_link_);
   });
-  updater_.add("lasers", this, &LaserControllerNode::lasersDiagnostics);
+  diagnostics_->add("lasers", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    lasersDiagnostics(stat);
+  });
 
   link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kLaserChannel, "laser_controller");
   link_->onEvent([this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); });
@@ -63,9 +67,6 @@ LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle pri
   link_->start();
   supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), [this](const ros::WallTimerEvent&) {
     supervise();
-  });
-  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) {
-    updater_.update();
   });
   settings_timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
     publishSettings();
@@ -78,6 +79,7 @@ LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle pri
 }
 
 LaserControllerNode::~LaserControllerNode() {
+  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
   supervise_timer_.stop();
   want_enabled_ = false;
   std::string error;

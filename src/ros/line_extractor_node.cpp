@@ -131,6 +131,27 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
       tunables_(options.extractor),
       pairing_(options.pairing) {
   lines_pub_ = nh_.advertise<LaserLine>(topics::kLaserLines, 10);
+  diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "camera");
+  // One LaserLine per camera frame: a stall (no frames for 10 reports) is what matters.
+  lines_diag_ = &diagnostics_->addStream(topics::kLaserLines, 0.5, 1e9, 1.0);
+  diagnostics_->add("frames", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    const Stats s = stats();
+    using diagnostic_msgs::DiagnosticStatus;
+    if (s.bad_images > 0 || s.pairing.unknown > 0) {
+      stat.summaryf(DiagnosticStatus::WARN, "%lu frame(s) without a trigger (laser unknown), %lu "
+                    "bad image(s)", static_cast<unsigned long>(s.pairing.unknown),
+                    static_cast<unsigned long>(s.bad_images));
+    } else {
+      stat.summary(DiagnosticStatus::OK, "every frame paired with its trigger");
+    }
+    stat.add("frames", s.pairing.frames);
+    stat.add("lines published", s.published);
+    stat.add("frames with a trigger", s.pairing.paired);
+    stat.add("frames without a trigger", s.pairing.unknown);
+    stat.add("triggers without a frame", s.pairing.triggers_unmatched);
+    stat.add("frames with no trigger source", s.no_trigger_source);
+    stat.add("bad images dropped", s.bad_images);
+  });
   debug_pub_ = it_.advertise(topics::kLineExtractorDebugImage, 1);
   // The server starts from the private parameters, or its own defaults where none is set: put
   // the values in force there first. It then calls back at once with them.
@@ -163,6 +184,7 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
 }
 
 LineExtractorNode::~LineExtractorNode() {
+  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
   // Shutting the callbacks down first waits for those under way (roscpp removes them from the
   // queue under their lock), so none runs on a half-destroyed node.
   image_sub_.shutdown();
@@ -344,6 +366,7 @@ void LineExtractorNode::process(const Ready& frame, const LineExtractor& extract
     }
   }
   lines_pub_.publish(lines);
+  lines_diag_->tick(lines->header.stamp);
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);
     ++stats_.published;

@@ -31,9 +31,33 @@ TriangulatorNodeOptions readTriangulatorNodeOptions(const ros::NodeHandle& priva
   return o;
 }
 
-TriangulatorNode::TriangulatorNode(ros::NodeHandle nh, ros::NodeHandle /*private_nh*/,
+TriangulatorNode::TriangulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                                    const TriangulatorNodeOptions& options)
-    : options_(options), triangulator_(options.calibration, options.triangulation), nh_(nh) {
+    : options_(options),
+      triangulator_(options.calibration, options.triangulation),
+      nh_(nh) {
+  diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "none");
+  points_diag_ = &diagnostics_->addStream(topics::kFramePoints, 0.5, 1e9, 1.0);
+  diagnostics_->add("points", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    const Stats s = stats();
+    using diagnostic_msgs::DiagnosticStatus;
+    if (s.unknown_laser > 0 || s.bad_messages > 0) {
+      stat.summaryf(DiagnosticStatus::WARN, "%lu frame(s) of an unknown laser, %lu bad message(s)",
+                    static_cast<unsigned long>(s.unknown_laser),
+                    static_cast<unsigned long>(s.bad_messages));
+    } else {
+      stat.summary(DiagnosticStatus::OK, "triangulating");
+    }
+    stat.add("frames", s.frames);
+    stat.add("centres", s.points.centres);
+    stat.add("points", s.points.points);
+    stat.add("rejected: behind the camera", s.points.behind);
+    stat.add("rejected: out of range", s.points.out_of_range);
+    stat.add("rejected: grazing the plane", s.points.grazing);
+    stat.add("rejected: outside the image", s.points.outside_image);
+    stat.add("frames of an unknown laser", s.unknown_laser);
+    stat.add("bad messages", s.bad_messages);
+  });
   points_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(topics::kFramePoints, 16);
   lines_sub_ = nh_.subscribe(topics::kLaserLines, static_cast<uint32_t>(options.queue_size),
                              &TriangulatorNode::onLines, this,
@@ -104,6 +128,7 @@ void TriangulatorNode::onLines(const LaserLine::ConstPtr& msg) {
     }
   }
   points_pub_.publish(boost::make_shared<sensor_msgs::PointCloud2>(toPointCloud2(points, header)));
+  points_diag_->tick(header.stamp);
   uint64_t held = 0;
   if (unknown && warn_unknown_.due(&held)) {
     ROS_WARN_STREAM("triangulator: a frame's line has laser_id -1 (unknown), so it gives no "

@@ -43,9 +43,6 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                                  const TriggerSyncOptions& options)
     : options_(options),
       nh_(nh),
-      updater_(nh, private_nh),
-      min_rate_hz_(options.rate_hz * 0.95),
-      max_rate_hz_(options.rate_hz * 1.05),
       want_running_(options.start),
       pairing_(options.pairing) {
   event_pub_ = nh_.advertise<TriggerEvent>(topics::kTriggerEvents, 100);
@@ -53,16 +50,15 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   start_srv_ = private_nh.advertiseService("start", &TriggerSyncNode::onStart, this);
   stop_srv_ = private_nh.advertiseService("stop", &TriggerSyncNode::onStop, this);
 
-  updater_.setHardwareID(describeDevice(options_.link));
-  event_diag_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
-      topics::kTriggerEvents, updater_,
-      diagnostic_updater::FrequencyStatusParam(&min_rate_hz_, &max_rate_hz_, 0.0, 10),
-      // The exposure lies before the event's arrival by the link's latency: up to 0.5 s is fine.
-      diagnostic_updater::TimeStampStatusParam(-0.5, 0.05));
-  updater_.add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, describeDevice(options_.link));
+  event_diag_ = &diagnostics_->addStream(topics::kTriggerEvents, options_.rate_hz * 0.95,
+                                         options_.rate_hz * 1.05, 0.5);
+  diagnostics_->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
     linkDiagnostics(link_->status(), &stat, &reported_link_);
   });
-  updater_.add("frame pairing", this, &TriggerSyncNode::pairingDiagnostics);
+  diagnostics_->add("frame pairing", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    pairingDiagnostics(stat);
+  });
 
   link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kTriggerChannel, "trigger_sync");
   link_->onEvent([this](const scanner_fw::Frame& f, double t) { onDeviceEvent(f, t); });
@@ -71,15 +67,13 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) {
     supervise();
   });
-  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) {
-    updater_.update();
-  });
   ROS_INFO_STREAM("trigger_sync: " << describeDevice(options_.link) << ", " << options_.rate_hz
                                    << " Hz, exposure " << options_.exposure_us << " us"
                                    << (options_.start ? "" : "; waiting for ~start"));
 }
 
 TriggerSyncNode::~TriggerSyncNode() {
+  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
   supervise_timer_.stop();
   std::string error;
   if (running_ && link_->status().answering && !triggerStop(*link_, &error)) {

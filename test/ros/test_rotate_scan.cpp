@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <fstream>
 
+#include <diagnostic_msgs/DiagnosticArray.h>
+#include <map>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_ros/buffer.h>
@@ -42,6 +44,17 @@ TEST(RotateScan, OneRevolutionGivesAnAccurateSavedCloud) {
       topics::kCloud, 1, [&](const sensor_msgs::PointCloud2::ConstPtr& c) { cloud = c; });
   tf2_ros::Buffer tf;
   tf2_ros::TransformListener listener(tf);
+  std::map<std::string, diagnostic_msgs::DiagnosticStatus> diagnostics;
+  auto diag_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
+      "/diagnostics", 100, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+        for (const auto& st : m->status) diagnostics[st.name] = st;
+      });
+  auto value = [&](const std::string& status, const std::string& key) {
+    for (const auto& kv : diagnostics[status].values) {
+      if (kv.key == key) return kv.value;
+    }
+    return std::string("(none)");
+  };
 
   // One revolution at 20 deg/s is 18 s of simulated time; rendering takes a few minutes at most.
   ASSERT_TRUE(test_support::spinUntil([&] { return last && last->complete; }, 360.0))
@@ -51,6 +64,29 @@ TEST(RotateScan, OneRevolutionGivesAnAccurateSavedCloud) {
   EXPECT_EQ(last->dropped_frames, 0u);
   EXPECT_NEAR(last->fraction, 1.0, 1e-9);
   EXPECT_GT(progress_msgs, 300u);
+
+  // Every node of the chain reports on /diagnostics: the device links, the trigger's rate, and
+  // each stage's frames. The scan ran through trigger_sync, laser_controller and joint_driver.
+  // The reports come once a second: the next one covers the whole scan.
+  test_support::spinUntil([] { return false; }, 2.0);
+  ASSERT_TRUE(diagnostics.count("accumulator: scan"));
+  for (const char* name : {"trigger_sync: device link", "laser_controller: device link",
+                           "joint_driver: device link", "laser_controller: lasers",
+                           "line_extractor: frames", "triangulator: points",
+                           "line_extractor: laser_lines topic status",
+                           "trigger_sync: trigger_events topic status",
+                           "joint_driver: joint_states topic status"}) {
+    ASSERT_TRUE(diagnostics.count(name)) << "no diagnostics '" << name << "'";
+    EXPECT_EQ(diagnostics[name].level, diagnostic_msgs::DiagnosticStatus::OK)
+        << name << ": " << diagnostics[name].message;
+  }
+  EXPECT_EQ(value("line_extractor: frames", "frames without a trigger"), "0");
+  EXPECT_GE(std::stoul(value("line_extractor: frames", "frames with a trigger")), 360u);
+  EXPECT_GE(std::stoul(value("trigger_sync: frame pairing", "frames with a trigger")), 360u);
+  EXPECT_EQ(value("accumulator: scan", "dropped: encoder stalled"), "0");
+  for (const auto& [name, st] : diagnostics) {
+    std::printf("diagnostics %s: %d %s\n", name.c_str(), st.level, st.message.c_str());
+  }
   // The final cloud is published latched once saved; the file is renamed into place whole.
   struct stat st;
   ASSERT_TRUE(test_support::spinUntil(

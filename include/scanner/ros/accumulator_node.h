@@ -44,6 +44,7 @@
 #include "scanner/core/encoder_track.h"
 #include "scanner/core/scan_accumulator.h"
 #include "scanner/ros/scan_settings.h"
+#include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
@@ -170,6 +171,10 @@ class AccumulatorNode {
 
   WarnThrottle warn_stall_{5.0}, warn_gap_{5.0}, warn_tf_{5.0}, warn_bad_{5.0}, warn_dup_{5.0},
       warn_joint_{10.0}, warn_old_{5.0};
+
+  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  std::unique_ptr<NodeDiagnostics> diagnostics_;
+  diagnostic_updater::TopicDiagnostic* progress_diag_ = nullptr;
 };
 
 }  // namespace scanner

@@ -11,14 +11,12 @@
 #include <optional>
 #include <string>
 
-#include <diagnostic_updater/diagnostic_updater.h>
-#include <diagnostic_updater/publisher.h>
-#include <diagnostic_updater/update_functions.h>
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
 #include "scanner/JointCommand.h"
 #include "scanner/ros/device_link.h"
+#include "scanner/ros/node_diagnostics.h"
 
 namespace scanner {
 
@@ -66,10 +64,7 @@ class JointDriverNode {
   ros::Publisher joint_pub_;
   ros::Subscriber command_sub_;
   ros::ServiceServer home_srv_, stop_srv_;
-  ros::WallTimer supervise_timer_, diagnostics_timer_;
-  diagnostic_updater::Updater updater_;
-  double min_rate_hz_, max_rate_hz_;
-  std::unique_ptr<diagnostic_updater::TopicDiagnostic> joint_diag_;
+  ros::WallTimer supervise_timer_;
   std::unique_ptr<FirmwareLink> link_;
   LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
@@ -84,6 +79,10 @@ class JointDriverNode {
   uint8_t flags_ = 0;
   uint64_t samples_ = 0, unmapped_ = 0, refused_ = 0;
   std::string last_refusal_;
+
+  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  std::unique_ptr<NodeDiagnostics> diagnostics_;
+  diagnostic_updater::TopicDiagnostic* joint_diag_ = nullptr;
 };
 
 }  // namespace scanner

@@ -11,13 +11,13 @@
 #include <string>
 #include <vector>
 
-#include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
 #include "scanner/SetLaserPower.h"
 #include "scanner/core/laser_schedule.h"
 #include "scanner/ros/device_link.h"
+#include "scanner/ros/node_diagnostics.h"
 
 namespace scanner {
 
@@ -59,8 +59,7 @@ class LaserControllerNode {
   ros::NodeHandle nh_;
   ros::Publisher settings_pub_;
   ros::ServiceServer enable_srv_, disable_srv_, power_srv_;
-  ros::WallTimer supervise_timer_, diagnostics_timer_, settings_timer_;
-  diagnostic_updater::Updater updater_;
+  ros::WallTimer supervise_timer_, settings_timer_;
   std::unique_ptr<FirmwareLink> link_;
   LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
@@ -74,6 +73,9 @@ class LaserControllerNode {
   uint64_t faults_ = 0;         // device error events (protocol errors, watchdog trips)
   uint64_t rearms_ = 0;         // re-armed after the device disarmed on a fault
   bool armed_ = false;          // last known from the device
+
+  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  std::unique_ptr<NodeDiagnostics> diagnostics_;
 };
 
 }  // namespace scanner

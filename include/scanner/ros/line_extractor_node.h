@@ -31,6 +31,7 @@
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/frame_pairing.h"
 #include "scanner/core/line_extraction.h"
+#include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
@@ -118,6 +119,10 @@ class LineExtractorNode {
 
   WarnThrottle warn_bad_image_{5.0}, warn_bad_encoding_{5.0}, warn_unpaired_{5.0};
   WarnThrottle warn_no_source_{30.0}, warn_debug_{30.0};
+
+  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  std::unique_ptr<NodeDiagnostics> diagnostics_;
+  diagnostic_updater::TopicDiagnostic* lines_diag_ = nullptr;
 };
 
 }  // namespace scanner

@@ -19,6 +19,7 @@
 #include "scanner/LaserLine.h"
 #include "scanner/core/calibration.h"
 #include "scanner/core/triangulation.h"
+#include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
@@ -63,6 +64,10 @@ class TriangulatorNode {
   Stats stats_;
   bool fatal_ = false;
   WarnThrottle warn_unknown_{10.0}, warn_bad_{5.0};
+
+  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  std::unique_ptr<NodeDiagnostics> diagnostics_;
+  diagnostic_updater::TopicDiagnostic* points_diag_ = nullptr;
 };
 
 }  // namespace scanner

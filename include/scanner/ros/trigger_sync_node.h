@@ -13,15 +13,13 @@
 #include <string>
 #include <vector>
 
-#include <diagnostic_updater/diagnostic_updater.h>
-#include <diagnostic_updater/publisher.h>
-#include <diagnostic_updater/update_functions.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <std_srvs/Trigger.h>
 
 #include "scanner/core/frame_pairing.h"
 #include "scanner/ros/device_link.h"
+#include "scanner/ros/node_diagnostics.h"
 
 namespace scanner {
 
@@ -61,10 +59,7 @@ class TriggerSyncNode {
   ros::Publisher event_pub_;
   ros::Subscriber info_sub_;
   ros::ServiceServer start_srv_, stop_srv_;
-  ros::WallTimer supervise_timer_, diagnostics_timer_;
-  diagnostic_updater::Updater updater_;
-  double min_rate_hz_, max_rate_hz_;
-  std::unique_ptr<diagnostic_updater::TopicDiagnostic> event_diag_;
+  ros::WallTimer supervise_timer_;
   std::unique_ptr<FirmwareLink> link_;
   LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
@@ -84,6 +79,10 @@ class TriggerSyncNode {
   std::deque<TriggerRecord> before_camera_;  // the last pulses before that
   uint32_t last_sequence_ = 0;
   double last_stamp_s_ = 0.0;
+
+  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  std::unique_ptr<NodeDiagnostics> diagnostics_;
+  diagnostic_updater::TopicDiagnostic* event_diag_ = nullptr;
 };
 
 }  // namespace scanner
