@@ -8,7 +8,9 @@
   <arg name="speed_deg_s" default="10" doc="joint speed"/>
   <arg name="frame_rate_hz" default="20" doc="camera frame rate in simulated time"/>
   <arg name="encoding" default="bgr8" doc="bgr8, mono8, bayer_rggb8, bgr16, mono16, bayer_rggb16"/>
-  <arg name="trigger_mode" default="internal" doc="internal, or external (waits for trigger_events)"/>
+  <arg name="trigger_mode" default="internal"
+       doc="internal, external (renders the trigger_events it is sent), or firmware (the
+            microcontroller's firmware inside; run scanner_devices.launch device:=sim with it)"/>
   <arg name="truth_dir" default="" doc="folder for the true calibration and per-frame truth"/>
   <arg name="frames_dir" default="" doc="folder for every frame as PNG"/>
   <arg name="noise" default="true" doc="sensor noise"/>
