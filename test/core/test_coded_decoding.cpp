@@ -1,0 +1,162 @@
+// The two decoders of the coded projector on synthetic columns with a known answer: missing,
+// extra and wrongly coloured lines at set rates, fixed seeds. The wrong-decode rates are printed
+// side by side and the dynamic programming must beat the paper's windows.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "scanner/core/coded_decoding.h"
+
+namespace scanner {
+namespace {
+
+struct Column {
+  std::vector<ObservedLine> lines;
+  std::vector<int> truth;  // sheet per line, -1 for an extra line
+};
+
+// A visible run of sheets [first, last] along a column, with each sheet missing with p_missing, an
+// extra line after a sheet with p_extra, and a wrong colour with p_wrong.
+Column makeColumn(const ColorCode& code, std::mt19937& rng, double p_missing, double p_extra,
+                  double p_wrong) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::uniform_int_distribution<int> any_color(0, static_cast<int>(code.colors.size()) - 1);
+  std::uniform_int_distribution<int> first_sheet(0, code.size() / 3);
+  const int first = first_sheet(rng);
+  const int last = code.size() - 1 - first_sheet(rng);
+  Column c;
+  for (int s = first; s <= last; ++s) {
+    if (u(rng) >= p_missing) {
+      ObservedLine line;
+      line.color = code.code[s];
+      if (u(rng) < p_wrong) {
+        while (line.color == code.code[s]) line.color = any_color(rng);
+        line.confidence = 0.5;
+      }
+      c.lines.push_back(line);
+      c.truth.push_back(s);
+    }
+    if (u(rng) < p_extra) {
+      c.lines.push_back(ObservedLine{any_color(rng), 0.5});
+      c.truth.push_back(-1);
+    }
+  }
+  return c;
+}
+
+struct Rates {
+  double wrong = 0;     // decoded lines given another sheet (extras given any), of decoded ones
+  double decoded = 0;   // true lines decoded correctly, of the true lines
+};
+
+template <typename Decode>
+Rates score(const ColorCode& code, double p_missing, double p_extra, double p_wrong, int columns,
+            Decode decode) {
+  std::mt19937 rng(20261213);
+  size_t decoded = 0, wrong = 0, right = 0, true_lines = 0;
+  for (int k = 0; k < columns; ++k) {
+    const Column c = makeColumn(code, rng, p_missing, p_extra, p_wrong);
+    const std::vector<int> sheet = decode(c.lines);
+    for (size_t i = 0; i < sheet.size(); ++i) {
+      if (c.truth[i] >= 0) ++true_lines;
+      if (sheet[i] < 0) continue;
+      ++decoded;
+      if (sheet[i] == c.truth[i]) {
+        ++right;
+      } else {
+        ++wrong;
+      }
+    }
+  }
+  return Rates{decoded ? static_cast<double>(wrong) / decoded : 0.0,
+               true_lines ? static_cast<double>(right) / true_lines : 0.0};
+}
+
+TEST(CodedDecoding, CleanColumnsDecodeExactlyWithBothDecoders) {
+  const ColorCode code = paperColorCode();
+  std::mt19937 rng(7);
+  for (int k = 0; k < 50; ++k) {
+    const Column c = makeColumn(code, rng, 0.0, 0.0, 0.0);
+    const std::vector<int> dp = decodeDp(code, c.lines);
+    const std::vector<int> paper = decodePaper(code, c.lines);
+    ASSERT_EQ(dp, c.truth);
+    // The paper's windows need both neighbours: the first and last line stay undecoded.
+    for (size_t i = 1; i + 1 < c.lines.size(); ++i) EXPECT_EQ(paper[i], c.truth[i]);
+    EXPECT_EQ(paper.front(), -1);
+    EXPECT_EQ(paper.back(), -1);
+  }
+}
+
+TEST(CodedDecoding, BadLinesCostFewerLinesWithDynamicProgramming) {
+  const ColorCode code = paperColorCode();
+  std::vector<ObservedLine> lines;
+  std::vector<int> truth;
+  for (int s = 10; s < 30; ++s) {
+    lines.push_back(ObservedLine{code.code[s], 1.0});
+    truth.push_back(s);
+  }
+  // Sheet 18 missing, an extra line before sheet 24, sheet 14 in a wrong colour.
+  lines.erase(lines.begin() + 8);
+  truth.erase(truth.begin() + 8);
+  lines.insert(lines.begin() + 13, ObservedLine{(code.code[24] + 3) % 6, 0.5});
+  truth.insert(truth.begin() + 13, -1);
+  lines[4].color = (code.code[14] + 2) % 6;
+  const std::vector<int> dp = decodeDp(code, lines);
+  const std::vector<int> paper = decodePaper(code, lines);
+  int dp_wrong = 0, dp_undecoded = 0, paper_undecoded = 0, paper_wrong = 0;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (dp[i] != truth[i]) (dp[i] < 0 ? dp_undecoded : dp_wrong)++;
+    if (paper[i] != truth[i]) (paper[i] < 0 ? paper_undecoded : paper_wrong)++;
+  }
+  std::printf("one missing, one extra, one miscoloured line of 20: DP %d wrong, %d undecoded; "
+              "paper %d wrong, %d undecoded\n", dp_wrong, dp_undecoded, paper_wrong,
+              paper_undecoded);
+  EXPECT_EQ(dp_wrong, 0);
+  EXPECT_EQ(paper_wrong, 0);
+  // The extra line is left undecoded (right: it is no sheet). The alignment keeps runs of at
+  // least min_run lines on consecutive sheets: the run of three between the miscoloured line and
+  // the missing sheet (15..17) is given up with the miscoloured line itself. The extra line has
+  // the colour of sheet 23 before it, so which of the two is the sheet is a guess: sheet 23 is
+  // left undecoded too. Nothing else is lost.
+  ASSERT_EQ(lines[13].color, code.code[23]);
+  EXPECT_EQ(dp[13], -1);
+  const std::vector<int> undecoded_expected = {4, 5, 6, 7, 12};
+  std::vector<int> undecoded;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (dp[i] < 0 && truth[i] >= 0) undecoded.push_back(static_cast<int>(i));
+  }
+  EXPECT_EQ(undecoded, undecoded_expected);
+  // Each bad line spoils the three windows it is part of.
+  EXPECT_EQ(paper_undecoded, 12);
+}
+
+TEST(CodedDecoding, WrongDecodeRatesSideBySide) {
+  const ColorCode code = paperColorCode();
+  std::printf("%-34s %12s %12s %12s %12s\n", "column noise", "paper wrong", "paper found",
+              "DP wrong", "DP found");
+  struct Case {
+    const char* name;
+    double missing, extra, wrong;
+  };
+  for (const Case& c : {Case{"clean", 0, 0, 0}, Case{"5 % missing", 0.05, 0, 0},
+                        Case{"5 % extra", 0, 0.05, 0}, Case{"5 % wrong colour", 0, 0, 0.05},
+                        Case{"5 % of each", 0.05, 0.05, 0.05},
+                        Case{"10 % of each", 0.10, 0.10, 0.10}}) {
+    const Rates paper = score(code, c.missing, c.extra, c.wrong, 400,
+                              [&](const std::vector<ObservedLine>& l) { return decodePaper(code, l); });
+    const Rates dp = score(code, c.missing, c.extra, c.wrong, 400,
+                           [&](const std::vector<ObservedLine>& l) { return decodeDp(code, l); });
+    std::printf("%-34s %11.2f%% %11.1f%% %11.2f%% %11.1f%%\n", c.name, 100 * paper.wrong,
+                100 * paper.decoded, 100 * dp.wrong, 100 * dp.decoded);
+    EXPECT_LE(dp.wrong, paper.wrong + 1e-12) << c.name;
+    EXPECT_GE(dp.decoded, paper.decoded) << c.name;
+    if (c.missing + c.extra + c.wrong <= 0.05 + 1e-9) {
+      EXPECT_LT(dp.wrong, 0.005) << c.name;
+      EXPECT_GT(dp.decoded, 0.93) << c.name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace scanner
