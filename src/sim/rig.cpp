@@ -1,8 +1,10 @@
 #include "scanner/sim/rig.h"
 
 #include <cmath>
+#include <map>
 #include <set>
 
+#include "scanner/core/color_code.h"
 #include "scanner/core/yaml_strict.h"
 
 namespace scanner {
@@ -78,6 +80,63 @@ SimLaser readLaser(StrictMap m, const Point3& origin, const Point3& aim) {
   return s;
 }
 
+// The coded projector: the sheets of a colour code (core/color_code.h), fanned about the
+// projector's vertical axis (the camera's y, made perpendicular to the aim) from first_angle_deg
+// to last_angle_deg about the aim, each in its colour.
+std::vector<SimLaser> readCodedProjector(StrictMap m, const Point3& origin, const Point3& aim) {
+  ColorCodeOptions code_options;
+  const std::string pattern = m.choice("pattern", {"paper"});
+  (void)pattern;  // the one preset: 54 sheets, 6 colours, windows of 3
+  code_options.length = m.integer("sheets", code_options.length);
+  const ColorCode code = generateColorCode(code_options);
+  const double first = m.inRange("first_angle_deg", -45.0, 45.0);
+  const double last = m.inRange("last_angle_deg", -45.0, 45.0);
+  if (!(last > first)) m.fail("last_angle_deg", "must be greater than first_angle_deg");
+  const double fan = degToRad(m.inRange("fan_angle_deg", 0.1, 170.0));
+  const double sigma = m.positive("sheet_sigma_mm") * 1e-3;
+  const double power = m.positive("power_mw") * 1e-3;
+  StrictMap colors = m.map("colors");
+  struct ColorLight {
+    double wavelength_nm;
+    Rgb response;
+  };
+  std::map<std::string, ColorLight> light;
+  for (const CodeColor& c : code.colors) {
+    StrictMap one = colors.map(c.name);
+    ColorLight l{one.inRange("wavelength_nm", 200.0, 2000.0), one.vector3("channel_response")};
+    if (l.response.minCoeff() < 0.0 || l.response.maxCoeff() > 1.0 || l.response.sum() <= 0.0) {
+      one.fail("channel_response", "must be three quantum efficiencies in 0..1, not all zero");
+    }
+    one.finish();
+    light[c.name] = l;
+  }
+  colors.finish();
+  m.finish();
+
+  const Vector3 c = (aim - origin).normalized();
+  const Vector3 up = (Vector3::UnitY() - Vector3::UnitY().dot(c) * c).normalized();
+  const std::vector<double> angles = sheetAnglesDeg(code.size(), first, last);
+  std::vector<SimLaser> sheets;
+  for (int i = 0; i < code.size(); ++i) {
+    const Eigen::AngleAxisd turn(degToRad(angles[i]), up);
+    SimLaser s;
+    s.laser.id = i;
+    s.laser.name = "sheet_" + std::to_string(i);
+    s.laser.color = code.colors[code.code[i]].name;
+    s.laser.wavelength_nm = light[s.laser.color].wavelength_nm;
+    s.channel_response = light[s.laser.color].response;
+    s.origin_camera = origin;
+    s.central_direction = turn * c;
+    s.fan_angle_rad = fan;
+    s.sheet_sigma_m = sigma;
+    s.power_w = power;
+    // The sheet holds its centre direction and the vertical: its line runs down the image.
+    s.laser.plane = Plane::throughPoint(s.central_direction.cross(up).normalized(), origin);
+    sheets.push_back(s);
+  }
+  return sheets;
+}
+
 }  // namespace
 
 RigConfig parseRig(const std::string& yaml_text, const std::string& source) {
@@ -92,7 +151,14 @@ RigConfig parseRig(const std::string& yaml_text, const std::string& source) {
   const Point3 aim = projector.vector3("aim_point_m");
   if ((aim - origin).norm() < 1e-3) projector.fail("aim_point_m", "must differ from position_m");
   std::set<int> ids;
-  for (auto& laser : projector.listOfMaps("lasers")) {
+  if (projector.defined("coded")) {
+    if (projector.defined("lasers")) {
+      projector.fail("coded", "a projector has either lasers (cross-line) or coded sheets");
+    }
+    rig.lasers = readCodedProjector(projector.map("coded"), origin, aim);
+  }
+  for (auto& laser : projector.defined("coded") ? std::vector<StrictMap>{}
+                                                 : projector.listOfMaps("lasers")) {
     rig.lasers.push_back(readLaser(laser, origin, aim));
     if (!ids.insert(rig.lasers.back().laser.id).second) {
       projector.fail("lasers", "laser ids must be unique; " +

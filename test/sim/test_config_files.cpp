@@ -12,6 +12,7 @@
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scene.h"
+#include "scanner/core/color_code.h"
 
 namespace scanner {
 namespace sim {
@@ -89,6 +90,32 @@ TEST(Rig, ReferenceUnitGeometry) {
   EXPECT_GT(optical_axis.x(), 0.9);
   // Image down (optical y) points mostly down the joint axis.
   EXPECT_LT((rig.rotor_T_camera.linear() * Vector3::UnitY()).z(), -0.9);
+}
+
+TEST(Rig, CodedProjectorSheetsFollowThePapersPattern) {
+  const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
+  const ColorCode code = paperColorCode();
+  ASSERT_EQ(rig.lasers.size(), 54u);
+  const Vector3 apex = rig.lasers[0].origin_camera;
+  EXPECT_NEAR(apex.norm(), 0.5, 1e-12);  // at the end of the bar
+  for (size_t i = 0; i < rig.lasers.size(); ++i) {
+    const SimLaser& l = rig.lasers[i];
+    EXPECT_EQ(l.laser.id, static_cast<int>(i));
+    EXPECT_EQ(l.laser.color, code.colors[code.code[i]].name) << "sheet " << i;
+    EXPECT_NEAR(l.laser.plane.signedDistance(apex), 0.0, 1e-12);
+    EXPECT_NEAR(l.laser.plane.normal.dot(l.central_direction), 0.0, 1e-12);
+    if (i > 0) {
+      // Evenly fanned from -5.4 to 3.5 degrees: 8.9 / 53 degrees between neighbours.
+      const double step = radToDeg(std::acos(std::min(
+          1.0, l.central_direction.dot(rig.lasers[i - 1].central_direction))));
+      EXPECT_NEAR(step, 8.9 / 53, 1e-9) << "sheet " << i;
+    }
+  }
+  // The true calibration holds every sheet, with its colour.
+  const Calibration truth =
+      trueCalibration(rig, loadScene(kConfig + "/scenes/coded_white_block.yaml").medium);
+  EXPECT_EQ(truth.lasers.size(), 54u);
+  EXPECT_EQ(truth.lasers[10].color, rig.lasers[10].laser.color);
 }
 
 TEST(Rig, RejectsBadValuesByName) {
