@@ -1,0 +1,65 @@
+// Line extraction for the coded multi-line projector, after the coded-projector paper: the image
+// minus its Gaussian blur (high-pass, per colour channel) removes the smooth background; Steger's
+// detector finds the centres of every line in the brightest channel of that; each centre is
+// classified by its hue (HSV) among the pattern's colours, and each linked line takes the colour
+// most of its centres have, with a confidence. ROS-free.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "scanner/core/color_code.h"
+#include "scanner/core/line_extraction.h"
+#include "scanner/core/types.h"
+
+namespace scanner {
+
+struct CodedExtractionOptions {
+  double high_pass_sigma_px = 5.0;   // the blur subtracted from each channel
+  StegerOptions steger;              // on the brightest high-passed channel
+  double min_signal = 6.0;           // 8-bit grey levels of that channel for a line pixel
+  double min_saturation = 0.25;      // HSV saturation below which a centre has no colour
+  double max_hue_distance_deg = 30.0;  // from the nearest expected hue; farther: no colour
+  // The hue each code colour is expected to have in the image (degrees), in the code's colour
+  // order; empty: their nominal hues. The camera's colour filters move them (sensorHueDeg).
+  std::vector<double> expected_hues_deg;
+};
+
+// A centre with its colour.
+struct ColoredLinePoint {
+  LinePoint point;
+  int color = -1;          // index into the code's colours; -1: none
+  float confidence = 0.0f; // 0..1
+};
+
+struct ColoredPolyline {
+  std::vector<ColoredLinePoint> points;
+  int color = -1;          // the colour most of its centres have (weighted by confidence)
+  float confidence = 0.0f; // that colour's share of the weight, 0..1
+};
+
+struct ColorClass {
+  int color = -1;
+  float confidence = 0.0f;
+  float hue_deg = 0.0f;
+  float saturation = 0.0f;
+};
+
+// The HSV class of one high-passed R, G, B value (any units).
+ColorClass classifyColor(double r, double g, double b, const ColorCode& code,
+                         const CodedExtractionOptions& options);
+
+// The hue (degrees) a laser has in the image when its light reaches the R, G, B pixels as
+// `channel_response`. Light of one wavelength keeps its hue through water (all its channels fade
+// alike); a colour made of two diodes (magenta: red and blue) would not.
+double sensorHueDeg(const Rgb& channel_response);
+
+// Extracts the coloured lines of a bgr8 or rgb8 image. Throws std::invalid_argument for another
+// encoding, a size that does not match, or expected_hues_deg of the wrong length.
+std::vector<ColoredPolyline> extractColoredLines(const cv::Mat& image, const std::string& encoding,
+                                                 const ColorCode& code,
+                                                 const CodedExtractionOptions& options);
+
+}  // namespace scanner
