@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 namespace scanner {
 
@@ -168,6 +169,57 @@ std::vector<int> decodeDp(const ColorCode& code, const std::vector<ObservedLine>
     left.swap(next);
   }
   return out;
+}
+
+std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines, int row,
+                                      bool sheets_ascend_with_u) {
+  std::vector<RowCrossing> crossing;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    // The centre nearest the row, if one lies within half a pixel of it.
+    float best = 0.5f;
+    const ColoredLinePoint* at = nullptr;
+    for (const ColoredLinePoint& p : lines[i].points) {
+      const float d = std::abs(p.point.v - static_cast<float>(row));
+      if (d <= best) {
+        best = d;
+        at = &p;
+      }
+    }
+    if (at) crossing.push_back(RowCrossing{i, at->point.u});
+  }
+  std::sort(crossing.begin(), crossing.end(), [&](const RowCrossing& a, const RowCrossing& b) {
+    return sheets_ascend_with_u ? a.u < b.u : a.u > b.u;
+  });
+  return crossing;
+}
+
+std::vector<int> decodeFrameLines(const ColorCode& code, const std::vector<ColoredPolyline>& lines,
+                                  int image_rows, bool sheets_ascend_with_u, CodedDecoder decoder,
+                                  int row_step) {
+  std::vector<std::map<int, int>> votes(lines.size());
+  std::vector<int> decoded_rows(lines.size(), 0);
+  for (int row = 0; row < image_rows; row += std::max(1, row_step)) {
+    const std::vector<RowCrossing> crossing = rowCrossings(lines, row, sheets_ascend_with_u);
+    if (crossing.empty()) continue;
+    std::vector<ObservedLine> observed;
+    for (const RowCrossing& c : crossing) {
+      observed.push_back(ObservedLine{lines[c.line].color, lines[c.line].confidence});
+    }
+    const std::vector<int> sheet =
+        decoder == CodedDecoder::kDp ? decodeDp(code, observed) : decodePaper(code, observed);
+    for (size_t k = 0; k < crossing.size(); ++k) {
+      if (sheet[k] < 0) continue;
+      ++votes[crossing[k].line][sheet[k]];
+      ++decoded_rows[crossing[k].line];
+    }
+  }
+  std::vector<int> result(lines.size(), -1);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    for (const auto& [sheet, n] : votes[i]) {
+      if (2 * n > decoded_rows[i]) result[i] = sheet;
+    }
+  }
+  return result;
 }
 
 }  // namespace scanner

@@ -798,5 +798,60 @@ std::string toTable(const ScanEvaluation& e) {
   return out.str();
 }
 
+BlockMeasurement measureBlock(const SceneObject& block, const SceneObject& board,
+                              const std::vector<Point3>& points, double tolerance_m) {
+  if (block.type != SceneObject::Type::kBox) {
+    throw std::invalid_argument("measureBlock: " + block.label + " is not a box");
+  }
+  // The block's axes, shortest to longest edge.
+  int order[3] = {0, 1, 2};
+  std::sort(order, order + 3, [&](int a, int b) { return block.size[a] < block.size[b]; });
+  const int thin = order[0], mid = order[1], longest = order[2];
+  std::vector<Vector3> on_block, on_board;
+  for (const Point3& p : points) {
+    const Vector3 q = block.rotation.transpose() * (p - block.center);
+    const bool near_outline = std::abs(q[mid]) < 0.5 * block.size[mid] + 0.03 &&
+                              std::abs(q[longest]) < 0.5 * block.size[longest] + 0.03;
+    if (!near_outline) continue;
+    if (surfaceDistance(block, p) < tolerance_m) {
+      on_block.push_back(q);
+    } else if (surfaceDistance(board, p) < tolerance_m) {
+      on_board.push_back(q);
+    }
+  }
+  BlockMeasurement m;
+  m.points = on_block.size();
+  if (on_block.empty()) return m;
+  // The face towards the camera: the side of the thin axis with more points.
+  size_t negative = 0;
+  for (const Vector3& q : on_block) negative += q[thin] < 0;
+  const double side = 2 * negative >= on_block.size() ? -1.0 : 1.0;
+  std::vector<double> face, along_long, along_mid;
+  for (const Vector3& q : on_block) {
+    along_long.push_back(q[longest]);
+    if (std::abs(q[thin] - side * 0.5 * block.size[thin]) < tolerance_m) {
+      face.push_back(q[thin]);
+      along_mid.push_back(q[mid]);
+    }
+  }
+  const auto extent = [](const std::vector<double>& v) {
+    if (v.empty()) return 0.0;
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    return *hi - *lo;
+  };
+  m.length_m = extent(along_long);
+  m.width_m = extent(along_mid);
+  if (!face.empty() && !on_board.empty()) {
+    std::vector<double> board_thin;
+    for (const Vector3& q : on_board) board_thin.push_back(q[thin]);
+    std::nth_element(face.begin(), face.begin() + face.size() / 2, face.end());
+    std::nth_element(board_thin.begin(), board_thin.begin() + board_thin.size() / 2,
+                     board_thin.end());
+    m.depth_m = std::abs(board_thin[board_thin.size() / 2] - face[face.size() / 2]);
+    m.has_depth = true;
+  }
+  return m;
+}
+
 }  // namespace sim
 }  // namespace scanner

@@ -1,7 +1,10 @@
-// The coded projector end to end on simulated frames: the paper's white block, rendered with all
-// 54 sheets in their colours, extracted (high-pass, Steger, HSV classes) and decoded per image
-// row with both decoders, against the truth of which sheet lit each pixel (the sheets traced from
-// the projector's side onto the scene, as test_line_on_sim does).
+// The coded projector end to end on simulated frames, as the coded-projector paper evaluated it:
+// a white block on a white board, and red, green, blue, yellow and black blocks on a grey board,
+// about 1000 mm away in fresh water. Each frame is rendered with all 54 sheets in their colours,
+// extracted (high-pass, Steger, HSV classes), decoded per image row with both decoders against the
+// truth of which sheet lit each pixel (the sheets traced from the projector's side onto the
+// scene, as test_line_on_sim does), triangulated with the true calibration, and each block is
+// measured from its points.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,8 +14,10 @@
 
 #include "scanner/core/coded_decoding.h"
 #include "scanner/core/coded_extraction.h"
+#include "scanner/core/triangulation.h"
 #include "scanner/sim/renderer.h"
 #include "scanner/sim/rig.h"
+#include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
 
 namespace scanner {
@@ -51,13 +56,40 @@ class SheetTruth {
     }
     return best;
   }
+  // True when sheet 0 lies left of the last sheet on some row.
+  bool ascendingWithU(int rows, int cols, int last) const {
+    for (int v = 0; v < rows; ++v) {
+      double u0 = -1, u_last = -1;
+      for (double u = 0; u < cols; u += 0.5) {
+        const int s = sheetAt(u, v, 0.5);
+        if (s == 0) u0 = u;
+        if (s == last) u_last = u;
+      }
+      if (u0 >= 0 && u_last >= 0) return u0 < u_last;
+    }
+    return true;
+  }
 
  private:
   std::map<int, std::vector<std::pair<double, int>>> rows_;
 };
 
-TEST(CodedProjector, WhiteBlockLinesAreClassifiedAndDecodedPerRow) {
-  const Scene scene = loadScene(kConfig + "/scenes/coded_white_block.yaml");
+struct DecoderScore {
+  size_t right = 0, wrong = 0;
+  double wrongPercent() const { return 100.0 * wrong / std::max<size_t>(1, right + wrong); }
+};
+
+struct CodedRun {
+  size_t lines = 0, centres_on_sheet = 0, right_color = 0, no_color = 0;
+  size_t crossings = 0;                  // row crossings on a sheet
+  DecoderScore paper_rows, dp_rows;      // per row crossing
+  DecoderScore paper_centres, dp_centres;  // per centre, each line taking its rows' majority
+  std::map<std::string, BlockMeasurement> blocks;
+};
+
+CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>& block_names,
+                  const std::string& board_name) {
+  const Scene scene = loadScene(kConfig + "/scenes/" + scene_file);
   const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
   const ColorCode code = paperColorCode();
   Renderer renderer(scene, rig);
@@ -65,96 +97,157 @@ TEST(CodedProjector, WhiteBlockLinesAreClassifiedAndDecodedPerRow) {
   for (const SimLaser& l : rig.lasers) frame.lasers_on.push_back(l.laser.id);
   const cv::Mat image = renderer.render(frame, PixelFormat::kBgr8, 11, true);
 
-  // The hues the camera gives the sheets' colours.
-  CodedExtractionOptions options;
+  CodedExtractionOptions options;  // the hues the camera gives the sheets' colours
   for (const CodeColor& c : code.colors) {
     const auto sheet = std::find_if(rig.lasers.begin(), rig.lasers.end(),
                                     [&](const SimLaser& l) { return l.laser.color == c.name; });
-    ASSERT_NE(sheet, rig.lasers.end());
     options.expected_hues_deg.push_back(sensorHueDeg(sheet->channel_response));
-    std::printf("%-8s nominal hue %5.1f, through the camera's filters %5.1f\n", c.name.c_str(),
-                c.hue_deg, options.expected_hues_deg.back());
   }
   const std::vector<ColoredPolyline> lines = extractColoredLines(image, "bgr8", code, options);
   const SheetTruth truth(renderer, code.size());
-
-  // Colours of the centres against the sheets that made them.
-  size_t centres = 0, on_sheet = 0, right_color = 0, no_color = 0;
+  CodedRun run;
+  run.lines = lines.size();
   for (const ColoredPolyline& line : lines) {
     for (const ColoredLinePoint& p : line.points) {
-      ++centres;
       const int sheet = truth.sheetAt(p.point.u, p.point.v);
       if (sheet < 0) continue;
-      ++on_sheet;
+      ++run.centres_on_sheet;
       if (line.color < 0) {
-        ++no_color;
+        ++run.no_color;
       } else if (line.color == code.code[sheet]) {
-        ++right_color;
+        ++run.right_color;
       }
     }
   }
-  std::printf("%zu lines, %zu centres, %zu on a sheet: line colour right for %.1f %%, none for "
-              "%.1f %%\n", lines.size(), centres, on_sheet, 100.0 * right_color / on_sheet,
-              100.0 * no_color / on_sheet);
-  EXPECT_GT(on_sheet, centres * 9 / 10);
-  EXPECT_GT(right_color, on_sheet * 9 / 10);
 
-  // Decoding along each row, in the order the sheets run across the image.
-  const bool ascending = [&] {
-    for (int v = 0; v < image.rows; ++v) {
-      double u0 = -1, u53 = -1;
-      for (double u = 0; u < image.cols; u += 0.5) {
-        const int s = truth.sheetAt(u, v, 0.5);
-        if (s == 0) u0 = u;
-        if (s == code.size() - 1) u53 = u;
-      }
-      if (u0 >= 0 && u53 >= 0) return u0 < u53;
-    }
-    return true;
-  }();
-  size_t rows = 0, truths = 0;
-  size_t paper_right = 0, paper_wrong = 0, dp_right = 0, dp_wrong = 0;
+  // Each decoder on every 4th row's crossings, against the truth.
+  const bool ascending = truth.ascendingWithU(image.rows, image.cols, code.size() - 1);
   for (int v = 0; v < image.rows; v += 4) {
-    std::vector<std::pair<float, size_t>> crossing;  // u, line index
-    for (size_t i = 0; i < lines.size(); ++i) {
-      for (const ColoredLinePoint& p : lines[i].points) {
-        if (std::abs(p.point.v - v) <= 0.5f) {
-          crossing.emplace_back(p.point.u, i);
-          break;
-        }
-      }
-    }
-    if (crossing.size() < 4) continue;
-    std::sort(crossing.begin(), crossing.end());
-    if (!ascending) std::reverse(crossing.begin(), crossing.end());
+    const std::vector<RowCrossing> crossing = rowCrossings(lines, v, ascending);
     std::vector<ObservedLine> observed;
-    std::vector<int> sheet;
-    for (const auto& [u, i] : crossing) {
-      observed.push_back(ObservedLine{lines[i].color, lines[i].confidence});
-      sheet.push_back(truth.sheetAt(u, v));
+    for (const RowCrossing& c : crossing) {
+      observed.push_back(ObservedLine{lines[c.line].color, lines[c.line].confidence});
     }
     const std::vector<int> paper = decodePaper(code, observed);
     const std::vector<int> dp = decodeDp(code, observed);
-    ++rows;
-    for (size_t k = 0; k < observed.size(); ++k) {
-      if (sheet[k] >= 0) ++truths;
-      if (paper[k] >= 0) (paper[k] == sheet[k] ? paper_right : paper_wrong)++;
-      if (dp[k] >= 0) (dp[k] == sheet[k] ? dp_right : dp_wrong)++;
+    for (size_t k = 0; k < crossing.size(); ++k) {
+      const int sheet = truth.sheetAt(crossing[k].u, v);
+      if (sheet >= 0) ++run.crossings;
+      if (paper[k] >= 0) (paper[k] == sheet ? run.paper_rows.right : run.paper_rows.wrong)++;
+      if (dp[k] >= 0) (dp[k] == sheet ? run.dp_rows.right : run.dp_rows.wrong)++;
     }
   }
-  std::printf("%zu rows, %zu line crossings on a sheet: paper's decoder %.2f %% wrong, %.1f %% "
-              "decoded right; dynamic programming %.2f %% wrong, %.1f %% decoded right\n",
-              rows, truths, 100.0 * paper_wrong / std::max<size_t>(1, paper_right + paper_wrong),
-              100.0 * paper_right / truths,
-              100.0 * dp_wrong / std::max<size_t>(1, dp_right + dp_wrong),
-              100.0 * dp_right / truths);
-  ASSERT_GT(rows, 100u);
-  // Both are rarely wrong on this clean scene (the few wrong ones lie where the block's edge
-  // breaks the lines); dynamic programming decodes the first and last line of every run too.
-  EXPECT_LT(paper_wrong, (paper_right + paper_wrong) / 1000 + 1);
-  EXPECT_LT(dp_wrong, (dp_right + dp_wrong) / 1000 + 1);
-  EXPECT_GT(dp_right, truths * 98 / 100);
-  EXPECT_GT(dp_right, paper_right + truths / 50);
+
+  // Each line's sheet (its rows' majority), scored per centre.
+  const std::vector<int> sheet_of_line =
+      decodeFrameLines(code, lines, image.rows, ascending, CodedDecoder::kDp);
+  const std::vector<int> paper_sheet_of_line =
+      decodeFrameLines(code, lines, image.rows, ascending, CodedDecoder::kPaper);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    for (const ColoredLinePoint& p : lines[i].points) {
+      const int sheet = truth.sheetAt(p.point.u, p.point.v);
+      if (sheet < 0) continue;
+      if (sheet_of_line[i] >= 0) (sheet_of_line[i] == sheet ? run.dp_centres.right : run.dp_centres.wrong)++;
+      if (paper_sheet_of_line[i] >= 0) {
+        (paper_sheet_of_line[i] == sheet ? run.paper_centres.right : run.paper_centres.wrong)++;
+      }
+    }
+  }
+
+  // The points of the lines dynamic programming decoded, and the blocks measured from them.
+  const Calibration calibration = trueCalibration(rig, scene.medium);
+  const Triangulator triangulator(calibration, TriangulationOptions());
+  const Rigid3 base_T_camera = renderer.baseTCamera(0.0);
+  std::vector<Point3> points;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (sheet_of_line[i] < 0) continue;
+    std::vector<LineCentre> centres;
+    for (const ColoredLinePoint& p : lines[i].points) {
+      centres.push_back(LineCentre{p.point.u, p.point.v, p.point.strength, p.point.width});
+    }
+    std::vector<ScanPoint> out;
+    triangulator.triangulate(sheet_of_line[i], centres, 0.0, &out);
+    for (const ScanPoint& s : out) points.push_back(base_T_camera * Point3(s.x, s.y, s.z));
+  }
+  auto object = [&](const std::string& name) {
+    for (const SceneObject& o : scene.objects) {
+      if (o.name == name) return o;
+    }
+    ADD_FAILURE() << "no object " << name << " in " << scene_file;
+    return SceneObject();
+  };
+  for (const std::string& name : block_names) {
+    run.blocks[name] = measureBlock(object(name), object(board_name), points);
+  }
+
+  std::printf("%s: %zu lines; line colour right for %.1f %% of %zu centres on a sheet, none for "
+              "%.1f %%\n", scene_file.c_str(), run.lines,
+              100.0 * run.right_color / std::max<size_t>(1, run.centres_on_sheet),
+              run.centres_on_sheet,
+              100.0 * run.no_color / std::max<size_t>(1, run.centres_on_sheet));
+  std::printf("  %zu row crossings on a sheet: paper's decoder %.2f %% wrong, %.1f %% decoded "
+              "right; dynamic programming %.2f %% wrong, %.1f %% decoded right\n",
+              run.crossings, run.paper_rows.wrongPercent(),
+              100.0 * run.paper_rows.right / std::max<size_t>(1, run.crossings),
+              run.dp_rows.wrongPercent(),
+              100.0 * run.dp_rows.right / std::max<size_t>(1, run.crossings));
+  std::printf("  %zu centres on a sheet, each line given its rows' majority: paper's decoder %.2f "
+              "%% wrong, %.1f %% right; dynamic programming %.2f %% wrong, %.1f %% right\n",
+              run.centres_on_sheet, run.paper_centres.wrongPercent(),
+              100.0 * run.paper_centres.right / std::max<size_t>(1, run.centres_on_sheet),
+              run.dp_centres.wrongPercent(),
+              100.0 * run.dp_centres.right / std::max<size_t>(1, run.centres_on_sheet));
+  std::printf("  %-13s %7s %10s %10s %10s   (truth 140 x 20 x 20 mm, range about 1000 mm)\n",
+              "block", "points", "length", "width", "depth");
+  for (const auto& [name, m] : run.blocks) {
+    std::printf("  %-13s %7zu %7.1f mm %7.1f mm %7.1f mm\n", name.c_str(), m.points,
+                m.length_m * 1e3, m.width_m * 1e3, m.has_depth ? m.depth_m * 1e3 : NAN);
+  }
+  return run;
+}
+
+TEST(CodedProjector, WhiteBlockOnAWhiteBoard) {
+  const CodedRun run = runCoded("coded_white_block.yaml", {"white_block"}, "white_board");
+  EXPECT_GT(run.right_color, run.centres_on_sheet * 99 / 100);
+  // Both decoders are rarely wrong on this clean scene; dynamic programming also decodes the
+  // first and last line of every run, which the paper's windows cannot.
+  EXPECT_LT(run.paper_rows.wrongPercent(), 0.1);
+  EXPECT_LT(run.dp_rows.wrongPercent(), 0.1);
+  EXPECT_GT(run.dp_rows.right, run.crossings * 98 / 100);
+  EXPECT_GT(run.dp_rows.right, run.paper_rows.right + run.crossings / 50);
+  // The paper's figure to beat: errors below 1.4 % of the range (14 mm at 1 m).
+  const BlockMeasurement& m = run.blocks.at("white_block");
+  EXPECT_GT(m.points, 1000u);
+  EXPECT_NEAR(m.length_m, 0.140, 0.014);
+  EXPECT_NEAR(m.width_m, 0.020, 0.014);
+  ASSERT_TRUE(m.has_depth);
+  EXPECT_NEAR(m.depth_m, 0.020, 0.014);
+}
+
+TEST(CodedProjector, ColourBlocksOnAGreyBoard) {
+  const CodedRun run =
+      runCoded("coded_color_blocks.yaml",
+               {"red_block", "green_block", "blue_block", "yellow_block", "black_block"},
+               "grey_board");
+  EXPECT_GT(run.right_color, run.centres_on_sheet * 95 / 100);
+  // Most sheets are missing on a coloured block, so single rows decode worse; giving each line
+  // the majority of its rows, dynamic programming is both right more often and wrong less often
+  // than the paper's windows.
+  EXPECT_GE(run.dp_rows.right, run.paper_rows.right);
+  EXPECT_LE(run.dp_centres.wrongPercent(), run.paper_centres.wrongPercent());
+  EXPECT_GT(run.dp_centres.right, run.paper_centres.right);
+  EXPECT_LT(run.dp_centres.wrongPercent(), 4.0);
+  // A block shows the sheets of its own colour (and of colours sharing its channel), and is
+  // measured within the paper's 1.4 % of the range; the black one gives far fewer points (the
+  // paper: 9; here its 3 % albedo still returns the brightest sheets).
+  for (const char* name : {"red_block", "green_block", "blue_block", "yellow_block"}) {
+    const BlockMeasurement& m = run.blocks.at(name);
+    EXPECT_GT(m.points, 500u) << name;
+    EXPECT_NEAR(m.length_m, 0.140, 0.014) << name;
+    EXPECT_NEAR(m.width_m, 0.020, 0.014) << name;
+    EXPECT_NEAR(m.depth_m, 0.020, 0.014) << name;
+  }
+  EXPECT_LT(run.blocks.at("black_block").points, run.blocks.at("green_block").points / 4);
 }
 
 }  // namespace

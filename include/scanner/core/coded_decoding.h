@@ -19,6 +19,7 @@
 
 #include <vector>
 
+#include "scanner/core/coded_extraction.h"
 #include "scanner/core/color_code.h"
 
 namespace scanner {
@@ -52,5 +53,23 @@ struct DpDecoderOptions {
 
 std::vector<int> decodeDp(const ColorCode& code, const std::vector<ObservedLine>& lines,
                           const DpDecoderOptions& options = DpDecoderOptions());
+
+enum class CodedDecoder { kPaper, kDp };
+
+// The lines one image row crosses, in the order the sheets run across the image: each line's
+// index into `lines` and the u where it crosses.
+struct RowCrossing {
+  size_t line = 0;
+  float u = 0.0f;
+};
+std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines, int row,
+                                      bool sheets_ascend_with_u);
+
+// The sheet of every coloured line of a frame: each image row (every row_step-th) is decoded
+// across the lines it crosses, and each line takes the sheet most of its rows gave it (-1 when
+// none, or when no sheet has more than half of its decoded rows).
+std::vector<int> decodeFrameLines(const ColorCode& code, const std::vector<ColoredPolyline>& lines,
+                                  int image_rows, bool sheets_ascend_with_u, CodedDecoder decoder,
+                                  int row_step = 2);
 
 }  // namespace scanner

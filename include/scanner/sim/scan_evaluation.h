@@ -142,6 +142,22 @@ std::string toJson(const ScanEvaluation& evaluation);
 std::string toTable(const ScanEvaluation& evaluation);
 
 // The scene file's type name of an object type ("plane", "box", ...).
+// A block standing on a board, measured from the points that fell on it, as the coded-projector
+// paper measures its test blocks.
+struct BlockMeasurement {
+  size_t points = 0;        // within tolerance of the block's surface
+  double length_m = 0.0;    // the points' extent along the block's longest edge
+  double width_m = 0.0;     // along its middle edge, on the face towards the camera
+  double depth_m = 0.0;     // from that face to the board, along its shortest edge
+  bool has_depth = false;   // the board was seen beside the block
+};
+
+// Measures `block` (a box) from points in scanner_base: the points within tolerance_m of its
+// surface; its depth against the points on `board` (any object) within 30 mm of the block's
+// outline. Throws std::invalid_argument when block is not a box.
+BlockMeasurement measureBlock(const SceneObject& block, const SceneObject& board,
+                              const std::vector<Point3>& points, double tolerance_m = 0.003);
+
 std::string typeName(SceneObject::Type type);
 
 }  // namespace sim
