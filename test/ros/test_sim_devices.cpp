@@ -95,8 +95,8 @@ TEST_F(SimDevicesTest, TriggerEventsCarryTheTrueExposureTimesAndLasers) {
               "%.1f us, p95 %.1f us, max %.1f us\n",
               errors_us.size(), mean, median, p95, abs_errors.back());
   // ROS time in the simulator moves in 1 ms steps of /clock: the host's half of the exchange is
-  // quantised to it.
-  EXPECT_LT(abs_errors.back(), 1500.0);
+  // quantised to it (about -0.5 ms of bias; the encoder's stamps carry the same).
+  EXPECT_LT(abs_errors.back(), 2500.0);
   EXPECT_LT(median, 800.0);
   EXPECT_GE(checked_lasers, 80u);
 
