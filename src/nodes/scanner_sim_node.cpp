@@ -8,7 +8,7 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, private_nh("~");
   try {
     const scanner::SimNodeOptions options = scanner::readSimNodeOptions(private_nh);
-    scanner::SimNode node(nh, options);
+    scanner::SimNode node(nh, private_nh, options);
     ros::AsyncSpinner spinner(1);
     spinner.start();
     ros::waitForShutdown();

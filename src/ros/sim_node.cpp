@@ -91,7 +91,7 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   return o;
 }
 
-SimNode::SimNode(ros::NodeHandle nh, const SimNodeOptions& options)
+SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOptions& options)
     : options_(options), nh_(nh), it_(nh) {
   const sim::Scene scene = sim::loadScene(options_.scene_path);
   const sim::RigConfig rig = sim::loadRig(options_.rig_path);
@@ -137,10 +137,21 @@ SimNode::SimNode(ros::NodeHandle nh, const SimNodeOptions& options)
                                   << options_.trigger_mode << " trigger, "
                                   << options_.revolutions << " revolution(s) at "
                                   << options_.speed_deg_s << " deg/s");
+  diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "simulator");
+  // Frames are stamped when they arrive, as a camera driver stamps them; rendering is slower than
+  // the simulated frame rate on a small machine, so only a stall is worth a warning.
+  image_diag_ = &diagnostics_->addStream(topics::kImage, 0.5, 1e9, 1.0);
+  diagnostics_->add("simulation", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, done_ ? "done" : "running");
+    stat.add("trigger mode", options_.trigger_mode);
+    stat.add("frames rendered", frames_.load());
+    stat.add("simulated time (s)", ros::Time::now().toSec());
+  });
   thread_ = std::thread(&SimNode::loop, this);
 }
 
 SimNode::~SimNode() {
+  diagnostics_.reset();
   stop_ = true;
   if (thread_.joinable()) thread_.join();
 }
@@ -246,6 +257,7 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
   header.frame_id = options_.camera_frame;
   header.seq = static_cast<uint32_t>(sequence);
   image_pub_.publish(cv_bridge::CvImage(header, options_.encoding, image).toImageMsg());
+  image_diag_->tick(header.stamp);
   info_pub_.publish(toCameraInfo(truth_.camera, options_.camera_frame, header.stamp));
 
   LaserState state;

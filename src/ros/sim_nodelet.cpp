@@ -12,7 +12,7 @@ class SimNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
     const SimNodeOptions options = readSimNodeOptions(getPrivateNodeHandle());
-    node_ = std::make_unique<SimNode>(getNodeHandle(), options);
+    node_ = std::make_unique<SimNode>(getNodeHandle(), getPrivateNodeHandle(), options);
   }
   std::unique_ptr<SimNode> node_;
 };

@@ -133,7 +133,8 @@ TEST_F(SimDevicesTest, TriggerEventsCarryTheTrueExposureTimesAndLasers) {
   EXPECT_TRUE(settings_.armed);
   EXPECT_EQ(settings_.schedule_steps, 3u);
   for (const char* name : {"trigger_sync: device link", "laser_controller: device link",
-                           "joint_driver: device link", "laser_controller: lasers"}) {
+                           "joint_driver: device link", "laser_controller: lasers",
+                           "scanner_sim: simulation"}) {
     ASSERT_TRUE(diagnostics_.count(name)) << "no diagnostics '" << name << "'";
     EXPECT_EQ(diagnostics_[name].level, diagnostic_msgs::DiagnosticStatus::OK)
         << name << ": " << diagnostics_[name].message;

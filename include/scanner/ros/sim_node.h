@@ -16,6 +16,7 @@
 
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/calibration.h"
+#include "scanner/ros/node_diagnostics.h"
 
 namespace scanner {
 
@@ -62,7 +63,8 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh);
 class SimNode {
  public:
   // Loads scene and rig (throws ConfigError naming the file and key) and starts the clock thread.
-  SimNode(ros::NodeHandle nh, const SimNodeOptions& options);
+  // private_nh names its diagnostics.
+  SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOptions& options);
   ~SimNode();
   SimNode(const SimNode&) = delete;
   SimNode& operator=(const SimNode&) = delete;
@@ -105,10 +107,14 @@ class SimNode {
   std::deque<TriggerEvent::ConstPtr> triggers_;
 
   double t_end_ = 0.0;  // simulated time at which the joint stops
-  uint64_t frames_ = 0;
+  std::atomic<uint64_t> frames_{0};  // rendered (the clock thread counts, diagnostics read)
   std::atomic<bool> done_{false};
   std::atomic<bool> stop_{false};
   std::thread thread_;
+
+  // Last, so that it stops first: its tasks read the members above.
+  std::unique_ptr<NodeDiagnostics> diagnostics_;
+  diagnostic_updater::TopicDiagnostic* image_diag_ = nullptr;
 };
 
 }  // namespace scanner
