@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "scanner/core/geometry.h"
+
 namespace scanner {
 namespace {
 
@@ -16,16 +18,7 @@ constexpr size_t kMinKept = 4;
 // rounding error.
 constexpr double kMinRobustSigma_s = 1e-9;
 
-double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  double m = values[mid];
-  if (values.size() % 2 == 0) {
-    m = 0.5 * (m + *std::max_element(values.begin(), values.begin() + mid));
-  }
-  return m;
-}
+double median(const std::vector<double>& values) { return medianOf(values, 0.0); }
 
 }  // namespace
 

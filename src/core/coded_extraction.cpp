@@ -9,11 +9,6 @@
 namespace scanner {
 namespace {
 
-double hueDistanceDeg(double a, double b) {
-  const double d = std::fmod(std::abs(a - b), 360.0);
-  return std::min(d, 360.0 - d);
-}
-
 // Bilinear sample of a CV_32FC3 image at (u, v), OpenCV pixel convention.
 cv::Vec3f sample(const cv::Mat& image, float u, float v) {
   const int x0 = std::clamp(static_cast<int>(std::floor(u)), 0, image.cols - 2);

@@ -9,11 +9,6 @@
 namespace scanner {
 namespace {
 
-double hueDistanceDeg(double a, double b) {
-  const double d = std::fmod(std::abs(a - b), 360.0);
-  return std::min(d, 360.0 - d);
-}
-
 // Colour pairs that may be neighbours.
 std::vector<std::vector<bool>> allowedNeighbours(const ColorCodeOptions& o) {
   const size_t k = o.colors.size();
@@ -39,6 +34,11 @@ void checkOptions(const ColorCodeOptions& o) {
 }
 
 }  // namespace
+
+double hueDistanceDeg(double a_deg, double b_deg) {
+  const double d = std::fmod(std::abs(a_deg - b_deg), 360.0);
+  return std::min(d, 360.0 - d);
+}
 
 const std::vector<CodeColor>& sixColors() {
   static const std::vector<CodeColor> colors = {{"red", 0.0},   {"yellow", 60.0},

@@ -294,16 +294,7 @@ class PointHash {
   std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> cells_;
 };
 
-double median(std::vector<float> values) {
-  if (values.empty()) return kNaN;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  double m = values[mid];
-  if (values.size() % 2 == 0) {
-    m = 0.5 * (m + *std::max_element(values.begin(), values.begin() + mid));
-  }
-  return m;
-}
+double median(const std::vector<float>& values) { return medianOf(values, kNaN); }
 
 std::string jsonString(const std::string& s) {
   std::string out = "\"";

@@ -17,6 +17,9 @@ struct CodeColor {
   double hue_deg = 0.0;
 };
 
+// The distance of two hues on the colour wheel, degrees (0..180).
+double hueDistanceDeg(double a_deg, double b_deg);
+
 // The six colours of the preset pattern, 60 degrees apart on the hue wheel: red 0, yellow 60,
 // green 120, cyan 180, blue 240, magenta 300.
 const std::vector<CodeColor>& sixColors();

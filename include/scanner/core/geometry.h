@@ -1,7 +1,9 @@
 // Planes, rigid transforms and refraction: the small geometric toolkit of the core.
 #pragma once
 
+#include <algorithm>
 #include <optional>
+#include <vector>
 
 #include "scanner/core/types.h"
 
@@ -42,6 +44,19 @@ Rigid3 rotationAboutZ(double angle_rad);
 
 constexpr double kPi = 3.14159265358979323846;
 inline double degToRad(double deg) { return deg * kPi / 180.0; }
+
+// The median of the values, the mean of the middle two for an even count; `if_empty` for none.
+template <typename T>
+double medianOf(std::vector<T> values, double if_empty) {
+  if (values.empty()) return if_empty;
+  const size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  double m = values[mid];
+  if (values.size() % 2 == 0) {
+    m = 0.5 * (m + *std::max_element(values.begin(), values.begin() + mid));
+  }
+  return m;
+}
 inline double radToDeg(double rad) { return rad * 180.0 / kPi; }
 
 }  // namespace scanner
