@@ -4,7 +4,8 @@
 std_msgs/Header header
 uint64 sequence          # the trigger sequence of the frame (0 when unknown)
 float64 exposure_s       # exposure length from the trigger event, s (0 when unknown)
-int32 laser_id           # the laser (sheet) that made the line; -1 when unknown
+int32 laser_id           # the laser that made the lines; -1 when unknown, or when line_laser_ids
+                         # gives it per line
 uint32 image_width
 uint32 image_height
 # Per centre point, all of the same length. u, v: pixels, OpenCV convention ((0, 0) is the
@@ -16,3 +17,6 @@ float32[] v
 float32[] strength
 float32[] width
 uint32[] line_index
+# The coded projector, whose sheets all fire in one frame: the laser (sheet) id of each polyline,
+# indexed by line_index; -1 for a line that was not decoded. Empty: every line is laser_id's.
+int32[] line_laser_ids

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "scanner/core/camera_calibration.h"
+#include "scanner/core/coded_decoding.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/yaml_strict.h"
 
@@ -152,6 +153,16 @@ Calibration parseCalibration(const std::string& yaml_text, const std::string& so
   if (cal.lasers.empty()) root.fail("lasers", "must list at least one laser");
   cal.rotor_T_camera = readTransform(root.map("rotor_T_camera"));
   cal.encoder_offset_rad = root.inRange("encoder_offset_rad", -2.0 * kPi, 2.0 * kPi);
+  if (root.defined("projector") &&
+      root.choice("projector", {"cross_line", "coded"}) == "coded") {
+    cal.projector = ProjectorKind::kCoded;
+    try {
+      codedProjectorOf(cal);
+    } catch (const std::invalid_argument& e) {
+      root.fail("projector", std::string("is coded, but its lasers are no coded pattern: ") +
+                                 e.what());
+    }
+  }
   root.finish();
   return cal;
 }
@@ -164,6 +175,7 @@ std::string calibrationToYaml(const Calibration& cal) {
   std::ostringstream out;
   out << std::setprecision(17);
   out << "# scanner calibration (DESIGN.md, \"The calibration file\"); metres, radians, pixels.\n";
+  if (cal.projector == ProjectorKind::kCoded) out << "projector: coded\n";
   writeCamera(out, cal.camera);
   writePort(out, cal.port);
   out << "lasers:\n";

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <stdexcept>
 
 namespace scanner {
 
@@ -220,6 +221,116 @@ std::vector<int> decodeFrameLines(const ColorCode& code, const std::vector<Color
     }
   }
   return result;
+}
+
+CodedProjector codedProjectorOf(const Calibration& calibration) {
+  std::vector<Laser> sheets = calibration.lasers;
+  std::sort(sheets.begin(), sheets.end(), [](const Laser& a, const Laser& b) { return a.id < b.id; });
+  if (sheets.size() < 3) {
+    throw std::invalid_argument("a coded projector needs at least 3 sheets; the calibration has " +
+                                std::to_string(sheets.size()));
+  }
+  std::vector<CodeColor> colors;  // those the sheets use, in sixColors() order
+  for (const CodeColor& c : sixColors()) {
+    for (const Laser& l : sheets) {
+      if (l.color == c.name) {
+        colors.push_back(c);
+        break;
+      }
+    }
+  }
+  CodedProjector projector;
+  std::vector<int> code;
+  for (size_t i = 0; i < sheets.size(); ++i) {
+    const Laser& l = sheets[i];
+    const auto at = std::find_if(colors.begin(), colors.end(),
+                                 [&](const CodeColor& c) { return c.name == l.color; });
+    if (at == colors.end()) {
+      throw std::invalid_argument("laser " + std::to_string(l.id) + " is " + l.color +
+                                  ", which is no colour of the coded pattern (red, yellow, green, "
+                                  "cyan, blue, magenta)");
+    }
+    code.push_back(static_cast<int>(at - colors.begin()));
+    if (i > 0 && code[i] == code[i - 1]) {
+      throw std::invalid_argument("lasers " + std::to_string(sheets[i - 1].id) + " and " +
+                                  std::to_string(l.id) + " are neighbouring sheets of one colour (" +
+                                  l.color + "), which no decoder can tell apart");
+    }
+    projector.laser_ids.push_back(l.id);
+  }
+  std::string last_error;
+  for (int window = 1; window <= 6 && projector.code.code.empty(); ++window) {
+    try {
+      projector.code = colorCodeFromSequence(colors, window, code);
+    } catch (const std::invalid_argument& e) {
+      last_error = e.what();
+    }
+  }
+  if (projector.code.code.empty()) {
+    throw std::invalid_argument("no window of up to 6 sheets names one sheet (" + last_error + ")");
+  }
+  // Where sheets 0 and N-1 cross the row of the optical axis at z = 1 m: x = -(n_z + d) / n_x.
+  auto crossing_x = [](const Plane& p) {
+    if (std::abs(p.normal.x()) < 1e-3) {
+      throw std::invalid_argument("a sheet's plane is parallel to the image rows (normal " +
+                                  std::to_string(p.normal.x()) + ", " +
+                                  std::to_string(p.normal.y()) + ", " +
+                                  std::to_string(p.normal.z()) +
+                                  "); the decoder reads the sheets across the rows");
+    }
+    return -(p.normal.z() + p.d) / p.normal.x();
+  };
+  projector.sheets_ascend_with_u = crossing_x(sheets.front().plane) < crossing_x(sheets.back().plane);
+  return projector;
+}
+
+CodedLineExtractor::CodedLineExtractor(const CodedProjector& projector,
+                                       const CodedLineExtractorOptions& options)
+    : projector_(projector), options_(options) {
+  if (options_.row_step < 1) throw std::invalid_argument("row_step must be at least 1");
+  if (!(options_.extraction.high_pass_sigma_px > 0)) {
+    throw std::invalid_argument("the coded projector's high-pass sigma must be > 0 px (the "
+                                "paper's image minus its blur; 5 px by default)");
+  }
+  std::vector<double>& hues = options_.extraction.expected_hues_deg;
+  hues.clear();
+  for (const CodeColor& c : projector_.code.colors) {
+    const auto named = options_.hues_deg.find(c.name);
+    hues.push_back(named == options_.hues_deg.end() ? c.hue_deg : named->second);
+  }
+  for (const auto& [name, hue] : options_.hues_deg) {
+    const auto& colors = projector_.code.colors;
+    if (std::none_of(colors.begin(), colors.end(), [&](const CodeColor& c) { return c.name == name; })) {
+      throw std::invalid_argument("a hue is given for " + name + ", which no sheet of the projector has");
+    }
+    (void)hue;
+  }
+}
+
+LineDetections CodedLineExtractor::extract(const cv::Mat& image, const std::string& encoding) const {
+  const std::vector<ColoredPolyline> lines =
+      extractColoredLines(image, encoding, projector_.code, options_.extraction);
+  const std::vector<int> sheets =
+      decodeFrameLines(projector_.code, lines, image.rows, projector_.sheets_ascend_with_u,
+                       options_.decoder, options_.row_step);
+  LineDetections out;
+  out.lines.resize(lines.size());
+  out.line_laser_ids.resize(lines.size(), -1);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    out.lines[i].points.reserve(lines[i].points.size());
+    for (const ColoredLinePoint& p : lines[i].points) out.lines[i].points.push_back(p.point);
+    if (sheets[i] >= 0) out.line_laser_ids[i] = projector_.laser_ids[static_cast<size_t>(sheets[i])];
+  }
+  return out;
+}
+
+std::unique_ptr<FrameLineExtractor> makeFrameLineExtractor(const Calibration& calibration,
+                                                           const LineExtractorOptions& cross_line,
+                                                           const CodedLineExtractorOptions& coded) {
+  if (calibration.projector == ProjectorKind::kCoded) {
+    return std::make_unique<CodedLineExtractor>(codedProjectorOf(calibration), coded);
+  }
+  return std::make_unique<LineExtractor>(cross_line);
 }
 
 }  // namespace scanner

@@ -136,12 +136,34 @@ ColorCode generateColorCode(const ColorCodeOptions& o) {
     throw std::invalid_argument("no colour code of " + std::to_string(o.length) +
                                 " sheets found for these constraints");
   }
+  return colorCodeFromSequence(o.colors, o.window, code);
+}
+
+ColorCode colorCodeFromSequence(const std::vector<CodeColor>& colors, int window,
+                                const std::vector<int>& code) {
+  if (window < 1) throw std::invalid_argument("a colour code's window must be at least 1");
   ColorCode result;
-  result.colors = o.colors;
-  result.window = o.window;
+  result.colors = colors;
+  result.window = window;
   result.code = code;
-  for (int s = 0; s + o.window <= static_cast<int>(code.size()); ++s) {
-    result.window_start_[std::vector<int>(code.begin() + s, code.begin() + s + o.window)] = s;
+  for (size_t s = 0; s < code.size(); ++s) {
+    if (code[s] < 0 || code[s] >= static_cast<int>(colors.size())) {
+      throw std::invalid_argument("sheet " + std::to_string(s) + " has colour index " +
+                                  std::to_string(code[s]) + " of " +
+                                  std::to_string(colors.size()) + " colours");
+    }
+  }
+  for (int s = 0; s + window <= static_cast<int>(code.size()); ++s) {
+    const auto [at, fresh] = result.window_start_.emplace(
+        std::vector<int>(code.begin() + s, code.begin() + s + window), s);
+    if (!fresh) {
+      throw std::invalid_argument("the colours of sheets " + std::to_string(s) + ".." +
+                                  std::to_string(s + window - 1) + " repeat those of sheets " +
+                                  std::to_string(at->second) + ".." +
+                                  std::to_string(at->second + window - 1) +
+                                  ": a window of " + std::to_string(window) +
+                                  " neighbouring colours must name one sheet");
+    }
   }
   return result;
 }

@@ -194,7 +194,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   // The rotor-to-camera mount as the accumulator node has it: through tf's message.
   const Rigid3 rotor_T_camera = toRigid3(toTransformMsg(cal.rotor_T_camera, "rotor", "camera",
                                                         ros::Time(0)));
-  const LineExtractor extractor(options.extractor);
+  const std::unique_ptr<const FrameLineExtractor> extractor =
+      makeFrameLineExtractor(cal, options.extractor, options.coded);
   const Triangulator triangulator(cal, options.triangulation);
   ScanAccumulator accumulator(result.settings.accumulator);
   FramePairing pairing(options.pairing);
@@ -276,7 +277,7 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
             f.problem = imageProblem(*f.image);
             if (!f.problem.empty()) continue;
             try {
-              f.detections = extractor.extract(toImageMatrix(*f.image), f.image->encoding);
+              f.detections = extractor->extract(toImageMatrix(*f.image), f.image->encoding);
             } catch (const std::invalid_argument& e) {
               f.problem = e.what();
             }
@@ -299,9 +300,13 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
         }
         if (!f.problem.empty()) continue;  // the line extractor drops such images too
         const LaserLine lines = toFrameLaserLine(f.detections, image, f.trigger.get());
-        const int32_t laser_id = lines.laser_id;
-        if (laser_id >= 0 && cal.laser(laser_id) == nullptr) {
-          result.problem = "the bag's frames come from laser " + std::to_string(laser_id) +
+        std::vector<int32_t> ids = lines.line_laser_ids;
+        ids.push_back(lines.laser_id);
+        const auto missing = std::find_if(ids.begin(), ids.end(), [&](int32_t id) {
+          return id >= 0 && cal.laser(id) == nullptr;
+        });
+        if (missing != ids.end()) {
+          result.problem = "the bag's frames come from laser " + std::to_string(*missing) +
                            " but the calibration has no such laser; give the projector's "
                            "calibration";
           stop = true;
@@ -310,11 +315,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
         const ros::Time mid = midExposure(lines);
         Placement p;
         p.time_s = mid.toSec();
-        if (laser_id >= 0) {
-          triangulator.triangulate(laser_id, toLineCentres(lines), p.time_s, &p.points);
-        } else {
-          ++result.unknown_laser;
-        }
+        if (lacksLaser(lines)) ++result.unknown_laser;
+        triangulateLaserLine(triangulator, lines, p.time_s, &p.points, &result.undecoded);
         to_place.push_back(std::move(p));
       }
       placeReady(false);

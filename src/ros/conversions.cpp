@@ -1,6 +1,8 @@
 #include "scanner/ros/conversions.h"
 
+#include <algorithm>
 #include <cstring>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -60,9 +62,15 @@ LaserLine toLaserLineMsg(const LineDetections& detections, const std_msgs::Heade
   msg.strength.reserve(n);
   msg.width.reserve(n);
   msg.line_index.reserve(n);
+  const bool per_line = !detections.line_laser_ids.empty();
+  if (per_line && detections.line_laser_ids.size() != detections.lines.size()) {
+    throw std::invalid_argument("LineDetections: line_laser_ids must hold one id per line");
+  }
   uint32_t index = 0;
-  for (const LinePolyline& line : detections.lines) {
+  for (size_t i = 0; i < detections.lines.size(); ++i) {
+    const LinePolyline& line = detections.lines[i];
     if (line.points.empty()) continue;
+    if (per_line) msg.line_laser_ids.push_back(detections.line_laser_ids[i]);
     for (const LinePoint& p : line.points) {
       msg.u.push_back(p.u);
       msg.v.push_back(p.v);
@@ -164,7 +172,57 @@ LaserLine toFrameLaserLine(const LineDetections& detections, const sensor_msgs::
                                  cv::Size(static_cast<int>(image.width),
                                           static_cast<int>(image.height)));
   if (trigger) msg.exposure_s = trigger->exposure_s;
+  if (!msg.line_laser_ids.empty()) {
+    // Each line's sheet is decoded from the image; a sheet the trigger says did not fire (a frame
+    // with the lasers off) made no line.
+    msg.laser_id = -1;
+    for (int32_t& id : msg.line_laser_ids) {
+      if (trigger && id >= 0 &&
+          std::find(trigger->laser_ids.begin(), trigger->laser_ids.end(), id) ==
+              trigger->laser_ids.end()) {
+        id = -1;
+      }
+    }
+  }
   return msg;
+}
+
+bool lacksLaser(const LaserLine& msg) {
+  return msg.laser_id < 0 && msg.line_laser_ids.empty() && !msg.u.empty();
+}
+
+TriangulationStats triangulateLaserLine(const Triangulator& triangulator, const LaserLine& msg,
+                                        double time_s, std::vector<ScanPoint>* out,
+                                        uint64_t* undecoded) {
+  if (msg.line_laser_ids.empty()) {
+    if (msg.laser_id < 0) return TriangulationStats();
+    return triangulator.triangulate(msg.laser_id, toLineCentres(msg), time_s, out);
+  }
+  const std::vector<LineCentre> centres = toLineCentres(msg);
+  if (msg.line_index.size() != centres.size()) {
+    throw std::invalid_argument("LaserLine: line_index and u differ in length");
+  }
+  // The centres of each laser in turn (a frame's lines are few: one pass per laser present).
+  std::map<int32_t, std::vector<LineCentre>> by_laser;
+  for (size_t i = 0; i < centres.size(); ++i) {
+    const uint32_t line = msg.line_index[i];
+    if (line >= msg.line_laser_ids.size()) {
+      throw std::invalid_argument("LaserLine: line_index " + std::to_string(line) +
+                                  " has no entry in line_laser_ids (" +
+                                  std::to_string(msg.line_laser_ids.size()) + " entries)");
+    }
+    const int32_t id = msg.line_laser_ids[line];
+    if (id < 0) {
+      if (undecoded) ++*undecoded;
+      continue;
+    }
+    by_laser[id].push_back(centres[i]);
+  }
+  TriangulationStats stats;
+  for (const auto& [id, laser_centres] : by_laser) {
+    stats += triangulator.triangulate(id, laser_centres, time_s, out);
+  }
+  return stats;
 }
 
 ros::Time midExposure(const LaserLine& msg) {

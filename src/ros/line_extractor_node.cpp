@@ -55,6 +55,17 @@ void fromConfig(const LineExtractorConfig& c, LineExtractorOptions* o) {
   o->steger.min_points = c.min_points;
 }
 
+// The frame extractor of these tunables: the coded one takes its thresholds and Steger options.
+std::shared_ptr<const FrameLineExtractor> buildExtractor(const LineExtractorNodeOptions& o,
+                                                         const LineExtractorOptions& tunables) {
+  if (!o.coded_projector) return std::make_shared<const LineExtractor>(tunables);
+  CodedLineExtractorOptions coded = o.coded;
+  coded.extraction.min_signal = tunables.segmentation.min_signal;
+  coded.extraction.high_pass_sigma_px = tunables.segmentation.high_pass_sigma_px;
+  coded.extraction.steger = tunables.steger;
+  return std::make_shared<const CodedLineExtractor>(*o.coded_projector, coded);
+}
+
 }  // namespace
 
 LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh) {
@@ -70,6 +81,28 @@ LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& pri
                                 e.what());
   }
   // The tunables' ranges are the ones dynamic_reconfigure enforces (cfg/LineExtractor.cfg).
+  const std::string calibration_path = p.optional<std::string>("calibration", "");
+  if (!calibration_path.empty()) {
+    const Calibration calibration = loadCalibration(calibration_path);
+    if (calibration.projector == ProjectorKind::kCoded) {
+      o.coded_projector = codedProjectorOf(calibration);
+      // The coded extraction's own defaults for the tunables it shares.
+      seg.min_signal = o.coded.extraction.min_signal;
+      seg.high_pass_sigma_px = o.coded.extraction.high_pass_sigma_px;
+      st = o.coded.extraction.steger;
+      const std::string decoder = p.optional<std::string>("decoder", "dp");
+      if (decoder != "dp" && decoder != "paper") {
+        throw std::invalid_argument("parameter '" + private_nh.resolveName("decoder") + "' is '" +
+                                    decoder + "'; it must be dp (dynamic programming) or paper");
+      }
+      o.coded.decoder = decoder == "dp" ? CodedDecoder::kDp : CodedDecoder::kPaper;
+      o.coded.hues_deg = p.optional<std::map<std::string, double>>("hues_deg", {});
+      CodedExtractionOptions& ce = o.coded.extraction;
+      ce.min_saturation = p.inRange("min_saturation", ce.min_saturation, 0.0, 1.0);
+      ce.max_hue_distance_deg =
+          p.inRange("max_hue_distance_deg", ce.max_hue_distance_deg, 1.0, 90.0);
+    }
+  }
   const LineExtractorConfig& lo = LineExtractorConfig::__getMin__();
   const LineExtractorConfig& hi = LineExtractorConfig::__getMax__();
   seg.min_signal = p.inRange("min_signal", seg.min_signal, lo.min_signal, hi.min_signal);
@@ -100,7 +133,7 @@ LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& pri
   // image_transport reads this one itself from the private namespace; it is ours to check.
   o.image_transport = p.optional<std::string>("image_transport", o.image_transport);
   p.rejectUnknown();
-  LineExtractor check(o.extractor);  // throws, naming the option the core rejects
+  buildExtractor(o, o.extractor);  // throws, naming the option the core rejects
   FramePairing check_pairing(o.pairing);
   return o;
 }
@@ -127,7 +160,7 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
       nh_(nh),
       private_nh_(private_nh),
       it_(nh),
-      extractor_(std::make_shared<const LineExtractor>(options.extractor)),
+      extractor_(buildExtractor(options, options.extractor)),
       tunables_(options.extractor),
       pairing_(options.pairing) {
   lines_pub_ = nh_.advertise<LaserLine>(topics::kLaserLines, 10);
@@ -176,8 +209,13 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
   // left waiting with no input for max_wait_s are decided with the triggers there are.
   stall_timer_ = nh_.createWallTimer(ros::WallDuration(period), &LineExtractorNode::onStallTimer,
                                      this);
-  ROS_INFO_STREAM("line_extractor: " << laserColorName(options_.extractor.segmentation.color)
-                                     << " lines in " << image_sub_.getTopic() << " -> "
+  const std::string what =
+      options_.coded_projector
+          ? "coded projector (" + std::to_string(options_.coded_projector->laser_ids.size()) +
+                " sheets, " + (options_.coded.decoder == CodedDecoder::kDp ? "dp" : "paper") +
+                " decoder)"
+          : laserColorName(options_.extractor.segmentation.color);
+  ROS_INFO_STREAM("line_extractor: " << what << " lines in " << image_sub_.getTopic() << " -> "
                                      << lines_pub_.getTopic() << ", laser ids from "
                                      << trigger_sub_.getTopic() << " (max latency "
                                      << options_.pairing.max_latency_s << " s)");
@@ -216,7 +254,7 @@ void LineExtractorNode::onReconfigure(LineExtractorConfig& config, uint32_t leve
   const std::string coerced = coerceTunables(&wanted);
   if (!coerced.empty()) ROS_WARN_STREAM("line_extractor: " << coerced);
   try {
-    extractor_ = std::make_shared<const LineExtractor>(wanted);
+    extractor_ = buildExtractor(options_, wanted);
     tunables_ = wanted;
   } catch (const std::invalid_argument& e) {
     ROS_WARN_STREAM("line_extractor: new settings rejected (" << e.what()
@@ -325,7 +363,7 @@ void LineExtractorNode::processReady() {
       frame = std::move(ready_.front());
       ready_.pop_front();
     }
-    std::shared_ptr<const LineExtractor> extractor;
+    std::shared_ptr<const FrameLineExtractor> extractor;
     {
       std::lock_guard<std::mutex> lock(extractor_mutex_);
       extractor = extractor_;
@@ -334,7 +372,7 @@ void LineExtractorNode::processReady() {
   }
 }
 
-void LineExtractorNode::process(const Ready& frame, const LineExtractor& extractor) {
+void LineExtractorNode::process(const Ready& frame, const FrameLineExtractor& extractor) {
   const sensor_msgs::Image& image = *frame.image;
   LineDetections detections;
   try {
@@ -402,8 +440,16 @@ void LineExtractorNode::publishDebug(const sensor_msgs::Image& image,
     cv::polylines(bgr, points, false, cv::Scalar(255, 0, 255), 1, cv::LINE_AA, kShift);
   }
   std::ostringstream label;
-  label << "laser " << laser_id << ": " << detections.lines.size() << " line(s), "
-        << detections.points() << " points";
+  if (!detections.line_laser_ids.empty()) {
+    const auto decoded = std::count_if(detections.line_laser_ids.begin(),
+                                       detections.line_laser_ids.end(),
+                                       [](int id) { return id >= 0; });
+    label << "coded: " << decoded << " of " << detections.lines.size() << " line(s) decoded, "
+          << detections.points() << " points";
+  } else {
+    label << "laser " << laser_id << ": " << detections.lines.size() << " line(s), "
+          << detections.points() << " points";
+  }
   cv::putText(bgr, label.str(), cv::Point(20, 40), cv::FONT_HERSHEY_SIMPLEX, 1.0,
               cv::Scalar(255, 255, 255), 2);
   debug_pub_.publish(canvas->toImageMsg());

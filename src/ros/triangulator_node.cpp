@@ -56,6 +56,7 @@ TriangulatorNode::TriangulatorNode(ros::NodeHandle nh, ros::NodeHandle private_n
     stat.add("rejected: grazing the plane", s.points.grazing);
     stat.add("rejected: outside the image", s.points.outside_image);
     stat.add("frames of an unknown laser", s.unknown_laser);
+    stat.add("centres of undecoded lines (coded projector)", s.undecoded);
     stat.add("bad messages", s.bad_messages);
   });
   points_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(topics::kFramePoints, 16);
@@ -88,10 +89,18 @@ void TriangulatorNode::checkCamera(const LaserLine& msg) {
               std::to_string(cam.height) +
               "; give the calibration of this camera (or set the camera to the calibrated "
               "resolution, without binning or a region of interest)";
-  } else if (msg.laser_id >= 0 && options_.calibration.laser(msg.laser_id) == nullptr) {
-    problem = "the lines on " + lines_sub_.getTopic() + " come from laser " +
-              std::to_string(msg.laser_id) + " but the calibration '" + options_.calibration_path +
-              "' has no such laser; give the projector's calibration, or fix the firing schedule";
+  } else {
+    // The frame's laser, or each line's (the coded projector).
+    std::vector<int32_t> ids = msg.line_laser_ids;
+    ids.push_back(msg.laser_id);
+    for (int32_t id : ids) {
+      if (id < 0 || options_.calibration.laser(id) != nullptr) continue;
+      problem = "the lines on " + lines_sub_.getTopic() + " come from laser " +
+                std::to_string(id) + " but the calibration '" + options_.calibration_path +
+                "' has no such laser; give the projector's calibration (the line extractor's "
+                "and the triangulator's must be the same), or fix the firing schedule";
+      break;
+    }
   }
   if (problem.empty()) return;
   {
@@ -116,16 +125,13 @@ void TriangulatorNode::onLines(const LaserLine::ConstPtr& msg) {
   TriangulationStats tstats;
   bool unknown = false, bad = false;
   std::string bad_what;
-  if (msg->laser_id < 0) {
-    unknown = !msg->u.empty();
-  } else {
-    try {
-      tstats = triangulator_.triangulate(msg->laser_id, toLineCentres(*msg), header.stamp.toSec(),
-                                         &points);
-    } catch (const std::invalid_argument& e) {
-      bad = true;
-      bad_what = e.what();
-    }
+  uint64_t undecoded = 0;
+  unknown = lacksLaser(*msg);
+  try {
+    tstats = triangulateLaserLine(triangulator_, *msg, header.stamp.toSec(), &points, &undecoded);
+  } catch (const std::invalid_argument& e) {
+    bad = true;
+    bad_what = e.what();
   }
   points_pub_.publish(boost::make_shared<sensor_msgs::PointCloud2>(toPointCloud2(points, header)));
   points_diag_->tick(header.stamp);
@@ -145,6 +151,7 @@ void TriangulatorNode::onLines(const LaserLine::ConstPtr& msg) {
   stats_.points += tstats;
   ++stats_.frames;
   stats_.unknown_laser += unknown;
+  stats_.undecoded += undecoded;
   stats_.bad_messages += bad;
 }
 

@@ -156,6 +156,7 @@ RigConfig parseRig(const std::string& yaml_text, const std::string& source) {
       projector.fail("coded", "a projector has either lasers (cross-line) or coded sheets");
     }
     rig.lasers = readCodedProjector(projector.map("coded"), origin, aim);
+    rig.projector = ProjectorKind::kCoded;
   }
   for (auto& laser : projector.defined("coded") ? std::vector<StrictMap>{}
                                                  : projector.listOfMaps("lasers")) {
@@ -212,6 +213,7 @@ RigConfig loadRig(const std::string& path) {
 
 Calibration trueCalibration(const RigConfig& rig, const Medium& medium) {
   Calibration cal;
+  cal.projector = rig.projector;
   cal.camera = rig.camera;
   cal.port = rig.port;
   if (cal.port) cal.port->n_water = medium.refractive_index;

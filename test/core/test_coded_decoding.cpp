@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <algorithm>
+#include <cmath>
 #include <random>
+#include <string>
 
 #include "scanner/core/coded_decoding.h"
 
@@ -156,6 +159,118 @@ TEST(CodedDecoding, WrongDecodeRatesSideBySide) {
       EXPECT_GT(dp.decoded, 0.93) << c.name;
     }
   }
+}
+
+// A calibration's sheets as the decoder's pattern: colours, order across the image, and what is
+// refused.
+Calibration codedCalibration(const ColorCode& code, bool reversed) {
+  Calibration cal;
+  cal.projector = ProjectorKind::kCoded;
+  cal.camera.width = 1920;
+  cal.camera.height = 1200;
+  cal.camera.fx = cal.camera.fy = 2000;
+  cal.camera.cx = 959.5;
+  cal.camera.cy = 599.5;
+  const std::vector<double> angles = sheetAnglesDeg(code.size());
+  for (int i = 0; i < code.size(); ++i) {
+    Laser l;
+    l.id = 10 + i;
+    l.name = "sheet_" + std::to_string(i);
+    l.color = code.colors[code.code[i]].name;
+    l.wavelength_nm = 520;
+    // Sheets through the projector at x = 0.5 m, turned about y; sheet i further left the larger
+    // its angle (or the reverse).
+    const double a = (reversed ? -1 : 1) * angles[i] * 3.14159265358979 / 180.0;
+    const Point3 apex(0.5, 0, 0);
+    const Vector3 along = (Point3(0, 0, 1) - apex).normalized();
+    const Vector3 dir(std::cos(a) * along.x() + std::sin(a) * along.z(), 0,
+                      -std::sin(a) * along.x() + std::cos(a) * along.z());
+    l.plane.normal = Vector3(0, 1, 0).cross(dir).normalized();
+    l.plane.d = -l.plane.normal.dot(apex);
+    cal.lasers.push_back(l);
+  }
+  return cal;
+}
+
+TEST(CodedProjector, FromTheCalibrationsSheets) {
+  const ColorCode paper = paperColorCode();
+  for (bool reversed : {false, true}) {
+    const Calibration cal = codedCalibration(paper, reversed);
+    const CodedProjector p = codedProjectorOf(cal);
+    EXPECT_EQ(p.code.code, paper.code);
+    EXPECT_EQ(p.code.window, 3);  // the shortest window that names every sheet
+    ASSERT_EQ(p.laser_ids.size(), 54u);
+    EXPECT_EQ(p.laser_ids.front(), 10);
+    // Where the sheets cross x at z = 1 m decides the order; the two fans are mirror images.
+    const auto x_at = [](const Plane& q) { return -(q.normal.z() + q.d) / q.normal.x(); };
+    EXPECT_EQ(p.sheets_ascend_with_u,
+              x_at(cal.lasers.front().plane) < x_at(cal.lasers.back().plane));
+    EXPECT_NE(p.sheets_ascend_with_u, codedProjectorOf(codedCalibration(paper, !reversed))
+                                          .sheets_ascend_with_u);
+  }
+  // The sheets are read in id order, whatever order the file lists them in.
+  Calibration shuffled = codedCalibration(paper, false);
+  std::reverse(shuffled.lasers.begin(), shuffled.lasers.end());
+  EXPECT_EQ(codedProjectorOf(shuffled).code.code, paper.code);
+}
+
+TEST(CodedProjector, RefusesWhatNoDecoderCanRead) {
+  const ColorCode paper = paperColorCode();
+  auto message = [](const Calibration& cal) {
+    try {
+      codedProjectorOf(cal);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  Calibration cal = codedCalibration(paper, false);
+  cal.lasers[5].color = "white";
+  EXPECT_NE(message(cal).find("laser 15 is white"), std::string::npos) << message(cal);
+  cal = codedCalibration(paper, false);
+  cal.lasers[6].color = cal.lasers[5].color;
+  EXPECT_NE(message(cal).find("lasers 15 and 16 are neighbouring sheets of one colour"),
+            std::string::npos) << message(cal);
+  cal = codedCalibration(paper, false);
+  cal.lasers.resize(2);
+  EXPECT_NE(message(cal).find("at least 3 sheets"), std::string::npos) << message(cal);
+  cal = codedCalibration(paper, false);
+  for (Laser& l : cal.lasers) l.plane = Plane{Vector3(0, 1, 0), 0.1};
+  EXPECT_NE(message(cal).find("parallel to the image rows"), std::string::npos) << message(cal);
+  // Two colours in turn: every window repeats, whatever its length.
+  cal = codedCalibration(paper, false);
+  for (size_t i = 0; i < cal.lasers.size(); ++i) cal.lasers[i].color = i % 2 ? "red" : "cyan";
+  EXPECT_NE(message(cal).find("no window of up to 6 sheets"), std::string::npos) << message(cal);
+
+  // The calibration file refuses a coded projector whose lasers are no pattern, naming the key.
+  const std::string coded_yaml = calibrationToYaml(codedCalibration(paper, false));
+  EXPECT_NO_THROW(parseCalibration(coded_yaml, "coded.yaml"));
+  std::string two = "projector: coded\n" + coded_yaml.substr(coded_yaml.find("camera:"));
+  two = two.substr(0, two.find("  - id: 12")) + two.substr(two.find("rotor_T_camera:"));
+  try {
+    parseCalibration(two, "two.yaml");
+    ADD_FAILURE() << "a coded calibration of 2 sheets was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("projector"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("at least 3 sheets"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(parseCalibration(coded_yaml, "coded.yaml").projector, ProjectorKind::kCoded);
+}
+
+TEST(CodedProjector, ColorCodeFromASequenceRefusesRepeatedWindows) {
+  const ColorCode paper = paperColorCode();
+  EXPECT_EQ(colorCodeFromSequence(paper.colors, 3, paper.code).sheetOfWindow(
+                {paper.code[7], paper.code[8], paper.code[9]}), 7);
+  std::vector<int> repeated = paper.code;
+  repeated.insert(repeated.end(), paper.code.begin(), paper.code.begin() + 3);
+  try {
+    colorCodeFromSequence(paper.colors, 3, repeated);
+    ADD_FAILURE() << "a repeated window was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("repeat those of sheets 0..2"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(colorCodeFromSequence(paper.colors, 3, {0, 1, 9}), std::invalid_argument);
 }
 
 }  // namespace

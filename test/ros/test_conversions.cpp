@@ -1,6 +1,8 @@
 // Round trips between core types and messages; no ROS master needed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <sensor_msgs/point_cloud2_iterator.h>
 
 #include "scanner/ros/conversions.h"
@@ -152,6 +154,67 @@ TEST(Conversions, LaserLineCentres) {
   EXPECT_EQ(centres[1].width, 0.7f);
   msg.width.pop_back();
   EXPECT_THROW(toLineCentres(msg), std::invalid_argument);
+}
+
+// The coded projector's lines each carry their sheet: through the message, the trigger's lasers
+// and the triangulation, each centre meets its own sheet's plane.
+TEST(Conversions, CodedLinesKeepTheirSheetsToTheirPoints) {
+  Calibration cal;
+  cal.camera.width = 640;
+  cal.camera.height = 480;
+  cal.camera.fx = cal.camera.fy = 500;
+  cal.camera.cx = 319.5;
+  cal.camera.cy = 239.5;
+  for (int id = 0; id < 3; ++id) {  // sheets x = 0.1 id + 0.15 (normal -x, d = x0)
+    Laser l;
+    l.id = id;
+    l.plane.normal = Vector3(-1, 0, 0);
+    l.plane.d = 0.1 * id + 0.15;
+    cal.lasers.push_back(l);
+  }
+  LineDetections d;
+  d.lines.resize(4);
+  d.lines[0].points.push_back(LinePoint{400.f, 100.f, 10.f, 1.f});
+  d.lines[1].points = {};                                          // empty: left out
+  d.lines[2].points.push_back(LinePoint{450.f, 200.f, 10.f, 1.f});
+  d.lines[2].points.push_back(LinePoint{460.f, 201.f, 10.f, 1.f});
+  d.lines[3].points.push_back(LinePoint{500.f, 300.f, 10.f, 1.f});
+  d.line_laser_ids = {2, 1, 0, -1};
+  sensor_msgs::Image image;
+  image.width = 640;
+  image.height = 480;
+  TriggerEvent trigger;
+  trigger.laser_ids = {0, 1, 2};
+  LaserLine msg = toFrameLaserLine(d, image, &trigger);
+  EXPECT_EQ(msg.laser_id, -1);
+  ASSERT_EQ(msg.line_laser_ids, (std::vector<int32_t>{2, 0, -1}));
+  EXPECT_FALSE(lacksLaser(msg));
+
+  const Triangulator triangulator(cal, TriangulationOptions());
+  std::vector<ScanPoint> points;
+  uint64_t undecoded = 0;
+  const TriangulationStats stats = triangulateLaserLine(triangulator, msg, 0.0, &points, &undecoded);
+  EXPECT_EQ(undecoded, 1u);
+  ASSERT_EQ(points.size(), 3u);
+  EXPECT_EQ(stats.points, 3u);
+  for (const ScanPoint& p : points) {
+    EXPECT_NEAR(p.x, p.laser_id == 2 ? 0.35 : 0.15, 1e-6) << "laser " << p.laser_id;
+  }
+  EXPECT_EQ(std::count_if(points.begin(), points.end(), [](const ScanPoint& p) {
+              return p.laser_id == 0; }), 2);
+
+  // A sheet the trigger did not fire made no line; no trigger lasers at all: none did.
+  trigger.laser_ids = {0};
+  msg = toFrameLaserLine(d, image, &trigger);
+  EXPECT_EQ(msg.line_laser_ids, (std::vector<int32_t>{-1, 0, -1}));
+  trigger.laser_ids.clear();
+  msg = toFrameLaserLine(d, image, &trigger);
+  EXPECT_EQ(msg.line_laser_ids, (std::vector<int32_t>{-1, -1, -1}));
+
+  // A line index with no entry is a malformed message, not a guess.
+  msg.line_laser_ids.pop_back();
+  EXPECT_THROW(triangulateLaserLine(triangulator, msg, 0.0, &points, &undecoded),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -156,6 +156,15 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
 
   // The points of the lines dynamic programming decoded, and the blocks measured from them.
   const Calibration calibration = trueCalibration(rig, scene.medium);
+  // The frame extractor the nodes run, built from the calibration alone, decodes the same.
+  CodedLineExtractorOptions extractor_options;
+  for (size_t c = 0; c < code.colors.size(); ++c) {
+    extractor_options.hues_deg[code.colors[c].name] = options.expected_hues_deg[c];
+  }
+  const CodedLineExtractor extractor(codedProjectorOf(calibration), extractor_options);
+  EXPECT_EQ(extractor.projector().sheets_ascend_with_u, ascending);
+  const LineDetections detections = extractor.extract(image, "bgr8");
+  EXPECT_EQ(detections.line_laser_ids, sheet_of_line);  // sheet i is laser i in this rig
   const Triangulator triangulator(calibration, TriangulationOptions());
   const Rigid3 base_T_camera = renderer.baseTCamera(0.0);
   std::vector<Point3> points;

@@ -12,6 +12,7 @@
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scene.h"
+#include "scanner/core/coded_decoding.h"
 #include "scanner/core/color_code.h"
 
 namespace scanner {
@@ -29,10 +30,10 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
     SCOPED_TRACE(path);
     if (root["objects"]) {
       EXPECT_NO_THROW(loadScene(path));
+    } else if (root["lasers"] && root["camera"]) {  // a calibration (it may name its projector)
+      EXPECT_NO_THROW(loadCalibration(path));
     } else if (root["projector"]) {
       EXPECT_NO_THROW(loadRig(path));
-    } else if (root["lasers"] && root["camera"]) {
-      EXPECT_NO_THROW(loadCalibration(path));
     } else if (root["target_type"]) {
       EXPECT_NO_THROW(loadTarget(path));
     } else if (root["segmentation"] || root["steger"]) {
@@ -45,11 +46,14 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
   EXPECT_GE(loaded, 5);
 }
 
-TEST(ConfigFiles, TruthCalibrationMatchesTheRig) {
-  const RigConfig rig = loadRig(kConfig + "/sim_rig.yaml");
+// The shipped truth calibration of a rig is the one the simulator derives from it.
+void expectTruthMatchesRig(const std::string& rig_file, const std::string& calibration_file) {
+  SCOPED_TRACE(calibration_file);
+  const RigConfig rig = loadRig(kConfig + "/" + rig_file);
   const Scene scene = loadScene(kConfig + "/scenes/tank_clear.yaml");
   const Calibration derived = trueCalibration(rig, scene.medium);
-  const Calibration shipped = loadCalibration(kConfig + "/calibration_sim_truth.yaml");
+  const Calibration shipped = loadCalibration(kConfig + "/" + calibration_file);
+  EXPECT_EQ(shipped.projector, derived.projector);
   EXPECT_EQ(shipped.camera.fx, derived.camera.fx);
   EXPECT_EQ(shipped.camera.cx, derived.camera.cx);
   ASSERT_TRUE(shipped.port && derived.port);
@@ -57,10 +61,27 @@ TEST(ConfigFiles, TruthCalibrationMatchesTheRig) {
   EXPECT_EQ(shipped.port->distance_m, derived.port->distance_m);
   ASSERT_EQ(shipped.lasers.size(), derived.lasers.size());
   for (size_t i = 0; i < shipped.lasers.size(); ++i) {
+    EXPECT_EQ(shipped.lasers[i].id, derived.lasers[i].id);
+    EXPECT_EQ(shipped.lasers[i].color, derived.lasers[i].color);
     EXPECT_LT((shipped.lasers[i].plane.normal - derived.lasers[i].plane.normal).norm(), 1e-15);
     EXPECT_NEAR(shipped.lasers[i].plane.d, derived.lasers[i].plane.d, 1e-15);
   }
   EXPECT_TRUE(shipped.rotor_T_camera.isApprox(derived.rotor_T_camera, 1e-15));
+}
+
+TEST(ConfigFiles, TruthCalibrationMatchesTheRig) {
+  expectTruthMatchesRig("sim_rig.yaml", "calibration_sim_truth.yaml");
+}
+
+TEST(ConfigFiles, CodedTruthCalibrationMatchesTheCodedRig) {
+  expectTruthMatchesRig("sim_rig_coded.yaml", "calibration_sim_truth_coded.yaml");
+  // The calibration says which projector it is, and its sheets are the paper's pattern.
+  const Calibration coded = loadCalibration(kConfig + "/calibration_sim_truth_coded.yaml");
+  ASSERT_EQ(coded.projector, ProjectorKind::kCoded);
+  const CodedProjector projector = codedProjectorOf(coded);
+  EXPECT_EQ(projector.code.window, 3);
+  EXPECT_EQ(projector.code.code, paperColorCode().code);
+  EXPECT_EQ(projector.laser_ids.size(), 54u);
 }
 
 TEST(Rig, ReferenceUnitGeometry) {

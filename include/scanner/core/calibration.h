@@ -27,7 +27,14 @@ struct Laser {
 // The colours a laser may be given in the file.
 const std::vector<std::string>& laserColors();
 
+// What made the lasers: the cross of two line lasers fired in turn (one laser per frame), or the
+// coded multi-line projector, whose sheets (its lasers, in id order, each with its colour) all
+// fire in one shot and are told apart by their colours (coded_decoding.h). The file's optional
+// `projector` key: cross_line (the default) or coded.
+enum class ProjectorKind { kCrossLine, kCoded };
+
 struct Calibration {
+  ProjectorKind projector = ProjectorKind::kCrossLine;
   Intrinsics camera;
   std::optional<FlatPort> port;  // absent: a pinhole calibrated in the medium it scans in
   std::vector<Laser> lasers;

@@ -17,8 +17,12 @@
 // and miscoloured lines.
 #pragma once
 
+#include <map>
+#include <memory>
+#include <string>
 #include <vector>
 
+#include "scanner/core/calibration.h"
 #include "scanner/core/coded_extraction.h"
 #include "scanner/core/color_code.h"
 
@@ -71,5 +75,55 @@ std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines,
 std::vector<int> decodeFrameLines(const ColorCode& code, const std::vector<ColoredPolyline>& lines,
                                   int image_rows, bool sheets_ascend_with_u, CodedDecoder decoder,
                                   int row_step = 2);
+
+// The coded projector as a calibration file describes it: its lasers in id order are the
+// pattern's sheets, each with its colour.
+struct CodedProjector {
+  ColorCode code;               // the colours used (in sixColors() order) and each sheet's
+  std::vector<int> laser_ids;   // laser id of sheet i
+  // The sheets' order in the image: sheet 0 is left of the last one (smaller u). Taken from the
+  // planes where they cross the optical axis's row 1 m out; their order is the same at every range
+  // in front of the projector.
+  bool sheets_ascend_with_u = true;
+};
+
+// Throws std::invalid_argument naming what is wrong: fewer than 3 lasers, a laser whose colour
+// is not one of sixColors(), two neighbouring sheets of one colour, no window length up to 6
+// under which every window of neighbouring colours is unique (the shortest is taken), or sheets
+// that do not cross the image's rows.
+CodedProjector codedProjectorOf(const Calibration& calibration);
+
+struct CodedLineExtractorOptions {
+  CodedExtractionOptions extraction;
+  CodedDecoder decoder = CodedDecoder::kDp;
+  int row_step = 2;  // every row_step-th image row is decoded
+  // The hue each colour has in this camera's images, by colour name (e.g. {"red", 4.1}); a
+  // colour not named keeps its nominal hue (sixColors()). The camera's filters move them:
+  // sensorHueDeg of the colour's channel response.
+  std::map<std::string, double> hues_deg;
+};
+
+// The coded projector's frame extractor: the coloured lines (extractColoredLines), each line's
+// sheet (decodeFrameLines), and its laser id in LineDetections::line_laser_ids.
+class CodedLineExtractor : public FrameLineExtractor {
+ public:
+  // Throws std::invalid_argument for impossible options (a hue for a colour the projector lacks).
+  CodedLineExtractor(const CodedProjector& projector, const CodedLineExtractorOptions& options);
+
+  LineDetections extract(const cv::Mat& image, const std::string& encoding) const override;
+
+  const CodedProjector& projector() const { return projector_; }
+  const CodedLineExtractorOptions& options() const { return options_; }
+
+ private:
+  CodedProjector projector_;
+  CodedLineExtractorOptions options_;
+};
+
+// The frame extractor a calibration's projector needs: CodedLineExtractor for a coded projector,
+// LineExtractor (with `cross_line`) for the cross-line one. Throws as their constructors do.
+std::unique_ptr<FrameLineExtractor> makeFrameLineExtractor(const Calibration& calibration,
+                                                           const LineExtractorOptions& cross_line,
+                                                           const CodedLineExtractorOptions& coded);
 
 }  // namespace scanner

@@ -46,7 +46,8 @@ struct ColorCode {
   int size() const { return static_cast<int>(code.size()); }
 
  private:
-  friend ColorCode generateColorCode(const ColorCodeOptions& options);
+  friend ColorCode colorCodeFromSequence(const std::vector<CodeColor>& colors, int window,
+                                         const std::vector<int>& code);
   std::map<std::vector<int>, int> window_start_;
 };
 
@@ -59,6 +60,12 @@ std::vector<int> deBruijnSequence(int k, int n);
 // the options are impossible (e.g. more sheets than distinct windows allow), saying the most
 // sheets they allow.
 ColorCode generateColorCode(const ColorCodeOptions& options);
+
+// The code of a given sequence (code[i]: the colour index of sheet i), e.g. the sheets a
+// calibration file lists. Throws std::invalid_argument naming the sheets when a colour index is out
+// of range or two windows of `window` colours repeat.
+ColorCode colorCodeFromSequence(const std::vector<CodeColor>& colors, int window,
+                                const std::vector<int>& code);
 
 // The longest sequence the constraints allow: (number of allowed windows) + window - 1.
 int maxColorCodeLength(const ColorCodeOptions& options);

@@ -65,10 +65,24 @@ struct LineExtractorOptions {
 struct LineDetections {
   std::vector<LinePolyline> lines;
   std::vector<cv::Rect> regions;  // the regions of interest the detector ran in
+  // The coded projector: the laser (sheet) id of each line, -1 where it was not decoded. Empty
+  // for the cross-line projector, whose frame's one laser made every line.
+  std::vector<int> line_laser_ids;
   size_t points() const;
 };
 
-class LineExtractor {
+// What the line extractor node and the offline reconstruction run on each camera frame: the
+// cross-line projector's LineExtractor, or the coded projector's CodedLineExtractor
+// (coded_decoding.h).
+class FrameLineExtractor {
+ public:
+  virtual ~FrameLineExtractor() = default;
+  // The lines of an image of the given sensor_msgs encoding. Throws std::invalid_argument for an
+  // encoding it cannot read or a size that does not match it.
+  virtual LineDetections extract(const cv::Mat& image, const std::string& encoding) const = 0;
+};
+
+class LineExtractor : public FrameLineExtractor {
  public:
   // Throws std::invalid_argument for an impossible option (names it).
   explicit LineExtractor(const LineExtractorOptions& options);
@@ -77,7 +91,7 @@ class LineExtractor {
   // rgb8, bgra8, rgba8, bayer_rggb8/bggr8/gbrg8/grbg8 and their 16-bit forms). The image is
   // converted once, into the laser signal. Throws std::invalid_argument for an unknown encoding
   // or a size that does not match it.
-  LineDetections extract(const cv::Mat& image, const std::string& encoding) const;
+  LineDetections extract(const cv::Mat& image, const std::string& encoding) const override;
 
   // The same on an already computed laser signal (CV_32F, 8-bit grey-level units).
   LineDetections extractFromSignal(const cv::Mat& signal) const;

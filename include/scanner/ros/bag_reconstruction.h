@@ -12,6 +12,7 @@
 
 #include "scanner/core/calibration.h"
 #include "scanner/core/frame_pairing.h"
+#include "scanner/core/coded_decoding.h"
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/triangulation.h"
@@ -25,6 +26,7 @@ struct BagReconstructionOptions {
   std::optional<double> revolutions;         // unset: the recorded scan_settings' (else 1)
   int threads = 2;                           // line extraction threads
   LineExtractorOptions extractor;            // the line extractor node's defaults
+  CodedLineExtractorOptions coded;           // the same, when the calibration's projector is coded
   FramePairingOptions pairing;
   TriangulationOptions triangulation;
 };
@@ -36,6 +38,7 @@ struct BagReconstructionResult {
   uint64_t images = 0, triggers = 0, encoder_samples = 0;
   uint64_t frames = 0;            // accumulated
   uint64_t unknown_laser = 0;     // frames without a trigger: placed without points
+  uint64_t undecoded = 0;         // centres of lines whose sheet was not decoded (coded projector)
   uint64_t dropped = 0;           // no encoder angle, duplicate
   double scan_duration_s = 0;     // first to last accumulated frame, in the bag's time
   double read_s = 0;              // wall time reading and decoding the bag's messages

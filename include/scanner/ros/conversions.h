@@ -58,6 +58,17 @@ std::string imageProblem(const sensor_msgs::Image& image);
 // must be swapped; only to be read. Call imageProblem() first.
 cv::Mat toImageMatrix(const sensor_msgs::Image& image);
 
+// True when the frame has centres but no laser is known for them (laser_id -1 and no
+// line_laser_ids): it can give no points.
+bool lacksLaser(const LaserLine& msg);
+// The points of one frame: each centre through the plane of its laser (laser_id, or its line's
+// entry of line_laser_ids), appended to *out. Centres of an undecoded line (-1) give none and are
+// counted in *undecoded (may be null); a frame of unknown laser gives none. Throws
+// std::invalid_argument for a malformed message or a laser the calibration lacks.
+TriangulationStats triangulateLaserLine(const Triangulator& triangulator, const LaserLine& msg,
+                                        double time_s, std::vector<ScanPoint>* out,
+                                        uint64_t* undecoded);
+
 // The middle of a frame's exposure: the moment its points are placed at.
 ros::Time midExposure(const LaserLine& msg);
 

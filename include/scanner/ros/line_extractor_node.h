@@ -29,6 +29,7 @@
 
 #include "scanner/LineExtractorConfig.h"
 #include "scanner/TriggerEvent.h"
+#include "scanner/core/coded_decoding.h"
 #include "scanner/core/frame_pairing.h"
 #include "scanner/core/line_extraction.h"
 #include "scanner/ros/node_diagnostics.h"
@@ -38,6 +39,11 @@ namespace scanner {
 
 struct LineExtractorNodeOptions {
   LineExtractorOptions extractor;   // colour, segmentation and Steger (defaults: the core's)
+  // Set when the calibration (parameter `calibration`) is of the coded projector: then the
+  // coloured lines are decoded into sheets (coded), and `extractor`'s min_signal,
+  // high_pass_sigma_px and Steger options are the coded extraction's (with its defaults).
+  std::optional<CodedProjector> coded_projector;
+  CodedLineExtractorOptions coded;  // decoder, hues_deg, min_saturation, max_hue_distance_deg
   FramePairingOptions pairing;      // max_latency_s, max_wait_s, queue sizes
   int image_queue_size = 4;         // ROS subscriber queue of images
   std::string image_transport = "raw";
@@ -45,7 +51,9 @@ struct LineExtractorNodeOptions {
 
 // Reads and validates the private parameters (names: cfg/LineExtractor.cfg, plus color,
 // max_latency_s, max_wait_s, trigger_queue_size, frame_queue_size, image_queue_size,
-// image_transport); throws std::invalid_argument naming the parameter, also for unknown ones.
+// image_transport, and calibration with, for a coded projector, decoder, hues_deg,
+// min_saturation and max_hue_distance_deg); throws std::invalid_argument naming the parameter,
+// also for unknown ones.
 LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh);
 
 // Applies the constraints between tunables that their ranges cannot express; returns what it
@@ -86,7 +94,7 @@ class LineExtractorNode {
   void takeDecided(const std::vector<PairedFrame>& decided);
   // Extracts and publishes every ready frame, in order.
   void processReady();
-  void process(const Ready& frame, const LineExtractor& extractor);
+  void process(const Ready& frame, const FrameLineExtractor& extractor);
   void publishDebug(const sensor_msgs::Image& image, const LineDetections& detections,
                     int32_t laser_id);
 
@@ -101,7 +109,7 @@ class LineExtractorNode {
   ros::WallTimer stall_timer_;
 
   std::mutex extractor_mutex_;
-  std::shared_ptr<const LineExtractor> extractor_;  // guarded by extractor_mutex_
+  std::shared_ptr<const FrameLineExtractor> extractor_;  // guarded by extractor_mutex_
   LineExtractorOptions tunables_;                   // the last good options, likewise
   std::unique_ptr<dynamic_reconfigure::Server<LineExtractorConfig>> reconfigure_;
 

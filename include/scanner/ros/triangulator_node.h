@@ -46,6 +46,7 @@ class TriangulatorNode {
     uint64_t frames = 0;           // clouds published
     uint64_t unknown_laser = 0;    // frames whose line had laser_id -1: published empty
     uint64_t bad_messages = 0;     // malformed LaserLine: published empty
+    uint64_t undecoded = 0;        // centres of lines whose sheet was not decoded (coded)
   };
   Stats stats() const;
 

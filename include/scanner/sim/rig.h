@@ -45,6 +45,7 @@ struct RigConfig {
   Intrinsics camera;
   std::optional<FlatPort> port;   // n_water is taken from the scene's medium
   Rigid3 rotor_T_camera = Rigid3::Identity();
+  ProjectorKind projector = ProjectorKind::kCrossLine;  // kCoded: `projector: coded:`
   std::vector<SimLaser> lasers;
   SensorConfig sensor;
   EncoderConfig encoder;
