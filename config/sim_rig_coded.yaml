@@ -38,7 +38,7 @@ projector:                    # the coded multi-line projector at the other end 
       green: {wavelength_nm: 520, channel_response: [0.04, 0.65, 0.20]}
       cyan: {wavelength_nm: 488, channel_response: [0.03, 0.45, 0.45]}
       blue: {wavelength_nm: 450, channel_response: [0.03, 0.10, 0.62]}
-      magenta: {wavelength_nm: 544, channel_response: [0.31, 0.08, 0.32]}  # a red and a blue diode
+      magenta: {wavelength_nm: 544, channel_response: [0.31, 0.08, 0.32], mixed: true}  # red + blue diodes
 sensor:
   exposure_us: 400
   gain_db: 0

@@ -18,6 +18,12 @@
   <arg name="max_latency_s" default="0.05"
        doc="longest image stamp minus exposure start (exposure + readout) for pairing triggers"/>
   <arg name="max_wait_s" default="0.5" doc="longest a frame waits for its trigger event"/>
+  <arg name="calibration" default=""
+       doc="the calibration; when its projector is coded, the lines' colours are decoded into its
+            sheets (and color is not used); empty: the cross-line projector"/>
+  <arg name="coded_config" default=""
+       doc="coded projector: a YAML of the decoder's parameters (decoder: dp or paper, hues_deg,
+            min_saturation, max_hue_distance_deg), e.g. config/line_extractor_coded_sim.yaml"/>
 
   <group if="$(eval manager == '')">
     <node pkg="scanner" type="line_extractor" name="line_extractor" output="screen">
@@ -30,6 +36,8 @@
       <param name="min_points" value="$(arg min_points)"/>
       <param name="max_latency_s" value="$(arg max_latency_s)"/>
       <param name="max_wait_s" value="$(arg max_wait_s)"/>
+      <param if="$(eval calibration != '')" name="calibration" value="$(arg calibration)"/>
+      <rosparam if="$(eval coded_config != '')" command="load" file="$(arg coded_config)"/>
     </node>
   </group>
   <group unless="$(eval manager == '')">
@@ -44,6 +52,8 @@
       <param name="min_points" value="$(arg min_points)"/>
       <param name="max_latency_s" value="$(arg max_latency_s)"/>
       <param name="max_wait_s" value="$(arg max_wait_s)"/>
+      <param if="$(eval calibration != '')" name="calibration" value="$(arg calibration)"/>
+      <rosparam if="$(eval coded_config != '')" command="load" file="$(arg coded_config)"/>
     </node>
   </group>
 </launch>

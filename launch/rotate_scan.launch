@@ -1,7 +1,12 @@
 <!-- The scanner's main job: one command, a calibrated 360-degree cloud, live in rviz and in a file.
 
-       roslaunch scanner rotate_scan.launch [sim:=true] [scene:=FILE] [calibration:=FILE]
-                 [output:=FILE.ply] [revolutions:=1] [speed_deg_s:=20] [rviz:=auto]
+       roslaunch scanner rotate_scan.launch [sim:=true] [projector:=cross_line|coded]
+                 [scene:=FILE] [calibration:=FILE] [output:=FILE.ply] [revolutions:=1]
+                 [speed_deg_s:=20] [rviz:=auto]
+
+     projector:=coded is the single-shot coded projector: every sheet fires in every frame and
+     the line extractor tells the sheets apart by their colours (the calibration says the
+     projector is coded). Rendering its 54 sheets takes the simulator about 6 s a frame.
 
      The microcontroller's nodes (launch/scanner_devices.launch) trigger the camera, fire the
      lasers on their schedule and turn the joint: trigger_sync publishes each exposure's time and
@@ -18,13 +23,29 @@
   <arg name="trigger_port" default="/dev/ttyACM0" doc="hardware: the trigger channel's port"/>
   <arg name="laser_port" default="/dev/ttyACM1" doc="hardware: the laser channel's port"/>
   <arg name="joint_port" default="/dev/ttyACM2" doc="hardware: the joint channel's port"/>
-  <arg name="schedule" default="alternate"
+  <arg name="projector" default="cross_line"
+       doc="cross_line (two green lasers in turn) or coded (54 coloured sheets in one shot); picks
+            the simulated rig, the calibration, the wiring, the schedule and the extraction"/>
+  <arg name="coded" value="$(eval projector == 'coded')"/>
+  <arg name="schedule" default="$(eval 'all' if coded else 'alternate')"
        doc="laser schedule: alternate, alternate_ambient (with a frame of ambient light), all"/>
+  <arg name="laser_outputs"
+       default="$(eval '[red, yellow, green, cyan, blue, magenta]' if coded else '[0, 1]')"
+       doc="what each laser output drives: a laser id, or every sheet of a colour"/>
+  <arg name="power_percent"
+       default="$(eval '[100, 100, 100, 100, 100, 100]' if coded else '[100, 100]')"
+       doc="PWM power per output"/>
   <arg name="exposure_us" default="400" doc="exposure (the trigger pulse's width), us"/>
   <arg name="scene" default="$(find scanner)/config/scenes/tank_clear.yaml" doc="sim: scene YAML"/>
-  <arg name="rig" default="$(find scanner)/config/sim_rig.yaml" doc="sim: rig YAML"/>
-  <arg name="calibration" default="$(find scanner)/config/calibration_sim_truth.yaml"
+  <arg name="rig"
+       default="$(eval find('scanner') + ('/config/sim_rig_coded.yaml' if coded else '/config/sim_rig.yaml'))"
+       doc="sim: rig YAML"/>
+  <arg name="calibration"
+       default="$(eval find('scanner') + ('/config/calibration_sim_truth_coded.yaml' if coded else '/config/calibration_sim_truth.yaml'))"
        doc="the calibration the pipeline uses; the default is the simulator's true one"/>
+  <arg name="coded_config"
+       default="$(eval find('scanner') + '/config/line_extractor_coded_sim.yaml' if coded else '')"
+       doc="coded projector: the line extractor's decoder parameters (decoder, hues_deg, ...)"/>
   <arg name="output" default="$(env HOME)/.ros/scanner/scan.ply"
        doc="the cloud file (binary PLY); the PCD is written beside it; empty: not saved"/>
   <arg name="revolutions" default="1" doc="joint revolutions, then the scan is saved; 0: until Ctrl-C"/>
@@ -51,10 +72,11 @@
        doc="lz4 (a default revolution in about 1 GB; reconstruct_bag about 6.5 times faster
             than real time), none (2.5 GB; then reading the disk limits it), or bz2 (smallest
             and slowest; reconstruct_bag does not read it, offline_reconstruct.launch does)"/>
-  <arg name="min_signal" default="25.0"
+  <arg name="min_signal" default="$(eval 6.0 if coded else 25.0)"
        doc="line extractor: least laser signal, 8-bit grey levels (lower for murky water)"/>
-  <arg name="high_pass_sigma_px" default="0.0"
-       doc="line extractor: background (backscatter) removal before the threshold, px; 0: off"/>
+  <arg name="high_pass_sigma_px" default="$(eval 5.0 if coded else 0.0)"
+       doc="line extractor: background (backscatter) removal before the threshold, px; 0: off
+            (the coded projector's extraction needs it)"/>
 
   <arg name="record_flag" value="$(eval '' if record_compression == 'none' else '--' + record_compression)"/>
 
@@ -81,6 +103,8 @@
     <arg name="joint_port" value="$(arg joint_port)"/>
     <arg name="calibration" value="$(arg calibration)"/>
     <arg name="schedule" value="$(arg schedule)"/>
+    <arg name="laser_outputs" value="$(arg laser_outputs)"/>
+    <arg name="power_percent" value="$(arg power_percent)"/>
     <arg name="rate_hz" value="$(arg frame_rate_hz)"/>
     <arg name="exposure_us" value="$(arg exposure_us)"/>
     <arg name="sweep_speed_deg_s" value="$(arg speed_deg_s)"/>
@@ -92,6 +116,8 @@
     <arg name="manager" value="scanner_manager"/>
     <arg name="min_signal" value="$(arg min_signal)"/>
     <arg name="high_pass_sigma_px" value="$(arg high_pass_sigma_px)"/>
+    <arg name="calibration" value="$(arg calibration)"/>
+    <arg name="coded_config" value="$(arg coded_config)"/>
   </include>
 
   <node pkg="nodelet" type="nodelet" name="triangulator" output="screen"

@@ -124,7 +124,9 @@ struct FrameLaser {
   double d;
   double tan_half_fan;
   double sigma;
-  double beta;               // Lambert-Beer at its wavelength, 1/m
+  double beta;               // Lambert-Beer at its wavelength, 1/m (the mean of beta_rgb if mixed)
+  Rgb beta_rgb;              // as each channel sees it (laserChannelAttenuation)
+  bool mixed;
   Rgb electrons_scale;       // C_kc of the derivation in renderElectrons
   std::vector<double> albedo;  // reflectance of each scene object at its wavelength
   std::vector<double> albedo_black;  // and of a target's black print (others: as albedo)
@@ -380,7 +382,7 @@ struct Renderer::Impl {
     }
     if (!mesh_list.empty()) meshes = std::make_unique<MeshIntersector>(mesh_list);
     for (const SimLaser& l : rig.lasers) {
-      laser_beta.push_back(scene.medium.attenuation_per_m.dot(l.channel_response) /
+      laser_beta.push_back(laserChannelAttenuation(l, scene.medium).dot(l.channel_response) /
                            l.channel_response.sum());
     }
     if (scene.medium.backscatter > 0 && rig.lasers.size() <= kMaxTabulatedLasers) {
@@ -626,6 +628,8 @@ struct Renderer::Impl {
       fl.sigma = it->sheet_sigma_m;
       const Rgb& resp = it->channel_response;
       fl.beta = laser_beta[fl.rig_index];
+      fl.beta_rgb = laserChannelAttenuation(*it, scene.medium);
+      fl.mixed = it->mixed;
       // Photo-electrons in channel c from radiance L: L pi/(4 N^2) A t QE_c lambda/(h c); the
       // sheet's irradiance at range r is P / (r fan) G(s)/(sigma sqrt(2 pi)) and a Lambertian
       // surface returns L = albedo/pi E cos(i). C_kc gathers what does not vary per point.
@@ -780,8 +784,13 @@ struct Renderer::Impl {
           hit.white < 0 ? fl.albedo[hit.object]
                         : fl.albedo_black[hit.object] +
                               hit.white * (fl.albedo[hit.object] - fl.albedo_black[hit.object]);
-      e += albedo * cos_i * g / r_p * std::exp(-fl.beta * (r_p + hit.t)) * optic *
-           fl.electrons_scale;
+      const double path = r_p + hit.t;
+      const double k = albedo * cos_i * g / r_p * optic;
+      if (fl.mixed) {
+        e += k * fl.electrons_scale.cwiseProduct((-path * fl.beta_rgb).array().exp().matrix());
+      } else {
+        e += k * std::exp(-fl.beta * path) * fl.electrons_scale;
+      }
     }
     return e;
   }

@@ -99,11 +99,13 @@ std::vector<SimLaser> readCodedProjector(StrictMap m, const Point3& origin, cons
   struct ColorLight {
     double wavelength_nm;
     Rgb response;
+    bool mixed;
   };
   std::map<std::string, ColorLight> light;
   for (const CodeColor& c : code.colors) {
     StrictMap one = colors.map(c.name);
-    ColorLight l{one.inRange("wavelength_nm", 200.0, 2000.0), one.vector3("channel_response")};
+    ColorLight l{one.inRange("wavelength_nm", 200.0, 2000.0), one.vector3("channel_response"),
+                 one.boolean("mixed", false)};
     if (l.response.minCoeff() < 0.0 || l.response.maxCoeff() > 1.0 || l.response.sum() <= 0.0) {
       one.fail("channel_response", "must be three quantum efficiencies in 0..1, not all zero");
     }
@@ -125,6 +127,7 @@ std::vector<SimLaser> readCodedProjector(StrictMap m, const Point3& origin, cons
     s.laser.color = code.colors[code.code[i]].name;
     s.laser.wavelength_nm = light[s.laser.color].wavelength_nm;
     s.channel_response = light[s.laser.color].response;
+    s.mixed = light[s.laser.color].mixed;
     s.origin_camera = origin;
     s.central_direction = turn * c;
     s.fan_angle_rad = fan;
@@ -221,6 +224,18 @@ Calibration trueCalibration(const RigConfig& rig, const Medium& medium) {
   cal.rotor_T_camera = rig.rotor_T_camera;
   cal.encoder_offset_rad = rig.encoder.offset_rad;
   return cal;
+}
+
+Rgb laserChannelAttenuation(const SimLaser& laser, const Medium& medium) {
+  if (laser.mixed) return medium.attenuation_per_m;
+  const double beta = medium.attenuation_per_m.dot(laser.channel_response) /
+                      laser.channel_response.sum();
+  return Rgb::Constant(beta);
+}
+
+Rgb laserSignalAfter(const SimLaser& laser, const Medium& medium, double path_m) {
+  return laser.channel_response.cwiseProduct(
+      (-path_m * laserChannelAttenuation(laser, medium)).array().exp().matrix());
 }
 
 double encoderReading(const EncoderConfig& encoder, double true_angle_rad, double gaussian) {

@@ -813,10 +813,10 @@ BlockMeasurement measureBlock(const SceneObject& block, const SceneObject& board
   BlockMeasurement m;
   m.points = on_block.size();
   if (on_block.empty()) return m;
-  // The face towards the camera: the side of the thin axis with more points.
-  size_t negative = 0;
-  for (const Vector3& q : on_block) negative += q[thin] < 0;
-  const double side = 2 * negative >= on_block.size() ? -1.0 : 1.0;
+  // The face towards the camera: the one away from the board the block stands on. (Counting
+  // points would not do: the board beside the block lies within the tolerance of its base.)
+  const Vector3 to_board = block.rotation.transpose() * (board.center - block.center);
+  const double side = to_board[thin] > 0 ? -1.0 : 1.0;
   std::vector<double> face, along_long, along_mid;
   for (const Vector3& q : on_block) {
     along_long.push_back(q[longest]);

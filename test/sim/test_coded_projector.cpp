@@ -74,6 +74,13 @@ class SheetTruth {
   std::map<int, std::vector<std::pair<double, int>>> rows_;
 };
 
+// The hue a sheet has in the image where it meets the pattern's aim (1 m out on the optical
+// axis): its light travels from the projector to there and back to the camera.
+constexpr double kAimPathM = 1.0 + 1.118033988749895;  // |aim| + |aim - projector (0.5, 0, 0)|
+double hueAtAim(const SimLaser& sheet, const Medium& medium) {
+  return sensorHueDeg(laserSignalAfter(sheet, medium, kAimPathM));
+}
+
 struct DecoderScore {
   size_t right = 0, wrong = 0;
   double wrongPercent() const { return 100.0 * wrong / std::max<size_t>(1, right + wrong); }
@@ -97,11 +104,11 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
   for (const SimLaser& l : rig.lasers) frame.lasers_on.push_back(l.laser.id);
   const cv::Mat image = renderer.render(frame, PixelFormat::kBgr8, 11, true);
 
-  CodedExtractionOptions options;  // the hues the camera gives the sheets' colours
+  CodedExtractionOptions options;  // the hues the camera gives the sheets' colours at the aim
   for (const CodeColor& c : code.colors) {
     const auto sheet = std::find_if(rig.lasers.begin(), rig.lasers.end(),
                                     [&](const SimLaser& l) { return l.laser.color == c.name; });
-    options.expected_hues_deg.push_back(sensorHueDeg(sheet->channel_response));
+    options.expected_hues_deg.push_back(hueAtAim(*sheet, scene.medium));
   }
   const std::vector<ColoredPolyline> lines = extractColoredLines(image, "bgr8", code, options);
   const SheetTruth truth(renderer, code.size());
@@ -257,6 +264,40 @@ TEST(CodedProjector, ColourBlocksOnAGreyBoard) {
     EXPECT_NEAR(m.depth_m, 0.020, 0.014) << name;
   }
   EXPECT_LT(run.blocks.at("black_block").points, run.blocks.at("green_block").points / 4);
+}
+
+// The paper's hue-against-distance simulation: the hue each colour has in the image at each range
+// in fresh water. One wavelength keeps its hue (its channels fade alike); the two-diode magenta
+// turns towards blue as the water takes its red.
+TEST(CodedProjector, HueAgainstRange) {
+  const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
+  const Scene scene = loadScene(kConfig + "/scenes/coded_white_block.yaml");
+  const ColorCode code = paperColorCode();
+  std::printf("hue (deg) in the image against range on the optical axis, fresh water\n  %-8s",
+              "range m");
+  const std::vector<double> ranges = {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0};
+  for (double r : ranges) std::printf(" %7.1f", r);
+  std::printf("\n");
+  for (const CodeColor& c : code.colors) {
+    const SimLaser& sheet = *std::find_if(rig.lasers.begin(), rig.lasers.end(),
+                                          [&](const SimLaser& l) { return l.laser.color == c.name; });
+    std::printf("  %-8s", c.name.c_str());
+    std::vector<double> hues;
+    for (double r : ranges) {
+      // Camera to the surface, and the projector (0.5 m beside it) to the surface.
+      const double path = r + std::hypot(0.5, r);
+      hues.push_back(sensorHueDeg(laserSignalAfter(sheet, scene.medium, path)));
+      std::printf(" %7.1f", hues.back());
+    }
+    std::printf("%s\n", sheet.mixed ? "   (red + blue diodes)" : "");
+    const double shift_at_1m = hueDistanceDeg(hues[0], hues[2]);
+    if (sheet.mixed) {
+      EXPECT_GT(shift_at_1m, 20.0) << c.name;
+      EXPECT_LT(hueDistanceDeg(hues.back(), 240.0), 15.0) << c.name << " is about blue by 4 m";
+    } else {
+      EXPECT_LT(hueDistanceDeg(hues[0], hues.back()), 1e-6) << c.name;
+    }
+  }
 }
 
 }  // namespace

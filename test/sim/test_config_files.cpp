@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 #include <string>
 
 #include "scanner/core/calibration_target.h"
@@ -13,6 +14,7 @@
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scene.h"
 #include "scanner/core/coded_decoding.h"
+#include "scanner/core/coded_extraction.h"
 #include "scanner/core/color_code.h"
 
 namespace scanner {
@@ -36,6 +38,12 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
       EXPECT_NO_THROW(loadRig(path));
     } else if (root["target_type"]) {
       EXPECT_NO_THROW(loadTarget(path));
+    } else if (root["hues_deg"]) {  // the coded line extractor's node parameters
+      for (const auto& key : root) {
+        const std::string name = key.first.as<std::string>();
+        EXPECT_TRUE(name == "decoder" || name == "hues_deg" || name == "min_saturation" ||
+                    name == "max_hue_distance_deg") << "unknown key " << name;
+      }
     } else if (root["segmentation"] || root["steger"]) {
       EXPECT_NO_THROW(loadLineExtractorOptions(path));
     } else {
@@ -82,6 +90,24 @@ TEST(ConfigFiles, CodedTruthCalibrationMatchesTheCodedRig) {
   EXPECT_EQ(projector.code.window, 3);
   EXPECT_EQ(projector.code.code, paperColorCode().code);
   EXPECT_EQ(projector.laser_ids.size(), 54u);
+}
+
+// The coded line extractor's hues for the simulator are the ones its camera gives the rig's colours
+// where the pattern is aimed: 1 m out on the optical axis, the light's path projector - surface -
+// camera 1 + 1.118 m of the coded scenes' fresh water.
+TEST(ConfigFiles, CodedHuesAreTheSimulatedCamerasHues) {
+  const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
+  const Scene water = loadScene(kConfig + "/scenes/coded_white_block.yaml");
+  const YAML::Node hues = loadYamlFile(kConfig + "/line_extractor_coded_sim.yaml")["hues_deg"];
+  ASSERT_TRUE(hues && hues.IsMap());
+  std::set<std::string> checked;
+  for (const SimLaser& l : rig.lasers) {
+    if (!checked.insert(l.laser.color).second) continue;
+    ASSERT_TRUE(hues[l.laser.color]) << l.laser.color;
+    const double at_aim = sensorHueDeg(laserSignalAfter(l, water.medium, 1.0 + std::hypot(0.5, 1.0)));
+    EXPECT_NEAR(hues[l.laser.color].as<double>(), at_aim, 0.06) << l.laser.color;
+  }
+  EXPECT_EQ(checked.size(), hues.size());
 }
 
 TEST(Rig, ReferenceUnitGeometry) {

@@ -20,6 +20,10 @@ struct SimLaser {
   double sheet_sigma_m = 0.0;  // Gaussian sigma of the sheet's thickness profile
   double power_w = 0.0;        // optical power at full (100 %) PWM
   Rgb channel_response = Rgb::Zero();  // quantum efficiency of the R, G, B pixels at its wavelength
+  // Light of several diodes (a magenta of a red and a blue one): each camera channel sees mostly
+  // its own diode, so each fades with the water's attenuation of that channel and the hue shifts
+  // with range. false: one wavelength, whose channels all fade alike and whose hue holds.
+  bool mixed = false;
 };
 
 struct SensorConfig {
@@ -62,6 +66,14 @@ RigConfig loadRig(const std::string& path);
 // The calibration that is exactly true for this rig in this medium, in the project's calibration
 // format: what the pipeline uses when it runs on truth.
 Calibration trueCalibration(const RigConfig& rig, const Medium& medium);
+
+// The Lambert-Beer attenuation (1/m) of a laser's light as each camera channel sees it: one
+// wavelength's (the medium's channels weighted by the laser's response) in all three, or for a
+// mixed laser each channel's own. The renderer fades the sheets with it.
+Rgb laserChannelAttenuation(const SimLaser& laser, const Medium& medium);
+// The R, G, B signal a laser gives the camera after path_m of the medium (projector to surface to
+// camera), relative to its channel_response at no path.
+Rgb laserSignalAfter(const SimLaser& laser, const Medium& medium, double path_m);
 
 // The encoder's reading for a true joint angle: noise, then quantisation to 2^bits counts, then
 // the offset, wrapped to [0, 2 pi). `gaussian` is one standard normal draw.
