@@ -215,6 +215,9 @@ if(CATKIN_ENABLE_TESTING)
 
   add_rostest_gtest(test_rotate_scan test/ros/rotate_scan.test test/ros/test_rotate_scan.cpp)
   target_link_libraries(test_rotate_scan scanner_ros)
+  add_rostest_gtest(test_rotate_scan_coded test/ros/rotate_scan_coded.test
+                    test/ros/test_rotate_scan_coded.cpp)
+  target_link_libraries(test_rotate_scan_coded scanner_ros)
 
   add_rostest_gtest(test_accumulator test/ros/accumulator.test test/ros/test_accumulator.cpp)
   target_link_libraries(test_accumulator scanner_ros)

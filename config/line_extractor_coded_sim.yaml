@@ -1,5 +1,6 @@
-# The line extractor's parameters for the coded projector in the simulator (launch/line_extractor.launch
-# coded_config, with calibration_sim_truth_coded.yaml): rosparam, in the node's private namespace.
+# The coded projector's decoder options in the simulator (core/line_extraction_config.h,
+# loadCodedLineExtractorOptions): the line extractor's coded_config parameter (launch/
+# line_extractor.launch), reconstruct_bag --coded-config. Every key is optional.
 # Which decoder gives each line its sheet: dp (dynamic programming over each image row, the
 # default) or paper (the coded-projector paper's colour windows).
 decoder: dp

@@ -8,6 +8,9 @@
   <arg name="bag" doc="the bag to replay"/>
   <arg name="output" doc="the cloud file (binary PLY; the PCD is written beside it)"/>
   <arg name="calibration" default="" doc="a calibration YAML; empty: the one recorded in the bag"/>
+  <arg name="coded_config" default=""
+       doc="a coded projector's decoder options (config/line_extractor_coded_sim.yaml for the
+            simulator's); empty: the defaults"/>
   <arg name="rate" default="1" doc="playback speed; 1 replays in the scan's own time"/>
   <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
 
@@ -18,6 +21,8 @@
   </node>
   <include file="$(find scanner)/launch/line_extractor.launch">
     <arg name="manager" value="scanner_manager"/>
+    <arg name="calibration" value="$(eval 'bag:' + bag if calibration == '' else calibration)"/>
+    <arg name="coded_config" value="$(arg coded_config)"/>
   </include>
   <node pkg="nodelet" type="nodelet" name="triangulator" output="screen"
         args="load scanner/TriangulatorNodelet scanner_manager" required="true">

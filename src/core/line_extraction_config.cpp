@@ -81,4 +81,30 @@ LineExtractorOptions loadLineExtractorOptions(const std::string& path) {
   return parseLineExtractorOptions(readTextFile(path, "line extractor file"), path);
 }
 
+CodedLineExtractorOptions parseCodedLineExtractorOptions(const std::string& yaml_text,
+                                                         const std::string& source) {
+  const YAML::Node root_node = parseYaml(yaml_text, source);
+  CodedLineExtractorOptions options;
+  if (root_node.IsNull()) return options;
+  StrictMap root(root_node, source, "");
+  options.decoder = root.choice("decoder", {"dp", "paper"}, "dp") == "dp" ? CodedDecoder::kDp
+                                                                           : CodedDecoder::kPaper;
+  if (root.defined("hues_deg")) {
+    StrictMap hues = root.map("hues_deg");
+    for (const CodeColor& c : sixColors()) {
+      if (hues.defined(c.name)) options.hues_deg[c.name] = hues.inRange(c.name, 0.0, 360.0);
+    }
+    hues.finish();  // a name that is no colour of the pattern
+  }
+  CodedExtractionOptions& e = options.extraction;
+  e.min_saturation = root.inRange("min_saturation", 0.0, 1.0, e.min_saturation);
+  e.max_hue_distance_deg = root.inRange("max_hue_distance_deg", 1.0, 90.0, e.max_hue_distance_deg);
+  root.finish();
+  return options;
+}
+
+CodedLineExtractorOptions loadCodedLineExtractorOptions(const std::string& path) {
+  return parseCodedLineExtractorOptions(readTextFile(path, "coded line extractor file"), path);
+}
+
 }  // namespace scanner

@@ -1,7 +1,9 @@
 // reconstruct_bag: the cloud of a recorded scan, straight from the bag, as fast as the machine
 // allows (include/scanner/ros/bag_reconstruction.h).
 //   rosrun scanner reconstruct_bag BAG -o FILE.ply [--calibration FILE] [--threads N]
-//          [--revolutions R]
+//          [--revolutions R] [--coded-config FILE]
+// A calibration whose projector is coded decodes each line's sheet from its colours, with the
+// decoder options of --coded-config (config/line_extractor_coded_sim.yaml for the simulator's).
 // Writes FILE.ply and FILE.pcd. Exit status 0: done; 1: the bag was damaged or did not match the
 // calibration (what came before is written); 2: nothing could be reconstructed.
 #include <unistd.h>
@@ -15,13 +17,14 @@
 #include <opencv2/core/utility.hpp>
 #include <ros/time.h>
 
+#include "scanner/core/line_extraction_config.h"
 #include "scanner/ros/bag_reconstruction.h"
 
 namespace {
 
 void usage() {
   std::cerr << "usage: reconstruct_bag BAG -o FILE.ply [--calibration FILE] [--threads N] "
-               "[--revolutions R]\n";
+               "[--revolutions R] [--coded-config FILE]\n";
 }
 
 }  // namespace
@@ -30,7 +33,7 @@ int main(int argc, char** argv) {
   using namespace scanner;
   ros::Time::init();
   BagReconstructionOptions options;
-  std::string output;
+  std::string output, coded_config;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -46,6 +49,7 @@ int main(int argc, char** argv) {
       else if (a == "--calibration") options.calibration_path = value();
       else if (a == "--threads") options.threads = std::max(1, std::stoi(value()));
       else if (a == "--revolutions") options.revolutions = std::stod(value());
+      else if (a == "--coded-config") coded_config = value();
       else if (a == "-h" || a == "--help") { usage(); return 0; }
       else if (!a.empty() && a[0] == '-') {
         std::cerr << "reconstruct_bag: unknown option " << a << "\n";
@@ -64,6 +68,14 @@ int main(int argc, char** argv) {
   if (options.bag_path.empty() || output.empty()) {
     usage();
     return 2;
+  }
+  if (!coded_config.empty()) {
+    try {
+      options.coded = loadCodedLineExtractorOptions(coded_config);
+    } catch (const std::exception& e) {
+      std::cerr << "reconstruct_bag: " << e.what() << "\n";
+      return 2;
+    }
   }
   cv::setNumThreads(1);  // the threads are ours, one frame each
   const bool tty = isatty(STDERR_FILENO);

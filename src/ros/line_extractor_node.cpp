@@ -12,6 +12,8 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include "scanner/LaserLine.h"
+#include "scanner/core/line_extraction_config.h"
+#include "scanner/ros/bag_reconstruction.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -83,24 +85,15 @@ LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& pri
   // The tunables' ranges are the ones dynamic_reconfigure enforces (cfg/LineExtractor.cfg).
   const std::string calibration_path = p.optional<std::string>("calibration", "");
   if (!calibration_path.empty()) {
-    const Calibration calibration = loadCalibration(calibration_path);
+    const Calibration calibration = loadCalibrationSource(calibration_path);
     if (calibration.projector == ProjectorKind::kCoded) {
       o.coded_projector = codedProjectorOf(calibration);
       // The coded extraction's own defaults for the tunables it shares.
       seg.min_signal = o.coded.extraction.min_signal;
       seg.high_pass_sigma_px = o.coded.extraction.high_pass_sigma_px;
       st = o.coded.extraction.steger;
-      const std::string decoder = p.optional<std::string>("decoder", "dp");
-      if (decoder != "dp" && decoder != "paper") {
-        throw std::invalid_argument("parameter '" + private_nh.resolveName("decoder") + "' is '" +
-                                    decoder + "'; it must be dp (dynamic programming) or paper");
-      }
-      o.coded.decoder = decoder == "dp" ? CodedDecoder::kDp : CodedDecoder::kPaper;
-      o.coded.hues_deg = p.optional<std::map<std::string, double>>("hues_deg", {});
-      CodedExtractionOptions& ce = o.coded.extraction;
-      ce.min_saturation = p.inRange("min_saturation", ce.min_saturation, 0.0, 1.0);
-      ce.max_hue_distance_deg =
-          p.inRange("max_hue_distance_deg", ce.max_hue_distance_deg, 1.0, 90.0);
+      const std::string coded_config = p.optional<std::string>("coded_config", "");
+      if (!coded_config.empty()) o.coded = loadCodedLineExtractorOptions(coded_config);
     }
   }
   const LineExtractorConfig& lo = LineExtractorConfig::__getMin__();

@@ -38,12 +38,8 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
       EXPECT_NO_THROW(loadRig(path));
     } else if (root["target_type"]) {
       EXPECT_NO_THROW(loadTarget(path));
-    } else if (root["hues_deg"]) {  // the coded line extractor's node parameters
-      for (const auto& key : root) {
-        const std::string name = key.first.as<std::string>();
-        EXPECT_TRUE(name == "decoder" || name == "hues_deg" || name == "min_saturation" ||
-                    name == "max_hue_distance_deg") << "unknown key " << name;
-      }
+    } else if (root["hues_deg"] || root["decoder"]) {
+      EXPECT_NO_THROW(loadCodedLineExtractorOptions(path));
     } else if (root["segmentation"] || root["steger"]) {
       EXPECT_NO_THROW(loadLineExtractorOptions(path));
     } else {

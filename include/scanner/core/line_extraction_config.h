@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "scanner/core/coded_decoding.h"
 #include "scanner/core/line_extraction.h"
 
 namespace scanner {
@@ -16,5 +17,12 @@ LineExtractorOptions parseLineExtractorOptions(const std::string& yaml_text,
 // Loads and validates a line extractor file (see parseLineExtractorOptions); a missing or
 // unreadable file is a ConfigError naming it.
 LineExtractorOptions loadLineExtractorOptions(const std::string& path);
+
+// The coded projector's decoder options from YAML (config/line_extractor_coded_sim.yaml): decoder
+// (dp or paper), hues_deg (a hue per colour name), min_saturation, max_hue_distance_deg; every key
+// optional. Throws ConfigError naming the key, as parseLineExtractorOptions does.
+CodedLineExtractorOptions parseCodedLineExtractorOptions(const std::string& yaml_text,
+                                                         const std::string& source);
+CodedLineExtractorOptions loadCodedLineExtractorOptions(const std::string& path);
 
 }  // namespace scanner

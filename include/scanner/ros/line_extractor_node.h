@@ -43,7 +43,7 @@ struct LineExtractorNodeOptions {
   // coloured lines are decoded into sheets (coded), and `extractor`'s min_signal,
   // high_pass_sigma_px and Steger options are the coded extraction's (with its defaults).
   std::optional<CodedProjector> coded_projector;
-  CodedLineExtractorOptions coded;  // decoder, hues_deg, min_saturation, max_hue_distance_deg
+  CodedLineExtractorOptions coded;  // from the file the parameter coded_config names
   FramePairingOptions pairing;      // max_latency_s, max_wait_s, queue sizes
   int image_queue_size = 4;         // ROS subscriber queue of images
   std::string image_transport = "raw";
@@ -51,8 +51,8 @@ struct LineExtractorNodeOptions {
 
 // Reads and validates the private parameters (names: cfg/LineExtractor.cfg, plus color,
 // max_latency_s, max_wait_s, trigger_queue_size, frame_queue_size, image_queue_size,
-// image_transport, and calibration with, for a coded projector, decoder, hues_deg,
-// min_saturation and max_hue_distance_deg); throws std::invalid_argument naming the parameter,
+// image_transport, and calibration with, for a coded projector, coded_config: a file that
+// loadCodedLineExtractorOptions reads); throws std::invalid_argument naming the parameter,
 // also for unknown ones.
 LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh);
 

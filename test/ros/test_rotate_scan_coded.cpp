@@ -1,0 +1,113 @@
+// rotate_scan.launch projector:=coded end to end: the simulator fires all 54 coloured sheets in
+// every frame through the firmware's colour outputs, the line extractor decodes each line's sheet,
+// the triangulator meets it with that sheet's plane, and the accumulator sweeps the joint over
+// the paper's white block. The saved cloud is measured against the true scene, and the block as
+// the coded-projector paper measured it (points, length, width, depth).
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include <diagnostic_msgs/DiagnosticArray.h>
+#include <ros/ros.h>
+
+#include "scanner/ScanProgress.h"
+#include "scanner/core/scan_cloud.h"
+#include "scanner/ros/topics.h"
+#include "scanner/sim/scan_evaluation.h"
+#include "scanner/sim/scene.h"
+#include "../support/ros_spin.h"
+
+namespace scanner {
+namespace {
+
+TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
+  ros::NodeHandle nh, pnh("~");
+  std::string output, scene_path;
+  ASSERT_TRUE(pnh.getParam("output", output));
+  ASSERT_TRUE(pnh.getParam("scene", scene_path));
+
+  ScanProgress::ConstPtr last;
+  auto progress_sub = nh.subscribe<ScanProgress>(
+      topics::kScanProgress, 100, [&](const ScanProgress::ConstPtr& p) { last = p; });
+  std::map<std::string, diagnostic_msgs::DiagnosticStatus> diagnostics;
+  auto diag_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
+      "/diagnostics", 100, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+        for (const auto& st : m->status) diagnostics[st.name] = st;
+      });
+  auto value = [&](const std::string& status, const std::string& key) {
+    for (const auto& kv : diagnostics[status].values) {
+      if (kv.key == key) return kv.value;
+    }
+    return std::string("0");
+  };
+
+  // Each frame of 54 sheets takes the simulator about 6 s to render.
+  ASSERT_TRUE(test_support::spinUntil([&] { return last && last->complete; }, 900.0))
+      << "the scan did not complete; last progress: "
+      << (last ? std::to_string(last->fraction) : std::string("none"));
+  EXPECT_EQ(last->dropped_frames, 0u);
+  test_support::spinUntil([] { return false; }, 2.0);  // the diagnostics after the scan
+  for (const char* name : {"laser_controller: lasers", "line_extractor: frames",
+                           "triangulator: points", "trigger_sync: device link"}) {
+    ASSERT_TRUE(diagnostics.count(name)) << "no diagnostics '" << name << "'";
+    EXPECT_EQ(diagnostics[name].level, diagnostic_msgs::DiagnosticStatus::OK)
+        << name << ": " << diagnostics[name].message;
+  }
+  EXPECT_EQ(value("line_extractor: frames", "frames without a trigger"), "0");
+  const double centres = std::stod(value("triangulator: points", "centres"));
+  const double undecoded =
+      std::stod(value("triangulator: points", "centres of undecoded lines (coded projector)"));
+  std::printf("%u frames, %u points; the triangulator had %.0f centres of decoded lines and %.0f "
+              "of undecoded ones (%.2f %%)\n", last->frames, last->points, centres, undecoded,
+              100.0 * undecoded / std::max(1.0, centres + undecoded));
+  EXPECT_GT(centres, 0.0);
+  EXPECT_LT(undecoded, 0.05 * (centres + undecoded));
+
+  struct stat st;
+  ASSERT_TRUE(test_support::spinUntil([&] { return stat(output.c_str(), &st) == 0; }, 60.0))
+      << "no saved cloud at " << output;
+  const std::vector<ScanPoint> points = loadPly(output);
+  const sim::Scene scene = sim::loadScene(scene_path);
+  sim::EvaluationOptions options;
+  options.bin_edges_m = {};
+  options.bin_labels = {"about 1 m"};
+  const sim::ScanEvaluation eval = sim::evaluateScan(scene, nullptr, points, options);
+  std::printf("%s\n", sim::toTable(eval).c_str());
+  EXPECT_LT(eval.outlier_percent, 1.0);
+  ASSERT_EQ(eval.bins.size(), 1u);
+  EXPECT_LT(eval.bins[0].distance.rms_mm, 1.0);
+
+  // The block as the paper measured it; its bound is 1.4 % of the range (14 mm at 1 m).
+  std::vector<Point3> base;
+  for (const ScanPoint& p : points) base.emplace_back(p.x, p.y, p.z);
+  const sim::SceneObject* block = nullptr;
+  const sim::SceneObject* board = nullptr;
+  for (const sim::SceneObject& o : scene.objects) {
+    if (o.name == "white_block") block = &o;
+    if (o.name == "white_board") board = &o;
+  }
+  ASSERT_TRUE(block && board);
+  const sim::BlockMeasurement m = sim::measureBlock(*block, *board, base);
+  std::printf("white block from the scan: %zu points (paper: 14166), length %.1f mm, width %.1f "
+              "mm, depth %.1f mm (truth 140 x 20 x 20)\n", m.points, m.length_m * 1e3,
+              m.width_m * 1e3, m.depth_m * 1e3);
+  EXPECT_GT(m.points, 14166u);
+  EXPECT_NEAR(m.length_m, 0.140, 0.014);
+  EXPECT_NEAR(m.width_m, 0.020, 0.014);
+  ASSERT_TRUE(m.has_depth);
+  EXPECT_NEAR(m.depth_m, 0.020, 0.014);
+}
+
+}  // namespace
+}  // namespace scanner
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_rotate_scan_coded");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
