@@ -72,22 +72,13 @@ double sensorHueDeg(const Rgb& channel_response) {
 std::vector<ColoredPolyline> extractColoredLines(const cv::Mat& image, const std::string& encoding,
                                                  const ColorCode& code,
                                                  const CodedExtractionOptions& options) {
-  if (encoding != "bgr8" && encoding != "rgb8") {
-    throw std::invalid_argument("the coded projector's lines need a colour image (bgr8 or rgb8), "
-                                "not " + encoding + "; debayer it first");
-  }
-  if (image.type() != CV_8UC3) {
-    throw std::invalid_argument("a " + encoding + " image must have 3 channels of 8 bits");
-  }
   if (!options.expected_hues_deg.empty() &&
       options.expected_hues_deg.size() != code.colors.size()) {
     throw std::invalid_argument("expected_hues_deg must hold one hue per colour of the code (" +
                                 std::to_string(code.colors.size()) + ")");
   }
   // The paper's high-pass: each channel minus its Gaussian blur, negative parts dropped.
-  cv::Mat rgb;
-  image.convertTo(rgb, CV_32FC3);
-  if (encoding == "bgr8") cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
+  const cv::Mat rgb = colorImageRgb(image, encoding);
   cv::Mat blur;
   cv::GaussianBlur(rgb, blur, cv::Size(), options.high_pass_sigma_px);
   cv::Mat high = cv::max(rgb - blur, 0.0);

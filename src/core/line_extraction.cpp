@@ -26,7 +26,16 @@ struct ChannelOrder {
   int r, g, b;
 };
 
-SignalSource makeSource(const cv::Mat& image, const std::string& encoding, LaserColor color) {
+// An image of a sensor_msgs encoding with its channels known: Bayer demosaiced, the colour
+// channels' order, its scale to 8-bit units.
+struct DecodedImage {
+  cv::Mat image;          // 8U or 16U, 1, 3 or 4 channels
+  ChannelOrder order{0, 0, 0};
+  bool colour = false;
+  float scale = 1.0f;
+};
+
+DecodedImage decodeImage(const cv::Mat& image, const std::string& encoding) {
   if (image.empty()) throw std::invalid_argument("empty image");
   auto expect = [&](int type) {
     if (image.type() != type) {
@@ -34,9 +43,9 @@ SignalSource makeSource(const cv::Mat& image, const std::string& encoding, Laser
                                   std::to_string(type) + ", not " + std::to_string(image.type()));
     }
   };
-  SignalSource s;
-  ChannelOrder order{0, 0, 0};
-  bool colour = false;
+  DecodedImage s;
+  ChannelOrder& order = s.order;
+  bool& colour = s.colour;
   if (encoding == "mono8") {
     expect(CV_8UC1);
     s.image = image;
@@ -72,6 +81,16 @@ SignalSource makeSource(const cv::Mat& image, const std::string& encoding, Laser
                                 "or bayer_{rggb,bggr,gbrg,grbg}{8,16}");
   }
   s.scale = s.image.depth() == CV_16U ? 1.0f / 257.0f : 1.0f;
+  return s;
+}
+
+SignalSource makeSource(const cv::Mat& image, const std::string& encoding, LaserColor color) {
+  const DecodedImage decoded = decodeImage(image, encoding);
+  SignalSource s;
+  s.image = decoded.image;
+  s.scale = decoded.scale;
+  const ChannelOrder order = decoded.order;
+  const bool colour = decoded.colour;
   if (colour && color != LaserColor::kWhite) {
     const int r = order.r, g = order.g, b = order.b;
     switch (color) {
@@ -733,6 +752,21 @@ LineExtractor::LineExtractor(const LineExtractorOptions& options) : options_(opt
   if (s.sample_step < 1 || s.sample_step > 8) {
     throw std::invalid_argument("segmentation sample_step must lie in 1..8");
   }
+}
+
+cv::Mat colorImageRgb(const cv::Mat& image, const std::string& encoding) {
+  const DecodedImage d = decodeImage(image, encoding);
+  if (!d.colour) {
+    throw std::invalid_argument("the coded projector's lines need a colour image, not " +
+                                encoding + "; set the camera to a colour or Bayer format");
+  }
+  std::vector<cv::Mat> channels;
+  cv::split(d.image, channels);
+  cv::Mat rgb;
+  cv::merge(std::vector<cv::Mat>{channels[d.order.r], channels[d.order.g], channels[d.order.b]},
+            rgb);
+  rgb.convertTo(rgb, CV_32FC3, d.scale);
+  return rgb;
 }
 
 cv::Mat laserSignal(const cv::Mat& image, const std::string& encoding, LaserColor color) {

@@ -425,12 +425,36 @@ void LineExtractorNode::publishDebug(const sensor_msgs::Image& image,
   // Sub-pixel drawing: coordinates in 1/16 px. Magenta stands out against every laser colour.
   constexpr int kShift = 4;
   std::vector<cv::Point> points;
-  for (const LinePolyline& line : detections.lines) {
+  // Coded: each line in the colour of the sheet it was decoded as (its hue at full brightness),
+  // undecoded lines in white, and the sheet's index beside its top.
+  const CodedProjector* coded = options_.coded_projector ? &*options_.coded_projector : nullptr;
+  for (size_t i = 0; i < detections.lines.size(); ++i) {
+    const LinePolyline& line = detections.lines[i];
+    if (line.points.empty()) continue;
     points.clear();
     for (const LinePoint& p : line.points) {
       points.emplace_back(cvRound(p.u * (1 << kShift)), cvRound(p.v * (1 << kShift)));
     }
-    cv::polylines(bgr, points, false, cv::Scalar(255, 0, 255), 1, cv::LINE_AA, kShift);
+    cv::Scalar color(255, 0, 255);
+    if (coded && i < detections.line_laser_ids.size()) {
+      const auto at = std::find(coded->laser_ids.begin(), coded->laser_ids.end(),
+                                detections.line_laser_ids[i]);
+      color = cv::Scalar(255, 255, 255);
+      if (at != coded->laser_ids.end()) {
+        const size_t sheet = static_cast<size_t>(at - coded->laser_ids.begin());
+        const double hue = coded->code.colors[coded->code.code[sheet]].hue_deg;
+        cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue / 2, 255, 255)), rgb;
+        cv::cvtColor(hsv, rgb, cv::COLOR_HSV2BGR);
+        const cv::Vec3b c = rgb.at<cv::Vec3b>(0, 0);
+        color = cv::Scalar(c[0], c[1], c[2]);
+        const LinePoint& top = *std::min_element(
+            line.points.begin(), line.points.end(),
+            [](const LinePoint& a, const LinePoint& b) { return a.v < b.v; });
+        cv::putText(bgr, std::to_string(sheet), cv::Point(cvRound(top.u) - 8, cvRound(top.v) - 6),
+                    cv::FONT_HERSHEY_SIMPLEX, 0.45, color, 1);
+      }
+    }
+    cv::polylines(bgr, points, false, color, 1, cv::LINE_AA, kShift);
   }
   std::ostringstream label;
   if (!detections.line_laser_ids.empty()) {

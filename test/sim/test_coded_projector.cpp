@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <map>
 
+#include <opencv2/imgproc.hpp>
+
 #include "scanner/core/coded_decoding.h"
 #include "scanner/core/coded_extraction.h"
 #include "scanner/core/triangulation.h"
@@ -172,6 +174,34 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
   EXPECT_EQ(extractor.projector().sheets_ascend_with_u, ascending);
   const LineDetections detections = extractor.extract(image, "bgr8");
   EXPECT_EQ(detections.line_laser_ids, sheet_of_line);  // sheet i is laser i in this rig
+  // Raw Bayer, as the Blackfly sends it: the same frame mosaicked (RGGB) decodes about as well.
+  cv::Mat bayer(image.rows, image.cols, CV_8UC1);
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const int bgr_channel = y % 2 == 0 ? (x % 2 == 0 ? 2 : 1) : (x % 2 == 0 ? 1 : 0);
+      bayer.at<uint8_t>(y, x) = image.at<cv::Vec3b>(y, x)[bgr_channel];
+    }
+  }
+  auto decodedRight = [&](const LineDetections& d) {
+    size_t right = 0, wrong = 0;
+    for (size_t i = 0; i < d.lines.size(); ++i) {
+      if (d.line_laser_ids[i] < 0) continue;
+      for (const LinePoint& p : d.lines[i].points) {
+        const int sheet = truth.sheetAt(p.u, p.v);
+        if (sheet >= 0) (sheet == d.line_laser_ids[i] ? right : wrong)++;
+      }
+    }
+    return std::make_pair(right, wrong);
+  };
+  const auto [bgr_right, bgr_wrong] = decodedRight(detections);
+  const auto [bayer_right, bayer_wrong] = decodedRight(extractor.extract(bayer, "bayer_rggb8"));
+  std::printf("  decoded centres on their sheet: bgr8 %zu right, %zu wrong; bayer_rggb8 %zu right, "
+              "%zu wrong\n", bgr_right, bgr_wrong, bayer_right, bayer_wrong);
+  EXPECT_GT(bayer_right, 0.8 * bgr_right);
+  EXPECT_LT(bayer_wrong, 0.05 * bayer_right);
+  cv::Mat mono;
+  cv::cvtColor(image, mono, cv::COLOR_BGR2GRAY);
+  EXPECT_THROW(extractor.extract(mono, "mono8"), std::invalid_argument);
   const Triangulator triangulator(calibration, TriangulationOptions());
   const Rigid3 base_T_camera = renderer.baseTCamera(0.0);
   std::vector<Point3> points;

@@ -56,8 +56,9 @@ ColorClass classifyColor(double r, double g, double b, const ColorCode& code,
 // alike); a colour made of two diodes (magenta: red and blue) would not.
 double sensorHueDeg(const Rgb& channel_response);
 
-// Extracts the coloured lines of a bgr8 or rgb8 image. Throws std::invalid_argument for another
-// encoding, a size that does not match, or expected_hues_deg of the wrong length.
+// Extracts the coloured lines of a colour image (bgr8, rgb8, their 16-bit and alpha forms, or raw
+// Bayer: colorImageRgb). Throws std::invalid_argument for a mono or unknown encoding, a size
+// that does not match, or expected_hues_deg of the wrong length.
 std::vector<ColoredPolyline> extractColoredLines(const cv::Mat& image, const std::string& encoding,
                                                  const ColorCode& code,
                                                  const CodedExtractionOptions& options);

@@ -106,6 +106,11 @@ class LineExtractor : public FrameLineExtractor {
 // colour as SegmentationOptions::min_signal describes. Throws as LineExtractor::extract does.
 cv::Mat laserSignal(const cv::Mat& image, const std::string& encoding, LaserColor color);
 
+// A colour image of any colour encoding LineExtractor::extract reads (Bayer demosaiced) as
+// CV_32FC3 in R, G, B order, 8-bit grey-level units. Throws std::invalid_argument for a mono or
+// unknown encoding, or a size that does not match it.
+cv::Mat colorImageRgb(const cv::Mat& image, const std::string& encoding);
+
 // The plain full-frame Steger detector (every filter over the whole image, no segmentation):
 // the baseline the benchmark compares against, and a reference in tests.
 LineDetections extractFullFrame(const cv::Mat& signal, const StegerOptions& options);
