@@ -12,12 +12,17 @@
   <arg name="laser_port" default="/dev/ttyACM1" doc="serial: the laser channel's port"/>
   <arg name="joint_port" default="/dev/ttyACM2" doc="serial: the joint channel's port"/>
   <arg name="baud" default="115200" doc="serial: baud rate (USB CDC ignores it)"/>
-  <arg name="calibration" doc="the calibration; every laser the schedule fires must be in it"/>
-  <arg name="laser_outputs" default="[0, 1]" doc="the laser id wired to each laser output"/>
+  <arg name="calibration"
+       doc="the calibration; the outputs and the schedule name only its lasers, and a colour in
+            laser_outputs means every one of its lasers of that colour"/>
+  <arg name="laser_outputs" default="[0, 1]"
+       doc="what each laser output drives, a laser id or a colour (every calibrated laser of it):
+            e.g. '[0, 1]' (cross-line) or '[red, yellow, green, cyan, blue, magenta]' (coded)"/>
   <arg name="schedule" default="alternate"
        doc="alternate (A, B, A, ...), alternate_ambient (and a frame with none), all, or steps
             like '0 | 1 | -'"/>
-  <arg name="power_percent" default="[100, 100]" doc="PWM power per output"/>
+  <arg name="power_percent" default="[100, 100]"
+       doc="PWM power per output, one per laser_outputs entry (an output's lasers share it)"/>
   <arg name="watchdog_s" default="0.2" doc="the firmware's laser watchdog"/>
   <arg name="rate_hz" default="20" doc="camera trigger rate"/>
   <arg name="exposure_us" default="400" doc="trigger pulse width = exposure"/>
@@ -36,6 +41,7 @@
     <param name="baud" value="$(arg baud)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
     <param name="exposure_us" value="$(arg exposure_us)"/>
+    <param name="calibration" value="$(arg calibration)"/>
     <rosparam param="outputs" subst_value="true">$(arg laser_outputs)</rosparam>
   </node>
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "scanner/LaserSettings.h"
 #include "scanner/core/calibration.h"
@@ -17,16 +18,16 @@ LaserControllerOptions readLaserControllerOptions(const ros::NodeHandle& private
   o.link = readDeviceLinkOptions(&p);
   o.calibration_path = p.required<std::string>("calibration");
   const Calibration calibration = loadCalibration(o.calibration_path);
-  for (const Laser& l : calibration.lasers) o.calibrated_ids.push_back(l.id);
-  o.outputs = p.required<std::vector<int>>("outputs");
-  checkLaserOutputs(o.outputs, o.calibrated_ids, o.calibration_path);
-  o.schedule = parseLaserSchedule(p.optional<std::string>("schedule", "alternate"), o.outputs);
+  o.wiring = parseLaserWiring(p.requiredIdsOrNames("outputs"), calibration.lasers,
+                              o.calibration_path);
+  o.schedule = parseLaserSchedule(p.optional<std::string>("schedule", "alternate"), o.wiring);
   o.power_percent = p.optional<std::vector<double>>(
-      "power_percent", std::vector<double>(o.outputs.size(), 100.0));
-  if (o.power_percent.size() != o.outputs.size()) {
+      "power_percent", std::vector<double>(o.wiring.size(), 100.0));
+  if (o.power_percent.size() != o.wiring.size()) {
     throw std::invalid_argument("parameter 'power_percent' has " +
                                 std::to_string(o.power_percent.size()) + " entries; give one per "
-                                "output (" + std::to_string(o.outputs.size()) + ")");
+                                "output (" + std::to_string(o.wiring.size()) + ": " +
+                                wiringToString(o.wiring) + ")");
   }
   for (double v : o.power_percent) {
     if (!(v >= 0.0 && v <= 100.0)) {
@@ -72,7 +73,8 @@ LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle pri
     publishSettings();
   });
   publishSettings();
-  ROS_INFO_STREAM("laser_controller: " << describeDevice(options_.link) << ", schedule "
+  ROS_INFO_STREAM("laser_controller: " << describeDevice(options_.link) << ", outputs "
+                                       << wiringToString(options_.wiring) << ", schedule "
                                        << scheduleToString(options_.schedule) << ", watchdog "
                                        << options_.watchdog_s * 1e3 << " ms"
                                        << (options_.enable ? "" : "; disarmed until ~enable"));
@@ -98,10 +100,10 @@ LaserControllerNode::~LaserControllerNode() {
 
 bool LaserControllerNode::configure(std::string* error) {
   if (!setWatchdog(*link_, options_.watchdog_s, error)) return false;
-  for (size_t i = 0; i < options_.outputs.size(); ++i) {
+  for (size_t i = 0; i < options_.wiring.size(); ++i) {
     if (!laserPower(*link_, static_cast<uint8_t>(i), options_.power_percent[i], error)) return false;
   }
-  return laserSchedule(*link_, scheduleMasks(options_.schedule, options_.outputs), error);
+  return laserSchedule(*link_, scheduleMasks(options_.schedule, options_.wiring), error);
 }
 
 void LaserControllerNode::supervise() {
@@ -173,9 +175,11 @@ void LaserControllerNode::publishSettings() {
     msg.armed = armed_;
     msg.fault = fault_;
   }
-  for (size_t i = 0; i < options_.outputs.size(); ++i) {
-    msg.laser_ids.push_back(options_.outputs[i]);
-    msg.power_percent.push_back(static_cast<float>(options_.power_percent[i]));
+  // Per laser, at its output's power.
+  for (int id : laserIdsOfMask(0xFFFF, options_.wiring)) {
+    msg.laser_ids.push_back(id);
+    msg.power_percent.push_back(
+        static_cast<float>(options_.power_percent[outputOfLaser(options_.wiring, id)]));
   }
   msg.schedule_steps = static_cast<uint32_t>(options_.schedule.steps.size());
   for (size_t k = 0; k < options_.schedule.steps.size(); ++k) {
@@ -231,10 +235,11 @@ bool LaserControllerNode::onDisable(std_srvs::Trigger::Request&, std_srvs::Trigg
 }
 
 bool LaserControllerNode::onSetPower(SetLaserPower::Request& req, SetLaserPower::Response& res) {
-  const auto at = std::find(options_.outputs.begin(), options_.outputs.end(), req.laser_id);
-  if (at == options_.outputs.end()) {
+  const int output = outputOfLaser(options_.wiring, req.laser_id);
+  if (output < 0) {
     res.success = false;
-    res.message = "laser " + std::to_string(req.laser_id) + " is wired to no output";
+    res.message = "laser " + std::to_string(req.laser_id) + " is wired to no output (outputs: " +
+                  wiringToString(options_.wiring) + ")";
     return true;
   }
   if (!(req.percent >= 0.0f && req.percent <= 100.0f)) {
@@ -242,11 +247,20 @@ bool LaserControllerNode::onSetPower(SetLaserPower::Request& req, SetLaserPower:
     res.message = "percent must lie in 0..100";
     return true;
   }
-  const size_t output = static_cast<size_t>(at - options_.outputs.begin());
+  // The power is the output's: every laser on it changes.
+  const std::vector<int>& shared = options_.wiring[output];
+  std::string lasers;
+  for (int id : shared) lasers += (lasers.empty() ? "" : ", ") + std::to_string(id);
+  const std::string which = "output " + std::to_string(output) +
+                            (shared.size() == 1 ? " (laser " + lasers + " alone)"
+                                                : " (lasers " + lasers + " share it)");
   std::string error;
   res.success = laserPower(*link_, static_cast<uint8_t>(output), req.percent, &error);
   if (res.success) options_.power_percent[output] = req.percent;
-  res.message = res.success ? "set" : "cannot set the power: " + error;
+  std::ostringstream percent;
+  percent << req.percent;
+  res.message = res.success ? "set " + which + " to " + percent.str() + " %"
+                            : "cannot set the power of " + which + ": " + error;
   publishSettings();
   return true;
 }

@@ -16,6 +16,28 @@ double ParamReader::inRange(const std::string& name, double fallback, double lo,
   return value;
 }
 
+std::vector<std::string> ParamReader::requiredIdsOrNames(const std::string& name) {
+  XmlRpc::XmlRpcValue list = required<XmlRpc::XmlRpcValue>(name);
+  const std::string usage = "; give a list of integers or names, e.g. [0, 1] or [red, yellow]";
+  if (list.getType() != XmlRpc::XmlRpcValue::TypeArray) {
+    throw std::invalid_argument("parameter '" + nh_.resolveName(name) + "' is no list" + usage);
+  }
+  std::vector<std::string> entries;
+  for (int i = 0; i < list.size(); ++i) {
+    XmlRpc::XmlRpcValue& v = list[i];
+    if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {
+      entries.push_back(std::to_string(static_cast<int>(v)));
+    } else if (v.getType() == XmlRpc::XmlRpcValue::TypeString) {
+      entries.push_back(static_cast<std::string>(v));
+    } else {
+      throw std::invalid_argument("parameter '" + nh_.resolveName(name) + "' entry " +
+                                  std::to_string(i) + " is neither an integer nor a string" +
+                                  usage);
+    }
+  }
+  return entries;
+}
+
 void ParamReader::rejectUnknown() const {
   std::vector<std::string> names;
   nh_.getParamNames(names);

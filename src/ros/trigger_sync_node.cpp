@@ -1,6 +1,7 @@
 #include "scanner/ros/trigger_sync_node.h"
 
 #include "scanner/TriggerEvent.h"
+#include "scanner/core/calibration.h"
 #include "scanner/devices/device_commands.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -19,24 +20,26 @@ TriggerSyncOptions readTriggerSyncOptions(const ros::NodeHandle& private_nh) {
                                 std::to_string(1e6 / o.rate_hz) + " us)");
   }
   o.start = p.optional<bool>("start", o.start);
-  o.outputs = p.required<std::vector<int>>("outputs");
-  if (o.outputs.empty() || o.outputs.size() > scanner_fw::kMaxLasers) {
-    throw std::invalid_argument("parameter 'outputs' must list the laser id of each of the 1.." +
-                                std::to_string(scanner_fw::kMaxLasers) +
-                                " laser outputs, e.g. [0, 1]");
+  const std::vector<std::string> outputs = p.requiredIdsOrNames("outputs");
+  o.calibration_path = p.optional<std::string>("calibration", o.calibration_path);
+  if (o.calibration_path.empty()) {
+    for (const std::string& entry : outputs) {
+      if (entry.find_first_not_of("0123456789+- \t") != std::string::npos) {
+        throw std::invalid_argument("parameter 'outputs' entry '" + entry + "' is no laser id; "
+                                    "to wire a colour, set the parameter 'calibration' to the "
+                                    "calibration file, whose lasers say which have that colour "
+                                    "(scanner_devices.launch passes its own)");
+      }
+    }
+    o.wiring = parseLaserWiring(outputs);
+  } else {
+    o.wiring = parseLaserWiring(outputs, loadCalibration(o.calibration_path).lasers,
+                                o.calibration_path);
   }
   o.pairing.max_latency_s = p.inRange("max_latency_s", o.pairing.max_latency_s, 1e-4, 1.0);
   o.pairing.max_wait_s = p.inRange("max_wait_s", o.pairing.max_wait_s, 0.0, 10.0);
   p.rejectUnknown();
   return o;
-}
-
-std::vector<int> laserIdsOfMask(uint16_t mask, const std::vector<int>& outputs) {
-  std::vector<int> ids;
-  for (size_t i = 0; i < outputs.size() && i < 16; ++i) {
-    if (mask & (1u << i)) ids.push_back(outputs[i]);
-  }
-  return ids;
 }
 
 TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
@@ -68,7 +71,8 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
     supervise();
   });
   ROS_INFO_STREAM("trigger_sync: " << describeDevice(options_.link) << ", " << options_.rate_hz
-                                   << " Hz, exposure " << options_.exposure_us << " us"
+                                   << " Hz, exposure " << options_.exposure_us << " us, outputs "
+                                   << wiringToString(options_.wiring)
                                    << (options_.start ? "" : "; waiting for ~start"));
 }
 
@@ -150,7 +154,7 @@ void TriggerSyncNode::onDeviceEvent(const scanner_fw::Frame& frame, double) {
   event.header.stamp = ros::Time(*stamp);
   event.sequence = pulse->sequence;
   event.exposure_s = pulse->exposure_us * 1e-6;
-  event.laser_ids = laserIdsOfMask(pulse->laser_mask, options_.outputs);
+  event.laser_ids = laserIdsOfMask(pulse->laser_mask, options_.wiring);
   event_pub_.publish(event);
   event_diag_->tick(event.header.stamp);
   ++pulses_;

@@ -427,6 +427,38 @@ TEST_F(DevicesEmulatedTest, BadPortAndBadScheduleAreReportedClearly) {
   EXPECT_NE(out.find("drives laser 7, which the calibration"), std::string::npos) << out;
 }
 
+// An output may name a colour: every calibrated laser of it (both of the cross-line projector's
+// lasers are green). trigger_sync needs the calibration for that; a colour no laser has is refused.
+TEST_F(DevicesEmulatedTest, ColourOutputsAreResolvedThroughTheCalibration) {
+  std::string out;
+  const int no_calibration = test_support::run(
+      "rosparam set /trigger_colour/outputs '[green]' && "
+      "timeout 20 rosrun scanner trigger_sync __name:=trigger_colour _device:=sim",
+      &out);
+  EXPECT_EQ(no_calibration, 1) << out;
+  EXPECT_NE(out.find("parameter 'outputs' entry 'green' is no laser id; to wire a colour, set "
+                     "the parameter 'calibration'"),
+            std::string::npos)
+      << out;
+  const int green = test_support::run(
+      "rosparam set /laser_colour/outputs '[green]' && "
+      "timeout 4 rosrun scanner laser_controller __name:=laser_colour _device:=sim _calibration:=" +
+          calibration_ + " laser_settings:=/unused_laser_settings",
+      &out);
+  EXPECT_EQ(green, 124) << "it should run:\n" << out;
+  EXPECT_NE(out.find("outputs [[0, 1]], schedule 0 1"), std::string::npos) << out;
+  const int cyan = test_support::run(
+      "rosparam set /laser_cyan/outputs '[0, cyan]' && "
+      "timeout 20 rosrun scanner laser_controller __name:=laser_cyan _device:=sim _calibration:=" +
+          calibration_,
+      &out);
+  EXPECT_EQ(cyan, 1) << out;
+  EXPECT_NE(out.find("laser output 1 drives every cyan laser, but the calibration"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("(its colours: green)"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace scanner
 

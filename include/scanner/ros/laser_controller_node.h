@@ -24,16 +24,18 @@ namespace scanner {
 struct LaserControllerOptions {
   DeviceLinkOptions link;
   std::string calibration_path;        // required: the lasers must be calibrated
-  std::vector<int> calibrated_ids;     // from the calibration
-  std::vector<int> outputs;            // required: the laser id wired to each output
+  // Required (parameter `outputs`): the lasers each output drives, one entry per output, a laser
+  // id or a colour of the calibration's lasers (laser_schedule.h parseLaserWiring).
+  LaserWiring wiring;
   LaserSchedule schedule;              // parsed from the `schedule` parameter (laser_schedule.h)
   std::vector<double> power_percent;   // per output, 0..100 (default 100 each)
   bool enable = true;                  // arm the lasers as soon as the device answers
   double watchdog_s = 0.2;             // the firmware's laser watchdog
 };
 
-// Reads and validates the private parameters, and the calibration's laser ids; throws
-// std::invalid_argument naming the parameter (a schedule naming a laser the calibration lacks).
+// Reads and validates the private parameters, and the calibration's lasers; throws
+// std::invalid_argument naming the parameter (an output or a schedule naming a laser the
+// calibration lacks, a colour none of its lasers has).
 LaserControllerOptions readLaserControllerOptions(const ros::NodeHandle& private_nh);
 
 class LaserControllerNode {

@@ -5,6 +5,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <ros/node_handle.h>
 
@@ -39,6 +40,11 @@ class ParamReader {
   }
 
   double inRange(const std::string& name, double fallback, double lo, double hi);
+
+  // A required list of integers and strings (YAML "[0, 1]" or "[red, yellow]"), each entry as
+  // text: "0", "red". Throws std::invalid_argument naming the parameter when it is missing, no
+  // list, or holds another type.
+  std::vector<std::string> requiredIdsOrNames(const std::string& name);
 
   // Throws std::invalid_argument naming every private parameter that was set but never read.
   void rejectUnknown() const;

@@ -18,6 +18,7 @@
 #include <std_srvs/Trigger.h>
 
 #include "scanner/core/frame_pairing.h"
+#include "scanner/core/laser_schedule.h"
 #include "scanner/ros/device_link.h"
 #include "scanner/ros/node_diagnostics.h"
 
@@ -28,15 +29,16 @@ struct TriggerSyncOptions {
   double rate_hz = 20.0;          // trigger pulses per second (the camera's frame rate)
   double exposure_us = 400.0;     // the trigger pulse's width: the exposure (trigger-width mode)
   bool start = true;              // start the pulses as soon as the device answers
-  std::vector<int> outputs;       // required: the laser id wired to each laser output (bit i)
+  // Required (parameter `outputs`): the lasers each laser output (bit i) drives, one entry per
+  // output, a laser id or a colour (core/laser_schedule.h parseLaserWiring).
+  LaserWiring wiring;
+  std::string calibration_path;   // "": none; required when an output names a colour
   FramePairingOptions pairing;    // frames (camera_info stamps) against pulses
 };
 
-// Reads and validates the private parameters; throws std::invalid_argument naming the parameter.
+// Reads and validates the private parameters (and the calibration's lasers when it is given);
+// throws std::invalid_argument naming the parameter.
 TriggerSyncOptions readTriggerSyncOptions(const ros::NodeHandle& private_nh);
-
-// The laser ids of a device mask through `outputs` (bit i -> outputs[i]; bits beyond are ignored).
-std::vector<int> laserIdsOfMask(uint16_t mask, const std::vector<int>& outputs);
 
 class TriggerSyncNode {
  public:
