@@ -210,15 +210,9 @@ void SimNode::stepDevice(double t) {
          exposures_.front().start_s + exposures_.front().exposure_s + options_.image_latency_s <= t) {
     const sim::SimExposure e = exposures_.front();
     exposures_.pop_front();
-    std::vector<int> lasers;
-    std::vector<double> power;
-    for (size_t i = 0; i < rig.lasers.size(); ++i) {
-      if (e.lasers_mask & (1u << i)) {
-        lasers.push_back(rig.lasers[i].laser.id);
-        power.push_back(e.power_percent[i]);
-      }
-    }
-    renderAndPublish(e.sequence, e.start_s, e.exposure_s, lasers, power);
+    // Bit i of the mask lights every laser of output i.
+    const sim::LitLasers lit = sim::litLasers(e, rig);
+    renderAndPublish(e.sequence, e.start_s, e.exposure_s, lit.laser_ids, lit.power_percent);
   }
 }
 

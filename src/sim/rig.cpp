@@ -166,6 +166,18 @@ RigConfig parseRig(const std::string& yaml_text, const std::string& source) {
     }
   }
   if (rig.lasers.empty()) projector.fail("lasers", "must list at least one laser");
+  // The microcontroller has 16 outputs: the coded projector's 54 sheets share one per colour.
+  if (projector.defined("coded")) {
+    for (const CodeColor& color : sixColors()) {
+      std::vector<int> sheets;
+      for (const SimLaser& s : rig.lasers) {
+        if (s.laser.color == color.name) sheets.push_back(s.laser.id);
+      }
+      if (!sheets.empty()) rig.wiring.push_back(sheets);
+    }
+  } else {
+    for (const SimLaser& s : rig.lasers) rig.wiring.push_back({s.laser.id});
+  }
   projector.finish();
 
   StrictMap sensor = root.map("sensor");

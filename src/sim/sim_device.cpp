@@ -13,6 +13,15 @@ constexpr double kJointHistory_s = 5.0;  // exposures are rendered well within t
 
 }  // namespace
 
+LitLasers litLasers(const SimExposure& exposure, const RigConfig& rig) {
+  LitLasers lit;
+  lit.laser_ids = laserIdsOfMask(exposure.lasers_mask, rig.wiring);
+  for (int id : lit.laser_ids) {
+    lit.power_percent.push_back(exposure.power_percent[outputOfLaser(rig.wiring, id)]);
+  }
+  return lit;
+}
+
 class SimDevice::Board : public scanner_fw::Board {
  public:
   explicit Board(SimDevice& device) : device_(device) {}
@@ -30,15 +39,28 @@ class SimDevice::Board : public scanner_fw::Board {
 
 SimDevice::SimDevice(const RigConfig& rig, const SimDeviceOptions& options)
     : rig_(rig), options_(options), rng_(options.seed) {
-  if (rig_.lasers.size() > scanner_fw::kMaxLasers) {
-    throw std::invalid_argument("the rig has " + std::to_string(rig_.lasers.size()) +
-                                " lasers; the firmware drives at most " +
-                                std::to_string(scanner_fw::kMaxLasers) + " outputs");
+  if (rig_.wiring.size() > scanner_fw::kMaxLasers) {
+    throw std::invalid_argument("the rig wires its lasers to " +
+                                std::to_string(rig_.wiring.size()) + " outputs (a cross-line "
+                                "projector one per laser, a coded one one per colour); the "
+                                "firmware drives at most " +
+                                std::to_string(scanner_fw::kMaxLasers) + ": use fewer lasers, "
+                                "or run the simulator with trigger_mode internal or external");
+  }
+  for (size_t i = 0; i < rig_.wiring.size(); ++i) {
+    for (int id : rig_.wiring[i]) {
+      if (std::none_of(rig_.lasers.begin(), rig_.lasers.end(),
+                       [id](const SimLaser& l) { return l.laser.id == id; })) {
+        throw std::invalid_argument("the rig's laser output " + std::to_string(i) +
+                                    " drives laser " + std::to_string(id) + ", which the rig "
+                                    "lacks; fix RigConfig::wiring");
+      }
+    }
   }
   if (!(options_.link_latency_s >= 0) || !(options_.link_jitter_s >= 0)) {
     throw std::invalid_argument("the simulated link's latency and jitter must be >= 0");
   }
-  options_.firmware.laser_count = static_cast<uint8_t>(std::max<size_t>(1, rig_.lasers.size()));
+  options_.firmware.laser_count = static_cast<uint8_t>(std::max<size_t>(1, rig_.wiring.size()));
   options_.firmware.encoder_bits = static_cast<uint8_t>(rig_.encoder.bits);
   now_s_ = options_.time_origin_s;
   joint_.push_back({now_s_, options_.start_angle_rad, 0.0});

@@ -12,6 +12,8 @@
 
 #include "scanner/FrameTruth.h"
 #include "scanner/LaserSettings.h"
+#include "scanner/LaserState.h"
+#include "scanner/SetLaserPower.h"
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/geometry.h"
 #include "scanner/ros/topics.h"
@@ -33,6 +35,8 @@ class SimDevicesTest : public ::testing::Test {
         [this](const sensor_msgs::JointState::ConstPtr& m) { joints_.push_back(*m); });
     settings_sub_ = nh_.subscribe<LaserSettings>(topics::kLaserSettings, 10,
         [this](const LaserSettings::ConstPtr& m) { settings_ = *m; });
+    state_sub_ = nh_.subscribe<LaserState>(topics::kLaserState, 200,
+        [this](const LaserState::ConstPtr& m) { states_.push_back(*m); });
     diag_sub_ = nh_.subscribe<diagnostic_msgs::DiagnosticArray>("/diagnostics", 100,
         [this](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
           for (const auto& s : m->status) diagnostics_[s.name] = s;
@@ -52,7 +56,8 @@ class SimDevicesTest : public ::testing::Test {
   }
 
   ros::NodeHandle nh_;
-  ros::Subscriber trigger_sub_, truth_sub_, joint_sub_, settings_sub_, diag_sub_;
+  ros::Subscriber trigger_sub_, truth_sub_, joint_sub_, settings_sub_, state_sub_, diag_sub_;
+  std::vector<LaserState> states_;  // what the simulated lasers emitted, per frame
   std::map<uint64_t, TriggerEvent> triggers_;
   std::map<uint64_t, FrameTruth> truths_;
   std::vector<sensor_msgs::JointState> joints_;
@@ -142,6 +147,43 @@ TEST_F(SimDevicesTest, TriggerEventsCarryTheTrueExposureTimesAndLasers) {
   for (const auto& [name, status] : diagnostics_) {
     std::printf("diagnostics %s: %d %s\n", name.c_str(), status.level, status.message.c_str());
   }
+}
+
+// ~set_power sets a laser's output: laser_controller reports it per laser, and the simulated
+// laser emits at it (the firmware's per-output power, mapped to the lasers by the rig's wiring).
+TEST_F(SimDevicesTest, SetPowerReachesTheLaserOnItsOutput) {
+  ASSERT_TRUE(spinUntil([&] { return settings_.armed && states_.size() >= 3; }, 60.0));
+  EXPECT_EQ(settings_.laser_ids, (std::vector<int>{0, 1}));
+  EXPECT_EQ(settings_.power_percent, (std::vector<float>{100.0f, 100.0f}));
+  ros::ServiceClient client = nh_.serviceClient<SetLaserPower>("/laser_controller/set_power");
+  ASSERT_TRUE(client.waitForExistence(ros::Duration(10.0)));
+  SetLaserPower srv;
+  srv.request.laser_id = 5;
+  srv.request.percent = 50.0f;
+  ASSERT_TRUE(client.call(srv));
+  EXPECT_FALSE(srv.response.success);
+  EXPECT_EQ(srv.response.message, "laser 5 is wired to no output (outputs: [0, 1])");
+  srv.request.laser_id = 1;
+  ASSERT_TRUE(client.call(srv));
+  EXPECT_TRUE(srv.response.success) << srv.response.message;
+  EXPECT_EQ(srv.response.message, "set output 1 (laser 1 alone) to 50 %");
+  ASSERT_TRUE(spinUntil([&] { return settings_.power_percent == std::vector<float>{100.0f, 50.0f}; },
+                        5.0));
+  // Frames exposed from now on: laser 1 at 50 %, laser 0 still at 100 %.
+  const size_t from = states_.size() + 3;  // past the frames already on their way
+  ASSERT_TRUE(spinUntil([&] { return states_.size() >= from + 6; }, 60.0));
+  size_t lit[2] = {0, 0};
+  for (size_t k = from; k < states_.size(); ++k) {
+    const LaserState& s = states_[k];
+    ASSERT_EQ(s.laser_ids, (std::vector<int>{0, 1}));
+    for (size_t i = 0; i < 2; ++i) {
+      if (!s.on[i]) continue;
+      EXPECT_EQ(s.power_percent[i], i == 1 ? 50.0f : 100.0f) << "sequence " << s.sequence;
+      ++lit[i];
+    }
+  }
+  EXPECT_GE(lit[0], 1u);
+  EXPECT_GE(lit[1], 1u);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "protocol.h"
+#include "scanner/core/color_code.h"
 #include "scanner/core/geometry.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/sim_device.h"
@@ -16,6 +17,8 @@ namespace {
 
 using namespace scanner_fw;
 
+const std::string kConfig = std::string(SCANNER_SOURCE_DIR) + "/config";
+
 RigConfig testRig() {
   RigConfig rig;
   SimLaser a, b;
@@ -24,6 +27,7 @@ RigConfig testRig() {
   a.laser.id = 0;
   b.laser.id = 1;
   rig.lasers = {a, b};
+  rig.wiring = {{0}, {1}};
   rig.encoder.bits = 12;
   rig.encoder.noise_rad = 0.0;
   rig.encoder.latency_s = 0.0;
@@ -179,6 +183,89 @@ TEST_F(SimDeviceTest, StepperTurnsTheJointAndTheEncoderReadsIt) {
   }
   // 200 Hz for 3 s.
   EXPECT_NEAR(samples, 600, 3);
+}
+
+TEST(RigWiring, CrossLineIsOneLaserPerOutputAndCodedOneColourPerOutput) {
+  EXPECT_EQ(loadRig(kConfig + "/sim_rig.yaml").wiring, (LaserWiring{{0}, {1}}));
+  const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
+  ASSERT_EQ(rig.wiring.size(), 6u);
+  std::vector<int> wired;
+  for (size_t i = 0; i < rig.wiring.size(); ++i) {
+    SCOPED_TRACE("output " + std::to_string(i));
+    // Output i: every sheet of the i-th of red, yellow, green, cyan, blue, magenta.
+    const std::string& color = sixColors()[i].name;
+    std::vector<int> of_color;
+    for (const SimLaser& l : rig.lasers) {
+      if (l.laser.color == color) of_color.push_back(l.laser.id);
+    }
+    EXPECT_FALSE(of_color.empty());
+    EXPECT_EQ(rig.wiring[i], of_color) << color;
+    wired.insert(wired.end(), rig.wiring[i].begin(), rig.wiring[i].end());
+  }
+  std::sort(wired.begin(), wired.end());
+  std::vector<int> all(54);
+  for (int id = 0; id < 54; ++id) all[id] = id;
+  EXPECT_EQ(wired, all) << "every sheet on exactly one output";
+}
+
+TEST_F(SimDeviceTest, CodedRigMasksLightTheirColoursSheets) {
+  const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
+  device_ = std::make_unique<SimDevice>(rig, options_);
+  EXPECT_EQ(device_->firmware().config().laser_count, 6);
+  std::vector<SimExposure> exposures;
+  std::vector<SimBytes> out;
+  // Red alone, then green and magenta (outputs 0; 2 and 5), green at 40 %.
+  device_->fromHost(kLaserChannel, frame(kLaserSchedule, 1, {2, 0x01, 0x00, 0x24, 0x00}), 1.0);
+  device_->fromHost(kLaserChannel, frame(kLaserPower, 2, {2, 40}), 1.0);
+  device_->fromHost(kLaserChannel, frame(kLaserEnable, 3), 1.0);
+  device_->fromHost(kTriggerChannel, frame(kTriggerStart, 4, u32s({50000, 400})), 1.0);
+  run(1.0, 1.3, &exposures, &out);
+  ASSERT_GE(exposures.size(), 4u);
+  auto sheetsOf = [&](const std::vector<std::string>& colors) {
+    std::vector<int> ids;
+    for (const SimLaser& l : rig.lasers) {
+      if (std::find(colors.begin(), colors.end(), l.laser.color) != colors.end()) {
+        ids.push_back(l.laser.id);
+      }
+    }
+    return ids;
+  };
+  for (size_t k = 0; k < exposures.size(); ++k) {
+    SCOPED_TRACE("pulse " + std::to_string(k));
+    const LitLasers lit = litLasers(exposures[k], rig);
+    ASSERT_EQ(lit.power_percent.size(), lit.laser_ids.size());
+    if (k % 2 == 0) {
+      EXPECT_EQ(exposures[k].lasers_mask, 0x01);
+      EXPECT_EQ(lit.laser_ids, sheetsOf({"red"}));
+      for (double p : lit.power_percent) EXPECT_EQ(p, 100.0);
+    } else {
+      EXPECT_EQ(exposures[k].lasers_mask, 0x24);
+      EXPECT_EQ(lit.laser_ids, sheetsOf({"green", "magenta"}));
+      for (size_t i = 0; i < lit.laser_ids.size(); ++i) {
+        EXPECT_EQ(lit.power_percent[i], rig.lasers[lit.laser_ids[i]].laser.color == "green" ? 40.0
+                                                                                           : 100.0)
+            << "sheet " << lit.laser_ids[i];
+      }
+    }
+  }
+}
+
+TEST_F(SimDeviceTest, MoreOutputsThanTheFirmwareHasAreRefused) {
+  RigConfig rig = testRig();
+  rig.wiring.assign(17, {0});
+  try {
+    SimDevice device(rig, options_);
+    FAIL() << "accepted 17 outputs";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the rig wires its lasers to 17 outputs"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("the firmware drives at most 16"), std::string::npos)
+        << e.what();
+  }
+  rig = testRig();
+  rig.wiring = {{0}, {1, 7}};
+  EXPECT_THROW(SimDevice(rig, options_), std::invalid_argument);  // no laser 7
 }
 
 }  // namespace

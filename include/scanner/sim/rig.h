@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "scanner/core/calibration.h"
+#include "scanner/core/laser_schedule.h"
 #include "scanner/sim/scene.h"
 
 namespace scanner {
@@ -46,6 +47,10 @@ struct RigConfig {
   std::optional<FlatPort> port;   // n_water is taken from the scene's medium
   Rigid3 rotor_T_camera = Rigid3::Identity();
   std::vector<SimLaser> lasers;
+  // The microcontroller's laser outputs: wiring[i] the laser ids output i (bit i of a mask)
+  // drives. The cross-line projector: one laser per output in the file's order; the coded one: one
+  // output per colour its pattern uses, in sixColors() order (core/color_code.h).
+  LaserWiring wiring;
   SensorConfig sensor;
   EncoderConfig encoder;
   int supersampling = 3;  // samples per pixel side where a laser sheet is seen

@@ -19,7 +19,8 @@ namespace scanner {
 namespace sim {
 
 struct SimDeviceOptions {
-  scanner_fw::FirmwareConfig firmware;  // laser_count and encoder_bits are taken from the rig
+  // laser_count (the rig's outputs, RigConfig::wiring) and encoder_bits are taken from the rig.
+  scanner_fw::FirmwareConfig firmware;
   double time_origin_s = 0.0;      // simulated time at which the device clock reads clock_offset_s
   double clock_offset_s = 1000.0;  // the device's clock at time_origin_s (it booted earlier)
   double clock_drift_ppm = 40.0;   // the device's crystal runs this much fast
@@ -35,9 +36,18 @@ struct SimExposure {
   uint32_t sequence = 0;      // the firmware's pulse number (its kTriggerEvent's)
   double start_s = 0.0;       // simulated time of the trigger's rising edge
   double exposure_s = 0.0;    // until the falling edge
-  uint16_t lasers_mask = 0;   // outputs that emitted at some moment of the exposure
-  uint8_t power_percent[scanner_fw::kMaxLasers] = {};
+  uint16_t lasers_mask = 0;   // outputs that emitted at some moment of the exposure (bit i:
+                              // every laser of the rig's wiring[i])
+  uint8_t power_percent[scanner_fw::kMaxLasers] = {};  // per output
 };
+
+// What an exposure lit: every laser of each output in its mask (through rig.wiring), in id order,
+// each at its output's power.
+struct LitLasers {
+  std::vector<int> laser_ids;
+  std::vector<double> power_percent;  // per laser_ids entry
+};
+LitLasers litLasers(const SimExposure& exposure, const RigConfig& rig);
 
 // Bytes on their way to the host.
 struct SimBytes {
@@ -48,6 +58,8 @@ struct SimBytes {
 
 class SimDevice {
  public:
+  // Throws std::invalid_argument when the rig wires more outputs than the firmware has (16) or
+  // an output to a laser the rig lacks.
   SimDevice(const RigConfig& rig, const SimDeviceOptions& options);
   ~SimDevice();
   SimDevice(const SimDevice&) = delete;
