@@ -60,7 +60,8 @@ bool triggerStop(FirmwareLink& link, std::string* error);
 
 // Laser channel: pulse k fires masks[k % size] (1..kMaxScheduleSteps masks).
 bool laserSchedule(FirmwareLink& link, const std::vector<uint16_t>& masks, std::string* error);
-// Laser `laser` (0..kMaxLasers-1) at percent (0..100, rounded to whole percent).
+// Laser output `laser` (0..kMaxLasers-1; every laser wired to it) at percent (0..100, rounded to
+// whole percent).
 bool laserPower(FirmwareLink& link, uint8_t laser, double percent, std::string* error);
 bool laserEnable(FirmwareLink& link, std::string* error);
 bool laserDisable(FirmwareLink& link, std::string* error);
