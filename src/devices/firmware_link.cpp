@@ -177,10 +177,15 @@ void FirmwareLink::run() {
     double wait_s;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      wait_s = secondsBetween(SteadyClock::now(), next_heartbeat_);
+      wait_s = secondsBetween(timerNow(), next_heartbeat_);
     }
     serviceOnce(std::min(std::max(wait_s, 0.0), options_.heartbeat_period_s));
   }
+}
+
+SteadyClock::time_point FirmwareLink::timerNow() const {
+  if (!options_.timers_on_host_clock) return SteadyClock::now();
+  return SteadyClock::time_point(toDuration(clock_()));
 }
 
 bool FirmwareLink::openLink() {
@@ -219,8 +224,8 @@ bool FirmwareLink::openLink() {
     heartbeats_in_flight_.clear();
     parser_ = scanner_fw::FrameParser();
     // The first heartbeat at once: it arms the device's watchdog and starts the clock sync.
-    next_heartbeat_ = SteadyClock::now();
-    last_frame_ = SteadyClock::now();  // the staleness clock starts at the open
+    next_heartbeat_ = timerNow();
+    last_frame_ = timerNow();  // the staleness clock starts at the open
   }
   log(false, "connected the " + where());
   if (on_connect_) on_connect_();
@@ -283,7 +288,7 @@ void FirmwareLink::serviceOnce(double max_wait_s) {
     ++status_.parse_errors;
   }
 
-  const auto now = SteadyClock::now();
+  const auto now = timerNow();
   bool due = false;
   std::string stale_message, waiting_message;
   bool answering_again = false;
@@ -344,7 +349,7 @@ void FirmwareLink::sendHeartbeat() {
   }
   writer.u32(token);
   const double send_s = clock_();
-  const auto sent = SteadyClock::now();
+  const auto sent = timerNow();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     heartbeats_in_flight_.push_back({token, send_s, sent});
@@ -385,7 +390,7 @@ void FirmwareLink::handleFrame(const scanner_fw::Frame& frame, double host_recei
   uint64_t previous_us = 0, device_us = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    last_frame_ = SteadyClock::now();
+    last_frame_ = timerNow();
     have_frame_ = true;
     if (!stale_logged_) status_.answering = true;
     if (frame.type == scanner_fw::kHeartbeatReply) {
@@ -470,7 +475,7 @@ bool FirmwareLink::transact(uint8_t type, const uint8_t* payload, uint8_t size, 
 
   if (!sendFrame(type, pending.seq, payload, size, error)) return false;
 
-  const auto deadline = SteadyClock::now() + toDuration(options_.reply_timeout_s);
+  const auto deadline = timerNow() + toDuration(options_.reply_timeout_s);
   if (onLinkThread()) {
     // A handler's command: nobody else reads the link, so serve it here until the reply.
     while (true) {
@@ -478,7 +483,7 @@ bool FirmwareLink::transact(uint8_t type, const uint8_t* payload, uint8_t size, 
         std::lock_guard<std::mutex> lock(mutex_);
         if (pending.done) break;
       }
-      const auto now = SteadyClock::now();
+      const auto now = timerNow();
       if (now >= deadline || !link_ || stop_) break;
       serviceOnce(std::min(secondsBetween(now, deadline), options_.heartbeat_period_s));
     }
@@ -529,7 +534,7 @@ bool FirmwareLink::request(uint8_t type, const uint8_t* payload, uint8_t size,
 LinkStatus FirmwareLink::status() const {
   std::lock_guard<std::mutex> lock(mutex_);
   LinkStatus s = status_;
-  if (have_frame_) s.last_reply_age_s = secondsBetween(last_frame_, SteadyClock::now());
+  if (have_frame_) s.last_reply_age_s = secondsBetween(last_frame_, timerNow());
   s.clock = clock_sync_.estimate();
   return s;
 }

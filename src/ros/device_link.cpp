@@ -49,6 +49,7 @@ std::unique_ptr<FirmwareLink> makeFirmwareLink(ros::NodeHandle nh, const DeviceL
   link.channel = channel;
   link.heartbeat_period_s = options.heartbeat_period_s;
   link.retry_period_s = options.retry_period_s;
+  link.timers_on_host_clock = options.device != "serial";  // the simulator's: simulated time
   // The host's clock is ROS time, so in simulation the device's clock maps to simulated time.
   auto result = std::make_unique<FirmwareLink>(
       factory, []() { return ros::Time::now().toSec(); }, link);

@@ -804,9 +804,12 @@ BlockMeasurement measureBlock(const SceneObject& block, const SceneObject& board
     const bool near_outline = std::abs(q[mid]) < 0.5 * block.size[mid] + 0.03 &&
                               std::abs(q[longest]) < 0.5 * block.size[longest] + 0.03;
     if (!near_outline) continue;
-    if (surfaceDistance(block, p) < tolerance_m) {
+    // Each point to the nearer surface: the board beside the block's base lies within the
+    // tolerance of the block too, and would lengthen it.
+    const double to_block = surfaceDistance(block, p), to_board = surfaceDistance(board, p);
+    if (to_block < tolerance_m && to_block <= to_board) {
       on_block.push_back(q);
-    } else if (surfaceDistance(board, p) < tolerance_m) {
+    } else if (to_board < tolerance_m) {
       on_board.push_back(q);
     }
   }

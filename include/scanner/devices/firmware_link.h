@@ -56,6 +56,10 @@ struct FirmwareLinkOptions {
   // While the device does not answer, a heartbeat only this often (a probe), so that a device
   // whose replies are lost still sees its watchdog trip (longer than the firmware's watchdogs).
   double probe_period_s = 1.0;
+  // Heartbeats, reply timeouts and staleness on the HostClock rather than the steady clock: the
+  // simulator's device lives on simulated time, which stands still while a frame renders (a
+  // coded frame takes seconds); on the wall clock it would seem not to answer.
+  bool timers_on_host_clock = false;
   ClockSyncOptions clock;
 };
 
@@ -137,6 +141,8 @@ class FirmwareLink {
 
   LinkFactory factory_;
   HostClock clock_;
+  // Now on the clock the timers run on (options_.timers_on_host_clock).
+  std::chrono::steady_clock::time_point timerNow() const;
   FirmwareLinkOptions options_;
   EventHandler on_event_;
   std::function<void()> on_connect_;
