@@ -3,10 +3,15 @@
 // pooled by range, and the outliers.
 //   scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml | --no-coverage] [--json]
 //             [--outlier-mm 10] [--coverage-step-deg 2] [--coverage-radius-mm 20]
+//             [--blocks BOARD]
+// --blocks measures every box of the scene whose name ends in _block as the coded-projector
+// paper did (points, length, width, depth, against the board it stands on).
 // The cloud is in scanner_base, metres (what the accumulator saves). Exit status: 0 on success,
 // 2 for bad options or input (nothing is reported), 1 for anything else that fails.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <stdexcept>
@@ -24,7 +29,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml | --no-coverage]\n"
     "                 [--json] [--outlier-mm MM] [--coverage-step-deg DEG]\n"
-    "                 [--coverage-radius-mm MM]\n"
+    "                 [--coverage-radius-mm MM] [--blocks BOARD]\n"
     "  --cloud FILE             the scanned cloud, PLY in scanner_base metres\n"
     "  --scene FILE             the scene it was scanned from (config/scenes/*.yaml)\n"
     "  --rig FILE               the rig the scan used, for coverage (default\n"
@@ -34,7 +39,10 @@ constexpr const char* kUsage =
     "  --outlier-mm MM          points farther than this from every surface are outliers (10)\n"
     "  --coverage-step-deg DEG  joint angle step of the visibility ray casting (2)\n"
     "  --coverage-radius-mm MM  a visible sample is covered by a point of its object within\n"
-    "                           this distance (20)\n";
+    "                           this distance (20)\n"
+    "  --blocks BOARD           also measure each box named *_block standing on the object\n"
+    "                           BOARD: points, length, width, depth (the coded-projector\n"
+    "                           paper's table)\n";
 
 // Thrown for a bad command line or input: the message names the option or file and the fix.
 struct InputError : std::runtime_error {
@@ -45,6 +53,7 @@ struct Arguments {
   std::string cloud, scene;
   std::string rig = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
   bool coverage = true, json = false;
+  std::string blocks_board;  // --blocks
   scanner::sim::EvaluationOptions options;
 };
 
@@ -75,6 +84,7 @@ Arguments parseArguments(int argc, char** argv) {
     else if (arg == "--rig") a.rig = value();
     else if (arg == "--no-coverage") a.coverage = false;
     else if (arg == "--json") a.json = true;
+    else if (arg == "--blocks") a.blocks_board = value();
     else if (arg == "--outlier-mm") a.options.outlier_mm = number(arg, value());
     else if (arg == "--coverage-step-deg") a.options.coverage_step_deg = number(arg, value());
     else if (arg == "--coverage-radius-mm") a.options.coverage_radius_mm = number(arg, value());
@@ -156,8 +166,44 @@ int main(int argc, char** argv) {
       std::cout << "Cloud " << args.cloud << " against scene " << args.scene << "\n\n"
                 << sim::toTable(evaluation);
     }
+    if (!args.blocks_board.empty()) {
+      const sim::SceneObject* board = nullptr;
+      for (const sim::SceneObject& o : scene.objects) {
+        if (o.name == args.blocks_board) board = &o;
+      }
+      if (!board) throw InputError("--blocks: the scene has no object '" + args.blocks_board + "'");
+      std::vector<Point3> points;
+      for (const ScanPoint& p : cloud) points.emplace_back(p.x, p.y, p.z);
+      std::printf("\nBlocks on %s (the coded-projector paper's measures; errors against the "
+                  "true size)\n%-14s %8s %18s %18s %18s\n", args.blocks_board.c_str(), "block",
+                  "points", "length mm", "width mm", "depth mm");
+      for (const sim::SceneObject& o : scene.objects) {
+        const std::string suffix = "_block";
+        if (o.type != sim::SceneObject::Type::kBox || o.name.size() < suffix.size() ||
+            o.name.compare(o.name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+          continue;
+        }
+        const sim::BlockMeasurement m = sim::measureBlock(o, *board, points);
+        std::vector<double> size = {o.size.x(), o.size.y(), o.size.z()};
+        std::sort(size.begin(), size.end());
+        auto cell = [](double measured, double truth, bool known) {
+          char text[64];
+          if (!known) return std::string("-");
+          std::snprintf(text, sizeof(text), "%.1f (%+.1f)", measured * 1e3,
+                        (measured - truth) * 1e3);
+          return std::string(text);
+        };
+        std::printf("%-14s %8zu %18s %18s %18s\n", o.name.c_str(), m.points,
+                    cell(m.length_m, size[2], m.points > 0).c_str(),
+                    cell(m.width_m, size[1], m.points > 0).c_str(),
+                    cell(m.depth_m, size[0], m.has_depth).c_str());
+      }
+    }
     std::cout.flush();  // the tables before the timing when both go to a terminal
     std::cerr << "scan_eval: evaluated " << cloud.size() << " points in " << seconds << " s\n";
+  } catch (const InputError& e) {
+    std::cerr << "scan_eval: " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "scan_eval: " << e.what() << "\n";
     return 1;

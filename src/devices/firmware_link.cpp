@@ -489,7 +489,13 @@ bool FirmwareLink::transact(uint8_t type, const uint8_t* payload, uint8_t size, 
     }
   }
   std::unique_lock<std::mutex> lock(mutex_);
-  replied_.wait_until(lock, deadline, [&] { return pending.done; });
+  while (!pending.done) {
+    const auto now = timerNow();
+    if (now >= deadline) break;
+    // The timers' clock may be simulated: wait in wall-clock slices and read it again.
+    replied_.wait_for(lock, std::min<SteadyClock::duration>(
+                                deadline - now, toDuration(options_.heartbeat_period_s)));
+  }
   if (!pending.done) {
     ++status_.missed_replies;
     *error = "no reply to " + messageTypeName(type) + " within " +
