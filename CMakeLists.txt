@@ -218,6 +218,9 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(test_rotate_scan_coded test/ros/rotate_scan_coded.test
                     test/ros/test_rotate_scan_coded.cpp)
   target_link_libraries(test_rotate_scan_coded scanner_ros)
+  add_dependencies(test_rotate_scan_coded reconstruct_bag)
+  target_compile_definitions(test_rotate_scan_coded PRIVATE
+    SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>")
 
   add_rostest_gtest(test_accumulator test/ros/accumulator.test test/ros/test_accumulator.cpp)
   target_link_libraries(test_accumulator scanner_ros)

@@ -2,14 +2,18 @@
 // every frame through the firmware's colour outputs, the line extractor decodes each line's sheet,
 // the triangulator meets it with that sheet's plane, and the accumulator sweeps the joint over
 // the paper's white block. The saved cloud is measured against the true scene, and the block as
-// the coded-projector paper measured it (points, length, width, depth).
+// the coded-projector paper measured it (points, length, width, depth); reconstruct_bag rebuilds
+// the same cloud from the recorded bag.
 #include <gtest/gtest.h>
 
+#include <signal.h>
 #include <sys/stat.h>
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
+#include <sstream>
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/ros.h>
@@ -19,6 +23,7 @@
 #include "scanner/ros/topics.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
+#include "../support/processes.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
@@ -26,9 +31,11 @@ namespace {
 
 TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   ros::NodeHandle nh, pnh("~");
-  std::string output, scene_path;
+  std::string output, scene_path, bag, coded_config;
   ASSERT_TRUE(pnh.getParam("output", output));
   ASSERT_TRUE(pnh.getParam("scene", scene_path));
+  ASSERT_TRUE(pnh.getParam("bag", bag));
+  ASSERT_TRUE(pnh.getParam("coded_config", coded_config));
 
   ScanProgress::ConstPtr last;
   auto progress_sub = nh.subscribe<ScanProgress>(
@@ -100,6 +107,28 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   EXPECT_NEAR(m.width_m, 0.020, 0.014);
   ASSERT_TRUE(m.has_depth);
   EXPECT_NEAR(m.depth_m, 0.020, 0.014);
+
+  // The offline tool decodes the recorded frames as the live chain did: the same cloud. The
+  // recorder closes the bag on SIGINT, as at the end of a launch.
+  const int recorder = test_support::pidOf("/recorder");
+  ASSERT_GT(recorder, 0);
+  ASSERT_EQ(kill(recorder, SIGINT), 0);
+  ASSERT_TRUE(test_support::spinUntil(
+      [&] { return stat(bag.c_str(), &st) == 0 && stat((bag + ".active").c_str(), &st) != 0; },
+      60.0));
+  std::string out;
+  const std::string offline = output.substr(0, output.size() - 4) + "_offline.ply";
+  const int status = test_support::run(std::string(SCANNER_RECONSTRUCT_BAG) + " " + bag + " -o " +
+                                           offline + " --coded-config " + coded_config, &out);
+  EXPECT_EQ(status, 0) << out;
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  EXPECT_TRUE(bytes(output) == bytes(offline)) << "the offline cloud differs from the live one: "
+                                               << out;
 }
 
 }  // namespace
