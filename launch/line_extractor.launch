@@ -27,7 +27,7 @@
             cross-line projector"/>
   <arg name="coded_config" default=""
        doc="coded projector: a YAML of the decoder's options (decoder: dp or paper, hues_deg,
-            min_saturation, max_hue_distance_deg), e.g. config/line_extractor_coded_sim.yaml;
+            min_saturation, max_hue_distance_deg), e.g. config/coded_decoder_sim.yaml;
             empty: the defaults (nominal hues)"/>
 
   <group if="$(eval manager == '')">

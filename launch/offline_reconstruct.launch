@@ -9,7 +9,7 @@
   <arg name="output" doc="the cloud file (binary PLY; the PCD is written beside it)"/>
   <arg name="calibration" default="" doc="a calibration YAML; empty: the one recorded in the bag"/>
   <arg name="coded_config" default=""
-       doc="a coded projector's decoder options (config/line_extractor_coded_sim.yaml for the
+       doc="a coded projector's decoder options (config/coded_decoder_sim.yaml for the
             simulator's); empty: the defaults"/>
   <arg name="rate" default="1" doc="playback speed; 1 replays in the scan's own time"/>
   <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>

@@ -44,7 +44,7 @@
        default="$(eval find('scanner') + ('/config/calibration_sim_truth_coded.yaml' if coded else '/config/calibration_sim_truth.yaml'))"
        doc="the calibration the pipeline uses; the default is the simulator's true one"/>
   <arg name="coded_config"
-       default="$(eval find('scanner') + '/config/line_extractor_coded_sim.yaml' if coded else '')"
+       default="$(eval find('scanner') + '/config/coded_decoder_sim.yaml' if coded else '')"
        doc="coded projector: the line extractor's decoder parameters (decoder, hues_deg, ...)"/>
   <arg name="output" default="$(env HOME)/.ros/scanner/scan.ply"
        doc="the cloud file (binary PLY); the PCD is written beside it; empty: not saved"/>

@@ -3,7 +3,7 @@
 //   rosrun scanner reconstruct_bag BAG -o FILE.ply [--calibration FILE] [--threads N]
 //          [--revolutions R] [--coded-config FILE]
 // A calibration whose projector is coded decodes each line's sheet from its colours, with the
-// decoder options of --coded-config (config/line_extractor_coded_sim.yaml for the simulator's).
+// decoder options of --coded-config (config/coded_decoder_sim.yaml for the simulator's).
 // Writes FILE.ply and FILE.pcd. Exit status 0: done; 1: the bag was damaged or did not match the
 // calibration (what came before is written); 2: nothing could be reconstructed.
 #include <unistd.h>

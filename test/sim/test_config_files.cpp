@@ -94,7 +94,7 @@ TEST(ConfigFiles, CodedTruthCalibrationMatchesTheCodedRig) {
 TEST(ConfigFiles, CodedHuesAreTheSimulatedCamerasHues) {
   const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
   const Scene water = loadScene(kConfig + "/scenes/coded_white_block.yaml");
-  const YAML::Node hues = loadYamlFile(kConfig + "/line_extractor_coded_sim.yaml")["hues_deg"];
+  const YAML::Node hues = loadYamlFile(kConfig + "/coded_decoder_sim.yaml")["hues_deg"];
   ASSERT_TRUE(hues && hues.IsMap());
   std::set<std::string> checked;
   for (const SimLaser& l : rig.lasers) {

@@ -18,7 +18,7 @@ LineExtractorOptions parseLineExtractorOptions(const std::string& yaml_text,
 // unreadable file is a ConfigError naming it.
 LineExtractorOptions loadLineExtractorOptions(const std::string& path);
 
-// The coded projector's decoder options from YAML (config/line_extractor_coded_sim.yaml): decoder
+// The coded projector's decoder options from YAML (config/coded_decoder_sim.yaml): decoder
 // (dp or paper), hues_deg (a hue per colour name), min_saturation, max_hue_distance_deg; every key
 // optional. Throws ConfigError naming the key, as parseLineExtractorOptions does.
 CodedLineExtractorOptions parseCodedLineExtractorOptions(const std::string& yaml_text,
