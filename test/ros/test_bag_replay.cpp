@@ -28,18 +28,13 @@ namespace {
 
 using test_support::run;
 using test_support::pidOf;
+using test_support::fileBytes;
 
 bool exists(const std::string& path) {
   struct stat st;
   return stat(path.c_str(), &st) == 0;
 }
 
-std::string fileBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 
 

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <fstream>
 
-#include <diagnostic_msgs/DiagnosticArray.h>
 #include <map>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -20,6 +19,7 @@
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
+#include "../support/diagnostics.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
@@ -44,16 +44,10 @@ TEST(RotateScan, OneRevolutionGivesAnAccurateSavedCloud) {
       topics::kCloud, 1, [&](const sensor_msgs::PointCloud2::ConstPtr& c) { cloud = c; });
   tf2_ros::Buffer tf;
   tf2_ros::TransformListener listener(tf);
-  std::map<std::string, diagnostic_msgs::DiagnosticStatus> diagnostics;
-  auto diag_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
-      "/diagnostics", 100, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
-        for (const auto& st : m->status) diagnostics[st.name] = st;
-      });
+  test_support::DiagnosticsCollector collector(nh);
+  auto& diagnostics = collector.statuses();
   auto value = [&](const std::string& status, const std::string& key) {
-    for (const auto& kv : diagnostics[status].values) {
-      if (kv.key == key) return kv.value;
-    }
-    return std::string("(none)");
+    return collector.value(status, key, "(none)");
   };
 
   // One revolution at 20 deg/s is 18 s of simulated time; rendering takes a few minutes at most.

@@ -11,11 +11,8 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
-#include <sstream>
 
-#include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/ros.h>
 
 #include "scanner/ScanProgress.h"
@@ -23,6 +20,7 @@
 #include "scanner/ros/topics.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
+#include "../support/diagnostics.h"
 #include "../support/processes.h"
 #include "../support/ros_spin.h"
 
@@ -40,16 +38,10 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   ScanProgress::ConstPtr last;
   auto progress_sub = nh.subscribe<ScanProgress>(
       topics::kScanProgress, 100, [&](const ScanProgress::ConstPtr& p) { last = p; });
-  std::map<std::string, diagnostic_msgs::DiagnosticStatus> diagnostics;
-  auto diag_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
-      "/diagnostics", 100, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
-        for (const auto& st : m->status) diagnostics[st.name] = st;
-      });
+  test_support::DiagnosticsCollector collector(nh);
+  auto& diagnostics = collector.statuses();
   auto value = [&](const std::string& status, const std::string& key) {
-    for (const auto& kv : diagnostics[status].values) {
-      if (kv.key == key) return kv.value;
-    }
-    return std::string("0");
+    return collector.value(status, key, "0");
   };
 
   // Each frame of 54 sheets takes the simulator about 6 s to render.
@@ -68,8 +60,9 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   const double centres = std::stod(value("triangulator: points", "centres"));
   const double undecoded =
       std::stod(value("triangulator: points", "centres of undecoded lines (coded projector)"));
-  std::printf("%u frames, %u points; the triangulator had %.0f centres of decoded lines and %.0f "
-              "of undecoded ones (%.2f %%)\n", last->frames, last->points, centres, undecoded,
+  std::printf("%lu frames, %lu points; the triangulator had %.0f centres of decoded lines and "
+              "%.0f of undecoded ones (%.2f %%)\n", static_cast<unsigned long>(last->frames),
+              static_cast<unsigned long>(last->points), centres, undecoded,
               100.0 * undecoded / std::max(1.0, centres + undecoded));
   EXPECT_GT(centres, 0.0);
   EXPECT_LT(undecoded, 0.05 * (centres + undecoded));
@@ -121,13 +114,7 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   const int status = test_support::run(std::string(SCANNER_RECONSTRUCT_BAG) + " " + bag + " -o " +
                                            offline + " --coded-config " + coded_config, &out);
   EXPECT_EQ(status, 0) << out;
-  auto bytes = [](const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  EXPECT_TRUE(bytes(output) == bytes(offline)) << "the offline cloud differs from the live one: "
+  EXPECT_TRUE(test_support::fileBytes(output) == test_support::fileBytes(offline)) << "the offline cloud differs from the live one: "
                                                << out;
 }
 

@@ -1,9 +1,12 @@
-// Shared by the rostest and tool tests: running a command, and the pid of a running ROS node.
+// Shared by the rostest and tool tests: running a command, the pid of a running ROS node, and the
+// bytes of a file a tool wrote.
 #pragma once
 
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include <ros/ros.h>
@@ -11,6 +14,14 @@
 
 namespace scanner {
 namespace test_support {
+
+// The whole content of a file ("" when it cannot be read).
+inline std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 // Runs a shell command; returns its exit status (-1 when it did not exit) and, in *out, what it
 // printed on stdout and stderr.
