@@ -298,12 +298,13 @@ CodedLineExtractor::CodedLineExtractor(const CodedProjector& projector,
     const auto named = options_.hues_deg.find(c.name);
     hues.push_back(named == options_.hues_deg.end() ? c.hue_deg : named->second);
   }
-  for (const auto& [name, hue] : options_.hues_deg) {
+  for (const auto& named : options_.hues_deg) {
     const auto& colors = projector_.code.colors;
-    if (std::none_of(colors.begin(), colors.end(), [&](const CodeColor& c) { return c.name == name; })) {
-      throw std::invalid_argument("a hue is given for " + name + ", which no sheet of the projector has");
+    if (std::none_of(colors.begin(), colors.end(),
+                     [&](const CodeColor& c) { return c.name == named.first; })) {
+      throw std::invalid_argument("a hue is given for " + named.first +
+                                  ", which no sheet of the projector has");
     }
-    (void)hue;
   }
 }
 

@@ -300,13 +300,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
         }
         if (!f.problem.empty()) continue;  // the line extractor drops such images too
         const LaserLine lines = toFrameLaserLine(f.detections, image, f.trigger.get());
-        std::vector<int32_t> ids = lines.line_laser_ids;
-        ids.push_back(lines.laser_id);
-        const auto missing = std::find_if(ids.begin(), ids.end(), [&](int32_t id) {
-          return id >= 0 && cal.laser(id) == nullptr;
-        });
-        if (missing != ids.end()) {
-          result.problem = "the bag's frames come from laser " + std::to_string(*missing) +
+        if (const int32_t missing = laserMissingFrom(lines, cal); missing >= 0) {
+          result.problem = "the bag's frames come from laser " + std::to_string(missing) +
                            " but the calibration has no such laser; give the projector's "
                            "calibration";
           stop = true;

@@ -191,6 +191,14 @@ bool lacksLaser(const LaserLine& msg) {
   return msg.laser_id < 0 && msg.line_laser_ids.empty() && !msg.u.empty();
 }
 
+int32_t laserMissingFrom(const LaserLine& msg, const Calibration& calibration) {
+  if (msg.laser_id >= 0 && calibration.laser(msg.laser_id) == nullptr) return msg.laser_id;
+  for (int32_t id : msg.line_laser_ids) {
+    if (id >= 0 && calibration.laser(id) == nullptr) return id;
+  }
+  return -1;
+}
+
 TriangulationStats triangulateLaserLine(const Triangulator& triangulator, const LaserLine& msg,
                                         double time_s, std::vector<ScanPoint>* out,
                                         uint64_t* undecoded) {

@@ -89,18 +89,11 @@ void TriangulatorNode::checkCamera(const LaserLine& msg) {
               std::to_string(cam.height) +
               "; give the calibration of this camera (or set the camera to the calibrated "
               "resolution, without binning or a region of interest)";
-  } else {
-    // The frame's laser, or each line's (the coded projector).
-    std::vector<int32_t> ids = msg.line_laser_ids;
-    ids.push_back(msg.laser_id);
-    for (int32_t id : ids) {
-      if (id < 0 || options_.calibration.laser(id) != nullptr) continue;
-      problem = "the lines on " + lines_sub_.getTopic() + " come from laser " +
-                std::to_string(id) + " but the calibration '" + options_.calibration_path +
-                "' has no such laser; give the projector's calibration (the line extractor's "
-                "and the triangulator's must be the same), or fix the firing schedule";
-      break;
-    }
+  } else if (const int32_t missing = laserMissingFrom(msg, options_.calibration); missing >= 0) {
+    problem = "the lines on " + lines_sub_.getTopic() + " come from laser " +
+              std::to_string(missing) + " but the calibration '" + options_.calibration_path +
+              "' has no such laser; give the projector's calibration (the line extractor's and "
+              "the triangulator's must be the same), or fix the firing schedule";
   }
   if (problem.empty()) return;
   {

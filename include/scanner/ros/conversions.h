@@ -61,6 +61,9 @@ cv::Mat toImageMatrix(const sensor_msgs::Image& image);
 // True when the frame has centres but no laser is known for them (laser_id -1 and no
 // line_laser_ids): it can give no points.
 bool lacksLaser(const LaserLine& msg);
+// The first laser a frame's lines name (laser_id or an entry of line_laser_ids) that the
+// calibration lacks, or -1 when it has every one.
+int32_t laserMissingFrom(const LaserLine& msg, const Calibration& calibration);
 // The points of one frame: each centre through the plane of its laser (laser_id, or its line's
 // entry of line_laser_ids), appended to *out. Centres of an undecoded line (-1) give none and are
 // counted in *undecoded (may be null); a frame of unknown laser gives none. Throws
