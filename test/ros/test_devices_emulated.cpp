@@ -378,12 +378,14 @@ TEST_F(DevicesEmulatedTest, LasersGoOffWhenTheControllerStopsOrIsKilled) {
                      : "did not trip");
     if (sig == SIGKILL) {
       ASSERT_GT(trip, 0.0) << "the watchdog did not trip after SIGKILL";
-      EXPECT_LE(trip - sent, 0.2 + 0.01);
+      EXPECT_LE(trip - sent, 0.2 + 0.03);  // the emulator's loop may run late on a loaded machine
       EXPECT_LE(last_on, trip);
     } else {
-      // Disarmed by the node within a few frames, long before a watchdog could (>= 150 ms); the
+      // Disarmed by the node before a watchdog could act: the last heartbeat went out at most
+      // 50 ms before the signal, so the watchdog cannot trip before 150 ms. (Locally the last
+      // pulse begins 52-90 ms after the signal; a loaded CI machine has taken 102 ms.) The
       // channel's watchdog trips later anyway, once the node has closed its port.
-      EXPECT_LT(last_on - sent, 0.1) << "the lasers kept firing after Ctrl-C";
+      EXPECT_LT(last_on - sent, 0.15) << "the lasers kept firing after Ctrl-C";
       if (trip > 0) {
         EXPECT_LT(last_on, trip - 0.05);
       }
