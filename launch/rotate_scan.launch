@@ -57,6 +57,10 @@
   <arg name="rviz" default="$(eval optenv('DISPLAY', '') != '')"
        doc="rviz with rviz/rotate_scan.rviz; default: when a display is available"/>
   <arg name="voxel_m" default="0" doc="voxel down-sampling of the cloud as it grows, m; 0: off"/>
+  <arg name="standstill_deg" default="0.1"
+       doc="the joint stands still when it moved at most this far in 0.25 s: then a laser's
+            points within this of its last kept ones repeat that view and are left out (the
+            frames before and after the sweep); 0: keep every frame"/>
   <arg name="outlier_mean_k" default="0"
        doc="statistical outlier removal on save: neighbours per point; 0: off"/>
   <arg name="encoder_smoothing_s" default="0.04"
@@ -131,6 +135,7 @@
     <param name="revolutions" value="$(arg revolutions)"/>
     <param name="output" value="$(arg output)"/>
     <param name="voxel_m" value="$(arg voxel_m)"/>
+    <param name="standstill_deg" value="$(arg standstill_deg)"/>
     <param name="outlier_mean_k" value="$(arg outlier_mean_k)"/>
     <param name="encoder_smoothing_s" value="$(arg encoder_smoothing_s)"/>
     <param name="encoder_latency_s" value="$(arg encoder_latency_s)"/>

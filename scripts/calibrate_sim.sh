@@ -3,12 +3,17 @@
 #   1. camera intrinsics from views of the AprilGrid in air, the camera out of its housing
 #      (calibrate_camera);
 #   2. the port's normal and distance from views in water, in-air intrinsics fixed (calibrate_port);
-#   3. both laser planes from the L target in water (calibrate_lasers);
+#   3. both laser planes from the L target in water (calibrate_lasers); with a coded rig
+#      (SCANNER_RIG=config/sim_rig_coded.yaml) every sheet's plane, from
+#      images with all sheets on (less the same pose with them off), decoded against the
+#      projector's design (SCANNER_CODED_DESIGN, default config/calibration_sim_truth_coded.yaml:
+#      its ids, colours and sheet order);
 #   4. the rotation axis from the fixture at 36 joint angles (calibrate_axis);
 #   5. the merged calibration file, compared with the truth (calibration_merge --compare);
 #   6. the seed's way for comparison: an in-water pinhole (with k3) from the in-water views, and the
 #      laser planes and axis through it;
-#   7. a scan with each (rotate_scan.launch calibration:=...), measured by scan_eval.
+#   7. a scan with each (rotate_scan.launch calibration:=...), measured by scan_eval (a coded rig:
+#      the white block's short sweep, measured by scan_eval --blocks).
 #   scripts/calibrate_sim.sh [OUTPUT_DIR] [--no-scan]
 # Assumes a built workspace (scripts/build.sh), or the tools' folder in SCANNER_BIN (the test
 # does that); OUTPUT_DIR defaults to output/sim_calibration. SCANNER_RIG picks another rig file
@@ -37,6 +42,8 @@ render --target "$cfg/targets/sim_l_target.yaml" --mode lasers --views 6 --seed 
 render --target "$cfg/targets/sim_fixture.yaml" --mode axis --views 36 --seed 4 \
   --output "$out/axis"
 truth="$out/lasers/truth_calibration.yaml"  # in water
+coded=false  # the rig's projector, as its truth says
+grep -q '^projector: coded' "$truth" && coded=true
 
 step() { local name=$1; shift; "$@" >"$out/$name.txt" 2>&1 || { cat "$out/$name.txt"; exit 1; }; tail -n 12 "$out/$name.txt" | tee -a "$out/summary.txt"; }
 log "refractive: camera in air"
@@ -47,9 +54,16 @@ step port "$bin/calibrate_port" --target "$cfg/targets/sim_aprilgrid.yaml" \
   --camera "$out/camera_air.yaml" --images "$out/water/view_*.png" --thickness-mm 12 \
   --output "$out/port.yaml"
 log "refractive: laser planes"
+# The laser images: one per laser (cross-line), or every sheet in one (coded).
+laser_images=(--color green --laser "0:$out/lasers/pose_*_laser_0.png"
+              --laser "1:$out/lasers/pose_*_laser_1.png")
+if [ "$coded" = true ]; then
+  laser_images=(--coded "${SCANNER_CODED_DESIGN:-$cfg/calibration_sim_truth_coded.yaml}"
+                --coded-config "$cfg/coded_decoder_sim.yaml" --images "$out/lasers/pose_*_all_lasers.png"
+                --lasers-off "$out/lasers/pose_*_lasers_off.png")
+fi
 step lasers "$bin/calibrate_lasers" --target "$cfg/targets/sim_l_target.yaml" \
-  --camera "$out/camera_air.yaml" --port "$out/port.yaml" --color green \
-  --laser "0:$out/lasers/pose_*_laser_0.png" --laser "1:$out/lasers/pose_*_laser_1.png" \
+  --camera "$out/camera_air.yaml" --port "$out/port.yaml" "${laser_images[@]}" \
   --output "$out/lasers.yaml"
 log "refractive: rotation axis"
 step axis "$bin/calibrate_axis" --target "$cfg/targets/sim_fixture.yaml" \
@@ -63,8 +77,7 @@ log "pinhole (the seed's way): camera in water with k3"
 step camera_water "$bin/calibrate_camera" --target "$cfg/targets/sim_aprilgrid.yaml" \
   --images "$out/water/view_*.png" --radial 3 --output "$out/camera_water_pinhole.yaml"
 step lasers_pinhole "$bin/calibrate_lasers" --target "$cfg/targets/sim_l_target.yaml" \
-  --camera "$out/camera_water_pinhole.yaml" --color green \
-  --laser "0:$out/lasers/pose_*_laser_0.png" --laser "1:$out/lasers/pose_*_laser_1.png" \
+  --camera "$out/camera_water_pinhole.yaml" "${laser_images[@]}" \
   --output "$out/lasers_pinhole.yaml"
 step axis_pinhole "$bin/calibrate_axis" --target "$cfg/targets/sim_fixture.yaml" \
   --camera "$out/camera_water_pinhole.yaml" --images "$out/axis/angle_*.png" \
@@ -82,6 +95,17 @@ if [ "$scan" = true ]; then
     outlier_mm=10
     [ "$kind" = pinhole ] && outlier_mm=150  # the pinhole's errors reach tens of mm at 3.5 m
     log "scan with the $kind calibration"
+    if [ "$coded" = true ]; then
+      # The simulator renders a coded frame in about 6 s: the white block's short sweep.
+      roslaunch scanner rotate_scan.launch projector:=coded rig:="$rig" \
+        calibration:="$out/calibration_$kind.yaml" scene:="$cfg/scenes/coded_white_block.yaml" \
+        revolutions:=0.03 speed_deg_s:=2.5 frame_rate_hz:=5 output:="$out/scan_$kind.ply" \
+        >"$out/scan_$kind.log" 2>&1
+      "$bin/scan_eval" --cloud "$out/scan_$kind.ply" --scene "$cfg/scenes/coded_white_block.yaml" \
+        --outlier-mm "$outlier_mm" --blocks white_board | tee "$out/scan_eval_$kind.txt" |
+        tee -a "$out/summary.txt"
+      continue
+    fi
     roslaunch scanner rotate_scan.launch rig:="$rig" calibration:="$out/calibration_$kind.yaml" \
       output:="$out/scan_$kind.ply" >"$out/scan_$kind.log" 2>&1
     "$bin/scan_eval" --cloud "$out/scan_$kind.ply" --scene "$cfg/scenes/tank_clear.yaml" \

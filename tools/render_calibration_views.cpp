@@ -16,7 +16,10 @@
 //   lasers  N poses (default 6) of the target (an apriltag_l_target across its fold, or a board)
 //           1.3-2.2 m out near the optical axis, each where every laser's line crosses it; per
 //           pose one image with the lasers off and one per laser with only it on (at
-//           --laser-power-percent, default 30, so that the line does not saturate on white).
+//           --laser-power-percent, default 30, so that the line does not saturate on white);
+//           with a coded projector (`projector: coded` in the rig), 0.9-1.5 m out where its
+//           pattern is, every sheet on the target for over a third of its fan, and one image with every sheet on (pose_NNN_all_lasers.png) in place of
+//           the one per laser.
 //   axis    the target (an apriltag_fixture) fixed in scanner_base, its frame scanner_base unless
 //           --fixture-pose (metres, degrees) moves it; N joint angles (default 36) evenly over 360
 //           degrees from a random start, each with the encoder's reading (the rig's encoder model:
@@ -351,13 +354,28 @@ int run(const Options& o) {
           b = ((cell / 3) - 1 + uniform(-0.5, 0.5)) / 1.5 * free_h;
         }
         const Ray ray = camera.pixelToRay(Pixel(k.cx + 0.5 * a * k.width, k.cy + 0.5 * b * k.height));
-        const Point3 at = ray.origin + (distance - ray.origin.z()) / ray.direction.z() * ray.direction;
+        Point3 at = ray.origin + (distance - ray.origin.z()) / ray.direction.z() * ray.direction;
+        if (lasers && rig.projector == ProjectorKind::kCoded) {
+          // A coded projector's pattern lies off the optical axis, beside its aim: the target
+          // goes where the sheets' central rays reach this depth (further out, the pattern
+          // nears the image's edge: 1.5 m puts it at a quarter of the width).
+          distance = uniform(0.9, 1.5);
+          at = Point3::Zero();
+          for (const sim::SimLaser& l : rig.lasers) {
+            at += l.origin_camera + (distance - l.origin_camera.z()) / l.central_direction.z() *
+                                        l.central_direction;
+          }
+          at /= static_cast<double>(rig.lasers.size());
+          at += Vector3(uniform(-0.05, 0.05), uniform(-0.1, 0.1), 0.0);
+        }
         camera_T_target = presented(at, centre, yaw, pitch, roll);
         if (views.cornersInImage(camera_T_target) < 0.5 * views.points().size()) continue;
         if (lasers) {
           bool all = true;
+          // A coded pattern decodes from its neighbours: each sheet well inside the view.
+          const int least = rig.projector == ProjectorKind::kCoded ? 140 : 100;
           for (const sim::SimLaser& l : rig.lasers) {
-            all &= views.laserPointsOnTarget(base_T_camera * camera_T_target, l.laser.id) > 100;
+            all &= views.laserPointsOnTarget(base_T_camera * camera_T_target, l.laser.id) > least;
           }
           if (!all) continue;
         }
@@ -372,6 +390,15 @@ int run(const Options& o) {
       }
       std::snprintf(name, sizeof(name), "pose_%03d_lasers_off.png", i);
       entries.push_back(views.render(name, 0.0, base_T_target, {}, 0.0, o.seed * 1000 + 10 * i));
+      if (rig.projector == ProjectorKind::kCoded) {
+        // A coded projector fires every sheet at once, and its decoding needs them all.
+        std::vector<int> all;
+        for (const sim::SimLaser& l : rig.lasers) all.push_back(l.laser.id);
+        std::snprintf(name, sizeof(name), "pose_%03d_all_lasers.png", i);
+        entries.push_back(views.render(name, 0.0, base_T_target, all, o.laser_power_percent,
+                                       o.seed * 1000 + 10 * i + 1));
+        continue;
+      }
       for (size_t l = 0; l < rig.lasers.size(); ++l) {
         const int id = rig.lasers[l].laser.id;
         std::snprintf(name, sizeof(name), "pose_%03d_laser_%d.png", i, id);

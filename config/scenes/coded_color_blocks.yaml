@@ -12,12 +12,12 @@ objects:
   - {name: floor, type: plane, point: [0, 0, -1.2], normal: [0, 0, 1], albedo: [0.35, 0.33, 0.30]}
   - name: grey_board
     type: box
-    center: [1.06, 0.25, -0.28]
+    center: [1.0281, 0.3594, -0.28]
     size: [0.02, 0.60, 0.50]
-    rpy_deg: [0, 0, 0]
+    rpy_deg: [0, 0, 6]
     albedo: [0.45, 0.45, 0.45]
-  - {name: red_block, type: box, center: [1.04, 0.33, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 0], albedo: [0.80, 0.08, 0.06]}
-  - {name: green_block, type: box, center: [1.04, 0.30, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 0], albedo: [0.08, 0.70, 0.10]}
-  - {name: blue_block, type: box, center: [1.04, 0.27, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 0], albedo: [0.06, 0.10, 0.75]}
-  - {name: yellow_block, type: box, center: [1.04, 0.24, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 0], albedo: [0.80, 0.75, 0.08]}
-  - {name: black_block, type: box, center: [1.04, 0.21, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 0], albedo: [0.03, 0.03, 0.03]}
+  - {name: red_block, type: box, center: [0.9998, 0.4369, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 6], albedo: [0.80, 0.08, 0.06]}
+  - {name: green_block, type: box, center: [1.0029, 0.4071, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 6], albedo: [0.08, 0.70, 0.10]}
+  - {name: blue_block, type: box, center: [1.0061, 0.3772, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 6], albedo: [0.06, 0.10, 0.75]}
+  - {name: yellow_block, type: box, center: [1.0092, 0.3474, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 6], albedo: [0.80, 0.75, 0.08]}
+  - {name: black_block, type: box, center: [1.0124, 0.3176, -0.28], size: [0.02, 0.02, 0.14], rpy_deg: [0, 0, 6], albedo: [0.03, 0.03, 0.03]}

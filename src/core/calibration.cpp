@@ -243,6 +243,11 @@ CalibrationParts parseCalibrationParts(const std::string& yaml_text, const std::
     return parts;
   }
   StrictMap root(node, source, "");
+  if (root.defined("projector")) {
+    parts.projector = root.choice("projector", {"cross_line", "coded"}) == "coded"
+                          ? ProjectorKind::kCoded
+                          : ProjectorKind::kCrossLine;
+  }
   if (root.defined("camera")) parts.camera = readCamera(root.map("camera"));
   if (root.defined("port")) {
     parts.has_port = true;
@@ -272,6 +277,10 @@ CalibrationParts loadCalibrationParts(const std::string& path) {
 std::string calibrationPartsToYaml(const CalibrationParts& parts) {
   std::ostringstream out;
   out << std::setprecision(17);
+  if (parts.projector) {
+    out << "projector: " << (*parts.projector == ProjectorKind::kCoded ? "coded" : "cross_line")
+        << "\n";
+  }
   if (parts.camera) writeCamera(out, *parts.camera);
   if (parts.has_port) writePort(out, parts.port);
   if (!parts.lasers.empty()) {
@@ -295,6 +304,7 @@ Calibration mergeCalibrationParts(const std::vector<CalibrationParts>& parts,
   Calibration cal;
   bool camera = false, axis = false, offset = false;
   for (const CalibrationParts& part : parts) {
+    if (part.projector) cal.projector = *part.projector;
     if (part.camera) {
       cal.camera = *part.camera;
       camera = true;

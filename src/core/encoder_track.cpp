@@ -18,6 +18,10 @@ EncoderTrack::EncoderTrack(const EncoderTrackOptions& options) : options_(option
     throw std::invalid_argument(
         "encoder track: smoothing_window_s must be >= 0 and at most half of history_s");
   }
+  if (!(options.travel_window_s >= 0) || options.travel_window_s > options.history_s / 2) {
+    throw std::invalid_argument(
+        "encoder track: travel_window_s must be >= 0 and at most half of history_s");
+  }
 }
 
 double EncoderTrack::wrapPi(double angle_rad) {
@@ -58,6 +62,25 @@ double EncoderTrack::newestStamp() const { return samples_.back().t; }
 double EncoderTrack::oldestStamp() const { return samples_.front().t; }
 
 EncoderTrack::Query EncoderTrack::at(double time_s) const {
+  Query q = angleAt(time_s);
+  if (q.status == Status::kOk) q.travel_rad = travelUpTo(time_s);
+  return q;
+}
+
+double EncoderTrack::travelUpTo(double time_s) const {
+  const double end = time_s + options_.smoothing_window_s / 2;  // the samples a query waits for
+  auto it = std::lower_bound(samples_.begin(), samples_.end(), time_s - options_.travel_window_s,
+                             [](const Sample& s, double t) { return s.t < t; });
+  if (it == samples_.end()) return 0.0;
+  double lo = it->angle, hi = it->angle;
+  for (; it != samples_.end() && it->t <= end; ++it) {
+    lo = std::min(lo, it->angle);
+    hi = std::max(hi, it->angle);
+  }
+  return hi - lo;
+}
+
+EncoderTrack::Query EncoderTrack::angleAt(double time_s) const {
   Query q;
   const double half = options_.smoothing_window_s / 2;
   if (samples_.empty() || time_s + half > samples_.back().t) {

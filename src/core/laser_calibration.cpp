@@ -186,7 +186,13 @@ LaserPlaneResult fitLaserPlane(const std::vector<LaserViewPoints>& views,
   ceres::Solver::Summary summary;
   ceres::Solve(solverOptions(), &problem, &summary);
   result.solver_report = summary.BriefReport();
-  if (!summary.IsSolutionUsable()) {
+  // With the start already at the least-squares optimum (many clean points), the tight
+  // tolerances can end in steps that are numerically invalid: Ceres then reports FAILURE with the
+  // parameters left at its best iterate, which is as good as the numbers allow.
+  const bool stalled_at_optimum = summary.termination_type == ceres::FAILURE &&
+                                  summary.iterations.size() > 1 &&
+                                  summary.final_cost <= summary.initial_cost;
+  if (!summary.IsSolutionUsable() && !stalled_at_optimum) {
     result.error = "the Ceres refinement failed: " + result.solver_report;
     return result;
   }

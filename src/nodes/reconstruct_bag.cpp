@@ -110,10 +110,11 @@ int main(int argc, char** argv) {
     std::cerr << "reconstruct_bag: " << e.what() << "\n";
     return 2;
   }
-  std::printf("reconstruct_bag: %zu points from %lu frames (%lu without a known laser, %lu "
-              "dropped) of %lu images, %s; written to %s\n",
+  std::printf("reconstruct_bag: %zu points from %lu frames (%lu without a known laser, %lu at a "
+              "standstill, %lu dropped) of %lu images, %s; written to %s\n",
               r.points.size(), static_cast<unsigned long>(r.frames),
-              static_cast<unsigned long>(r.unknown_laser), static_cast<unsigned long>(r.dropped),
+              static_cast<unsigned long>(r.unknown_laser),
+              static_cast<unsigned long>(r.standstill), static_cast<unsigned long>(r.dropped),
               static_cast<unsigned long>(r.images),
               r.complete ? "the requested revolutions complete" : "the scan is incomplete",
               output.c_str());

@@ -26,8 +26,8 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   const std::string settings_source = p.optional<std::string>("scan_settings", "");
   ScanSettings recorded;
   if (!settings_source.empty()) {
-    for (const char* name : {"revolutions", "voxel_m", "encoder_latency_s", "encoder_smoothing_s",
-                             "encoder_max_gap_s", "joint_name"}) {
+    for (const char* name : {"revolutions", "voxel_m", "standstill_deg", "encoder_latency_s",
+                             "encoder_smoothing_s", "encoder_max_gap_s", "joint_name"}) {
       if (private_nh.hasParam(name)) {
         throw std::invalid_argument("parameter '" + private_nh.resolveName(name) +
                                     "' is set, but 'scan_settings' gives it; set one of them");
@@ -38,6 +38,9 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   o.accumulator.revolutions =
       p.inRange("revolutions", recorded.accumulator.revolutions, 0.0, 1000.0);
   o.accumulator.voxel_m = p.inRange("voxel_m", recorded.accumulator.voxel_m, 0.0, 1.0);
+  o.accumulator.standstill_rad =
+      p.inRange("standstill_deg", recorded.accumulator.standstill_rad * 180.0 / M_PI, 0.0, 10.0) *
+      M_PI / 180.0;
   o.encoder.latency_s = p.inRange("encoder_latency_s", recorded.encoder.latency_s, -1.0, 1.0);
   // A 40 ms line fit halves the cloud's error against interpolation for a 12-bit encoder at
   // 200 Hz (README, "The scan"); frames wait 20 ms longer for it.
@@ -116,6 +119,8 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
     stat.add("points", a.points);
     stat.add("frames in", c.frames_in);
     stat.add("frames placed", a.frames);
+    stat.add("frames at a standstill (left out)", a.repeated_frames);
+    stat.add("points at a standstill (left out)", a.repeated_points);
     stat.add("dropped: encoder stalled", c.encoder_stalled);
     stat.add("dropped: encoder gap", c.encoder_gap);
     stat.add("dropped: before the encoder history", c.too_old);
@@ -342,7 +347,7 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
     if (f.time_s < newest_frame_s_) ++counters_.out_of_order;
     newest_frame_s_ = std::max(newest_frame_s_, f.time_s);
     const double joint = q.angle_rad - options_.calibration.encoder_offset_rad;
-    accumulator_.addFrame(points, rotationAboutZ(joint) * rotor_T_camera, joint);
+    accumulator_.addFrame(points, rotationAboutZ(joint) * rotor_T_camera, joint, q.travel_rad);
     recent_stamps_.push_back(f.time_s);
     if (recent_stamps_.size() > 256) recent_stamps_.pop_front();
     last_frame_s_ = f.time_s;

@@ -243,7 +243,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
         continue;
       }
       const double joint = q.angle_rad - cal.encoder_offset_rad;
-      accumulator.addFrame(p.points, rotationAboutZ(joint) * rotor_T_camera, joint);
+      accumulator.addFrame(p.points, rotationAboutZ(joint) * rotor_T_camera, joint, q.travel_rad);
+      result.standstill = accumulator.progress().repeated_frames;
       recent_stamps.push_back(t);
       if (recent_stamps.size() > 256) recent_stamps.pop_front();
       if (!have_first) {

@@ -4,6 +4,8 @@
 // calibration issue's figures.
 #include <sys/wait.h>
 
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -52,6 +54,45 @@ TEST(CalibrationPipeline, EveryEstimateMeetsItsFigureAgainstTheTruth) {
   EXPECT_GT(pinhole.camera.fx, truth.camera.fx * 1.25);  // the view narrows by about n_water
 }
 
+// The same chain for the coded projector (SCANNER_RIG=config/sim_rig_coded.yaml): all 54 sheets
+// from views of the L target with every sheet on, decoded against a design whose planes are off
+// by half a degree and 5 mm (they only say which line is which sheet), to the same figures.
+TEST(CalibrationPipeline, EveryCodedSheetMeetsTheLaserFigures) {
+  const fs::path out = fs::temp_directory_path() / "scanner_test_calibration_pipeline_coded";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string config = std::string(SCANNER_SOURCE_DIR) + "/config/";
+  Calibration design = loadCalibration(config + "calibration_sim_truth_coded.yaml");
+  const Eigen::Matrix3d off = Eigen::AngleAxisd(0.5 * M_PI / 180, Vector3::UnitY()).matrix();
+  for (Laser& l : design.lasers) {
+    l.plane.normal = off * l.plane.normal;
+    l.plane.d += 0.005;
+  }
+  std::ofstream((out / "design.yaml").string()) << calibrationToYaml(design);
+  const std::string command =
+      "SCANNER_BIN='" + std::string(SCANNER_TOOLS_DIR) + "' SCANNER_RIG='" + config +
+      "sim_rig_coded.yaml' SCANNER_CODED_DESIGN='" + (out / "design.yaml").string() + "' bash '" +
+      std::string(SCANNER_SOURCE_DIR) + "/scripts/calibrate_sim.sh' '" + out.string() +
+      "' --no-scan > '" + out.string() + ".log' 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << "see " << out.string() << ".log";
+  const Calibration truth = loadCalibration((out / "lasers" / "truth_calibration.yaml").string());
+  const Calibration refractive = loadCalibration((out / "calibration_refractive.yaml").string());
+  EXPECT_EQ(refractive.projector, ProjectorKind::kCoded);
+  const CalibrationErrors e = calibrationErrors(refractive, truth);
+  ASSERT_EQ(e.lasers.size(), 54u);
+  double worst_normal = 0, worst_offset = 0;
+  for (const auto& laser : e.lasers) {
+    EXPECT_LT(laser.normal_deg, 0.05) << laser.id;
+    EXPECT_LT(std::abs(laser.offset_mm), 0.5) << laser.id;
+    worst_normal = std::max(worst_normal, laser.normal_deg);
+    worst_offset = std::max(worst_offset, std::abs(laser.offset_mm));
+  }
+  std::printf("coded projector, 54 sheets: worst normal %.4f deg, worst offset %.4f mm "
+              "(figures 0.05 deg, 0.5 mm)\n", worst_normal, worst_offset);
+  EXPECT_LT(e.rotor_translation_mm, 1.0);
+  EXPECT_LT(e.rotor_rotation_deg, 0.05);
+}
+
 // Runs a shell command; its exit status and what it printed (both streams).
 int run(const std::string& command, std::string* output) {
   const std::string path = (fs::temp_directory_path() / "scanner_tool_output.txt").string();
@@ -85,6 +126,21 @@ TEST(CalibrationTools, BadInputGetsAClearErrorAndNoOutput) {
                 std::string(SCANNER_SOURCE_DIR) + "/config/calibration_sim_truth.yaml --laser "
                 "'lasers/*.png' --output " + out, &text), 2);
   EXPECT_NE(text.find("--laser takes ID:GLOB"), std::string::npos) << text;
+  // The coded projector's sheets need a coded calibration to decode them, and one lasers-off
+  // image per pose.
+  const std::string config = std::string(SCANNER_SOURCE_DIR) + "/config/";
+  EXPECT_EQ(run(bin + "calibrate_lasers --target " + targets + "sim_l_target.yaml --camera " +
+                config + "calibration_sim_truth.yaml --coded " + config +
+                "calibration_sim_truth.yaml --images '" + config + "*.yaml' --output " + out, &text),
+            2);
+  EXPECT_NE(text.find("does not say `projector: coded`"), std::string::npos) << text;
+  EXPECT_EQ(run(bin + "calibrate_lasers --target " + targets + "sim_l_target.yaml --camera " +
+                config + "calibration_sim_truth.yaml --coded " + config +
+                "calibration_sim_truth_coded.yaml --images '" + config + "*.yaml' --lasers-off '" +
+                targets + "sim_l_target.yaml' --output " + out, &text),
+            2);
+  EXPECT_NE(text.find("give one lasers-off image per pose"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
   // A merge without the camera says which tool to run.
   const std::string lasers = (fs::temp_directory_path() / "scanner_lasers_only.yaml").string();
   std::ofstream(lasers) << "lasers:\n  - {id: 0, plane: [0, 0, 1, -1]}\n";

@@ -57,6 +57,28 @@ TEST(CalibrationParts, TheShortLaserFormAndOverrides) {
   EXPECT_FALSE(merged.port.has_value());
 }
 
+// calibrate_lasers --coded writes `projector: coded` with the sheets; the merge carries it on.
+TEST(CalibrationParts, TheCodedProjectorSurvivesTheMerge) {
+  const Calibration coded = loadCalibration(configPath("calibration_sim_truth_coded.yaml"));
+  CalibrationParts sheets;
+  sheets.projector = ProjectorKind::kCoded;
+  sheets.lasers = coded.lasers;
+  const CalibrationParts read = parseCalibrationParts(calibrationPartsToYaml(sheets), "l.yaml");
+  ASSERT_TRUE(read.projector.has_value());
+  EXPECT_EQ(*read.projector, ProjectorKind::kCoded);
+  ASSERT_EQ(read.lasers.size(), 54u);
+  EXPECT_EQ(read.lasers[5].color, coded.lasers[5].color);
+  CalibrationParts rest;
+  rest.camera = coded.camera;
+  rest.rotor_T_camera = coded.rotor_T_camera;
+  rest.encoder_offset_rad = 0.0;
+  EXPECT_EQ(mergeCalibrationParts({rest, read}, {"r", "l"}).projector, ProjectorKind::kCoded);
+  EXPECT_EQ(mergeCalibrationParts({rest, sheets}, {"r", "l"}).lasers.size(), 54u);
+  // Without the key the merge is a cross-line calibration, and the sheets are no longer decoded.
+  sheets.projector.reset();
+  EXPECT_EQ(mergeCalibrationParts({rest, sheets}, {"r", "l"}).projector, ProjectorKind::kCrossLine);
+}
+
 TEST(CalibrationParts, BadPartsAndMissingSectionsSayWhat) {
   try {
     parseCalibrationParts("lasers:\n  - {id: 0, plane: [0, 0, 2, -1]}\n", "l.yaml");

@@ -107,6 +107,29 @@ TEST(EncoderTrack, SmoothingAveragesQuantisationAndNoiseDown) {
   EXPECT_LT(angleErrorRms(0.1), raw / 3.0);
 }
 
+// A still encoder flickers by a count; a turning one travels on: the query says how far over the
+// last travel_window_s (0.25 s), samples at 200 Hz.
+TEST(EncoderTrack, TravelTellsAStandstillFromATurn) {
+  EncoderTrackOptions o;
+  o.smoothing_window_s = 0.04;
+  EncoderTrack track(o);
+  const double count = 2 * M_PI / 4096;
+  for (int i = 0; i <= 400; ++i) {  // still for 1 s, flickering, then 1 deg/s
+    const double t = 0.005 * i;
+    const double angle = t < 1.0 ? (i % 7 == 3 ? count : 0.0) : (t - 1.0) * M_PI / 180.0;
+    track.add(t, std::round(angle / count) * count);
+  }
+  const EncoderTrack::Query still = track.at(0.8);
+  ASSERT_EQ(still.status, EncoderTrack::Status::kOk);
+  EXPECT_NEAR(still.travel_rad, count, 1e-12);
+  const EncoderTrack::Query turning = track.at(1.9);
+  ASSERT_EQ(turning.status, EncoderTrack::Status::kOk);
+  EXPECT_NEAR(turning.travel_rad, 0.27 * M_PI / 180.0, 1.5 * count);  // 0.25 s and the window's end
+  EncoderTrackOptions bad;
+  bad.travel_window_s = -1;
+  EXPECT_THROW(EncoderTrack{bad}, std::invalid_argument);
+}
+
 TEST(EncoderTrack, SmoothingWaitsForItsWindowAndRejectsStallsInside) {
   EncoderTrackOptions o;
   o.smoothing_window_s = 0.04;

@@ -53,6 +53,56 @@ TEST(ScanAccumulator, TheVoxelFilterKeepsOnePointPerVoxel) {
   EXPECT_EQ(acc.size(), 10u);
 }
 
+// The camera runs before the joint starts and after it stops: those frames repeat a view. While
+// the joint stands still (its encoder flickering by a count), each laser's points count once, so
+// alternating lasers each give theirs once; once it turns, every frame is kept.
+TEST(ScanAccumulator, FramesAtAStandstillAreLeftOut) {
+  ScanAccumulator acc(AccumulatorOptions{});
+  auto frame = [](int laser, int n) {
+    std::vector<ScanPoint> f(n, at(1, 0, 0));
+    for (ScanPoint& p : f) p.laser_id = laser;
+    return f;
+  };
+  const double count = degToRad(360.0 / 4096);  // a 12-bit encoder's count
+  for (int i = 0; i < 6; ++i) {
+    const double flicker = (i % 3 == 2 ? 1 : 0) * count;
+    acc.addFrame(frame(i % 2, 100), Rigid3::Identity(), flicker, count);
+  }
+  EXPECT_EQ(acc.size(), 200u);  // laser 0 once, laser 1 once
+  EXPECT_EQ(acc.progress().frames, 2u);
+  EXPECT_EQ(acc.progress().repeated_frames, 4u);
+  EXPECT_EQ(acc.progress().repeated_points, 400u);
+  // Turning, however slowly the frames step (0.02 degrees: 1 deg/s at 41 fps, lasers alternating;
+  // 0.25 degrees of travel in 0.25 s): every frame is kept.
+  for (int i = 1; i <= 10; ++i) {
+    EXPECT_EQ(acc.addFrame(frame(i % 2, 100), Rigid3::Identity(), degToRad(0.02 * i),
+                           degToRad(0.25)), 100u) << i;
+  }
+  // Stopped again at 0.2 degrees, a frame of both lasers: laser 0 was last kept there, laser 1
+  // at 0.18, within the standstill of it too.
+  std::vector<ScanPoint> both = frame(0, 50);
+  for (const ScanPoint& p : frame(1, 50)) both.push_back(p);
+  EXPECT_EQ(acc.addFrame(both, Rigid3::Identity(), degToRad(0.2), 0.0), 0u);
+  // Creeping (0.3 deg/s, 0.075 degrees in 0.25 s, taken for standing): kept every 0.1 degrees.
+  size_t kept = 0;
+  for (int i = 1; i <= 20; ++i) {
+    kept += acc.addFrame(frame(0, 10), Rigid3::Identity(), degToRad(0.2 + 0.015 * i),
+                         degToRad(0.075)) > 0;
+  }
+  EXPECT_EQ(kept, 2u);  // at 0.305 and 0.41 degrees
+  EXPECT_EQ(acc.progress().frames, 14u);
+  EXPECT_NE(progressSummary(acc.progress(), 1.0).find("23 at a standstill"), std::string::npos)
+      << progressSummary(acc.progress(), 1.0);
+  // standstill_rad 0 keeps them all.
+  AccumulatorOptions all;
+  all.standstill_rad = 0;
+  ScanAccumulator every(all);
+  for (int i = 0; i < 6; ++i) every.addFrame(frame(0, 100), Rigid3::Identity(), 0.0, 0.0);
+  EXPECT_EQ(every.size(), 600u);
+  all.standstill_rad = -1;
+  EXPECT_THROW(ScanAccumulator{all}, std::invalid_argument);
+}
+
 TEST(ScanAccumulator, ARevolutionIsCompleteAfterNFramesOf360OverNDegrees) {
   AccumulatorOptions o;
   o.revolutions = 1;
@@ -80,7 +130,7 @@ TEST(ScanAccumulator, ASnapshotStaysAsItWasWhileTheCloudGrows) {
   std::vector<ScanPoint> frame(50000, at(1, 2, 3));
   acc.addFrame(frame, Rigid3::Identity(), 0);
   const BlockCloud::Snapshot before = acc.snapshot();
-  for (int i = 0; i < 5; ++i) acc.addFrame(frame, Rigid3::Identity(), 0.01 * i);
+  for (int i = 0; i < 5; ++i) acc.addFrame(frame, Rigid3::Identity(), 0.01 * (i + 1));
   EXPECT_EQ(before.size, 50000u);
   EXPECT_EQ(before.flatten().size(), 50000u);
   EXPECT_EQ(acc.snapshot().flatten().size(), 300000u);

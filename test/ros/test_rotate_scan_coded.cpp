@@ -49,6 +49,7 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
       << "the scan did not complete; last progress: "
       << (last ? std::to_string(last->fraction) : std::string("none"));
   EXPECT_EQ(last->dropped_frames, 0u);
+  EXPECT_GE(last->frames, 20u);  // 10.8 degrees at 0.5 a frame
   test_support::spinUntil([] { return false; }, 2.0);  // the diagnostics after the scan
   for (const char* name : {"laser_controller: lasers", "line_extractor: frames",
                            "triangulator: points", "trigger_sync: device link"}) {
@@ -95,9 +96,9 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   std::printf("white block from the scan: %zu points (paper: 14166), length %.1f mm, width %.1f "
               "mm, depth %.1f mm (truth 140 x 20 x 20)\n", m.points, m.length_m * 1e3,
               m.width_m * 1e3, m.depth_m * 1e3);
-  // The count varies with the trigger's phase against the sweep (12,331 to 23,878 seen in five
-  // runs, against the paper's 14,166): the bound is what every run reached.
-  EXPECT_GT(m.points, 10000u);
+  // The paper's figure to beat: 14,166 points. (The frames taken before the joint starts repeat
+  // the first view; the accumulator leaves them out.)
+  EXPECT_GT(m.points, 14166u);
   EXPECT_NEAR(m.length_m, 0.140, 0.014);
   EXPECT_NEAR(m.width_m, 0.020, 0.014);
   ASSERT_TRUE(m.has_depth);

@@ -27,6 +27,9 @@ namespace sim {
 namespace {
 
 const std::string kConfig = std::string(SCANNER_SOURCE_DIR) + "/config";
+// The paper's scenes stand 6 degrees round the joint from where a scan starts, so that a sweep
+// from 0 carries the whole pattern over the blocks; one frame sees them from there.
+const double kViewRad = 6.0 * M_PI / 180.0;
 
 // Where each sheet is seen: per image row, the u of its visible trace.
 class SheetTruth {
@@ -34,11 +37,11 @@ class SheetTruth {
   SheetTruth(const Renderer& renderer, int sheets) {
     const CameraModel& camera = renderer.camera();
     for (int id = 0; id < sheets; ++id) {
-      for (const Point3& p : renderer.laserLineOnScene(0.0, id, 6000)) {
+      for (const Point3& p : renderer.laserLineOnScene(kViewRad, id, 6000)) {
         const auto px = camera.project(p);
         if (!px || !camera.inImage(*px)) continue;
         const Ray ray = camera.pixelToRay(*px);
-        const auto t = renderer.firstHit(0.0, ray);
+        const auto t = renderer.firstHit(kViewRad, ray);
         if (!t || *t < (p - ray.origin).norm() - 1e-4) continue;  // hidden
         rows_[static_cast<int>(std::lround(px->y()))].emplace_back(px->x(), id);
       }
@@ -103,6 +106,7 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
   const ColorCode code = paperColorCode();
   Renderer renderer(scene, rig);
   FrameSpec frame;
+  frame.joint_angle_rad = kViewRad;
   for (const SimLaser& l : rig.lasers) frame.lasers_on.push_back(l.laser.id);
   const cv::Mat image = renderer.render(frame, PixelFormat::kBgr8, 11, true);
 
@@ -203,7 +207,7 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
   cv::cvtColor(image, mono, cv::COLOR_BGR2GRAY);
   EXPECT_THROW(extractor.extract(mono, "mono8"), std::invalid_argument);
   const Triangulator triangulator(calibration, TriangulationOptions());
-  const Rigid3 base_T_camera = renderer.baseTCamera(0.0);
+  const Rigid3 base_T_camera = renderer.baseTCamera(kViewRad);
   std::vector<Point3> points;
   for (size_t i = 0; i < lines.size(); ++i) {
     if (sheet_of_line[i] < 0) continue;
@@ -294,9 +298,10 @@ TEST(CodedProjector, ColourBlocksOnAGreyBoard) {
     EXPECT_NEAR(m.depth_m, 0.020, 0.014) << name;
   }
   // The yellow block is the weak one: it returns the red half of the magenta sheets (they look
-  // red) and little of the blue ones, so about a quarter of its lines take the wrong colour and
-  // two thirds of its centres decode to a wrong sheet, with either decoder; its points are those
-  // of the lines decoded right, and its measured length falls short of the paper's bound.
+  // red) and little of the blue ones, so some of its lines take the wrong colour. How many
+  // depends on where the sheets fall on it: here its length is within 1 mm, but with the scene
+  // 0.05 mm from where it stands (coordinates rounded) two thirds of its centres decoded wrong
+  // and it measured 110 mm. The bound is loose for that.
   const BlockMeasurement& yellow = run.blocks.at("yellow_block");
   EXPECT_GT(yellow.points, 500u);
   EXPECT_NEAR(yellow.length_m, 0.140, 0.040);

@@ -88,6 +88,7 @@ std::string calibrationErrorsTable(const CalibrationErrors& errors);
 // it); a file with some of the calibration file's top-level keys; a laser list in the short form
 // `lasers: [{id, plane: [nx, ny, nz, d]}]` (name, color and wavelength_nm optional).
 struct CalibrationParts {
+  std::optional<ProjectorKind> projector;  // the file says `projector:`
   std::optional<Intrinsics> camera;
   bool has_port = false;             // the file says something about the port (maybe `port: ~`)
   std::optional<FlatPort> port;

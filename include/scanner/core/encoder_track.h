@@ -25,6 +25,9 @@ struct EncoderTrackOptions {
   // the encoder's quantisation and noise down (the joint turns at a steady speed over a few tens
   // of milliseconds); a moment then waits until the samples up to its window's end have come.
   double smoothing_window_s = 0.0;
+  // A query also says how far the joint travelled over this long up to the moment (the spread of
+  // the samples): a still joint's encoder flickers by a count, a turning one moves on.
+  double travel_window_s = 0.25;
 };
 
 struct EncoderTrackStats {
@@ -45,6 +48,7 @@ class EncoderTrack {
   struct Query {
     Status status = Status::kWait;
     double angle_rad = 0.0;  // continuous (unwrapped) encoder angle, valid when kOk
+    double travel_rad = 0.0;  // the samples' spread over travel_window_s up to it, when kOk
   };
 
   // Throws std::invalid_argument for a non-positive max_gap_s or history_s.
@@ -65,6 +69,9 @@ class EncoderTrack {
   static double wrapPi(double angle_rad);
 
  private:
+  Query angleAt(double time_s) const;
+  double travelUpTo(double time_s) const;
+
   struct Sample {
     double t;
     double angle;  // unwrapped

@@ -52,7 +52,7 @@ namespace scanner {
 struct AccumulatorNodeOptions {
   std::string calibration_path;   // required
   Calibration calibration;        // loaded from it
-  AccumulatorOptions accumulator; // voxel_m, revolutions
+  AccumulatorOptions accumulator; // voxel_m, revolutions, standstill_rad (standstill_deg)
   EncoderTrackOptions encoder;    // encoder_latency_s, encoder_smoothing_s, encoder_max_gap_s
   OutlierFilterOptions outliers;  // outlier_mean_k (0: off), outlier_stddev_mul; applied on save
   std::string output;             // .ply path written on completion and shutdown; "": none
@@ -69,7 +69,7 @@ struct AccumulatorNodeOptions {
   int queue_size = 32;
 };
 
-// Reads and validates the private parameters (names as above, plus voxel_m, revolutions) and
+// Reads and validates the private parameters (names as above, plus voxel_m, revolutions, standstill_deg) and
 // loads the calibration; throws std::invalid_argument or ConfigError naming what is wrong.
 AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private_nh);
 // The settings that decide where the points land (published latched on scan_settings).

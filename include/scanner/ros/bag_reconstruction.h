@@ -36,7 +36,8 @@ struct BagReconstructionResult {
   Calibration calibration;
   ScanSettings settings;
   uint64_t images = 0, triggers = 0, encoder_samples = 0;
-  uint64_t frames = 0;            // accumulated
+  uint64_t frames = 0;            // placed (those at a standstill included)
+  uint64_t standstill = 0;        // placed, but every point repeated a view (standstill_deg)
   uint64_t unknown_laser = 0;     // frames without a trigger: placed without points
   uint64_t undecoded = 0;         // centres of lines whose sheet was not decoded (coded projector)
   uint64_t dropped = 0;           // no encoder angle, duplicate

@@ -11,12 +11,13 @@
 namespace scanner {
 
 struct ScanSettings {
-  AccumulatorOptions accumulator;  // revolutions, voxel_m
+  AccumulatorOptions accumulator;  // revolutions, voxel_m, standstill_rad
   EncoderTrackOptions encoder;     // latency_s, smoothing_window_s, max_gap_s
   std::string joint_name = "scanner_joint";
 };
 
-// YAML with 17 significant digits: revolutions, voxel_m, encoder_latency_s, encoder_smoothing_s,
+// YAML with 17 significant digits: revolutions, voxel_m, standstill_deg (optional: absent in bags
+// recorded before it, which kept every frame, so 0), encoder_latency_s, encoder_smoothing_s,
 // encoder_max_gap_s, joint_name (the accumulator's parameter names).
 std::string scanSettingsToYaml(const ScanSettings& settings);
 // Parses scanSettingsToYaml's text; throws ConfigError naming a missing or unknown key.
