@@ -7,7 +7,8 @@
 #      (SCANNER_RIG=config/sim_rig_coded.yaml) every sheet's plane, from
 #      images with all sheets on (less the same pose with them off), decoded against the
 #      projector's design (SCANNER_CODED_DESIGN, default config/calibration_sim_truth_coded.yaml:
-#      its ids, colours and sheet order);
+#      its ids, colours and sheet order), and each colour's hue in those images
+#      (coded_decoder.yaml, which the coded scans decode with);
 #   4. the rotation axis from the fixture at 36 joint angles (calibrate_axis);
 #   5. the merged calibration file, compared with the truth (calibration_merge --compare);
 #   6. the seed's way for comparison: an in-water pinhole (with k3) from the in-water views, and the
@@ -60,7 +61,7 @@ laser_images=(--color green --laser "0:$out/lasers/pose_*_laser_0.png"
 if [ "$coded" = true ]; then
   laser_images=(--coded "${SCANNER_CODED_DESIGN:-$cfg/calibration_sim_truth_coded.yaml}"
                 --coded-config "$cfg/coded_decoder_sim.yaml" --images "$out/lasers/pose_*_all_lasers.png"
-                --lasers-off "$out/lasers/pose_*_lasers_off.png")
+                --lasers-off "$out/lasers/pose_*_lasers_off.png" --hues-out "$out/coded_decoder.yaml")
 fi
 step lasers "$bin/calibrate_lasers" --target "$cfg/targets/sim_l_target.yaml" \
   --camera "$out/camera_air.yaml" --port "$out/port.yaml" "${laser_images[@]}" \
@@ -98,7 +99,8 @@ if [ "$scan" = true ]; then
     if [ "$coded" = true ]; then
       # The simulator renders a coded frame in about 6 s: the white block's short sweep.
       roslaunch scanner rotate_scan.launch projector:=coded rig:="$rig" \
-        calibration:="$out/calibration_$kind.yaml" scene:="$cfg/scenes/coded_white_block.yaml" \
+        calibration:="$out/calibration_$kind.yaml" coded_config:="$out/coded_decoder.yaml" \
+        scene:="$cfg/scenes/coded_white_block.yaml" \
         revolutions:=0.03 speed_deg_s:=2.5 frame_rate_hz:=5 output:="$out/scan_$kind.ply" \
         >"$out/scan_$kind.log" 2>&1
       "$bin/scan_eval" --cloud "$out/scan_$kind.ply" --scene "$cfg/scenes/coded_white_block.yaml" \

@@ -9,7 +9,8 @@
 //       (--images GLOB [--laser-id N] | --laser ID:GLOB ...) [--color red|green|blue]
 //       [--extractor line_extractor.yaml] --output lasers.yaml [--report FILE]
 //   rosrun scanner calibrate_lasers --target T.yaml --camera camera.yaml [--port port.yaml]
-//       --coded NOMINAL.yaml --images GLOB [--coded-config FILE] --output lasers.yaml
+//       --coded NOMINAL.yaml --images GLOB [--coded-config FILE] [--hues-out FILE]
+//       --output lasers.yaml
 // Either way --lasers-off GLOB gives an image of each pose with the lasers off (the k-th for the
 // k-th image of each laser), subtracted before the lines are extracted: the target's print and
 // the ambient light go, the laser light stays.
@@ -18,6 +19,7 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <iomanip>
 #include <map>
 #include <sstream>
 
@@ -25,6 +27,7 @@
 
 #include "scanner/core/calibration.h"
 #include "scanner/core/coded_decoding.h"
+#include "scanner/core/coded_extraction.h"
 #include "scanner/core/laser_calibration.h"
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/line_extraction_config.h"
@@ -45,12 +48,13 @@ const char* kUsage =
     "  subtracted before the lines are extracted.\n"
     "   or: calibrate_lasers --target T.yaml --camera camera.yaml [--port port.yaml]\n"
     "         --coded NOMINAL.yaml --images GLOB [--coded-config FILE] [--margin-mm MM]\n"
-    "         [--max-deviation-deg D] --output lasers.yaml [--report FILE]\n"
+    "         [--max-deviation-deg D] [--hues-out FILE] --output lasers.yaml [--report FILE]\n"
     "  A coded projector: each image shows the target with every sheet on. NOMINAL.yaml is a\n"
     "  calibration with `projector: coded` (the projector's design, or an earlier calibration):\n"
     "  its sheets' ids, colours and planes say which line is which sheet; the fit replaces the\n"
     "  planes, and a sheet whose fit lies more than D degrees (default 3) from its nominal\n"
-    "  is refused. --coded-config gives the decoder's options (the hues of the colours).\n";
+    "  is refused. --coded-config gives the decoder's options (the hues of the colours);\n"
+    "  --hues-out writes them with each colour's hue as measured in these images.\n";
 
 std::string encodingOf(const cv::Mat& image) {
   switch (image.type()) {
@@ -133,7 +137,7 @@ int main(int argc, char** argv) {
   tools::ToolArgs args(argc, argv, kUsage, {},
                        {"target", "camera", "port", "images", "laser-id", "laser", "color",
                         "extractor", "margin-mm", "output", "report", "quad-decimate", "name",
-                        "coded", "coded-config", "lasers-off", "max-deviation-deg"});
+                        "coded", "coded-config", "lasers-off", "max-deviation-deg", "hues-out"});
   try {
     const CalibrationTarget target = loadTarget(args.get("target"));
     const CameraModel camera = tools::loadCameraModel(args.get("camera"), args.get("port", ""));
@@ -157,7 +161,9 @@ int main(int argc, char** argv) {
       args.fail("--coded reads the sheets' ids and colours from " + args.get("coded") +
                 "; --laser-id, --color and --extractor are for one-line images");
     }
-    if (!coded && args.has("coded-config")) args.fail("--coded-config goes with --coded");
+    if (!coded && (args.has("coded-config") || args.has("hues-out"))) {
+      args.fail("--coded-config and --hues-out go with --coded");
+    }
     LineExtractorOptions line_options;
     if (args.has("extractor")) line_options = loadLineExtractorOptions(args.get("extractor"));
     const std::string color = args.get("color", laserColorName(line_options.segmentation.color));
@@ -210,6 +216,8 @@ int main(int argc, char** argv) {
       std::vector<LaserViewPoints> views;
     };
     std::vector<LaserViews> lasers;
+    std::map<int, std::string> color_of;                     // coded: each sheet's colour
+    std::map<std::string, std::vector<double>> hue_samples;  // coded: the decoded centres' hues
     if (!coded) {
       for (const LaserInput& input : inputs) {
         LaserViews l;
@@ -237,7 +245,10 @@ int main(int argc, char** argv) {
         lasers.push_back(l);
       }
     } else {
-      for (const Laser& laser : nominal->lasers) lasers.push_back({laser, {}});
+      for (const Laser& laser : nominal->lasers) {
+        lasers.push_back({laser, {}});
+        color_of[laser.id] = laser.color;
+      }
       report << "coded projector, " << lasers.size() << " sheets (" << args.get("coded")
              << "):\n";
       for (const auto& [file, off] : withOff(inputs[0].pattern)) {
@@ -246,13 +257,19 @@ int main(int argc, char** argv) {
         size_t undecoded = 0;
         if (t.rejection.empty()) {
           const LineDetections d = coded_extractor->extract(t.image, encodingOf(t.image));
+          const cv::Mat rgb = colorImageRgb(t.image, encodingOf(t.image));
           for (size_t i = 0; i < d.lines.size(); ++i) {
             if (d.line_laser_ids[i] < 0) {
               undecoded += d.lines[i].points.size();
               continue;
             }
+            std::vector<double>& hues = hue_samples[color_of[d.line_laser_ids[i]]];
             for (const LinePoint& p : d.lines[i].points) {
               centres[d.line_laser_ids[i]].emplace_back(p.u, p.v);
+              const cv::Vec3f c = rgb.at<cv::Vec3f>(
+                  std::clamp(static_cast<int>(std::lround(p.v)), 0, rgb.rows - 1),
+                  std::clamp(static_cast<int>(std::lround(p.u)), 0, rgb.cols - 1));
+              if (c[0] + c[1] + c[2] > 0) hues.push_back(sensorHueDeg(Rgb(c[0], c[1], c[2])));
             }
           }
         }
@@ -382,6 +399,39 @@ int main(int argc, char** argv) {
     }
     tools::writeTextFile(args.get("output"), calibrationPartsToYaml(part));
     report << "wrote " << args.get("output") << "\n";
+    if (coded) {
+      // Each colour's hue in these images (the median of its decoded centres', circular about
+      // the hue the decoder expected): the decoder's settings for the range calibrated at.
+      CodedLineExtractorOptions measured = coded_extractor->options();
+      const CodedProjector& projector = coded_extractor->projector();
+      report << "hues of the decoded centres (degrees; the decoder expected):";
+      for (size_t c = 0; c < projector.code.colors.size(); ++c) {
+        const std::string& name = projector.code.colors[c].name;
+        const auto expected_it = measured.hues_deg.find(name);
+        const double expected =
+            expected_it != measured.hues_deg.end() ? expected_it->second : projector.code.colors[c].hue_deg;
+        std::vector<double> offsets;
+        for (double h : hue_samples[name]) {
+          offsets.push_back(std::remainder(h - expected, 360.0));
+        }
+        if (offsets.empty()) continue;
+        std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
+        double hue = std::fmod(expected + offsets[offsets.size() / 2] + 360.0, 360.0);
+        measured.hues_deg[name] = hue;
+        report << " " << name << " " << std::setprecision(1) << hue << " (" << expected << ")";
+      }
+      report << std::setprecision(4) << "\n";
+      if (args.has("hues-out")) {
+        std::ostringstream comment;
+        comment << "The coded decoder's options, with the hue of each colour measured by\n"
+                << "calibrate_lasers from the decoded centres of " << args.get("images") << "\n"
+                << "(the median of each colour's); the rest as in "
+                << args.get("coded-config", "the defaults") << ".";
+        tools::writeTextFile(args.get("hues-out"),
+                             codedLineExtractorOptionsToYaml(measured, comment.str()));
+        report << "wrote " << args.get("hues-out") << "\n";
+      }
+    }
     std::fputs(report.str().c_str(), stdout);
     if (args.has("report")) tools::writeTextFile(args.get("report"), report.str());
   } catch (const std::exception& e) {

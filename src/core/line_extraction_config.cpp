@@ -1,6 +1,7 @@
 #include "scanner/core/line_extraction_config.h"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
@@ -105,6 +106,30 @@ CodedLineExtractorOptions parseCodedLineExtractorOptions(const std::string& yaml
 
 CodedLineExtractorOptions loadCodedLineExtractorOptions(const std::string& path) {
   return parseCodedLineExtractorOptions(readTextFile(path, "coded line extractor file"), path);
+}
+
+std::string codedLineExtractorOptionsToYaml(const CodedLineExtractorOptions& options,
+                                            const std::string& comment) {
+  std::ostringstream out;
+  std::istringstream lines(comment);
+  for (std::string line; std::getline(lines, line);) out << "# " << line << "\n";
+  out << "decoder: " << (options.decoder == CodedDecoder::kDp ? "dp" : "paper") << "\n";
+  if (!options.hues_deg.empty()) {
+    out << "hues_deg: {";
+    bool first = true;
+    for (const CodeColor& c : sixColors()) {  // in the wheel's order
+      const auto it = options.hues_deg.find(c.name);
+      if (it == options.hues_deg.end()) continue;
+      char hue[32];
+      std::snprintf(hue, sizeof(hue), "%.1f", it->second);
+      out << (first ? "" : ", ") << c.name << ": " << hue;
+      first = false;
+    }
+    out << "}\n";
+  }
+  out << "min_saturation: " << options.extraction.min_saturation << "\n"
+      << "max_hue_distance_deg: " << options.extraction.max_hue_distance_deg << "\n";
+  return out.str();
 }
 
 }  // namespace scanner

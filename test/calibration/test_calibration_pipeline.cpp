@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "scanner/core/calibration.h"
+#include "scanner/core/line_extraction_config.h"
 
 namespace scanner {
 namespace {
@@ -91,6 +92,19 @@ TEST(CalibrationPipeline, EveryCodedSheetMeetsTheLaserFigures) {
               "(figures 0.05 deg, 0.5 mm)\n", worst_normal, worst_offset);
   EXPECT_LT(e.rotor_translation_mm, 1.0);
   EXPECT_LT(e.rotor_rotation_deg, 0.05);
+  // The hues measured on the calibration images: a one-wavelength colour's is the simulated
+  // camera's (config/coded_decoder_sim.yaml, HueAgainstRange); magenta's lies between its 1 m
+  // and 2 m hues (254 and 237 degrees) at the calibration's 0.9 to 1.5 m, towards 1 m.
+  const CodedLineExtractorOptions sim = loadCodedLineExtractorOptions(config + "coded_decoder_sim.yaml");
+  const CodedLineExtractorOptions measured =
+      loadCodedLineExtractorOptions((out / "coded_decoder.yaml").string());
+  for (const char* colour : {"red", "yellow", "green", "cyan", "blue"}) {
+    EXPECT_NEAR(measured.hues_deg.at(colour), sim.hues_deg.at(colour), 2.0) << colour;
+  }
+  EXPECT_GT(measured.hues_deg.at("magenta"), 240.0);
+  EXPECT_LT(measured.hues_deg.at("magenta"), 256.0);
+  std::printf("hues measured: magenta %.1f deg (254 at 1 m, 237 at 2 m)\n",
+              measured.hues_deg.at("magenta"));
 }
 
 // Runs a shell command; its exit status and what it printed (both streams).

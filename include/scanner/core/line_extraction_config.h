@@ -24,5 +24,9 @@ LineExtractorOptions loadLineExtractorOptions(const std::string& path);
 CodedLineExtractorOptions parseCodedLineExtractorOptions(const std::string& yaml_text,
                                                          const std::string& source);
 CodedLineExtractorOptions loadCodedLineExtractorOptions(const std::string& path);
+// The options as YAML that parseCodedLineExtractorOptions reads back (hues to 0.1 degree),
+// `comment` first as # lines (calibrate_lasers --hues-out says where its hues come from).
+std::string codedLineExtractorOptionsToYaml(const CodedLineExtractorOptions& options,
+                                            const std::string& comment);
 
 }  // namespace scanner
