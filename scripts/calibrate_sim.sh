@@ -26,7 +26,7 @@ scan=true
 [ "${2:-}" = "--no-scan" ] && scan=false
 bin="${SCANNER_BIN:-$ws/devel/lib/scanner}"
 cfg="$repo/config"
-rig="${SCANNER_RIG:-$cfg/sim_rig.yaml}"
+rig="$(realpath "${SCANNER_RIG:-$cfg/sim_rig.yaml}")"  # absolute: the ROS nodes run elsewhere
 mkdir -p "$out"
 log() { echo "== $*" | tee -a "$out/summary.txt"; }
 : >"$out/summary.txt"

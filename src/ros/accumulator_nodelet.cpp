@@ -5,19 +5,15 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "scanner/ros/accumulator_node.h"
+#include "scanner/ros/nodelet_start.h"
 
 namespace scanner {
 
 class AccumulatorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
-    try {
-      const AccumulatorNodeOptions options = readAccumulatorNodeOptions(getPrivateNodeHandle());
-      node_ = std::make_unique<AccumulatorNode>(getNodeHandle(), getPrivateNodeHandle(), options);
-    } catch (const std::exception& e) {
-      NODELET_FATAL_STREAM("accumulator: " << e.what());
-      ros::requestShutdown();
-    }
+    node_ = startNodelet<AccumulatorNode>("accumulator", getNodeHandle(), getPrivateNodeHandle(),
+                                          &readAccumulatorNodeOptions);
   }
   std::unique_ptr<AccumulatorNode> node_;
 };

@@ -5,6 +5,7 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "scanner/ros/line_extractor_node.h"
+#include "scanner/ros/nodelet_start.h"
 
 namespace scanner {
 
@@ -12,8 +13,8 @@ class LineExtractorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
     // getNodeHandle() serialises this nodelet's callbacks; the node is safe without that too.
-    const LineExtractorNodeOptions options = readLineExtractorNodeOptions(getPrivateNodeHandle());
-    node_ = std::make_unique<LineExtractorNode>(getNodeHandle(), getPrivateNodeHandle(), options);
+    node_ = startNodelet<LineExtractorNode>("line_extractor", getNodeHandle(),
+                                            getPrivateNodeHandle(), &readLineExtractorNodeOptions);
   }
   std::unique_ptr<LineExtractorNode> node_;
 };

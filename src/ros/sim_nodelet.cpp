@@ -4,6 +4,7 @@
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 
+#include "scanner/ros/nodelet_start.h"
 #include "scanner/ros/sim_node.h"
 
 namespace scanner {
@@ -11,8 +12,8 @@ namespace scanner {
 class SimNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
-    const SimNodeOptions options = readSimNodeOptions(getPrivateNodeHandle());
-    node_ = std::make_unique<SimNode>(getNodeHandle(), getPrivateNodeHandle(), options);
+    node_ = startNodelet<SimNode>("scanner_sim", getNodeHandle(), getPrivateNodeHandle(),
+                                  &readSimNodeOptions);
   }
   std::unique_ptr<SimNode> node_;
 };

@@ -5,20 +5,16 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "scanner/ros/triangulator_node.h"
+#include "scanner/ros/nodelet_start.h"
 
 namespace scanner {
 
 class TriangulatorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
-    try {
-      const TriangulatorNodeOptions options = readTriangulatorNodeOptions(getPrivateNodeHandle());
-      node_ = std::make_unique<TriangulatorNode>(getNodeHandle(), getPrivateNodeHandle(), options);
-    } catch (const std::exception& e) {
-      // A scan without triangulation is no scan: stop the manager, and with it the launch.
-      NODELET_FATAL_STREAM("triangulator: " << e.what());
-      ros::requestShutdown();
-    }
+    // A scan without triangulation is no scan: a bad option stops the manager, and the launch.
+    node_ = startNodelet<TriangulatorNode>("triangulator", getNodeHandle(), getPrivateNodeHandle(),
+                                           &readTriangulatorNodeOptions);
   }
   std::unique_ptr<TriangulatorNode> node_;
 };

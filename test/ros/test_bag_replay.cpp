@@ -98,6 +98,20 @@ TEST_F(BagReplay, TheLaunchReplayGivesTheLiveCloudBitForBit) {
   EXPECT_TRUE(fileBytes(dir_ + "/live.ply") == fileBytes(dir_ + "/replay.ply"));
 }
 
+// A bad file given to a nodelet stops the launch with the reason, not only the manager's "Failed
+// to load nodelet".
+TEST_F(BagReplay, ANodeletsBadFileStopsTheLaunchSayingWhy) {
+  std::string out;
+  run("ROS_MASTER_URI=http://localhost:11498 timeout 60 roslaunch -p 11498 scanner "
+      "rotate_scan.launch rviz:=false rig:=no/such_rig.yaml output:=" + dir_ + "/never.ply",
+      &out);
+  EXPECT_NE(out.find("scanner_sim: no/such_rig.yaml: cannot open the rig file; check the path"),
+            std::string::npos)
+      << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
+  // The accumulator still saves what it had on the way out: nothing.
+  if (exists(dir_ + "/never.ply")) EXPECT_EQ(loadPly(dir_ + "/never.ply").size(), 0u);
+}
+
 TEST_F(BagReplay, ADamagedBagKeepsWhatCameBeforeTheDamage) {
   ASSERT_TRUE(ok_);
   const std::string bytes = fileBytes(dir_ + "/scan.bag");
