@@ -111,10 +111,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::printf("reconstruct_bag: %zu points from %lu frames (%lu without a known laser, %lu at a "
-              "standstill, %lu dropped) of %lu images, %s; written to %s\n",
+              "standstill, %lu before the encoder, %lu dropped) of %lu images, %s; written to %s\n",
               r.points.size(), static_cast<unsigned long>(r.frames),
               static_cast<unsigned long>(r.unknown_laser),
-              static_cast<unsigned long>(r.standstill), static_cast<unsigned long>(r.dropped),
+              static_cast<unsigned long>(r.standstill),
+              static_cast<unsigned long>(r.before_encoder), static_cast<unsigned long>(r.dropped),
               static_cast<unsigned long>(r.images),
               r.complete ? "the requested revolutions complete" : "the scan is incomplete",
               output.c_str());

@@ -120,6 +120,7 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
     stat.add("frames in", c.frames_in);
     stat.add("frames placed", a.frames);
     stat.add("frames at a standstill (left out)", a.repeated_frames);
+    stat.add("frames before the first encoder sample (left out)", c.before_encoder);
     stat.add("points at a standstill (left out)", a.repeated_points);
     stat.add("dropped: encoder stalled", c.encoder_stalled);
     stat.add("dropped: encoder gap", c.encoder_gap);
@@ -225,6 +226,7 @@ void AccumulatorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     added = track_.add(stamp, reading);
+    if (added && !first_encoder_s_) first_encoder_s_ = track_.oldestStamp();
     last_joint_wall_ = ros::WallTime::now();
     processPending(last_joint_wall_);
   }
@@ -288,6 +290,19 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
                         << " s (newest: " << (track_.empty() ? -1.0 : track_.newestStamp())
                         << " s); the encoder has stalled or its clock is behind the camera's"
                         << heldBack(held));
+      }
+      publishProgressLocked(f.cloud->header.stamp);
+      pending_.pop_front();
+      continue;
+    }
+    if (q.status == EncoderTrack::Status::kTooOld && first_encoder_s_ &&
+        f.time_s < *first_encoder_s_) {
+      // The camera started before the encoder: such a frame has no angle, and the joint has not
+      // turned yet. Left out, not lost.
+      if (counters_.before_encoder++ == 0) {
+        ROS_INFO_STREAM("accumulator: the frame(s) taken before the first encoder sample ("
+                        << std::fixed << std::setprecision(3) << *first_encoder_s_
+                        << " s) are left out: the camera started before the encoder");
       }
       publishProgressLocked(f.cloud->header.stamp);
       pending_.pop_front();

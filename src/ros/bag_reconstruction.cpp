@@ -235,10 +235,13 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
       const double t = p.time_s;
       const EncoderTrack::Query q = track.at(t);
       if (q.status == EncoderTrack::Status::kWait && !all) return;
-      // As the accumulator node: duplicates and frames without an encoder angle are dropped.
-      if (std::find(recent_stamps.begin(), recent_stamps.end(), t) != recent_stamps.end() ||
-          q.status != EncoderTrack::Status::kOk) {
-        ++result.dropped;
+      // As the accumulator node: duplicates and frames without an encoder angle are dropped;
+      // those before the first encoder sample (all history is kept here) are left out.
+      const bool duplicate =
+          std::find(recent_stamps.begin(), recent_stamps.end(), t) != recent_stamps.end();
+      if (duplicate || q.status != EncoderTrack::Status::kOk) {
+        ++(!duplicate && q.status == EncoderTrack::Status::kTooOld ? result.before_encoder
+                                                                   : result.dropped);
         to_place.pop_front();
         continue;
       }
@@ -317,7 +320,7 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
       }
       placeReady(false);
       ready.erase(ready.begin(), ready.begin() + static_cast<std::ptrdiff_t>(n));
-      if (progress) progress(result.frames + result.dropped, result.images);
+      if (progress) progress(result.frames + result.dropped + result.before_encoder, result.images);
     }
     result.process_s += seconds(started);
   };

@@ -92,6 +92,10 @@ class AccumulatorNodeTest : public ::testing::Test {
 };
 
 TEST_F(AccumulatorNodeTest, PlacesFramesCountsBadOnesAndSavesOnSigint) {
+  // The camera started before the encoder: that frame has no angle; it is left out, not dropped.
+  const Point3 p_early(0.1, -0.05, 1.5);
+  publishFrame(-0.2, p_early);
+  ros::WallDuration(0.1).sleep();
   publishEncoder(0.0, 1.0);
   ros::WallDuration(0.3).sleep();
   // 19 frames between the samples, across the encoder's wrap at 0.5 s.

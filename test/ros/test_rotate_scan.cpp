@@ -64,6 +64,9 @@ TEST(RotateScan, OneRevolutionGivesAnAccurateSavedCloud) {
   // The reports come once a second: the next one covers the whole scan.
   test_support::spinUntil([] { return false; }, 2.0);
   ASSERT_TRUE(diagnostics.count("accumulator: scan"));
+  for (const auto& kv : diagnostics["accumulator: scan"].values) {  // why frames were dropped
+    std::printf("accumulator: %s: %s\n", kv.key.c_str(), kv.value.c_str());
+  }
   for (const char* name : {"trigger_sync: device link", "laser_controller: device link",
                            "joint_driver: device link", "laser_controller: lasers",
                            "line_extractor: frames", "triangulator: points",

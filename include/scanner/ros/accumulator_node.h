@@ -27,6 +27,7 @@
 #include <future>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -95,6 +96,7 @@ class AccumulatorNode {
     uint64_t out_of_order = 0;     // stamped before an earlier frame (placed all the same)
     uint64_t bad_clouds = 0;       // not a scanner cloud (layout)
     uint64_t after_complete = 0;   // arrived after the scan was complete: ignored
+    uint64_t before_encoder = 0;   // taken before the first encoder sample: the scan had not begun
     uint64_t joint_missing = 0;    // joint_states without our joint
     uint64_t saves = 0;
     uint64_t dropped() const {
@@ -154,6 +156,7 @@ class AccumulatorNode {
   Counters counters_;
   bool finished_ = false;
   bool have_first_frame_ = false;
+  std::optional<double> first_encoder_s_;  // the first encoder sample's moment (track time)
   ros::WallTime first_frame_wall_, last_frame_wall_, last_joint_wall_;
   double first_frame_s_ = 0, last_frame_s_ = 0;
   double next_progress_log_ = 0.1;

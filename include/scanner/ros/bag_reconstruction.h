@@ -41,6 +41,7 @@ struct BagReconstructionResult {
   uint64_t unknown_laser = 0;     // frames without a trigger: placed without points
   uint64_t undecoded = 0;         // centres of lines whose sheet was not decoded (coded projector)
   uint64_t dropped = 0;           // no encoder angle, duplicate
+  uint64_t before_encoder = 0;    // taken before the first encoder sample: left out
   double scan_duration_s = 0;     // first to last accumulated frame, in the bag's time
   double read_s = 0;              // wall time reading and decoding the bag's messages
   double process_s = 0;           // wall time extracting, triangulating, accumulating
