@@ -78,8 +78,10 @@ TEST(RotateScan, OneRevolutionGivesAnAccurateSavedCloud) {
         << name << ": " << diagnostics[name].message;
   }
   EXPECT_EQ(value("line_extractor: frames", "frames without a trigger"), "0");
-  EXPECT_GE(std::stoul(value("line_extractor: frames", "frames with a trigger")), 360u);
-  EXPECT_GE(std::stoul(value("trigger_sync: frame pairing", "frames with a trigger")), 360u);
+  // The reports come once a second of simulated time: the last one seen may have been made up to
+  // a second (20 frames) before the scan's 360th frame. (CI once saw 359.)
+  EXPECT_GE(std::stoul(value("line_extractor: frames", "frames with a trigger")), 340u);
+  EXPECT_GE(std::stoul(value("trigger_sync: frame pairing", "frames with a trigger")), 340u);
   EXPECT_EQ(value("accumulator: scan", "dropped: encoder stalled"), "0");
   for (const auto& [name, st] : diagnostics) {
     std::printf("diagnostics %s: %d %s\n", name.c_str(), st.level, st.message.c_str());

@@ -37,10 +37,11 @@ class SimNodeTest : public ::testing::Test {
   void onTrigger(const TriggerEventConstPtr& m) { triggers_.push_back(m); }
   void onTruth(const FrameTruthConstPtr& m) { truths_.push_back(m); }
 
-  // Subscriptions connect at different moments: wait for enough of both images and truths.
+  // Subscriptions connect at different moments: wait for enough images, truths and triggers.
   void waitForFrames(size_t count, double timeout_wall_s) {
-    test_support::spinUntil([&] { return images_.size() >= count && truths_.size() >= count; },
-                            timeout_wall_s);
+    test_support::spinUntil([&] {
+      return images_.size() >= count && truths_.size() >= count && triggers_.size() >= count;
+    }, timeout_wall_s);
   }
 
   ros::NodeHandle nh_;
