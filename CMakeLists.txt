@@ -28,6 +28,7 @@ add_message_files(FILES
   FrameTruth.msg
   LaserLine.msg
   ScanProgress.msg
+  ScanEnd.msg
   JointCommand.msg
   LaserSettings.msg)
 add_service_files(FILES SaveCloud.srv SetLaserPower.srv)
@@ -50,10 +51,18 @@ target_include_directories(scanner_firmware PUBLIC firmware/src)
 
 # --- ROS-free core: geometry, camera and port models, calibration file ---------------------------
 file(GLOB SCANNER_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
-add_library(scanner_core ${SCANNER_CORE_SOURCES})
+# The version and commit a scan records (core/build_info.h), made anew at every build.
+set(SCANNER_BUILD_INFO "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp")
+add_custom_target(scanner_build_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${scanner_VERSION}
+          -DOUTPUT=${SCANNER_BUILD_INFO} -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${SCANNER_BUILD_INFO}
+  COMMENT "scanner: build info")
+add_library(scanner_core ${SCANNER_CORE_SOURCES} ${SCANNER_BUILD_INFO})
+add_dependencies(scanner_core scanner_build_info)
 target_include_directories(scanner_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(scanner_core PUBLIC ${OpenCV_LIBS} yaml-cpp
-  PRIVATE ${PCL_LIBRARIES} Ceres::ceres PkgConfig::APRILTAG)
+  PRIVATE ${PCL_LIBRARIES} Ceres::ceres PkgConfig::APRILTAG lz4 bz2)
 target_include_directories(scanner_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(scanner_core PRIVATE ${PCL_DEFINITIONS})
 # Nothing reads errno after maths; without it sqrt inlines in the per-pixel loops.
@@ -77,15 +86,13 @@ target_link_libraries(scanner_devices PUBLIC scanner_core scanner_firmware Threa
 file(GLOB SCANNER_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
 add_library(scanner_ros ${SCANNER_ROS_SOURCES})
 target_include_directories(scanner_ros PUBLIC ${catkin_INCLUDE_DIRS})
-target_link_libraries(scanner_ros PUBLIC scanner_sim scanner_devices scanner_core ${catkin_LIBRARIES}
-  PRIVATE lz4)
+target_link_libraries(scanner_ros PUBLIC scanner_sim scanner_devices scanner_core ${catkin_LIBRARIES})
 add_dependencies(scanner_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 add_dependencies(scanner_ros ${PROJECT_NAME}_gencfg)
 
 # One thin main per node.
 foreach(node scanner_sim_node line_extractor_node triangulator_node accumulator_node
-    reconstruct_bag images_to_bag calibration_collector_node trigger_sync laser_controller
-    joint_driver)
+    calibration_collector_node trigger_sync laser_controller joint_driver scan_recorder)
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} scanner_ros)
 endforeach()
@@ -94,6 +101,12 @@ set_target_properties(line_extractor_node PROPERTIES OUTPUT_NAME line_extractor)
 set_target_properties(triangulator_node PROPERTIES OUTPUT_NAME triangulator)
 set_target_properties(accumulator_node PROPERTIES OUTPUT_NAME accumulator)
 set_target_properties(calibration_collector_node PROPERTIES OUTPUT_NAME calibration_collector)
+
+# Tools that read or write bags: the ROS layer's conversions, no master.
+foreach(tool reconstruct_bag images_to_bag)
+  add_executable(${tool} tools/${tool}.cpp)
+  target_link_libraries(${tool} scanner_ros)
+endforeach()
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
@@ -109,7 +122,7 @@ add_executable(firmware_emulator tools/firmware_emulator.cpp)
 target_link_libraries(firmware_emulator scanner_devices)
 
 install(TARGETS scanner_core scanner_sim scanner_devices scanner_ros scanner_sim_node
-  line_extractor_node triangulator_node accumulator_node reconstruct_bag images_to_bag
+  line_extractor_node triangulator_node accumulator_node scan_recorder reconstruct_bag images_to_bag
   calibration_collector_node trigger_sync laser_controller joint_driver
   render_frame sim_benchmark render_calibration_views
   bench_extraction extract_lines scan_eval

@@ -82,17 +82,20 @@
        doc="line extractor: background (backscatter) removal before the threshold, px; 0: off
             (the coded projector's extraction needs it)"/>
 
-  <arg name="record_flag" value="$(eval '' if record_compression == 'none' else '--' + record_compression)"/>
-
   <param name="/use_sim_time" value="$(arg sim)"/>
 
+  <!-- Every node clears its private parameters first (clear_params): a master kept running keeps
+       the last launch's, which would otherwise mix with these. None is required: at the scan's
+       end every node stops on its own (exit_when_done, include/scanner/ros/scan_end.h), and a
+       node that cannot start ends the scan, saying why. -->
   <node pkg="nodelet" type="nodelet" name="scanner_manager" args="manager" output="screen"
-        required="true">
+        clear_params="true">
     <param name="num_worker_threads" value="4"/>
   </node>
 
   <node if="$(arg sim)" pkg="nodelet" type="nodelet" name="scanner_sim" output="screen"
-        args="load scanner/SimNodelet scanner_manager" required="true">
+        args="load scanner/SimNodelet scanner_manager" clear_params="true">
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="scene" value="$(arg scene)"/>
     <param name="rig" value="$(arg rig)"/>
     <param name="noise" value="$(arg noise)"/>
@@ -113,7 +116,7 @@
     <arg name="exposure_us" value="$(arg exposure_us)"/>
     <arg name="sweep_speed_deg_s" value="$(arg speed_deg_s)"/>
     <arg name="sweep_revolutions" value="$(arg revolutions)"/>
-    <arg name="required" value="true"/>
+    <arg name="exit_when_done" value="$(arg exit_when_done)"/>
   </include>
 
   <include file="$(find scanner)/launch/line_extractor.launch">
@@ -122,15 +125,17 @@
     <arg name="high_pass_sigma_px" value="$(arg high_pass_sigma_px)"/>
     <arg name="calibration" value="$(arg calibration)"/>
     <arg name="coded_config" value="$(arg coded_config)"/>
+    <arg name="exit_when_done" value="$(arg exit_when_done)"/>
   </include>
 
   <node pkg="nodelet" type="nodelet" name="triangulator" output="screen"
-        args="load scanner/TriangulatorNodelet scanner_manager" required="true">
+        args="load scanner/TriangulatorNodelet scanner_manager" clear_params="true">
     <param name="calibration" value="$(arg calibration)"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
   </node>
 
   <node pkg="nodelet" type="nodelet" name="accumulator" output="screen"
-        args="load scanner/AccumulatorNodelet scanner_manager" required="true">
+        args="load scanner/AccumulatorNodelet scanner_manager" clear_params="true">
     <param name="calibration" value="$(arg calibration)"/>
     <param name="revolutions" value="$(arg revolutions)"/>
     <param name="output" value="$(arg output)"/>
@@ -139,16 +144,22 @@
     <param name="outlier_mean_k" value="$(arg outlier_mean_k)"/>
     <param name="encoder_smoothing_s" value="$(arg encoder_smoothing_s)"/>
     <param name="encoder_latency_s" value="$(arg encoder_latency_s)"/>
-    <param name="shutdown_when_done" value="$(arg exit_when_done)"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="idle_timeout_s" value="20"/>
   </node>
 
-  <!-- Everything downstream can be redone from these (reconstruct_bag, offline_reconstruct.launch). -->
-  <node if="$(eval record != '')" pkg="rosbag" type="record" name="recorder" output="screen"
-        args="$(arg record_flag) --buffsize=1024 -O $(arg record) /camera/image_raw /camera/camera_info
-              /trigger_events /joint_states /laser_state /laser_settings /calibration /scan_settings
-              /diagnostics"/>
+  <!-- Everything downstream can be redone from these (reconstruct_bag, offline_reconstruct.launch):
+       the raw topics, and the settings, calibration and versions every stage published. -->
+  <node if="$(eval record != '')" pkg="scanner" type="scan_recorder" name="recorder"
+        output="screen" clear_params="true">
+    <param name="output" value="$(arg record)"/>
+    <param name="compression" value="$(arg record_compression)"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
+    <rosparam param="topics">[/camera/image_raw, /camera/camera_info, /trigger_events,
+      /joint_states, /laser_state, /laser_settings, /calibration, /line_extractor_settings,
+      /triangulator_settings, /scan_settings, /scan_end, /diagnostics]</rosparam>
+  </node>
 
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" clear_params="true"
         args="-d $(find scanner)/rviz/rotate_scan.rviz"/>
 </launch>

@@ -29,13 +29,15 @@
   <arg name="sweep_speed_deg_s" default="0" doc="> 0: turn sweep_revolutions at this speed, then stop"/>
   <arg name="sweep_revolutions" default="1"/>
   <arg name="sweep_start_delay_s" default="1.0" doc="after the first encoder sample"/>
-  <arg name="required" default="false" doc="stop the whole launch when one of them exits"/>
-  <arg name="respawn" default="false" doc="restart a node that exits (not with required)"/>
+  <arg name="exit_when_done" default="false"
+       doc="stop each node at the scan's end (scan_end), its device left safe first"/>
+  <arg name="respawn" default="false" doc="restart a node that exits"/>
   <arg name="retry_period_s" default="2.0" doc="between attempts to open a missing port"/>
 
-  <node pkg="scanner" type="trigger_sync" name="trigger_sync" output="screen"
-        required="$(arg required)" respawn="$(arg respawn)" respawn_delay="1">
+  <node pkg="scanner" type="trigger_sync" name="trigger_sync" output="screen" clear_params="true"
+        respawn="$(arg respawn)" respawn_delay="1">
     <param name="device" value="$(arg device)"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="retry_period_s" value="$(arg retry_period_s)"/>
     <param name="port" value="$(arg trigger_port)" if="$(eval device == 'serial')"/>
     <param name="baud" value="$(arg baud)"/>
@@ -45,9 +47,10 @@
     <rosparam param="outputs" subst_value="true">$(arg laser_outputs)</rosparam>
   </node>
 
-  <node pkg="scanner" type="laser_controller" name="laser_controller" output="screen"
-        required="$(arg required)" respawn="$(arg respawn)" respawn_delay="1">
+  <node pkg="scanner" type="laser_controller" name="laser_controller" output="screen" clear_params="true"
+        respawn="$(arg respawn)" respawn_delay="1">
     <param name="device" value="$(arg device)"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="retry_period_s" value="$(arg retry_period_s)"/>
     <param name="port" value="$(arg laser_port)" if="$(eval device == 'serial')"/>
     <param name="baud" value="$(arg baud)"/>
@@ -58,9 +61,10 @@
     <rosparam param="power_percent" subst_value="true">$(arg power_percent)</rosparam>
   </node>
 
-  <node pkg="scanner" type="joint_driver" name="joint_driver" output="screen"
-        required="$(arg required)" respawn="$(arg respawn)" respawn_delay="1">
+  <node pkg="scanner" type="joint_driver" name="joint_driver" output="screen" clear_params="true"
+        respawn="$(arg respawn)" respawn_delay="1">
     <param name="device" value="$(arg device)"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="retry_period_s" value="$(arg retry_period_s)"/>
     <param name="port" value="$(arg joint_port)" if="$(eval device == 'serial')"/>
     <param name="baud" value="$(arg baud)"/>

@@ -1,5 +1,6 @@
-// What the calibration tools share: command-line options, file globs, the camera model from
-// part files, and the per-view report. Header-only; each tool is one main().
+// What the calibration tools share: file globs, the camera model from part files, and the
+// per-view report (and, through tool_args.h, the command line every tool reads). Header-only;
+// each tool is one main().
 #pragma once
 
 #include <glob.h>
@@ -15,73 +16,10 @@
 #include "scanner/core/calibration.h"
 #include "scanner/core/camera_calibration.h"
 #include "scanner/core/yaml_strict.h"
+#include "tool_args.h"
 
 namespace scanner {
 namespace tools {
-
-// --name value and --flag options. A wrong option prints the usage and exits with 2.
-class ToolArgs {
- public:
-  ToolArgs(int argc, char** argv, std::string usage, const std::set<std::string>& flags,
-           const std::set<std::string>& options)
-      : usage_(std::move(usage)), name_(argc > 0 ? argv[0] : "tool") {
-    const size_t slash = name_.find_last_of('/');
-    if (slash != std::string::npos) name_ = name_.substr(slash + 1);
-    for (int i = 1; i < argc; ++i) {
-      std::string arg = argv[i];
-      if (arg == "-h" || arg == "--help") {
-        std::printf("%s", usage_.c_str());
-        std::exit(0);
-      }
-      if (arg.rfind("--", 0) != 0) {
-        positional_.push_back(arg);
-        continue;
-      }
-      arg = arg.substr(2);
-      if (flags.count(arg)) {
-        values_[arg].push_back("");
-      } else if (options.count(arg)) {
-        if (i + 1 >= argc) fail("--" + arg + " needs a value");
-        values_[arg].push_back(argv[++i]);
-      } else {
-        fail("unknown option --" + arg);
-      }
-    }
-  }
-
-  bool has(const std::string& key) const { return values_.count(key) > 0; }
-  std::string get(const std::string& key) const {
-    if (!has(key)) fail("--" + key + " is required");
-    return values_.at(key).back();
-  }
-  std::string get(const std::string& key, const std::string& fallback) const {
-    return has(key) ? values_.at(key).back() : fallback;
-  }
-  std::vector<std::string> all(const std::string& key) const {
-    return has(key) ? values_.at(key) : std::vector<std::string>{};
-  }
-  double number(const std::string& key, double fallback) const {
-    if (!has(key)) return fallback;
-    const std::string text = get(key);
-    char* end = nullptr;
-    const double value = std::strtod(text.c_str(), &end);
-    if (end == text.c_str() || *end != '\0') fail("--" + key + " must be a number, not " + text);
-    return value;
-  }
-  const std::vector<std::string>& positional() const { return positional_; }
-  const std::string& name() const { return name_; }
-
-  [[noreturn]] void fail(const std::string& message) const {
-    std::fprintf(stderr, "%s\n%s: %s\n", usage_.c_str(), name_.c_str(), message.c_str());
-    std::exit(2);
-  }
-
- private:
-  std::string usage_;
-  std::string name_;
-  std::map<std::string, std::vector<std::string>> values_;
-  std::vector<std::string> positional_;
-};
 
 // The files a shell glob names, sorted. Throws ConfigError when none match.
 inline std::vector<std::string> globFiles(const std::string& pattern) {

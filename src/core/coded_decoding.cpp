@@ -325,13 +325,4 @@ LineDetections CodedLineExtractor::extract(const cv::Mat& image, const std::stri
   return out;
 }
 
-std::unique_ptr<FrameLineExtractor> makeFrameLineExtractor(const Calibration& calibration,
-                                                           const LineExtractorOptions& cross_line,
-                                                           const CodedLineExtractorOptions& coded) {
-  if (calibration.projector == ProjectorKind::kCoded) {
-    return std::make_unique<CodedLineExtractor>(codedProjectorOf(calibration), coded);
-  }
-  return std::make_unique<LineExtractor>(cross_line);
-}
-
 }  // namespace scanner

@@ -133,6 +133,24 @@ int StrictMap::integer(const std::string& key, int fallback) {
   return defined(key) ? integer(key) : fallback;
 }
 
+int StrictMap::integerInRange(const std::string& key, int lo, int hi, int fallback) {
+  if (!defined(key)) return fallback;
+  // Read as a number first, so that a fraction or a huge value is reported as such rather than
+  // rounded or wrapped into an int.
+  const double v = number(key);
+  std::ostringstream msg;
+  msg.precision(15);
+  if (v != std::floor(v)) {
+    msg << "is " << v << "; it must be a whole number in " << lo << ".." << hi;
+    fail(key, msg.str());
+  }
+  if (v < lo || v > hi) {
+    msg << "must lie in " << lo << ".." << hi << ", not " << v;
+    fail(key, msg.str());
+  }
+  return static_cast<int>(v);
+}
+
 bool StrictMap::boolean(const std::string& key, bool fallback) {
   if (!defined(key)) return fallback;
   const YAML::Node n = node(key);

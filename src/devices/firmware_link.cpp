@@ -475,7 +475,11 @@ bool FirmwareLink::transact(uint8_t type, const uint8_t* payload, uint8_t size, 
 
   if (!sendFrame(type, pending.seq, payload, size, error)) return false;
 
-  const auto deadline = timerNow() + toDuration(options_.reply_timeout_s);
+  // Once the host is stopping, its simulated clock may have stopped with the simulator: the
+  // reply is then awaited on the wall clock, so that the node's last commands cannot hang it.
+  const bool wall = stopping_ || !options_.timers_on_host_clock;
+  auto now = [&] { return wall ? SteadyClock::now() : timerNow(); };
+  const auto deadline = now() + toDuration(options_.reply_timeout_s);
   if (onLinkThread()) {
     // A handler's command: nobody else reads the link, so serve it here until the reply.
     while (true) {
@@ -483,18 +487,18 @@ bool FirmwareLink::transact(uint8_t type, const uint8_t* payload, uint8_t size, 
         std::lock_guard<std::mutex> lock(mutex_);
         if (pending.done) break;
       }
-      const auto now = timerNow();
-      if (now >= deadline || !link_ || stop_) break;
-      serviceOnce(std::min(secondsBetween(now, deadline), options_.heartbeat_period_s));
+      const auto t = now();
+      if (t >= deadline || !link_ || stop_) break;
+      serviceOnce(std::min(secondsBetween(t, deadline), options_.heartbeat_period_s));
     }
   }
   std::unique_lock<std::mutex> lock(mutex_);
   while (!pending.done) {
-    const auto now = timerNow();
-    if (now >= deadline) break;
+    const auto t = now();
+    if (t >= deadline) break;
     // The timers' clock may be simulated: wait in wall-clock slices and read it again.
     replied_.wait_for(lock, std::min<SteadyClock::duration>(
-                                deadline - now, toDuration(options_.heartbeat_period_s)));
+                                deadline - t, toDuration(options_.heartbeat_period_s)));
   }
   if (!pending.done) {
     ++status_.missed_replies;

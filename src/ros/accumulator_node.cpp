@@ -11,7 +11,8 @@
 #include <std_msgs/String.h>
 
 #include "scanner/ScanProgress.h"
-#include "scanner/ros/bag_reconstruction.h"
+#include "scanner/core/files.h"
+#include "scanner/ros/recorded_scan.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -22,47 +23,18 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   ParamReader p(private_nh);
   AccumulatorNodeOptions o;
   o.calibration_path = p.required<std::string>("calibration");
-  // Replaying a bag: the settings the live scan was assembled with, instead of these parameters.
-  const std::string settings_source = p.optional<std::string>("scan_settings", "");
-  ScanSettings recorded;
-  if (!settings_source.empty()) {
-    for (const char* name : {"revolutions", "voxel_m", "standstill_deg", "encoder_latency_s",
-                             "encoder_smoothing_s", "encoder_max_gap_s", "joint_name"}) {
-      if (private_nh.hasParam(name)) {
-        throw std::invalid_argument("parameter '" + private_nh.resolveName(name) +
-                                    "' is set, but 'scan_settings' gives it; set one of them");
-      }
-    }
-    recorded = loadScanSettingsSource(settings_source);
-  }
-  o.accumulator.revolutions =
-      p.inRange("revolutions", recorded.accumulator.revolutions, 0.0, 1000.0);
-  o.accumulator.voxel_m = p.inRange("voxel_m", recorded.accumulator.voxel_m, 0.0, 1.0);
-  o.accumulator.standstill_rad =
-      p.inRange("standstill_deg", recorded.accumulator.standstill_rad * 180.0 / M_PI, 0.0, 10.0) *
-      M_PI / 180.0;
-  o.encoder.latency_s = p.inRange("encoder_latency_s", recorded.encoder.latency_s, -1.0, 1.0);
-  // A 40 ms line fit halves the cloud's error against interpolation for a 12-bit encoder at
-  // 200 Hz (README, "The scan"); frames wait 20 ms longer for it.
-  o.encoder.smoothing_window_s = p.inRange(
-      "encoder_smoothing_s", settings_source.empty() ? 0.04 : recorded.encoder.smoothing_window_s,
-      0.0, 1.0);
-  o.encoder.max_gap_s = p.inRange("encoder_max_gap_s", recorded.encoder.max_gap_s, 1e-4, 10.0);
-  o.outliers.mean_k = static_cast<int>(p.inRange("outlier_mean_k", o.outliers.mean_k, 0, 1000));
-  o.outliers.stddev_mul = p.inRange("outlier_stddev_mul", o.outliers.stddev_mul, 0.01, 100.0);
+  const AccumulatorSettings defaults = defaultAccumulatorSettings();
+  o.settings = p.settings(topics::kScanSettings, defaults, accumulatorSettingsBeforeRecording(),
+                          {}, &readAccumulatorSettings);
   o.output = p.optional<std::string>("output", o.output);
   o.save_pcd = p.optional<bool>("save_pcd", o.save_pcd);
-  o.joint_name = p.optional<std::string>("joint_name", recorded.joint_name);
   o.base_frame = p.optional<std::string>("base_frame", o.base_frame);
   o.rotor_frame = p.optional<std::string>("rotor_frame", o.rotor_frame);
-  o.max_wait_s = p.inRange("max_wait_s", o.max_wait_s, 0.01, 600.0);
   o.publish_rate_hz = p.inRange("publish_rate_hz", o.publish_rate_hz, 0.0, 10.0);
-  o.publish_max_points =
-      static_cast<int>(p.inRange("publish_max_points", o.publish_max_points, 1000, 1e8));
+  o.publish_max_points = p.integer("publish_max_points", o.publish_max_points, 1000, 100000000);
   o.publish_tf = p.optional<bool>("publish_tf", o.publish_tf);
-  o.shutdown_when_done = p.optional<bool>("shutdown_when_done", o.shutdown_when_done);
   o.idle_timeout_s = p.inRange("idle_timeout_s", o.idle_timeout_s, 0.0, 1e6);
-  o.queue_size = static_cast<int>(p.inRange("queue_size", o.queue_size, 1, 10000));
+  o.queue_size = p.integer("queue_size", o.queue_size, 1, 10000);
   p.rejectUnknown();
   for (const std::string* frame : {&o.base_frame, &o.rotor_frame}) {
     if (frame->empty() || frame->front() == '/') {
@@ -70,38 +42,18 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
                                   *frame + "'");
     }
   }
-  if (o.encoder.smoothing_window_s > o.encoder.history_s / 2) {
-    throw std::invalid_argument("parameter 'encoder_smoothing_s' is longer than the history");
-  }
+  // Before the scan starts, so that a scan never finds out at its end where it cannot save.
+  if (!o.output.empty()) prepareOutputFile(o.output, "the cloud");
   o.calibration = loadCalibrationSource(o.calibration_path);
   return o;
 }
-
-ScanSettings scanSettingsOf(const AccumulatorNodeOptions& o) {
-  ScanSettings s;
-  s.accumulator = o.accumulator;
-  s.encoder = o.encoder;
-  s.joint_name = o.joint_name;
-  return s;
-}
-
-namespace {
-
-std::string pcdPathFor(const std::string& ply_path) {
-  std::filesystem::path p(ply_path);
-  p.replace_extension(".pcd");
-  return p.string();
-}
-
-
-}  // namespace
 
 AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                                  const AccumulatorNodeOptions& options)
     : options_(options),
       nh_(nh),
-      track_(options.encoder),
-      accumulator_(options.accumulator) {
+      placer_(options.settings.settings, options.calibration.encoder_offset_rad,
+              [this](const std::string& frame_id) { return poseOf(frame_id); }) {
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "none");
   // One progress message per frame placed.
   progress_diag_ = &diagnostics_->addStream(topics::kScanProgress, 0.5, 1e9, 2.0);
@@ -115,20 +67,22 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
     } else {
       stat.summary(DiagnosticStatus::OK, a.complete ? "complete" : "accumulating");
     }
+    const FramePlacementCounters& f = c.placement;
     stat.add("fraction", a.fraction);
     stat.add("points", a.points);
-    stat.add("frames in", c.frames_in);
+    stat.add("frames in", f.frames + c.bad_clouds);
     stat.add("frames placed", a.frames);
     stat.add("frames at a standstill (left out)", a.repeated_frames);
-    stat.add("frames before the first encoder sample (left out)", c.before_encoder);
+    stat.add("frames before the first encoder sample (left out)", f.before_encoder);
     stat.add("points at a standstill (left out)", a.repeated_points);
-    stat.add("dropped: encoder stalled", c.encoder_stalled);
-    stat.add("dropped: encoder gap", c.encoder_gap);
-    stat.add("dropped: before the encoder history", c.too_old);
-    stat.add("dropped: no tf", c.no_tf);
-    stat.add("dropped: duplicates", c.duplicates);
+    stat.add("dropped: encoder stalled", f.encoder_stalled);
+    stat.add("dropped: encoder gap", f.encoder_gap);
+    stat.add("dropped: before the encoder history", f.too_old);
+    stat.add("dropped: no tf", f.no_pose);
+    stat.add("dropped: duplicates", f.duplicates);
     stat.add("dropped: bad clouds", c.bad_clouds);
-    stat.add("out of order (placed)", c.out_of_order);
+    stat.add("out of order (placed)", f.out_of_order);
+    stat.add("after the end (ignored)", f.after_end);
     stat.add("joint_states without the joint", c.joint_missing);
   });
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh_);
@@ -147,9 +101,13 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   std_msgs::String text;
   text.data = calibrationToYaml(options_.calibration);
   calibration_pub_.publish(text);
-  text.data = scanSettingsToYaml(scanSettingsOf(options_));
+  text.data = toYaml(options_.settings.settings);
   settings_pub_.publish(text);
   progress_pub_ = nh_.advertise<ScanProgress>(topics::kScanProgress, 10);
+  // The process waits for the final save before it stops at the scan's end.
+  ProcessStop::hold(this);
+  end_watch_ = std::make_unique<ScanEndWatch>(nh_, "accumulator",
+                                              [this](const ScanEnd& end) { onScanEnd(end); });
   worker_ = std::thread([this] { workerLoop(); });
   points_sub_ = nh_.subscribe(topics::kFramePoints, static_cast<uint32_t>(options_.queue_size),
                               &AccumulatorNode::onPoints, this, ros::TransportHints().tcpNoDelay());
@@ -158,8 +116,8 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   save_srv_ = private_nh.advertiseService(topics::kSaveCloud, &AccumulatorNode::onSave, this);
   timer_ = nh_.createWallTimer(ros::WallDuration(0.1), &AccumulatorNode::onTimer, this);
   std::ostringstream what;
-  if (options_.accumulator.revolutions > 0) {
-    what << options_.accumulator.revolutions << " revolution(s)";
+  if (revolutions() > 0) {
+    what << revolutions() << " revolution(s)";
   } else {
     what << "until stopped";
   }
@@ -167,10 +125,13 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   ROS_INFO_STREAM("accumulator: " << points_sub_.getTopic() << " + " << joint_sub_.getTopic()
                                   << " -> " << cloud_pub_.getTopic() << " in "
                                   << options_.base_frame << "; " << what.str());
+  ROS_INFO_STREAM("accumulator: settings " << describeSettings(options_.settings));
 }
 
 AccumulatorNode::~AccumulatorNode() {
   diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
+  end_watch_.reset();
+  ProcessStop::drop(this);
   timer_.stop();
   points_sub_.shutdown();
   joint_sub_.shutdown();
@@ -184,8 +145,10 @@ AccumulatorNode::~AccumulatorNode() {
   std::string summary;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (options_.output.empty() || (saved_once_ && saved_points_ == accumulator_.size())) return;
-    snapshot = accumulator_.snapshot();
+    if (options_.output.empty() || (saved_once_ && saved_points_ == placer_.accumulator().size())) {
+      return;
+    }
+    snapshot = placer_.accumulator().snapshot();
     summary = summaryLocked();
   }
   ROS_WARN_STREAM("accumulator: stopped before the scan was complete; saving what it has: "
@@ -195,18 +158,21 @@ AccumulatorNode::~AccumulatorNode() {
 
 AccumulatorNode::Counters AccumulatorNode::counters() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return counters_;
+  Counters c = counters_;
+  c.placement = placer_.counters();
+  return c;
 }
 
 AccumulationProgress AccumulatorNode::progress() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  AccumulationProgress p = accumulator_.progress();
-  p.dropped_frames = counters_.dropped();
+  AccumulationProgress p = placer_.progress();
+  p.dropped_frames += counters_.bad_clouds;
   return p;
 }
 
 void AccumulatorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
-  const auto it = std::find(msg->name.begin(), msg->name.end(), options_.joint_name);
+  const std::string& joint_name = options_.settings.settings.joint_name;
+  const auto it = std::find(msg->name.begin(), msg->name.end(), joint_name);
   if (it == msg->name.end() || msg->position.size() < msg->name.size()) {
     uint64_t held = 0;
     {
@@ -215,7 +181,7 @@ void AccumulatorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg)
     }
     if (warn_joint_.due(&held)) {
       ROS_WARN_STREAM("accumulator: a message on " << joint_sub_.getTopic() << " has no position "
-                      << "for joint '" << options_.joint_name << "'; set the joint_name parameter "
+                      << "for joint '" << joint_name << "'; set the joint_name parameter "
                       << "to the encoder's joint" << heldBack(held));
     }
     return;
@@ -225,35 +191,48 @@ void AccumulatorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg)
   bool added;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    added = track_.add(stamp, reading);
-    if (added && !first_encoder_s_) first_encoder_s_ = track_.oldestStamp();
-    last_joint_wall_ = ros::WallTime::now();
-    processPending(last_joint_wall_);
+    added = placer_.addEncoderSample(stamp, reading);
+    processPending(ros::WallTime::now());
   }
   if (added && tf_broadcaster_) {
     const double joint = reading - options_.calibration.encoder_offset_rad;
     tf_broadcaster_->sendTransform(
         toTransformMsg(rotationAboutZ(joint), options_.base_frame, options_.rotor_frame,
-                       ros::Time(std::max(0.0, stamp - options_.encoder.latency_s))));
+                       ros::Time(std::max(0.0, stamp - options_.settings.settings.encoder.latency_s))));
   }
 }
 
 void AccumulatorNode::onPoints(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
   const ros::WallTime now = ros::WallTime::now();
-  const double t = cloud->header.stamp.toSec();
+  std::vector<ScanPoint> points;
+  std::string bad;
+  try {
+    points = fromPointCloud2(*cloud);
+  } catch (const std::invalid_argument& e) {
+    bad = e.what();
+  }
   std::lock_guard<std::mutex> lock(mutex_);
-  ++counters_.frames_in;
-  if (finished_) {
-    ++counters_.after_complete;
+  uint64_t held = 0;
+  if (!bad.empty()) {
+    ++counters_.bad_clouds;
+    if (warn_bad_.due(&held)) {
+      ROS_WARN_STREAM("accumulator: dropped a cloud on " << points_sub_.getTopic() << ": " << bad
+                                                         << heldBack(held));
+    }
+    publishProgressLocked(cloud->header.stamp);
     return;
   }
-  uint64_t held = 0;
-  const bool duplicate =
-      std::find(recent_stamps_.begin(), recent_stamps_.end(), t) != recent_stamps_.end() ||
-      std::any_of(pending_.begin(), pending_.end(),
-                  [t](const Pending& p) { return p.time_s == t; });
-  if (duplicate) {
-    ++counters_.duplicates;
+  const double t = cloud->header.stamp.toSec();
+  if (!have_first_frame_) {
+    have_first_frame_ = true;
+    first_frame_wall_ = now;
+    first_frame_s_ = t;
+  }
+  last_frame_wall_ = now;
+  last_frame_ros_s_ = ros::Time::now().toSec();
+  waiting_logged_ = false;
+  const auto refused = placer_.addFrame(t, now.toSec(), cloud->header.frame_id, std::move(points));
+  if (refused && refused->outcome == FrameOutcome::kDuplicate) {
     publishProgressLocked(cloud->header.stamp);
     if (warn_dup_.due(&held)) {
       ROS_WARN_STREAM("accumulator: dropped a frame on " << points_sub_.getTopic()
@@ -263,125 +242,82 @@ void AccumulatorNode::onPoints(const sensor_msgs::PointCloud2::ConstPtr& cloud) 
     }
     return;
   }
-  if (!have_first_frame_) {
-    have_first_frame_ = true;
-    first_frame_wall_ = now;
-    first_frame_s_ = t;
-  }
-  last_frame_wall_ = now;
-  pending_.push_back({cloud, t, now});
   processPending(now);
 }
 
-void AccumulatorNode::processPending(const ros::WallTime& now) {
-  uint64_t held = 0;
-  while (!pending_.empty() && !finished_) {
-    Pending& f = pending_.front();
-    const bool expired = (now - f.arrival).toSec() > options_.max_wait_s;
-    const EncoderTrack::Query q = track_.at(f.time_s);
-    if (q.status == EncoderTrack::Status::kWait) {
-      if (!expired) return;
-      ++counters_.encoder_stalled;
-      if (warn_stall_.due(&held)) {
-        ROS_WARN_STREAM("accumulator: dropped a frame at "
-                        << std::fixed << std::setprecision(3) << f.time_s
-                        << " s: no encoder sample after it on " << joint_sub_.getTopic()
-                        << " within max_wait_s " << options_.max_wait_s
-                        << " s (newest: " << (track_.empty() ? -1.0 : track_.newestStamp())
-                        << " s); the encoder has stalled or its clock is behind the camera's"
-                        << heldBack(held));
-      }
-      publishProgressLocked(f.cloud->header.stamp);
-      pending_.pop_front();
-      continue;
-    }
-    if (q.status == EncoderTrack::Status::kTooOld && first_encoder_s_ &&
-        f.time_s < *first_encoder_s_) {
-      // The camera started before the encoder: such a frame has no angle, and the joint has not
-      // turned yet. Left out, not lost.
-      if (counters_.before_encoder++ == 0) {
-        ROS_INFO_STREAM("accumulator: the frame(s) taken before the first encoder sample ("
-                        << std::fixed << std::setprecision(3) << *first_encoder_s_
-                        << " s) are left out: the camera started before the encoder");
-      }
-      publishProgressLocked(f.cloud->header.stamp);
-      pending_.pop_front();
-      continue;
-    }
-    if (q.status != EncoderTrack::Status::kOk) {
-      const bool gap = q.status == EncoderTrack::Status::kGap;
-      ++(gap ? counters_.encoder_gap : counters_.too_old);
-      WarnThrottle& w = gap ? warn_gap_ : warn_old_;
-      if (w.due(&held)) {
-        ROS_WARN_STREAM("accumulator: dropped a frame at "
-                        << std::fixed << std::setprecision(3) << f.time_s << " s: "
-                        << (gap ? "the encoder samples around it are more than encoder_max_gap_s "
-                                  "apart (the encoder stalled then)"
-                                : "it is older than the encoder history kept (frames are late "
-                                  "by many seconds?)")
-                        << heldBack(held));
-      }
-      publishProgressLocked(f.cloud->header.stamp);
-      pending_.pop_front();
-      continue;
-    }
-    std::string tf_error;
-    Rigid3 rotor_T_camera;
-    try {
-      rotor_T_camera = toRigid3(tf_buffer_.lookupTransform(
-          options_.rotor_frame, f.cloud->header.frame_id, ros::Time(0)));
-    } catch (const tf2::TransformException& e) {
-      tf_error = e.what();
-    }
-    if (!tf_error.empty()) {
-      if (!expired) return;
-      ++counters_.no_tf;
-      if (warn_tf_.due(&held)) {
-        ROS_WARN_STREAM("accumulator: dropped a frame: no transform " << options_.rotor_frame
-                        << " <- '" << f.cloud->header.frame_id << "' in tf within max_wait_s ("
-                        << tf_error << "); publish_tf publishes it from the calibration, or a "
-                        << "robot_state_publisher must" << heldBack(held));
-      }
-      publishProgressLocked(f.cloud->header.stamp);
-      pending_.pop_front();
-      continue;
-    }
-    std::vector<ScanPoint> points;
-    try {
-      points = fromPointCloud2(*f.cloud);
-    } catch (const std::invalid_argument& e) {
-      ++counters_.bad_clouds;
-      if (warn_bad_.due(&held)) {
-        ROS_WARN_STREAM("accumulator: dropped a cloud on " << points_sub_.getTopic() << ": "
-                                                           << e.what() << heldBack(held));
-      }
-      publishProgressLocked(f.cloud->header.stamp);
-      pending_.pop_front();
-      continue;
-    }
-    if (f.time_s < newest_frame_s_) ++counters_.out_of_order;
-    newest_frame_s_ = std::max(newest_frame_s_, f.time_s);
-    const double joint = q.angle_rad - options_.calibration.encoder_offset_rad;
-    accumulator_.addFrame(points, rotationAboutZ(joint) * rotor_T_camera, joint, q.travel_rad);
-    recent_stamps_.push_back(f.time_s);
-    if (recent_stamps_.size() > 256) recent_stamps_.pop_front();
-    last_frame_s_ = f.time_s;
-    const ros::Time stamp = f.cloud->header.stamp;
-    pending_.pop_front();
-
-    publishProgressLocked(stamp);
-    AccumulationProgress a = accumulator_.progress();
-    a.dropped_frames = counters_.dropped();
-    if (options_.accumulator.revolutions > 0 && a.fraction >= next_progress_log_ && !a.complete) {
-      ROS_INFO_STREAM("accumulator: " << progressSummary(a, options_.accumulator.revolutions));
-      while (next_progress_log_ <= a.fraction) next_progress_log_ += 0.1;
-    }
-    if (a.complete) finishLocked("complete");
+std::optional<Rigid3> AccumulatorNode::poseOf(const std::string& frame_id) {
+  try {
+    return toRigid3(tf_buffer_.lookupTransform(options_.rotor_frame, frame_id, ros::Time(0)));
+  } catch (const tf2::TransformException& e) {
+    tf_error_ = e.what();
+    return std::nullopt;
   }
 }
 
+void AccumulatorNode::processPending(const ros::WallTime& now) {
+  const double max_wait_s = options_.settings.settings.max_wait_s;
+  for (const FramePlacement& f : placer_.process(now.toSec())) {
+    uint64_t held = 0;
+    switch (f.outcome) {
+      case FrameOutcome::kPlaced:
+        last_frame_s_ = f.time_s;
+        break;
+      case FrameOutcome::kBeforeEncoder:
+        if (placer_.counters().before_encoder == 1) {
+          ROS_INFO_STREAM("accumulator: the frame(s) taken before the first encoder sample ("
+                          << std::fixed << std::setprecision(3) << placer_.track().oldestStamp()
+                          << " s) are left out: the camera started before the encoder");
+        }
+        break;
+      case FrameOutcome::kEncoderStalled:
+        if (warn_stall_.due(&held)) {
+          ROS_WARN_STREAM("accumulator: dropped a frame at "
+                          << std::fixed << std::setprecision(3) << f.time_s
+                          << " s: no encoder sample after it on " << joint_sub_.getTopic()
+                          << " within max_wait_s " << max_wait_s << " s (newest: "
+                          << (placer_.track().empty() ? -1.0 : placer_.track().newestStamp())
+                          << " s); the encoder has stalled or its clock is behind the camera's"
+                          << heldBack(held));
+        }
+        break;
+      case FrameOutcome::kEncoderGap:
+      case FrameOutcome::kTooOld: {
+        const bool gap = f.outcome == FrameOutcome::kEncoderGap;
+        if ((gap ? warn_gap_ : warn_old_).due(&held)) {
+          ROS_WARN_STREAM("accumulator: dropped a frame at "
+                          << std::fixed << std::setprecision(3) << f.time_s << " s: "
+                          << (gap ? "the encoder samples around it are more than "
+                                    "encoder_max_gap_s apart (the encoder stalled then)"
+                                  : "it is older than the encoder history kept (frames are "
+                                    "late by many seconds?)")
+                          << heldBack(held));
+        }
+        break;
+      }
+      case FrameOutcome::kNoPose:
+        if (warn_tf_.due(&held)) {
+          ROS_WARN_STREAM("accumulator: dropped a frame: no transform "
+                          << options_.rotor_frame << " <- the frame's in tf within max_wait_s ("
+                          << tf_error_ << "); publish_tf publishes it from the calibration, or "
+                          << "a robot_state_publisher must" << heldBack(held));
+        }
+        break;
+      case FrameOutcome::kDuplicate:
+      case FrameOutcome::kAfterEnd:
+        break;
+    }
+    publishProgressLocked(ros::Time(f.time_s));
+  }
+  const AccumulationProgress a = placer_.progress();
+  if (revolutions() > 0 && a.fraction >= next_progress_log_ && !a.complete) {
+    ROS_INFO_STREAM("accumulator: " << progressSummary(a, revolutions()));
+    while (next_progress_log_ <= a.fraction) next_progress_log_ += 0.1;
+  }
+  if (a.complete) finishLocked("complete", true);
+}
+
 void AccumulatorNode::publishProgressLocked(const ros::Time& stamp) {
-  const AccumulationProgress& a = accumulator_.progress();
+  const AccumulationProgress a = placer_.progress();
   auto msg = boost::make_shared<scanner::ScanProgress>();
   msg->header.stamp = stamp;
   msg->header.frame_id = options_.base_frame;
@@ -389,29 +325,65 @@ void AccumulatorNode::publishProgressLocked(const ros::Time& stamp) {
   msg->turned_rad = a.turned_rad;
   msg->points = a.points;
   msg->frames = a.frames;
-  msg->dropped_frames = counters_.dropped();
+  msg->dropped_frames = a.dropped_frames + counters_.bad_clouds;
   msg->complete = a.complete;
   progress_pub_.publish(msg);
   progress_diag_->tick(stamp);
 }
 
-void AccumulatorNode::finishLocked(const std::string& why) {
+void AccumulatorNode::finishLocked(const std::string& why, bool announce) {
   if (finished_) return;
   finished_ = true;
+  placer_.end();
+  announce_end_ = announce;
   ROS_INFO_STREAM("accumulator: scan " << why << ": " << summaryLocked());
   Job job{Job::kSave, options_.output, true, nullptr};
   enqueue(job);
 }
 
+void AccumulatorNode::onScanEnd(const ScanEnd& end) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (finished_) return;  // its own end, announced after the final save
+  finishLocked(describeScanEnd(end), false);
+}
+
+bool AccumulatorNode::idleLocked(const ros::WallTime& now) {
+  if (options_.idle_timeout_s <= 0 || !have_first_frame_ || placer_.waiting() > 0) return false;
+  if ((now - last_frame_wall_).toSec() <= options_.idle_timeout_s) return false;
+  if (!ros::Time::isSimTime()) return true;
+  // Simulated time: no frame for idle_timeout_s of it is an end; time standing still is a slow
+  // source (a simulator rendering, a paused player) as long as something publishes the clock.
+  if (ros::Time::now().toSec() - last_frame_ros_s_ > options_.idle_timeout_s) return true;
+  if ((now - last_clock_check_).toSec() < 1.0) return false;
+  last_clock_check_ = now;
+  ros::master::V_TopicInfo published;
+  if (!ros::master::getTopics(published)) return false;  // the master is gone: so is the scan
+  const bool clock_source = std::any_of(published.begin(), published.end(),
+                                        [](const ros::master::TopicInfo& t) {
+                                          return t.name == "/clock";
+                                        });
+  if (!clock_source) return true;
+  if (!waiting_logged_) {
+    waiting_logged_ = true;
+    ROS_INFO_STREAM("accumulator: no frame for " << (now - last_frame_wall_).toSec()
+                    << " s, but simulated time stands still at " << std::fixed
+                    << std::setprecision(3) << ros::Time::now().toSec()
+                    << " s and its source is running (a simulator rendering a slow frame): "
+                       "waiting");
+  }
+  return false;
+}
+
 std::string AccumulatorNode::summaryLocked() const {
   std::ostringstream s;
-  AccumulationProgress p = accumulator_.progress();
-  p.dropped_frames = counters_.dropped();
-  s << progressSummary(p, options_.accumulator.revolutions);
-  if (counters_.dropped() > 0) {
-    s << " [dropped: " << counters_.encoder_stalled << " encoder stalled, " << counters_.encoder_gap
-      << " encoder gap, " << counters_.too_old << " too old, " << counters_.no_tf << " no tf, "
-      << counters_.duplicates << " duplicate, " << counters_.bad_clouds << " bad]";
+  AccumulationProgress p = placer_.progress();
+  p.dropped_frames += counters_.bad_clouds;
+  s << progressSummary(p, revolutions());
+  const FramePlacementCounters& f = placer_.counters();
+  if (p.dropped_frames > 0) {
+    s << " [dropped: " << f.encoder_stalled << " encoder stalled, " << f.encoder_gap
+      << " encoder gap, " << f.too_old << " too old, " << f.no_pose << " no tf, "
+      << f.duplicates << " duplicate, " << counters_.bad_clouds << " bad]";
   }
   if (have_first_frame_) {
     s << std::fixed << std::setprecision(1) << " in "
@@ -425,14 +397,14 @@ void AccumulatorNode::onTimer(const ros::WallTimerEvent& event) {
   const ros::WallTime now = event.current_real;
   std::lock_guard<std::mutex> lock(mutex_);
   processPending(now);
-  if (!finished_ && have_first_frame_ && options_.idle_timeout_s > 0 &&
-      (now - last_frame_wall_).toSec() > options_.idle_timeout_s && pending_.empty()) {
-    ROS_WARN_STREAM("accumulator: no frame for " << options_.idle_timeout_s
-                    << " s (idle_timeout_s); the scan ends incomplete");
-    finishLocked("ended");
+  if (!finished_ && idleLocked(now)) {
+    std::ostringstream why;
+    why << "no frame for " << options_.idle_timeout_s << " s (idle_timeout_s)";
+    ROS_WARN_STREAM("accumulator: " << why.str() << "; the scan ends incomplete");
+    finishLocked("ended: " + why.str(), true);
   }
   if (options_.publish_rate_hz > 0 && !publish_queued_ &&
-      accumulator_.size() != published_points_) {
+      placer_.accumulator().size() != published_points_) {
     if ((now - last_publish_).toSec() >= 1.0 / options_.publish_rate_hz || finished_) {
       last_publish_ = now;
       publish_queued_ = true;
@@ -482,7 +454,7 @@ void AccumulatorNode::workerLoop() {
     ros::Time stamp;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      snapshot = accumulator_.snapshot();
+      snapshot = placer_.accumulator().snapshot();
       stamp = ros::Time(std::max(0.0, last_frame_s_));
       if (job.kind == Job::kPublish) {
         publish_queued_ = false;
@@ -509,10 +481,17 @@ void AccumulatorNode::workerLoop() {
     if (job.reply) job.reply->set_value(reply);
     if (job.final) {
       publishCloud(snapshot, stamp);
-      if (options_.shutdown_when_done) {
-        ROS_INFO_STREAM("accumulator: done; shutting down (shutdown_when_done)");
-        ros::requestShutdown();
+      bool announce;
+      std::string summary;
+      bool complete;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        announce = announce_end_;
+        summary = summaryLocked();
+        complete = placer_.accumulator().progress().complete;
       }
+      if (announce) end_watch_->announce(complete, summary + "; " + reply.message);
+      ProcessStop::letGo(this);
     }
   }
 }
@@ -532,26 +511,14 @@ SaveCloud::Response AccumulatorNode::save(const std::string& path,
   SaveCloud::Response reply;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-    if (!parent.empty()) std::filesystem::create_directories(parent);
-    std::vector<ScanPoint> points = snapshot.flatten();
-    size_t removed = 0;
-    if (options_.outliers.mean_k > 0) {
-      points = removeStatisticalOutliers(points, options_.outliers, &removed);
-    }
-    savePly(path, points);
-    std::string also;
-    if (options_.save_pcd) {
-      savePcd(pcdPathFor(path), points);
-      also = " and " + pcdPathFor(path);
-    }
+    size_t saved = 0;
     std::ostringstream m;
-    m << "saved " << points.size() << " points to " << path << also;
-    if (options_.outliers.mean_k > 0) m << " (" << removed << " statistical outliers removed)";
-    m << " in " << std::fixed << std::setprecision(2)
+    m << saveScanCloud(path, snapshot.flatten(), options_.settings.settings.outliers,
+                       options_.save_pcd, &saved)
+      << " in " << std::fixed << std::setprecision(2)
       << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s";
     reply.success = true;
-    reply.points = points.size();
+    reply.points = saved;
     reply.message = m.str();
     ROS_INFO_STREAM("accumulator: " << reply.message);
     std::lock_guard<std::mutex> lock(mutex_);

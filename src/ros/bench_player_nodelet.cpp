@@ -45,7 +45,7 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
     ParamReader p(getPrivateNodeHandle());
     scene_ = p.required<std::string>("scene");
     rig_ = p.required<std::string>("rig");
-    frames_ = static_cast<int>(p.inRange("frames", 72, 2, 3600));
+    frames_ = p.integer("frames", 72, 2, 3600);
     rate_hz_ = p.inRange("rate_hz", 41.0, 1.0, 1000.0);
     duration_s_ = p.inRange("duration_s", 30.0, 1.0, 3600.0);
     p.rejectUnknown();

@@ -21,10 +21,7 @@ CalibrationCollectorOptions readCalibrationCollectorOptions(const ros::NodeHandl
   o.auto_capture = params.optional<bool>("auto_capture", o.auto_capture);
   o.min_distance = params.inRange("min_distance", o.min_distance, 0.0, 4.0);
   o.quad_decimate = params.inRange("quad_decimate", o.quad_decimate, 1.0, 8.0);
-  o.radial_coefficients = params.optional<int>("radial_coefficients", o.radial_coefficients);
-  if (o.radial_coefficients < 2 || o.radial_coefficients > 3) {
-    throw std::invalid_argument("parameter 'radial_coefficients' must be 2 or 3");
-  }
+  o.radial_coefficients = params.integer("radial_coefficients", o.radial_coefficients, 2, 3);
   o.camera_name = params.optional<std::string>("camera_name", o.camera_name);
   o.image_transport = params.optional<std::string>("image_transport", o.image_transport);
   o.solve_on_shutdown = params.optional<bool>("solve_on_shutdown", o.solve_on_shutdown);

@@ -199,6 +199,26 @@ int32_t laserMissingFrom(const LaserLine& msg, const Calibration& calibration) {
   return -1;
 }
 
+std::string frameCalibrationProblem(const LaserLine& msg, const Calibration& calibration,
+                                    const std::string& calibration_name) {
+  const Intrinsics& cam = calibration.camera;
+  if (static_cast<int>(msg.image_width) != cam.width ||
+      static_cast<int>(msg.image_height) != cam.height) {
+    return "the frames are " + std::to_string(msg.image_width) + "x" +
+           std::to_string(msg.image_height) + " images but the calibration '" + calibration_name +
+           "' is for " + std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+           "; give the calibration of the camera that took them (or set the camera to the "
+           "calibrated resolution, without binning or a region of interest)";
+  }
+  if (const int32_t missing = laserMissingFrom(msg, calibration); missing >= 0) {
+    return "the frames' lines come from laser " + std::to_string(missing) +
+           " but the calibration '" + calibration_name + "' has no such laser; give the "
+           "projector's calibration (the line extractor's and the triangulator's must be the "
+           "same), or fix the firing schedule";
+  }
+  return "";
+}
+
 TriangulationStats triangulateLaserLine(const Triangulator& triangulator, const LaserLine& msg,
                                         double time_s, std::vector<ScanPoint>* out,
                                         uint64_t* undecoded) {

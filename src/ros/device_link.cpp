@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "scanner/devices/device_commands.h"
 #include "scanner/devices/serial_port.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -24,7 +25,7 @@ DeviceLinkOptions readDeviceLinkOptions(ParamReader* p) {
                                 "microcontroller's serial port, e.g. /dev/ttyACM0 (ls "
                                 "/dev/serial/by-id lists the connected devices)");
   }
-  o.baud = p->optional<int>("baud", o.baud);
+  o.baud = p->integer("baud", o.baud, 300, 4000000);
   o.heartbeat_period_s = p->inRange("heartbeat_period_s", o.heartbeat_period_s, 0.005, 0.15);
   o.retry_period_s = p->inRange("retry_period_s", o.retry_period_s, 0.1, 60.0);
   return o;
@@ -98,6 +99,73 @@ void linkDiagnostics(const LinkStatus& s, diagnostic_updater::DiagnosticStatusWr
   stat->add("clock uncertainty (ms)", s.clock.uncertainty_s * 1e3);
   stat->add("round trip median (ms)", s.clock.round_trip_median_s * 1e3);
   if (!s.error.empty()) stat->add("last connection error", s.error);
+}
+
+DeviceChannel::DeviceChannel(ros::NodeHandle nh, const DeviceLinkOptions& options,
+                             uint8_t channel, const std::string& node_name,
+                             NodeDiagnostics* diagnostics, double period_s, Handlers handlers,
+                             std::string error_consequence)
+    : node_name_(node_name), handlers_(std::move(handlers)) {
+  link_ = makeFirmwareLink(nh, options, channel, node_name);
+  diagnostics->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    linkDiagnostics(link_->status(), &stat, &reported_);
+  });
+  link_->onEvent([this, consequence = std::move(error_consequence)](const scanner_fw::Frame& f,
+                                                                    double host_receive_s) {
+    if (f.type != scanner_fw::kError) {
+      if (handlers_.event) handlers_.event(f, host_receive_s);
+      return;
+    }
+    const auto e = decodeError(f);
+    if (!e) return;
+    ROS_WARN_STREAM(node_name_ << ": the device reports " << errorCodeName(e->code) << " ("
+                               << e->errors_total << " on this channel)"
+                               << (consequence.empty() ? "" : "; " + consequence));
+    if (handlers_.error) handlers_.error(errorCodeName(e->code), e->errors_total);
+  });
+  link_->onConnect([this]() { reconnected_ = true; });
+  link_->start();
+  timer_ = nh.createWallTimer(ros::WallDuration(period_s),
+                              [this](const ros::WallTimerEvent&) { onTimer(); });
+}
+
+DeviceChannel::~DeviceChannel() {
+  timer_.stop();
+  link_.reset();
+}
+
+void DeviceChannel::onTimer() {
+  const LinkStatus status = link_->status();
+  if (!status.answering) {
+    if (was_answering_.exchange(false) && handlers_.lost) handlers_.lost();
+    return;
+  }
+  was_answering_ = true;
+  if (handlers_.supervise) handlers_.supervise(status, reconnected_.exchange(false));
+}
+
+void DeviceChannel::markCommand() { replies_at_command_ = link_->status().heartbeat_replies; }
+
+bool DeviceChannel::flagsCurrent(const LinkStatus& status) const {
+  return status.heartbeat_replies >= replies_at_command_ + 2;
+}
+
+bool DeviceChannel::leaveSafe(const std::function<bool(FirmwareLink&, std::string*)>& command,
+                              const std::string& done, const std::string& watchdog_does) {
+  timer_.stop();
+  link_->stopping();
+  if (!link_->status().answering) {
+    ROS_INFO_STREAM(node_name_ << ": the device does not answer; its watchdog " << watchdog_does);
+    return false;
+  }
+  std::string error;
+  if (!command(*link_, &error)) {
+    ROS_WARN_STREAM(node_name_ << ": could not leave the device safe on shutdown (" << error
+                               << "); its watchdog " << watchdog_does);
+    return false;
+  }
+  ROS_INFO_STREAM(node_name_ << ": " << done);
+  return true;
 }
 
 SimByteLink::SimByteLink(ros::NodeHandle nh, uint8_t channel) : channel_(channel) {

@@ -16,11 +16,7 @@ JointDriverOptions readJointDriverOptions(const ros::NodeHandle& private_nh) {
   JointDriverOptions o;
   o.link = readDeviceLinkOptions(&p);
   o.joint_name = p.optional<std::string>("joint_name", o.joint_name);
-  o.encoder_bits = p.optional<int>("encoder_bits", o.encoder_bits);
-  if (o.encoder_bits < 4 || o.encoder_bits > 16) {
-    throw std::invalid_argument("parameter 'encoder_bits' must lie in 4..16 (the protocol's "
-                                "count is 16 bits)");
-  }
+  o.encoder_bits = p.integer("encoder_bits", o.encoder_bits, 4, 16);
   o.max_speed_deg_s = p.inRange("max_speed_deg_s", o.max_speed_deg_s, 0.1, 360.0);
   o.max_accel_deg_s2 = p.inRange("max_accel_deg_s2", o.max_accel_deg_s2, 0.1, 3600.0);
   const auto limits = p.optional<std::vector<double>>("position_limits_deg", {});
@@ -66,19 +62,14 @@ JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   stop_srv_ = private_nh.advertiseService("stop", &JointDriverNode::onStop, this);
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, describeDevice(options_.link));
   joint_diag_ = &diagnostics_->addStream(topics::kJointStates, options_.min_rate_hz, 1e9, 0.5);
-  diagnostics_->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
-    linkDiagnostics(link_->status(), &stat, &reported_link_);
-  });
+  DeviceChannel::Handlers handlers;
+  handlers.supervise = [this](const LinkStatus&, bool fresh) { supervise(fresh); };
+  handlers.lost = [this]() { limits_sent_ = false; };
+  handlers.event = [this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); };
+  channel_ = std::make_unique<DeviceChannel>(nh_, options_.link, scanner_fw::kJointChannel,
+                                             "joint_driver", diagnostics_.get(), 0.05, handlers);
   diagnostics_->add("joint", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
     jointDiagnostics(stat);
-  });
-
-  link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kJointChannel, "joint_driver");
-  link_->onEvent([this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); });
-  link_->onConnect([this]() { reconnected_ = true; });
-  link_->start();
-  supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), [this](const ros::WallTimerEvent&) {
-    supervise();
   });
   ROS_INFO_STREAM("joint_driver: " << describeDevice(options_.link) << ", limits "
                                    << options_.max_speed_deg_s << " deg/s, "
@@ -86,25 +77,15 @@ JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 }
 
 JointDriverNode::~JointDriverNode() {
-  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
-  supervise_timer_.stop();
-  std::string error;
-  if (link_->status().answering && !jointStop(*link_, &error)) {
-    ROS_WARN_STREAM("joint_driver: could not stop the joint on shutdown (" << error
-                    << "); the device's watchdog stops it");
-  }
-  link_.reset();
+  diagnostics_->stop();  // its tasks read the channel
+  channel_->leaveSafe(&jointStop, "joint stopped", "stops the joint");
+  channel_.reset();  // no event comes after it
 }
 
 void JointDriverNode::onDeviceEvent(const scanner_fw::Frame& frame) {
-  if (const auto e = decodeError(frame)) {
-    ROS_WARN_STREAM("joint_driver: the device reports " << errorCodeName(e->code) << " ("
-                                                        << e->errors_total << " so far)");
-    return;
-  }
   const auto sample = decodeEncoderSample(frame);
   if (!sample) return;
-  const auto stamp = link_->toHost(sample->time_us);
+  const auto stamp = channel_->link().toHost(sample->time_us);
   std::lock_guard<std::mutex> lock(mutex_);
   position_rad_ = encoderAngleRad(sample->turns, sample->count, options_.encoder_bits);
   speed_rad_s_ = sample->speed_urad_s * 1e-6;
@@ -124,16 +105,11 @@ void JointDriverNode::onDeviceEvent(const scanner_fw::Frame& frame) {
   ++samples_;
 }
 
-void JointDriverNode::supervise() {
-  const LinkStatus status = link_->status();
-  if (!status.answering) {
-    limits_sent_ = false;
-    return;
-  }
-  if (reconnected_.exchange(false)) limits_sent_ = false;
+void JointDriverNode::supervise(bool fresh) {
+  if (fresh) limits_sent_ = false;
   std::string error;
   if (!limits_sent_) {
-    if (!jointLimits(*link_, degToRad(options_.max_speed_deg_s), degToRad(options_.max_accel_deg_s2),
+    if (!jointLimits(channel_->link(), degToRad(options_.max_speed_deg_s), degToRad(options_.max_accel_deg_s2),
                      &error)) {
       ROS_WARN_STREAM_THROTTLE(5.0, "joint_driver: cannot set the joint's limits: " << error);
       return;
@@ -191,7 +167,7 @@ bool JointDriverNode::execute(const JointCommand& c, std::string* error) {
         *error = "the joint has position limits; send position commands instead of velocities";
         return false;
       }
-      return jointVelocity(*link_, c.velocity_rad_s, error);
+      return jointVelocity(channel_->link(), c.velocity_rad_s, error);
     case JointCommand::POSITION: {
       const double deg = radToDeg(c.position_rad);
       if (!std::isfinite(c.position_rad) ||
@@ -206,16 +182,16 @@ bool JointDriverNode::execute(const JointCommand& c, std::string* error) {
         *error = "max_speed_rad_s must lie in 0.." + std::to_string(max_speed);
         return false;
       }
-      return jointPosition(*link_, c.position_rad, c.max_speed_rad_s, error);
+      return jointPosition(channel_->link(), c.position_rad, c.max_speed_rad_s, error);
     }
     case JointCommand::STOP:
-      return jointStop(*link_, error);
+      return jointStop(channel_->link(), error);
     case JointCommand::HOME:
       if (!(c.max_speed_rad_s >= 0.0 && c.max_speed_rad_s <= max_speed)) {
         *error = "max_speed_rad_s must lie in 0.." + std::to_string(max_speed);
         return false;
       }
-      return jointHome(*link_, c.max_speed_rad_s, error);
+      return jointHome(channel_->link(), c.max_speed_rad_s, error);
     default:
       *error = "unknown mode " + std::to_string(c.mode) + "; use VELOCITY, POSITION, STOP or HOME";
       return false;
@@ -244,7 +220,7 @@ bool JointDriverNode::onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Res
 
 bool JointDriverNode::onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   std::string error;
-  res.success = jointStop(*link_, &error);
+  res.success = jointStop(channel_->link(), &error);
   res.message = res.success ? "stopping" : error;
   return true;
 }

@@ -55,19 +55,19 @@ LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle pri
   disable_srv_ = private_nh.advertiseService("disable", &LaserControllerNode::onDisable, this);
   power_srv_ = private_nh.advertiseService("set_power", &LaserControllerNode::onSetPower, this);
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, describeDevice(options_.link));
-  diagnostics_->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
-    linkDiagnostics(link_->status(), &stat, &reported_link_);
-  });
+  DeviceChannel::Handlers handlers;
+  handlers.supervise = [this](const LinkStatus& status, bool fresh) { supervise(status, fresh); };
+  handlers.lost = [this]() { configured_ = false; };
+  handlers.error = [this](const std::string& code, uint64_t) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++faults_;
+    fault_ = code;
+  };
+  channel_ = std::make_unique<DeviceChannel>(nh_, options_.link, scanner_fw::kLaserChannel,
+                                             "laser_controller", diagnostics_.get(), 0.05,
+                                             handlers, "it switched the lasers off");
   diagnostics_->add("lasers", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
     lasersDiagnostics(stat);
-  });
-
-  link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kLaserChannel, "laser_controller");
-  link_->onEvent([this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); });
-  link_->onConnect([this]() { reconnected_ = true; });
-  link_->start();
-  supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), [this](const ros::WallTimerEvent&) {
-    supervise();
   });
   settings_timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
     publishSettings();
@@ -81,38 +81,26 @@ LaserControllerNode::LaserControllerNode(ros::NodeHandle nh, ros::NodeHandle pri
 }
 
 LaserControllerNode::~LaserControllerNode() {
-  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
-  supervise_timer_.stop();
+  diagnostics_->stop();  // its tasks read the channel
+  settings_timer_.stop();
   want_enabled_ = false;
-  std::string error;
-  if (!link_->status().answering) {
-    ROS_INFO_STREAM("laser_controller: the device does not answer; its watchdog has switched the "
-                    "lasers off");
-  } else if (!laserDisable(*link_, &error)) {
-    ROS_WARN_STREAM("laser_controller: could not disarm the lasers on shutdown (" << error
-                    << "); the device's watchdog switches them off within "
-                    << options_.watchdog_s * 1e3 << " ms");
-  } else {
-    ROS_INFO_STREAM("laser_controller: lasers disarmed");
-  }
-  link_.reset();
+  std::ostringstream watchdog;
+  watchdog << "switches the lasers off within " << options_.watchdog_s * 1e3 << " ms";
+  channel_->leaveSafe(&laserDisable, "lasers disarmed", watchdog.str());
+  channel_.reset();  // no event comes after it
 }
 
 bool LaserControllerNode::configure(std::string* error) {
-  if (!setWatchdog(*link_, options_.watchdog_s, error)) return false;
+  FirmwareLink& link = channel_->link();
+  if (!setWatchdog(link, options_.watchdog_s, error)) return false;
   for (size_t i = 0; i < options_.wiring.size(); ++i) {
-    if (!laserPower(*link_, static_cast<uint8_t>(i), options_.power_percent[i], error)) return false;
+    if (!laserPower(link, static_cast<uint8_t>(i), options_.power_percent[i], error)) return false;
   }
-  return laserSchedule(*link_, scheduleMasks(options_.schedule, options_.wiring), error);
+  return laserSchedule(link, scheduleMasks(options_.schedule, options_.wiring), error);
 }
 
-void LaserControllerNode::supervise() {
-  const LinkStatus status = link_->status();
-  if (!status.answering) {
-    configured_ = false;
-    return;
-  }
-  if (reconnected_.exchange(false)) configured_ = false;
+void LaserControllerNode::supervise(const LinkStatus& status, bool fresh) {
+  if (fresh) configured_ = false;
   std::string error;
   if (!configured_) {
     if (!configure(&error)) {
@@ -129,12 +117,11 @@ void LaserControllerNode::supervise() {
     armed_ = armed;
   }
   if (was_armed != armed) publishSettings();
-  // The flags come with the heartbeat replies: after a command, wait for a reply sent after it.
-  if (status.heartbeat_replies < replies_at_command_ + 2) return;
+  if (!channel_->flagsCurrent(status)) return;
   if (want_enabled_ && !armed) {
     const bool fault = status.state_flags & scanner_fw::kFlagLaserFault;
-    replies_at_command_ = status.heartbeat_replies;
-    if (laserEnable(*link_, &error)) {
+    channel_->markCommand();
+    if (laserEnable(channel_->link(), &error)) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (fault) {
         ++rearms_;
@@ -149,21 +136,11 @@ void LaserControllerNode::supervise() {
       ROS_WARN_STREAM_THROTTLE(5.0, "laser_controller: cannot arm the lasers: " << error);
     }
   } else if (!want_enabled_ && armed) {
-    replies_at_command_ = status.heartbeat_replies;
-    if (!laserDisable(*link_, &error)) {
+    channel_->markCommand();
+    if (!laserDisable(channel_->link(), &error)) {
       ROS_WARN_STREAM_THROTTLE(5.0, "laser_controller: cannot disarm the lasers: " << error);
     }
   }
-}
-
-void LaserControllerNode::onDeviceEvent(const scanner_fw::Frame& frame) {
-  const auto e = decodeError(frame);
-  if (!e) return;
-  std::lock_guard<std::mutex> lock(mutex_);
-  ++faults_;
-  fault_ = errorCodeName(e->code);
-  ROS_WARN_STREAM("laser_controller: the device reports " << fault_ << " (" << e->errors_total
-                  << " on this channel); it switched the lasers off");
 }
 
 void LaserControllerNode::publishSettings() {
@@ -193,7 +170,7 @@ void LaserControllerNode::publishSettings() {
 
 void LaserControllerNode::lasersDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   using diagnostic_msgs::DiagnosticStatus;
-  const LinkStatus link = link_->status();
+  const LinkStatus link = channel_->status();
   std::lock_guard<std::mutex> lock(mutex_);
   const bool armed = link.state_flags & scanner_fw::kFlagLasersArmed;
   if (want_enabled_ && !armed) {
@@ -213,9 +190,9 @@ void LaserControllerNode::lasersDiagnostics(diagnostic_updater::DiagnosticStatus
 
 bool LaserControllerNode::onEnable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_enabled_ = true;
-  replies_at_command_ = link_->status().heartbeat_replies;
+  channel_->markCommand();
   std::string error;
-  res.success = configured_ && laserEnable(*link_, &error);
+  res.success = configured_ && laserEnable(channel_->link(), &error);
   res.message = res.success ? "armed"
                             : configured_ ? "cannot arm the lasers: " + error
                                           : "the device is not configured yet; the lasers are "
@@ -226,9 +203,9 @@ bool LaserControllerNode::onEnable(std_srvs::Trigger::Request&, std_srvs::Trigge
 
 bool LaserControllerNode::onDisable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_enabled_ = false;
-  replies_at_command_ = link_->status().heartbeat_replies;
+  channel_->markCommand();
   std::string error;
-  res.success = laserDisable(*link_, &error);
+  res.success = laserDisable(channel_->link(), &error);
   res.message = res.success ? "disarmed" : "cannot disarm the lasers: " + error;
   publishSettings();
   return true;
@@ -255,7 +232,7 @@ bool LaserControllerNode::onSetPower(SetLaserPower::Request& req, SetLaserPower:
                             (shared.size() == 1 ? " (laser " + lasers + " alone)"
                                                 : " (lasers " + lasers + " share it)");
   std::string error;
-  res.success = laserPower(*link_, static_cast<uint8_t>(output), req.percent, &error);
+  res.success = laserPower(channel_->link(), static_cast<uint8_t>(output), req.percent, &error);
   if (res.success) options_.power_percent[output] = req.percent;
   std::ostringstream percent;
   percent << req.percent;

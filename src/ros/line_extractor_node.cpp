@@ -12,25 +12,16 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include "scanner/LaserLine.h"
-#include "scanner/core/line_extraction_config.h"
-#include "scanner/ros/bag_reconstruction.h"
+#include <std_msgs/String.h>
+
+#include "scanner/core/yaml_strict.h"
+#include "scanner/ros/recorded_scan.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
 
 namespace scanner {
 namespace {
-
-int intInRange(ParamReader* p, const ros::NodeHandle& nh, const std::string& name, int fallback,
-               int lo, int hi) {
-  const int value = p->optional<int>(name, fallback);
-  if (value < lo || value > hi) {
-    throw std::invalid_argument("parameter '" + nh.resolveName(name) + "' is " +
-                                std::to_string(value) + "; it must lie in [" + std::to_string(lo) +
-                                ", " + std::to_string(hi) + "]");
-  }
-  return value;
-}
 
 // The tunables of the options as a dynamic_reconfigure config, and back.
 void toConfig(const LineExtractorOptions& o, LineExtractorConfig* c) {
@@ -57,77 +48,26 @@ void fromConfig(const LineExtractorConfig& c, LineExtractorOptions* o) {
   o->steger.min_points = c.min_points;
 }
 
-// The frame extractor of these tunables: the coded one takes its thresholds and Steger options.
-std::shared_ptr<const FrameLineExtractor> buildExtractor(const LineExtractorNodeOptions& o,
-                                                         const LineExtractorOptions& tunables) {
-  if (!o.coded_projector) return std::make_shared<const LineExtractor>(tunables);
-  CodedLineExtractorOptions coded = o.coded;
-  coded.extraction.min_signal = tunables.segmentation.min_signal;
-  coded.extraction.high_pass_sigma_px = tunables.segmentation.high_pass_sigma_px;
-  coded.extraction.steger = tunables.steger;
-  return std::make_shared<const CodedLineExtractor>(*o.coded_projector, coded);
-}
-
 }  // namespace
 
 LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh) {
   ParamReader p(private_nh);
   LineExtractorNodeOptions o;
-  SegmentationOptions& seg = o.extractor.segmentation;
-  StegerOptions& st = o.extractor.steger;
-  const std::string color = p.optional<std::string>("color", laserColorName(seg.color));
-  try {
-    seg.color = laserColorFromName(color);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument("parameter '" + private_nh.resolveName("color") + "': " +
-                                e.what());
-  }
-  // The tunables' ranges are the ones dynamic_reconfigure enforces (cfg/LineExtractor.cfg).
   const std::string calibration_path = p.optional<std::string>("calibration", "");
-  if (!calibration_path.empty()) {
-    const Calibration calibration = loadCalibrationSource(calibration_path);
-    if (calibration.projector == ProjectorKind::kCoded) {
-      o.coded_projector = codedProjectorOf(calibration);
-      // The coded extraction's own defaults for the tunables it shares.
-      seg.min_signal = o.coded.extraction.min_signal;
-      seg.high_pass_sigma_px = o.coded.extraction.high_pass_sigma_px;
-      st = o.coded.extraction.steger;
-      const std::string coded_config = p.optional<std::string>("coded_config", "");
-      if (!coded_config.empty()) o.coded = loadCodedLineExtractorOptions(coded_config);
-    }
+  if (!calibration_path.empty()) o.calibration = loadCalibrationSource(calibration_path);
+  const LineExtractionSettings defaults = defaultLineExtractionSettings(o.calibration.projector);
+  std::vector<SettingsLayer> files;
+  const std::string coded_config = p.optional<std::string>("coded_config", "");
+  if (!coded_config.empty()) {
+    files.push_back({readTextFile(coded_config, "coded line extractor file"), coded_config});
   }
-  const LineExtractorConfig& lo = LineExtractorConfig::__getMin__();
-  const LineExtractorConfig& hi = LineExtractorConfig::__getMax__();
-  seg.min_signal = p.inRange("min_signal", seg.min_signal, lo.min_signal, hi.min_signal);
-  seg.high_pass_sigma_px = p.inRange("high_pass_sigma_px", seg.high_pass_sigma_px,
-                                     lo.high_pass_sigma_px, hi.high_pass_sigma_px);
-  seg.sample_step =
-      intInRange(&p, private_nh, "sample_step", seg.sample_step, lo.sample_step, hi.sample_step);
-  st.sigma_px = p.inRange("sigma_px", st.sigma_px, lo.sigma_px, hi.sigma_px);
-  st.min_strength = p.inRange("min_strength", st.min_strength, lo.min_strength, hi.min_strength);
-  st.min_anisotropy =
-      p.inRange("min_anisotropy", st.min_anisotropy, lo.min_anisotropy, hi.min_anisotropy);
-  st.max_link_distance_px = p.inRange("max_link_distance_px", st.max_link_distance_px,
-                                      lo.max_link_distance_px, hi.max_link_distance_px);
-  st.max_link_angle_deg = p.inRange("max_link_angle_deg", st.max_link_angle_deg,
-                                    lo.max_link_angle_deg, hi.max_link_angle_deg);
-  st.min_points =
-      intInRange(&p, private_nh, "min_points", st.min_points, lo.min_points, hi.min_points);
-
-  FramePairingOptions& pair = o.pairing;
-  pair.max_latency_s = p.inRange("max_latency_s", pair.max_latency_s, 0.001, 2.0);
-  pair.max_wait_s = p.inRange("max_wait_s", pair.max_wait_s, 0.0, 10.0);
-  pair.max_triggers = static_cast<size_t>(intInRange(
-      &p, private_nh, "trigger_queue_size", static_cast<int>(pair.max_triggers), 1, 10000));
-  pair.max_frames = static_cast<size_t>(intInRange(
-      &p, private_nh, "frame_queue_size", static_cast<int>(pair.max_frames), 1, 100));
-  o.image_queue_size =
-      intInRange(&p, private_nh, "image_queue_size", o.image_queue_size, 1, 100);
+  o.settings = p.settings(topics::kLineExtractorSettings, defaults, defaults, files,
+                          &readLineExtractionSettings);
+  o.image_queue_size = p.integer("image_queue_size", o.image_queue_size, 1, 100);
   // image_transport reads this one itself from the private namespace; it is ours to check.
   o.image_transport = p.optional<std::string>("image_transport", o.image_transport);
   p.rejectUnknown();
-  buildExtractor(o, o.extractor);  // throws, naming the option the core rejects
-  FramePairing check_pairing(o.pairing);
+  makeFrameLineExtractor(o.calibration, o.settings.settings);  // throws, naming what is wrong
   return o;
 }
 
@@ -153,10 +93,17 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
       nh_(nh),
       private_nh_(private_nh),
       it_(nh),
-      extractor_(buildExtractor(options, options.extractor)),
-      tunables_(options.extractor),
-      pairing_(options.pairing) {
+      extractor_(makeFrameLineExtractor(options.calibration, options.settings.settings)),
+      settings_(options.settings.settings),
+      pairing_options_(options.settings.settings.pairing),
+      pairing_(pairing_options_) {
+  if (options_.calibration.projector == ProjectorKind::kCoded) {
+    coded_projector_ = codedProjectorOf(options_.calibration);
+  }
   lines_pub_ = nh_.advertise<LaserLine>(topics::kLaserLines, 10);
+  // What shapes the lines, latched, for the scan's bag (and any change made while it runs).
+  settings_pub_ = nh_.advertise<std_msgs::String>(topics::kLineExtractorSettings, 1, true);
+  publishSettings(settings_);
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "camera");
   // One LaserLine per camera frame: a stall (no frames for 10 reports) is what matters.
   lines_diag_ = &diagnostics_->addStream(topics::kLaserLines, 0.5, 1e9, 1.0);
@@ -182,20 +129,20 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
   // The server starts from the private parameters, or its own defaults where none is set: put
   // the values in force there first. It then calls back at once with them.
   LineExtractorConfig start = LineExtractorConfig::__getDefault__();
-  toConfig(tunables_, &start);
+  toConfig(settings_.extractor, &start);
   start.__toServer__(private_nh_);
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<LineExtractorConfig>>(private_nh_);
   reconfigure_->setCallback(
       [this](LineExtractorConfig& config, uint32_t level) { onReconfigure(config, level); });
 
-  trigger_sub_ = nh_.subscribe(topics::kTriggerEvents, static_cast<uint32_t>(
-                                   options_.pairing.max_triggers), &LineExtractorNode::onTrigger,
-                               this);
+  trigger_sub_ = nh_.subscribe(topics::kTriggerEvents,
+                               static_cast<uint32_t>(pairing_options_.max_triggers),
+                               &LineExtractorNode::onTrigger, this);
   image_sub_ = it_.subscribe(topics::kImage, static_cast<uint32_t>(options_.image_queue_size),
                              &LineExtractorNode::onImage, this,
                              image_transport::TransportHints(options_.image_transport));
   // Waiting frames are expired often enough that none waits much past max_wait_s.
-  const double period = std::clamp(0.25 * options_.pairing.max_wait_s, 0.01, 0.1);
+  const double period = std::clamp(0.25 * pairing_options_.max_wait_s, 0.01, 0.1);
   timer_ = nh_.createTimer(ros::Duration(period), &LineExtractorNode::onTimer, this);
   // Simulated time stops when its source does (the simulator done, a bag played to its end), and
   // with it the timer above: the last frames would wait for ever. On the wall clock, frames
@@ -203,15 +150,16 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
   stall_timer_ = nh_.createWallTimer(ros::WallDuration(period), &LineExtractorNode::onStallTimer,
                                      this);
   const std::string what =
-      options_.coded_projector
-          ? "coded projector (" + std::to_string(options_.coded_projector->laser_ids.size()) +
-                " sheets, " + (options_.coded.decoder == CodedDecoder::kDp ? "dp" : "paper") +
+      coded_projector_
+          ? "coded projector (" + std::to_string(coded_projector_->laser_ids.size()) +
+                " sheets, " + (settings_.coded.decoder == CodedDecoder::kDp ? "dp" : "paper") +
                 " decoder)"
-          : laserColorName(options_.extractor.segmentation.color);
+          : laserColorName(settings_.extractor.segmentation.color);
   ROS_INFO_STREAM("line_extractor: " << what << " lines in " << image_sub_.getTopic() << " -> "
                                      << lines_pub_.getTopic() << ", laser ids from "
                                      << trigger_sub_.getTopic() << " (max latency "
-                                     << options_.pairing.max_latency_s << " s)");
+                                     << pairing_options_.max_latency_s << " s)");
+  ROS_INFO_STREAM("line_extractor: settings " << describeSettings(options_.settings));
 }
 
 LineExtractorNode::~LineExtractorNode() {
@@ -235,54 +183,49 @@ LineExtractorNode::~LineExtractorNode() {
 LineExtractorNode::Stats LineExtractorNode::stats() const {
   std::lock_guard<std::mutex> lock(pairing_mutex_);
   Stats s = stats_;
-  s.pairing = pairing_.stats();
+  s.pairing = pairing_.pairing().stats();
   return s;
 }
 
 void LineExtractorNode::onReconfigure(LineExtractorConfig& config, uint32_t level) {
   (void)level;  // every tunable rebuilds the extractor
   std::lock_guard<std::mutex> lock(extractor_mutex_);
-  LineExtractorOptions wanted = tunables_;  // the colour stays as read at start-up
-  fromConfig(config, &wanted);
-  const std::string coerced = coerceTunables(&wanted);
+  LineExtractionSettings wanted = settings_;  // the colour stays as read at start-up
+  fromConfig(config, &wanted.extractor);
+  const std::string coerced = coerceTunables(&wanted.extractor);
   if (!coerced.empty()) ROS_WARN_STREAM("line_extractor: " << coerced);
   try {
-    extractor_ = buildExtractor(options_, wanted);
-    tunables_ = wanted;
+    extractor_ = makeFrameLineExtractor(options_.calibration, wanted);
+    const std::vector<std::string> changes = settingsChanges(toYaml(settings_), toYaml(wanted));
+    settings_ = wanted;
+    if (!changes.empty()) {
+      std::string text;
+      for (const std::string& c : changes) text += (text.empty() ? "" : "; ") + c;
+      ROS_INFO_STREAM("line_extractor: settings changed while running: " << text);
+      publishSettings(settings_);
+    }
   } catch (const std::invalid_argument& e) {
     ROS_WARN_STREAM("line_extractor: new settings rejected (" << e.what()
                                                                << "); the previous ones stay");
   }
-  toConfig(tunables_, &config);  // the server publishes what is in force
+  toConfig(settings_.extractor, &config);  // the server publishes what is in force
 }
 
-void LineExtractorNode::takeDecided(const std::vector<PairedFrame>& decided) {
-  for (const PairedFrame& d : decided) {
-    const auto image = waiting_images_.find(d.frame.id);
-    if (image == waiting_images_.end()) continue;
-    Ready ready{image->second, nullptr};
-    waiting_images_.erase(image);
-    // The pairing holds at most max_triggers triggers, and recent_triggers_ the last that many.
-    if (d.trigger && d.trigger->id >= first_trigger_id_ &&
-        d.trigger->id - first_trigger_id_ < recent_triggers_.size()) {
-      ready.trigger = recent_triggers_[d.trigger->id - first_trigger_id_];
-    }
-    ready_.push_back(std::move(ready));
-  }
+void LineExtractorNode::publishSettings(const LineExtractionSettings& settings) {
+  std_msgs::String text;
+  text.data = toYaml(settings);
+  settings_pub_.publish(text);
+}
+
+void LineExtractorNode::takeDecided(std::vector<Pairing::Decided> decided) {
+  for (Pairing::Decided& d : decided) ready_.push_back(Ready{std::move(d.frame), std::move(d.trigger)});
 }
 
 void LineExtractorNode::onTrigger(const TriggerEvent::ConstPtr& trigger) {
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);
     last_input_wall_ = ros::WallTime::now();
-    const uint64_t id = first_trigger_id_ + recent_triggers_.size();
-    recent_triggers_.push_back(trigger);
-    while (recent_triggers_.size() > options_.pairing.max_triggers) {
-      recent_triggers_.pop_front();
-      ++first_trigger_id_;
-    }
-    takeDecided(pairing_.addTrigger(
-        TriggerRecord{id, trigger->header.stamp.toSec(), trigger->sequence}));
+    takeDecided(pairing_.addTrigger(trigger, trigger->header.stamp.toSec(), trigger->sequence));
   }
   processReady();
 }
@@ -303,8 +246,8 @@ void LineExtractorNode::onImage(const sensor_msgs::ImageConstPtr& image) {
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);
     last_input_wall_ = ros::WallTime::now();
-    if (trigger_sub_.getNumPublishers() == 0 && pairing_.waitingFrames() == 0 &&
-        pairing_.queuedTriggers() == 0) {
+    if (trigger_sub_.getNumPublishers() == 0 && pairing_.pairing().waitingFrames() == 0 &&
+        pairing_.pairing().queuedTriggers() == 0) {
       // Nobody publishes trigger events: waiting for one would only delay the frame.
       ready_.push_back(Ready{image, nullptr});
       ++stats_.no_trigger_source;
@@ -316,10 +259,7 @@ void LineExtractorNode::onImage(const sensor_msgs::ImageConstPtr& image) {
                            "start the trigger node" << heldBack(held));
       }
     } else {
-      const uint64_t id = next_frame_id_++;
-      waiting_images_.emplace(id, image);
-      takeDecided(pairing_.addFrame(FrameRecord{id, image->header.stamp.toSec(), now_s}));
-      takeDecided(pairing_.expire(now_s));
+      takeDecided(pairing_.addFrame(image, image->header.stamp.toSec(), now_s));
     }
   }
   processReady();
@@ -328,8 +268,8 @@ void LineExtractorNode::onImage(const sensor_msgs::ImageConstPtr& image) {
 void LineExtractorNode::onStallTimer(const ros::WallTimerEvent& event) {
   {
     std::lock_guard<std::mutex> lock(pairing_mutex_);
-    if (pairing_.waitingFrames() == 0 ||
-        (event.current_real - last_input_wall_).toSec() <= options_.pairing.max_wait_s) {
+    if (pairing_.pairing().waitingFrames() == 0 ||
+        (event.current_real - last_input_wall_).toSec() <= pairing_options_.max_wait_s) {
       return;
     }
     takeDecided(pairing_.flush());
@@ -390,7 +330,7 @@ void LineExtractorNode::process(const Ready& frame, const FrameLineExtractor& ex
     if (warn_unpaired_.due(&held)) {
       ROS_WARN_STREAM("line_extractor: a frame stamped "
                       << image.header.stamp << " has no trigger on " << trigger_sub_.getTopic()
-                      << " that started within max_latency_s " << options_.pairing.max_latency_s
+                      << " that started within max_latency_s " << pairing_options_.max_latency_s
                       << " s before it; its laser_id is -1. Raise max_latency_s to cover "
                          "exposure plus image latency, or check the trigger node"
                       << heldBack(held));
@@ -427,7 +367,7 @@ void LineExtractorNode::publishDebug(const sensor_msgs::Image& image,
   std::vector<cv::Point> points;
   // Coded: each line in the colour of the sheet it was decoded as (its hue at full brightness),
   // undecoded lines in white, and the sheet's index beside its top.
-  const CodedProjector* coded = options_.coded_projector ? &*options_.coded_projector : nullptr;
+  const CodedProjector* coded = coded_projector_ ? &*coded_projector_ : nullptr;
   for (size_t i = 0; i < detections.lines.size(); ++i) {
     const LinePolyline& line = detections.lines[i];
     if (line.points.empty()) continue;

@@ -26,6 +26,8 @@ namespace scanner {
 namespace {
 
 constexpr double kStartTime_s = 1.0;  // simulated time starts here; ROS takes 0 as "unset"
+// At the scan's end, how long the device nodes are given to leave the device safe.
+constexpr double kDeviceLeaveWait_s = 3.0;
 
 void makeDirectory(const std::string& dir) {
   if (dir.empty()) return;
@@ -73,7 +75,7 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   o.max_real_time_factor = p.inRange("max_real_time_factor", o.max_real_time_factor, 0.0, 1000.0);
   o.image_latency_s = p.inRange("image_latency_s", o.image_latency_s, 0.0, 1.0);
   o.noise = p.optional<bool>("noise", o.noise);
-  o.seed = p.optional<int>("seed", o.seed);
+  o.seed = p.integer("seed", o.seed, 0, 2147483647);
   o.truth_dir = p.optional<std::string>("truth_dir", o.truth_dir);
   o.frames_dir = p.optional<std::string>("frames_dir", o.frames_dir);
   o.shutdown_when_done = p.optional<bool>("shutdown_when_done", o.shutdown_when_done);
@@ -84,6 +86,7 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
       p.inRange("device_clock_drift_ppm", o.device_clock_drift_ppm, -1000.0, 1000.0);
   o.link_latency_s = p.inRange("link_latency_s", o.link_latency_s, 0.0, 0.5);
   o.link_jitter_s = p.inRange("link_jitter_s", o.link_jitter_s, 0.0, 0.5);
+  o.min_frame_wall_s = p.inRange("min_frame_wall_s", o.min_frame_wall_s, 0.0, 600.0);
   if (o.camera_frame.empty() || o.camera_frame[0] == '/') {
     throw std::invalid_argument("parameter 'camera_frame' must be a frame id without a leading /");
   }
@@ -130,6 +133,12 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
     trigger_sub_ = nh_.subscribe(topics::kTriggerEvents, 100, &SimNode::onTrigger, this);
   } else if (options_.trigger_mode == "firmware") {
     startDevice();
+    ProcessStop::hold(this);
+    end_watch_ = std::make_unique<ScanEndWatch>(nh_, "scanner_sim", [this](const ScanEnd&) {
+      end_heard_ = ros::WallTime::now();
+      end_seen_ = true;
+    });
+    leave_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), &SimNode::onLeaveTimer, this);
   } else {
     trigger_pub_ = nh_.advertise<TriggerEvent>(topics::kTriggerEvents, 100);
   }
@@ -151,9 +160,13 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
 }
 
 SimNode::~SimNode() {
-  diagnostics_.reset();
+  leave_timer_.stop();
+  end_watch_.reset();
+  ProcessStop::drop(this);
+  // The clock thread ticks the diagnostics' stream monitor: it stops first.
   stop_ = true;
   if (thread_.joinable()) thread_.join();
+  diagnostics_.reset();
 }
 
 double SimNode::jointAngleAt(double t) const {
@@ -216,6 +229,15 @@ void SimNode::stepDevice(double t) {
   }
 }
 
+void SimNode::onLeaveTimer(const ros::WallTimerEvent& event) {
+  if (!end_seen_) return;
+  const bool linked = std::any_of(link_pubs_.begin(), link_pubs_.end(),
+                                  [](const ros::Publisher& p) { return p.getNumSubscribers() > 0; });
+  if (linked && (event.current_real - end_heard_).toSec() < kDeviceLeaveWait_s) return;
+  leave_timer_.stop();
+  ProcessStop::letGo(this);
+}
+
 void SimNode::publishEncoder(double t) {
   // The seed is fixed per sample time so a run is repeatable.
   std::mt19937_64 rng(static_cast<uint64_t>(options_.seed) * 1000003u +
@@ -241,9 +263,17 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
   frame.lasers_on = lasers;
   frame.power_percent = power_percent;
   frame.exposure_us = exposure_s * 1e6;
+  frame.cancel = &stop_;
+  const auto started = std::chrono::steady_clock::now();
   const cv::Mat image =
       renderer_->render(frame, format_, static_cast<uint64_t>(options_.seed) * 7919u + sequence,
                         options_.noise);
+  const auto due = started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(options_.min_frame_wall_s));
+  while (!stop_ && std::chrono::steady_clock::now() < due) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (image.empty() || stop_) return;  // stopping: the frame is given up
 
   // A camera driver stamps the frame when it arrives, not when it was exposed.
   std_msgs::Header header;

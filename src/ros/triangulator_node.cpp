@@ -3,7 +3,9 @@
 #include <boost/make_shared.hpp>
 #include <sensor_msgs/PointCloud2.h>
 
-#include "scanner/ros/bag_reconstruction.h"
+#include <std_msgs/String.h>
+
+#include "scanner/ros/recorded_scan.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -14,19 +16,11 @@ TriangulatorNodeOptions readTriangulatorNodeOptions(const ros::NodeHandle& priva
   ParamReader p(private_nh);
   TriangulatorNodeOptions o;
   o.calibration_path = p.required<std::string>("calibration");
-  TriangulationOptions& t = o.triangulation;
-  t.min_range_m = p.inRange("min_range_m", t.min_range_m, 0.0, 100.0);
-  t.max_range_m = p.inRange("max_range_m", t.max_range_m, 0.01, 1000.0);
-  t.min_ray_plane_angle_deg =
-      p.inRange("min_ray_plane_angle_deg", t.min_ray_plane_angle_deg, 0.0, 89.0);
-  t.strength_scale = p.inRange("strength_scale", t.strength_scale, 1e-3, 1e6);
-  t.max_sharp_width_px = p.inRange("max_sharp_width_px", t.max_sharp_width_px, 0.0, 100.0);
-  t.width_scale_px = p.inRange("width_scale_px", t.width_scale_px, 1e-3, 100.0);
-  o.queue_size = static_cast<int>(p.inRange("queue_size", o.queue_size, 1, 1000));
+  const TriangulationOptions defaults;
+  o.settings = p.settings(topics::kTriangulatorSettings, defaults, defaults, {},
+                          &readTriangulationSettings);
+  o.queue_size = p.integer("queue_size", o.queue_size, 1, 1000);
   p.rejectUnknown();
-  if (t.max_range_m <= t.min_range_m) {
-    throw std::invalid_argument("parameter 'max_range_m' must be greater than 'min_range_m'");
-  }
   o.calibration = loadCalibrationSource(o.calibration_path);
   return o;
 }
@@ -34,7 +28,7 @@ TriangulatorNodeOptions readTriangulatorNodeOptions(const ros::NodeHandle& priva
 TriangulatorNode::TriangulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                                    const TriangulatorNodeOptions& options)
     : options_(options),
-      triangulator_(options.calibration, options.triangulation),
+      triangulator_(options.calibration, options.settings.settings),
       nh_(nh) {
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "none");
   points_diag_ = &diagnostics_->addStream(topics::kFramePoints, 0.5, 1e9, 1.0);
@@ -60,6 +54,12 @@ TriangulatorNode::TriangulatorNode(ros::NodeHandle nh, ros::NodeHandle private_n
     stat.add("bad messages", s.bad_messages);
   });
   points_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(topics::kFramePoints, 16);
+  // What shapes the points, latched, for the scan's bag.
+  settings_pub_ = nh_.advertise<std_msgs::String>(topics::kTriangulatorSettings, 1, true);
+  std_msgs::String text;
+  text.data = toYaml(options_.settings.settings);
+  settings_pub_.publish(text);
+  end_watch_ = std::make_unique<ScanEndWatch>(nh_, "triangulator");
   lines_sub_ = nh_.subscribe(topics::kLaserLines, static_cast<uint32_t>(options.queue_size),
                              &TriangulatorNode::onLines, this,
                              ros::TransportHints().tcpNoDelay());
@@ -71,6 +71,7 @@ TriangulatorNode::TriangulatorNode(ros::NodeHandle nh, ros::NodeHandle private_n
                                    << (options.calibration.port ? ", flat port" : ", pinhole")
                                    << "); " << lines_sub_.getTopic() << " -> "
                                    << points_pub_.getTopic());
+  ROS_INFO_STREAM("triangulator: settings " << describeSettings(options_.settings));
 }
 
 TriangulatorNode::Stats TriangulatorNode::stats() const {
@@ -79,22 +80,8 @@ TriangulatorNode::Stats TriangulatorNode::stats() const {
 }
 
 void TriangulatorNode::checkCamera(const LaserLine& msg) {
-  const Intrinsics& cam = options_.calibration.camera;
-  std::string problem;
-  if (static_cast<int>(msg.image_width) != cam.width ||
-      static_cast<int>(msg.image_height) != cam.height) {
-    problem = "the lines come from " + std::to_string(msg.image_width) + "x" +
-              std::to_string(msg.image_height) + " images but the calibration '" +
-              options_.calibration_path + "' is for " + std::to_string(cam.width) + "x" +
-              std::to_string(cam.height) +
-              "; give the calibration of this camera (or set the camera to the calibrated "
-              "resolution, without binning or a region of interest)";
-  } else if (const int32_t missing = laserMissingFrom(msg, options_.calibration); missing >= 0) {
-    problem = "the lines on " + lines_sub_.getTopic() + " come from laser " +
-              std::to_string(missing) + " but the calibration '" + options_.calibration_path +
-              "' has no such laser; give the projector's calibration (the line extractor's and "
-              "the triangulator's must be the same), or fix the firing schedule";
-  }
+  const std::string problem =
+      frameCalibrationProblem(msg, options_.calibration, options_.calibration_path);
   if (problem.empty()) return;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -102,7 +89,7 @@ void TriangulatorNode::checkCamera(const LaserLine& msg) {
     fatal_ = true;
   }
   ROS_FATAL_STREAM("triangulator: " << problem);
-  ros::requestShutdown();
+  end_watch_->announce(false, problem);
 }
 
 void TriangulatorNode::onLines(const LaserLine::ConstPtr& msg) {

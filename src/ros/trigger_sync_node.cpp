@@ -56,19 +56,14 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, describeDevice(options_.link));
   event_diag_ = &diagnostics_->addStream(topics::kTriggerEvents, options_.rate_hz * 0.95,
                                          options_.rate_hz * 1.05, 0.5);
-  diagnostics_->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
-    linkDiagnostics(link_->status(), &stat, &reported_link_);
-  });
+  DeviceChannel::Handlers handlers;
+  handlers.supervise = [this](const LinkStatus& status, bool fresh) { supervise(status, fresh); };
+  handlers.lost = [this]() { running_ = false; };
+  handlers.event = [this](const scanner_fw::Frame& f, double) { onDeviceEvent(f); };
+  channel_ = std::make_unique<DeviceChannel>(nh_, options_.link, scanner_fw::kTriggerChannel,
+                                             "trigger_sync", diagnostics_.get(), 0.1, handlers);
   diagnostics_->add("frame pairing", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
     pairingDiagnostics(stat);
-  });
-
-  link_ = makeFirmwareLink(nh_, options_.link, scanner_fw::kTriggerChannel, "trigger_sync");
-  link_->onEvent([this](const scanner_fw::Frame& f, double t) { onDeviceEvent(f, t); });
-  link_->onConnect([this]() { reconnected_ = true; });
-  link_->start();
-  supervise_timer_ = nh_.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) {
-    supervise();
   });
   ROS_INFO_STREAM("trigger_sync: " << describeDevice(options_.link) << ", " << options_.rate_hz
                                    << " Hz, exposure " << options_.exposure_us << " us, outputs "
@@ -77,14 +72,9 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 }
 
 TriggerSyncNode::~TriggerSyncNode() {
-  diagnostics_.reset();  // its tasks read what the rest of this destructor takes down
-  supervise_timer_.stop();
-  std::string error;
-  if (running_ && link_->status().answering && !triggerStop(*link_, &error)) {
-    ROS_WARN_STREAM("trigger_sync: could not stop the trigger on shutdown (" << error
-                    << "); the device's watchdog stops it");
-  }
-  link_.reset();
+  diagnostics_->stop();  // its tasks read the channel
+  channel_->leaveSafe(&triggerStop, "trigger stopped", "stops the trigger");
+  channel_.reset();  // no event comes after it
   std::lock_guard<std::mutex> lock(mutex_);
   const FramePairingStats& s = pairing_.stats();
   ROS_INFO_STREAM("trigger_sync: " << pulses_ << " pulses published, " << pulses_lost_
@@ -94,16 +84,10 @@ TriggerSyncNode::~TriggerSyncNode() {
                                    << " trigger(s) without a frame");
 }
 
-void TriggerSyncNode::supervise() {
-  const LinkStatus status = link_->status();
-  if (!status.answering) {
-    running_ = false;
-    return;
-  }
-  if (reconnected_.exchange(false)) running_ = false;
+void TriggerSyncNode::supervise(const LinkStatus& status, bool fresh) {
+  if (fresh) running_ = false;
   const bool device_running = status.state_flags & scanner_fw::kFlagTriggering;
-  // The flags come with the heartbeat replies: after a command, wait for a reply sent after it.
-  if (status.heartbeat_replies < replies_at_command_ + 2) return;
+  if (!channel_->flagsCurrent(status)) return;
   if (running_ && !device_running) {
     // The device stopped by itself: its watchdog, or it restarted.
     ROS_WARN_STREAM("trigger_sync: the device stopped triggering (watchdog or restart); "
@@ -112,16 +96,16 @@ void TriggerSyncNode::supervise() {
   }
   std::string error;
   if (want_running_ && !running_) {
-    replies_at_command_ = status.heartbeat_replies;
-    if (triggerStart(*link_, 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error)) {
+    channel_->markCommand();
+    if (triggerStart(channel_->link(), 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error)) {
       running_ = true;
       ROS_INFO_STREAM("trigger_sync: triggering at " << options_.rate_hz << " Hz");
     } else {
       ROS_WARN_STREAM_THROTTLE(5.0, "trigger_sync: cannot start the trigger: " << error);
     }
   } else if (!want_running_ && device_running) {
-    replies_at_command_ = status.heartbeat_replies;
-    if (triggerStop(*link_, &error)) {
+    channel_->markCommand();
+    if (triggerStop(channel_->link(), &error)) {
       running_ = false;
     } else {
       ROS_WARN_STREAM_THROTTLE(5.0, "trigger_sync: cannot stop the trigger: " << error);
@@ -129,17 +113,10 @@ void TriggerSyncNode::supervise() {
   }
 }
 
-void TriggerSyncNode::onDeviceEvent(const scanner_fw::Frame& frame, double) {
-  if (frame.type == scanner_fw::kError) {
-    if (const auto e = decodeError(frame)) {
-      ROS_WARN_STREAM("trigger_sync: the device reports " << errorCodeName(e->code) << " ("
-                                                          << e->errors_total << " so far)");
-    }
-    return;
-  }
+void TriggerSyncNode::onDeviceEvent(const scanner_fw::Frame& frame) {
   const auto pulse = decodeTriggerEvent(frame);
   if (!pulse) return;
-  const auto stamp = link_->toHost(pulse->start_us);
+  const auto stamp = channel_->link().toHost(pulse->start_us);
   std::lock_guard<std::mutex> lock(mutex_);
   if (have_sequence_ && pulse->sequence > last_sequence_ + 1) {
     pulses_lost_ += pulse->sequence - last_sequence_ - 1;
@@ -211,10 +188,10 @@ void TriggerSyncNode::pairingDiagnostics(diagnostic_updater::DiagnosticStatusWra
 
 bool TriggerSyncNode::onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_running_ = true;
-  replies_at_command_ = link_->status().heartbeat_replies;
+  channel_->markCommand();
   std::string error;
   res.success = running_ ||
-                triggerStart(*link_, 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error);
+                triggerStart(channel_->link(), 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error);
   if (res.success) running_ = true;
   res.message = res.success ? "triggering" : "cannot start the trigger: " + error;
   return true;
@@ -222,9 +199,9 @@ bool TriggerSyncNode::onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Re
 
 bool TriggerSyncNode::onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   want_running_ = false;
-  replies_at_command_ = link_->status().heartbeat_replies;
+  channel_->markCommand();
   std::string error;
-  res.success = triggerStop(*link_, &error);
+  res.success = triggerStop(channel_->link(), &error);
   if (res.success) running_ = false;
   res.message = res.success ? "stopped" : "cannot stop the trigger: " + error;
   return true;

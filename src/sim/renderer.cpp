@@ -1049,8 +1049,12 @@ cv::Mat Renderer::renderElectrons(const FrameSpec& spec, cv::Mat* laser) const {
   if (laser) laser->create(impl_->height, impl_->width, CV_32FC3);
   cv::parallel_for_(cv::Range(0, static_cast<int>(impl_->tiles.size())), [&](const cv::Range& r) {
     Impl::Scratch scratch;
-    for (int i = r.start; i < r.end; ++i) impl_->renderTile(f, impl_->tiles[i], out, laser, scratch);
+    for (int i = r.start; i < r.end; ++i) {
+      if (spec.cancel && spec.cancel->load()) return;
+      impl_->renderTile(f, impl_->tiles[i], out, laser, scratch);
+    }
   });
+  if (spec.cancel && spec.cancel->load()) return cv::Mat();
   return out;
 }
 
@@ -1117,9 +1121,11 @@ cv::Mat Renderer::applySensor(const cv::Mat& electrons, PixelFormat format, uint
 cv::Mat Renderer::render(const FrameSpec& frame, PixelFormat format, uint64_t seed,
                          bool noise) const {
   const double contrast = impl_->rig.sensor.speckle_contrast;
-  if (!noise || contrast <= 0.0) return applySensor(renderElectrons(frame), format, seed, noise);
+  const bool speckle = noise && contrast > 0.0;
   cv::Mat laser;
-  cv::Mat electrons = renderElectrons(frame, &laser);
+  cv::Mat electrons = renderElectrons(frame, speckle ? &laser : nullptr);
+  if (electrons.empty()) return cv::Mat();  // cancelled
+  if (!speckle) return applySensor(electrons, format, seed, noise);
   // Speckle: the laser light times a unit-mean random factor of the given contrast, per pixel.
   cv::parallel_for_(cv::Range(0, electrons.rows), [&](const cv::Range& rows) {
     for (int v = rows.start; v < rows.end; ++v) {

@@ -22,4 +22,13 @@ std::vector<ScanPoint> removeStatisticalOutliers(const std::vector<ScanPoint>& p
                                                  const OutlierFilterOptions& options,
                                                  size_t* removed = nullptr);
 
+// A scan's cloud as the accumulator node and the offline reconstruction save it: the outliers
+// removed (options.mean_k > 0), binary PLY at ply_path and, with pcd, PCD beside it, the folder
+// made first. Returns what it did, for the log ("saved N points to A and B (M statistical
+// outliers removed)"). Throws std::runtime_error naming the file and the reason.
+std::string saveScanCloud(const std::string& ply_path, std::vector<ScanPoint> points,
+                          const OutlierFilterOptions& outliers, bool pcd, size_t* saved = nullptr);
+// The PCD beside a PLY: the same name ending .pcd.
+std::string pcdPathFor(const std::string& ply_path);
+
 }  // namespace scanner

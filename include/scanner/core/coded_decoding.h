@@ -120,10 +120,4 @@ class CodedLineExtractor : public FrameLineExtractor {
   CodedLineExtractorOptions options_;
 };
 
-// The frame extractor a calibration's projector needs: CodedLineExtractor for a coded projector,
-// LineExtractor (with `cross_line`) for the cross-line one. Throws as their constructors do.
-std::unique_ptr<FrameLineExtractor> makeFrameLineExtractor(const Calibration& calibration,
-                                                           const LineExtractorOptions& cross_line,
-                                                           const CodedLineExtractorOptions& coded);
-
 }  // namespace scanner

@@ -20,7 +20,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace scanner {
@@ -112,6 +114,72 @@ class FramePairing {
   bool any_trigger_ = false;
   double newest_trigger_s_ = 0.0;       // valid when any_trigger_
   FramePairingStats stats_;
+};
+
+// FramePairing with the caller's own frames and triggers carried along (the line extractor node's
+// and the offline reconstruction's messages): the one place both pair a camera frame with the
+// trigger event that exposed it. Frame and Trigger are cheap to copy (shared pointers); a
+// default-constructed Trigger stands for "no trigger". Not thread-safe.
+template <class Frame, class Trigger>
+class FrameTriggerQueue {
+ public:
+  struct Decided {
+    Frame frame;
+    Trigger trigger;  // Trigger{} when none matches (the laser is unknown)
+    PairingDecision decision = PairingDecision::kFinal;
+  };
+
+  explicit FrameTriggerQueue(const FramePairingOptions& options) : pairing_(options) {}
+
+  // A trigger event whose exposure started at exposure_start_s; returns the frames it decided.
+  std::vector<Decided> addTrigger(Trigger trigger, double exposure_start_s, uint64_t sequence) {
+    const uint64_t id = first_trigger_id_ + triggers_.size();
+    triggers_.push_back(std::move(trigger));
+    while (triggers_.size() > pairing_.options().max_triggers) {
+      triggers_.pop_front();
+      ++first_trigger_id_;
+    }
+    return take(pairing_.addTrigger(TriggerRecord{id, exposure_start_s, sequence}));
+  }
+
+  // A frame stamped stamp_s, received at arrival_s (the clock of expire()); returns the frames
+  // decided now, those that had waited max_wait_s by arrival_s included.
+  std::vector<Decided> addFrame(Frame frame, double stamp_s, double arrival_s) {
+    const uint64_t id = next_frame_id_++;
+    frames_.emplace(id, std::move(frame));
+    std::vector<Decided> out = take(pairing_.addFrame(FrameRecord{id, stamp_s, arrival_s}));
+    for (Decided& d : take(pairing_.expire(arrival_s))) out.push_back(std::move(d));
+    return out;
+  }
+
+  std::vector<Decided> expire(double now_s) { return take(pairing_.expire(now_s)); }
+  std::vector<Decided> flush() { return take(pairing_.flush()); }
+
+  const FramePairing& pairing() const { return pairing_; }
+
+ private:
+  std::vector<Decided> take(const std::vector<PairedFrame>& paired) {
+    std::vector<Decided> out;
+    for (const PairedFrame& p : paired) {
+      const auto frame = frames_.find(p.frame.id);
+      if (frame == frames_.end()) continue;
+      Decided d{std::move(frame->second), Trigger{}, p.decision};
+      frames_.erase(frame);
+      // The pairing holds at most max_triggers triggers, and triggers_ the last that many.
+      if (p.trigger && p.trigger->id >= first_trigger_id_ &&
+          p.trigger->id - first_trigger_id_ < triggers_.size()) {
+        d.trigger = triggers_[p.trigger->id - first_trigger_id_];
+      }
+      out.push_back(std::move(d));
+    }
+    return out;
+  }
+
+  FramePairing pairing_;
+  std::map<uint64_t, Frame> frames_;  // waiting, by FrameRecord::id
+  std::deque<Trigger> triggers_;      // TriggerRecord ids first_trigger_id_..
+  uint64_t first_trigger_id_ = 0;
+  uint64_t next_frame_id_ = 0;
 };
 
 }  // namespace scanner

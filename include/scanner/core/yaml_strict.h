@@ -45,6 +45,8 @@ class StrictMap {
   double inRange(const std::string& key, double lo, double hi, double fallback);
   int integer(const std::string& key);
   int integer(const std::string& key, int fallback);
+  // A whole number in [lo, hi] (2.7 is an error, not 2 or 3), or the fallback when absent.
+  int integerInRange(const std::string& key, int lo, int hi, int fallback);
   bool boolean(const std::string& key, bool fallback);
   std::string text(const std::string& key);
   std::string text(const std::string& key, const std::string& fallback);

@@ -103,6 +103,11 @@ class FirmwareLink {
   bool request(uint8_t type, const uint8_t* payload, uint8_t size, scanner_fw::Frame* reply,
                std::string* error);
 
+  // The host is shutting down: from now on command() and request() wait for their replies on
+  // the wall clock, even with timers_on_host_clock (a simulated clock stops with its simulator),
+  // so that the commands that leave the device safe end within reply_timeout_s. Thread-safe.
+  void stopping() { stopping_ = true; }
+
   LinkStatus status() const;
   // The host time (seconds, HostClock's) of a device instant, through the clock sync fed by the
   // heartbeat replies; empty before the first reply.
@@ -150,6 +155,7 @@ class FirmwareLink {
 
   std::thread thread_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> stopping_{false};
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;  // wakes the retry wait
 

@@ -3,8 +3,9 @@
 // (include/scanner/core/scan_accumulator.h, encoder_track.h).
 //
 // Each frame is placed with the joint angle at the middle of its exposure, interpolated between
-// encoder samples; a frame whose moment lies after the newest sample waits for more, and is
-// dropped and counted when the encoder stalls. scanner_base -> scanner_rotor is the joint angle
+// encoder samples, by the rules of core/frame_placement.h (which the offline reconstruction
+// follows too): a frame whose moment lies after the newest sample waits for more, and is dropped
+// and counted when the encoder stalls. scanner_base -> scanner_rotor is the joint angle
 // (encoder minus the calibration's offset); scanner_rotor -> camera_optical is looked up in tf2,
 // where this node publishes it from the calibration (publish_tf), together with the joint's
 // transform at every encoder sample, for rviz.
@@ -13,7 +14,9 @@
 // publishes scan_cloud (latched, at most publish_rate_hz), scan_progress and tf; service
 // save_cloud. The cloud is saved (binary PLY and PCD) when the requested revolutions are done, on
 // the service, and when the node shuts down or is interrupted: a scan stopped half way keeps the
-// half it has.
+// half it has. Once the final save is done, it announces the scan's end (scan_end.h: every node
+// started with exit_when_done then stops); an end another node announces ends the scan here too,
+// with a final save, and its process waits for that save.
 //
 // Threading: frame, joint-state, timer and service callbacks may run concurrently; mutex_ guards
 // the track, the queue of waiting frames, the accumulator and the counters. Conversions for
@@ -42,39 +45,40 @@
 #include "scanner/SaveCloud.h"
 #include "scanner/core/calibration.h"
 #include "scanner/core/cloud_filters.h"
-#include "scanner/core/encoder_track.h"
-#include "scanner/core/scan_accumulator.h"
-#include "scanner/ros/scan_settings.h"
+#include "scanner/core/frame_placement.h"
+#include "scanner/core/stage_settings.h"
+#include "scanner/ros/scan_end.h"
 #include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
 
 struct AccumulatorNodeOptions {
-  std::string calibration_path;   // required
+  std::string calibration_path;   // required (bag:FILE: a bag's)
   Calibration calibration;        // loaded from it
-  AccumulatorOptions accumulator; // voxel_m, revolutions, standstill_rad (standstill_deg)
-  EncoderTrackOptions encoder;    // encoder_latency_s, encoder_smoothing_s, encoder_max_gap_s
-  OutlierFilterOptions outliers;  // outlier_mean_k (0: off), outlier_stddev_mul; applied on save
+  // The settings (core/stage_settings.h): revolutions, voxel_m, standstill_deg, the encoder's
+  // latency, smoothing and gap, the outlier filter applied on save, joint_name, max_wait_s (wall
+  // seconds a frame waits for encoder samples or tf). The defaults, or with the parameter
+  // `settings: bag:FILE` what that bag recorded; then the parameters of the settings' names.
+  ResolvedSettings<AccumulatorSettings> settings;
   std::string output;             // .ply path written on completion and shutdown; "": none
   bool save_pcd = true;           // also the .pcd beside it
-  std::string joint_name = "scanner_joint";
   std::string base_frame = "scanner_base";
   std::string rotor_frame = "scanner_rotor";
-  double max_wait_s = 2.0;        // wall seconds a frame waits for encoder samples or tf
   double publish_rate_hz = 1.0;   // scan_cloud at most this often; 0: never
   int publish_max_points = 2000000;  // beyond, every k-th point is published (files keep all)
   bool publish_tf = true;
-  bool shutdown_when_done = false;   // stop the process once the scan is complete and saved
-  double idle_timeout_s = 0.0;    // wall seconds without frames after the first: finish; 0: never
+  // Seconds without frames after the first: the scan ends incomplete; 0: never. In simulated
+  // time the seconds are simulated ones, and while simulated time stands still with its source
+  // still there (a simulator rendering a slow frame, a paused bag) the scan waits; once the source
+  // is gone (a bag played to its end), wall seconds count.
+  double idle_timeout_s = 0.0;
   int queue_size = 32;
 };
 
-// Reads and validates the private parameters (names as above, plus voxel_m, revolutions, standstill_deg) and
-// loads the calibration; throws std::invalid_argument or ConfigError naming what is wrong.
+// Reads and validates the private parameters (the names above, and the settings' keys) and loads
+// the calibration; throws std::invalid_argument or ConfigError naming what is wrong.
 AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private_nh);
-// The settings that decide where the points land (published latched on scan_settings).
-ScanSettings scanSettingsOf(const AccumulatorNodeOptions& options);
 
 class AccumulatorNode {
  public:
@@ -85,37 +89,22 @@ class AccumulatorNode {
   AccumulatorNode(const AccumulatorNode&) = delete;
   AccumulatorNode& operator=(const AccumulatorNode&) = delete;
 
-  // Why frames were dropped, and other counts since start.
+  // What became of the frames (core/frame_placement.h), and the messages refused here.
   struct Counters {
-    uint64_t frames_in = 0;
-    uint64_t encoder_stalled = 0;  // no encoder sample after the frame's moment within max_wait_s
-    uint64_t encoder_gap = 0;      // the samples around the moment are too far apart
-    uint64_t too_old = 0;          // the moment lies before the encoder history kept
-    uint64_t no_tf = 0;            // no scanner_rotor <- frame transform within max_wait_s
-    uint64_t duplicates = 0;       // a frame stamped like one already placed
-    uint64_t out_of_order = 0;     // stamped before an earlier frame (placed all the same)
-    uint64_t bad_clouds = 0;       // not a scanner cloud (layout)
-    uint64_t after_complete = 0;   // arrived after the scan was complete: ignored
-    uint64_t before_encoder = 0;   // taken before the first encoder sample: the scan had not begun
-    uint64_t joint_missing = 0;    // joint_states without our joint
+    FramePlacementCounters placement;
+    uint64_t bad_clouds = 0;     // not a scanner cloud (layout)
+    uint64_t joint_missing = 0;  // joint_states without our joint
     uint64_t saves = 0;
-    uint64_t dropped() const {
-      return encoder_stalled + encoder_gap + too_old + no_tf + duplicates + bad_clouds;
-    }
+    uint64_t dropped() const { return placement.dropped() + bad_clouds; }
   };
   Counters counters() const;
   AccumulationProgress progress() const;
 
  private:
-  struct Pending {
-    sensor_msgs::PointCloud2::ConstPtr cloud;
-    double time_s;                    // the frame's moment (its stamp: mid-exposure)
-    ros::WallTime arrival;
-  };
   struct Job {
     enum Kind { kPublish, kSave } kind;
     std::string path;                 // kSave
-    bool final = false;               // kSave at completion: summary and shutdown afterwards
+    bool final = false;               // the final save: then the end is announced
     std::shared_ptr<std::promise<SaveCloud::Response>> reply;  // kSave from the service
   };
 
@@ -123,18 +112,26 @@ class AccumulatorNode {
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
   void onTimer(const ros::WallTimerEvent& event);
   bool onSave(SaveCloud::Request& request, SaveCloud::Response& response);
-  // Under mutex_: places every waiting frame that can be placed, drops those that waited too long.
+  // Under mutex_: places every waiting frame that can be placed, drops those that waited too
+  // long, logs why, and publishes the progress.
   void processPending(const ros::WallTime& now);
+  // Under mutex_: rotor_T_frame from tf (the tf error kept for the log).
+  std::optional<Rigid3> poseOf(const std::string& frame_id);
   // Under mutex_: publishes scan_progress.
   void publishProgressLocked(const ros::Time& stamp);
-  // Under mutex_: the scan is complete or idle: queue the final save.
-  void finishLocked(const std::string& why);
+  // Under mutex_: the scan is complete, idle or ended by another node: queue the final save,
+  // after which the end is announced (unless another node's end ended it).
+  void finishLocked(const std::string& why, bool announce);
+  void onScanEnd(const ScanEnd& end);
+  // Under mutex_: whether the frames have stopped for good (idle_timeout_s, see the options).
+  bool idleLocked(const ros::WallTime& now);
   void enqueue(Job job);
   void workerLoop();
   // Writes the snapshot; returns the reply (also logged).
   SaveCloud::Response save(const std::string& path, const BlockCloud::Snapshot& snapshot);
   void publishCloud(const BlockCloud::Snapshot& snapshot, const ros::Time& stamp);
   std::string summaryLocked() const;
+  double revolutions() const { return options_.settings.settings.accumulator.revolutions; }
 
   const AccumulatorNodeOptions options_;
   ros::NodeHandle nh_;
@@ -148,17 +145,17 @@ class AccumulatorNode {
   std::unique_ptr<tf2_ros::StaticTransformBroadcaster> static_broadcaster_;
 
   mutable std::mutex mutex_;  // guards everything down to the worker's
-  EncoderTrack track_;
-  ScanAccumulator accumulator_;
-  std::deque<Pending> pending_;
-  std::deque<double> recent_stamps_;  // of placed frames, for the duplicate check
-  double newest_frame_s_ = -1e300;
+  FramePlacer placer_;
   Counters counters_;
+  std::string tf_error_;         // the last lookup's
   bool finished_ = false;
+  bool announce_end_ = false;      // the final save announces the end (the scan ended here)
+  bool waiting_logged_ = false;    // "simulated time stands still" said once
   bool have_first_frame_ = false;
-  std::optional<double> first_encoder_s_;  // the first encoder sample's moment (track time)
-  ros::WallTime first_frame_wall_, last_frame_wall_, last_joint_wall_;
+  ros::WallTime first_frame_wall_, last_frame_wall_;
   double first_frame_s_ = 0, last_frame_s_ = 0;
+  double last_frame_ros_s_ = 0;    // ros::Time::now() at the last frame
+  ros::WallTime last_clock_check_;
   double next_progress_log_ = 0.1;
   uint64_t published_points_ = 0;
   ros::WallTime last_publish_;
@@ -174,6 +171,8 @@ class AccumulatorNode {
 
   WarnThrottle warn_stall_{5.0}, warn_gap_{5.0}, warn_tf_{5.0}, warn_bad_{5.0}, warn_dup_{5.0},
       warn_joint_{10.0}, warn_old_{5.0};
+
+  std::unique_ptr<ScanEndWatch> end_watch_;
 
   // Last, so that it stops first: its timer calls the tasks, which read the members above.
   std::unique_ptr<NodeDiagnostics> diagnostics_;

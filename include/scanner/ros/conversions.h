@@ -64,6 +64,11 @@ bool lacksLaser(const LaserLine& msg);
 // The first laser a frame's lines name (laser_id or an entry of line_laser_ids) that the
 // calibration lacks, or -1 when it has every one.
 int32_t laserMissingFrom(const LaserLine& msg, const Calibration& calibration);
+// Why a frame's lines cannot belong to this calibration (`calibration_name` names it): another
+// image size, or a laser it lacks; "" when they can. The triangulator node and the offline
+// reconstruction both stop on it.
+std::string frameCalibrationProblem(const LaserLine& msg, const Calibration& calibration,
+                                    const std::string& calibration_name);
 // The points of one frame: each centre through the plane of its laser (laser_id, or its line's
 // entry of line_laser_ids), appended to *out. Centres of an undecoded line (-1) give none and are
 // counted in *undecoded (may be null); a frame of unknown laser gives none. Throws

@@ -3,7 +3,9 @@
 // (device: sim). Everything above the byte link is the same code either way.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -16,6 +18,7 @@
 
 #include "scanner/devices/byte_link.h"
 #include "scanner/devices/firmware_link.h"
+#include "scanner/ros/node_diagnostics.h"
 
 namespace scanner {
 
@@ -46,6 +49,64 @@ std::unique_ptr<FirmwareLink> makeFirmwareLink(ros::NodeHandle nh, const DeviceL
 // the status in *previous (which it then replaces: the last report's).
 void linkDiagnostics(const LinkStatus& status, diagnostic_updater::DiagnosticStatusWrapper* stat,
                      LinkStatus* previous);
+
+// One device node's channel to the microcontroller, supervised as every device node supervises
+// it: the link (started here), its "device link" diagnostics, a wall-clock timer that hands the
+// node the link's status to keep the device in the state the node wants, the device's error
+// reports logged, and the device left safe when the node stops.
+//
+// Threading: supervise runs on the timer's thread, events on the link's thread (FirmwareLink).
+class DeviceChannel {
+ public:
+  struct Handlers {
+    // Every period_s while the node runs. `fresh`: the link (re)opened since the last call, so
+    // the device must be set up again. Not called while the device does not answer (then
+    // `lost` is, once each time it stops answering).
+    std::function<void(const LinkStatus& status, bool fresh)> supervise;
+    std::function<void()> lost;
+    // A device event other than an error report (kTriggerEvent, kEncoderSample).
+    FirmwareLink::EventHandler event;
+    // An error report (kError), after it is logged; `consequence` text is added to the log line.
+    std::function<void(const std::string& code_name, uint64_t errors_total)> error;
+  };
+
+  // `node_name` starts the log lines; `error_consequence` ends the error reports' ("it switched
+  // the lasers off"; may be empty).
+  DeviceChannel(ros::NodeHandle nh, const DeviceLinkOptions& options, uint8_t channel,
+                const std::string& node_name, NodeDiagnostics* diagnostics, double period_s,
+                Handlers handlers, std::string error_consequence = "");
+  // Closes the link (the device's watchdogs then make its outputs safe).
+  ~DeviceChannel();
+  DeviceChannel(const DeviceChannel&) = delete;
+  DeviceChannel& operator=(const DeviceChannel&) = delete;
+
+  FirmwareLink& link() { return *link_; }
+  LinkStatus status() const { return link_->status(); }
+
+  // The device's state flags come with the heartbeat replies: after a command, the flags are
+  // current only once a reply sent after it has come. markCommand() when sending one.
+  void markCommand();
+  bool flagsCurrent(const LinkStatus& status) const;
+
+  // Stops supervising and sends `command` to leave the device safe, its reply awaited on the wall
+  // clock (FirmwareLink::stopping), if the device answers. Logs `done` ("lasers disarmed") when
+  // it is done, and otherwise that the device's watchdog does it (`watchdog_does`: "switches the
+  // lasers off"). False when it could not be sent.
+  bool leaveSafe(const std::function<bool(FirmwareLink&, std::string*)>& command,
+                 const std::string& done, const std::string& watchdog_does);
+
+ private:
+  void onTimer();
+
+  const std::string node_name_;
+  Handlers handlers_;
+  std::unique_ptr<FirmwareLink> link_;
+  ros::WallTimer timer_;
+  LinkStatus reported_;  // at the last diagnostics update (the updater's thread only)
+  std::atomic<bool> reconnected_{false};
+  std::atomic<bool> was_answering_{false};
+  std::atomic<uint64_t> replies_at_command_{0};
+};
 
 // The simulator's stand-in for a serial port: bytes to scanner_sim on
 // topics::simDeviceTopic(channel, true) and from it on (channel, false). read() waits for the

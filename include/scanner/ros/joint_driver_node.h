@@ -53,7 +53,7 @@ class JointDriverNode {
  private:
   void onDeviceEvent(const scanner_fw::Frame& frame);
   void onCommand(const JointCommand::ConstPtr& command);
-  void supervise();
+  void supervise(bool fresh);
   bool execute(const JointCommand& command, std::string* error);
   bool onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
@@ -64,12 +64,8 @@ class JointDriverNode {
   ros::Publisher joint_pub_;
   ros::Subscriber command_sub_;
   ros::ServiceServer home_srv_, stop_srv_;
-  ros::WallTimer supervise_timer_;
-  std::unique_ptr<FirmwareLink> link_;
-  LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
   std::atomic<bool> limits_sent_{false};
-  std::atomic<bool> reconnected_{false};
   std::atomic<bool> start_done_{false};  // homing / sweep issued
   // note: shared by the link thread (samples) and the spinner (commands, timers).
   std::mutex mutex_;
@@ -80,9 +76,12 @@ class JointDriverNode {
   uint64_t samples_ = 0, unmapped_ = 0, refused_ = 0;
   std::string last_refusal_;
 
-  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  // Last, so that they stop first: their timers and the link's thread call the tasks and
+  // handlers, which read the members above. The destructor stops the diagnostics' tasks, leaves
+  // the device safe and closes the channel, in this order.
   std::unique_ptr<NodeDiagnostics> diagnostics_;
   diagnostic_updater::TopicDiagnostic* joint_diag_ = nullptr;
+  std::unique_ptr<DeviceChannel> channel_;
 };
 
 }  // namespace scanner

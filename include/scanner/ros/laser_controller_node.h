@@ -48,8 +48,7 @@ class LaserControllerNode {
   LaserControllerNode& operator=(const LaserControllerNode&) = delete;
 
  private:
-  void onDeviceEvent(const scanner_fw::Frame& frame);
-  void supervise();
+  void supervise(const LinkStatus& status, bool fresh);
   bool configure(std::string* error);  // watchdog, power, schedule
   void publishSettings();
   bool onEnable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
@@ -61,14 +60,10 @@ class LaserControllerNode {
   ros::NodeHandle nh_;
   ros::Publisher settings_pub_;
   ros::ServiceServer enable_srv_, disable_srv_, power_srv_;
-  ros::WallTimer supervise_timer_, settings_timer_;
-  std::unique_ptr<FirmwareLink> link_;
-  LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
+  ros::WallTimer settings_timer_;
 
   std::atomic<bool> want_enabled_;
   std::atomic<bool> configured_{false};  // since the last connect
-  std::atomic<bool> reconnected_{false};
-  std::atomic<uint64_t> replies_at_command_{0};  // heartbeat replies when the last arm/disarm was sent
   // note: the strings and counters are shared by the link thread, the timers and the services.
   std::mutex mutex_;
   std::string fault_;           // the last fault the device reported
@@ -76,8 +71,11 @@ class LaserControllerNode {
   uint64_t rearms_ = 0;         // re-armed after the device disarmed on a fault
   bool armed_ = false;          // last known from the device
 
-  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  // Last, so that they stop first: their timers and the link's thread call the tasks and
+  // handlers, which read the members above. The destructor stops the diagnostics' tasks, leaves
+  // the device safe and closes the channel, in this order.
   std::unique_ptr<NodeDiagnostics> diagnostics_;
+  std::unique_ptr<DeviceChannel> channel_;
 };
 
 }  // namespace scanner

@@ -30,30 +30,30 @@
 #include "scanner/LineExtractorConfig.h"
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/coded_decoding.h"
+#include "scanner/core/calibration.h"
 #include "scanner/core/frame_pairing.h"
 #include "scanner/core/line_extraction.h"
+#include "scanner/core/stage_settings.h"
 #include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
 
 struct LineExtractorNodeOptions {
-  LineExtractorOptions extractor;   // colour, segmentation and Steger (defaults: the core's)
-  // Set when the calibration (parameter `calibration`) is of the coded projector: then the
-  // coloured lines are decoded into sheets (coded), and `extractor`'s min_signal,
-  // high_pass_sigma_px and Steger options are the coded extraction's (with its defaults).
-  std::optional<CodedProjector> coded_projector;
-  CodedLineExtractorOptions coded;  // from the file the parameter coded_config names
-  FramePairingOptions pairing;      // max_latency_s, max_wait_s, queue sizes
+  // Parameter `calibration` (optional; bag:FILE for a bag's): when its projector is coded, the
+  // coloured lines are decoded into its sheets. Without one, the cross-line projector.
+  Calibration calibration;
+  // The settings (core/stage_settings.h): the defaults for the projector, or with the parameter
+  // `settings: bag:FILE` what that bag recorded; then the file the parameter coded_config names;
+  // then the parameters of the settings' names (min_signal, sigma_px, max_latency_s, ...).
+  ResolvedSettings<LineExtractionSettings> settings;
   int image_queue_size = 4;         // ROS subscriber queue of images
   std::string image_transport = "raw";
 };
 
-// Reads and validates the private parameters (names: cfg/LineExtractor.cfg, plus color,
-// max_latency_s, max_wait_s, trigger_queue_size, frame_queue_size, image_queue_size,
-// image_transport, and calibration with, for a coded projector, coded_config: a file that
-// loadCodedLineExtractorOptions reads); throws std::invalid_argument naming the parameter,
-// also for unknown ones.
+// Reads and validates the private parameters (the settings' keys, image_queue_size,
+// image_transport, calibration, coded_config, settings); throws std::invalid_argument or
+// ConfigError naming the parameter, also for unknown ones.
 LineExtractorNodeOptions readLineExtractorNodeOptions(const ros::NodeHandle& private_nh);
 
 // Applies the constraints between tunables that their ranges cannot express; returns what it
@@ -90,13 +90,15 @@ class LineExtractorNode {
   void onTimer(const ros::TimerEvent& event);
   void onStallTimer(const ros::WallTimerEvent& event);
   void onReconfigure(LineExtractorConfig& config, uint32_t level);
+  using Pairing = FrameTriggerQueue<sensor_msgs::ImageConstPtr, TriggerEvent::ConstPtr>;
   // Under pairing_mutex_: moves decided frames, with their trigger messages, to ready_.
-  void takeDecided(const std::vector<PairedFrame>& decided);
+  void takeDecided(std::vector<Pairing::Decided> decided);
   // Extracts and publishes every ready frame, in order.
   void processReady();
   void process(const Ready& frame, const FrameLineExtractor& extractor);
   void publishDebug(const sensor_msgs::Image& image, const LineDetections& detections,
                     int32_t laser_id);
+  void publishSettings(const LineExtractionSettings& settings);
 
   const LineExtractorNodeOptions options_;
   ros::NodeHandle nh_, private_nh_;
@@ -110,15 +112,14 @@ class LineExtractorNode {
 
   std::mutex extractor_mutex_;
   std::shared_ptr<const FrameLineExtractor> extractor_;  // guarded by extractor_mutex_
-  LineExtractorOptions tunables_;                   // the last good options, likewise
+  LineExtractionSettings settings_;                 // the last good settings, likewise
+  std::optional<CodedProjector> coded_projector_;   // for drawing the sheets' colours
+  ros::Publisher settings_pub_;
   std::unique_ptr<dynamic_reconfigure::Server<LineExtractorConfig>> reconfigure_;
 
+  const FramePairingOptions pairing_options_;  // the settings' (not reconfigured)
   mutable std::mutex pairing_mutex_;  // guards everything down to stats_
-  FramePairing pairing_;
-  std::map<uint64_t, sensor_msgs::ImageConstPtr> waiting_images_;  // by FrameRecord::id
-  std::deque<TriggerEvent::ConstPtr> recent_triggers_;  // TriggerRecord ids first_trigger_id_..
-  uint64_t first_trigger_id_ = 0;
-  uint64_t next_frame_id_ = 0;
+  Pairing pairing_;
   std::deque<Ready> ready_;
   Stats stats_;
   ros::WallTime last_input_wall_;  // the last image or trigger

@@ -30,6 +30,9 @@ class NodeDiagnostics {
                                                  double max_hz, double max_age_s);
   // A task reported as "<node>: <name>"; it runs on the timer's thread.
   void add(const std::string& name, Task task);
+  // No task runs once this returns (a running one is waited for); the streams' monitors may
+  // still be ticked. For a node taking down what its tasks read.
+  void stop() { timer_.stop(); }
 
  private:
   diagnostic_updater::Updater updater_;

@@ -1,6 +1,9 @@
 // The scanner simulator as a ROS node (and nodelet): it owns simulated time (/clock), turns the
 // joint, renders the frame each trigger asks for with the lasers that are on, and publishes the
 // image, camera_info, the encoder's joint state, what the lasers emitted and the ground truth.
+// In firmware mode the device nodes drive the firmware inside it: at the scan's end (scan_end.h)
+// its process waits for them to leave the device (up to kDeviceLeaveWait_s), so that they stop
+// their device's trigger, lasers and joint as on hardware before the simulator goes.
 #pragma once
 
 #include <atomic>
@@ -17,6 +20,7 @@
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/calibration.h"
 #include "scanner/ros/node_diagnostics.h"
+#include "scanner/ros/scan_end.h"
 
 namespace scanner {
 
@@ -55,6 +59,10 @@ struct SimNodeOptions {
   double device_clock_drift_ppm = 40.0;
   double link_latency_s = 0.0005;
   double link_jitter_s = 0.002;
+  // Each frame takes at least this long on the wall clock, as on a slow or loaded machine
+  // (simulated time stands still meanwhile): the tests of slow simulations set it. 0: as fast
+  // as it renders.
+  double min_frame_wall_s = 0.0;
 };
 
 // Reads and validates the private parameters; throws std::invalid_argument naming the parameter.
@@ -65,6 +73,7 @@ class SimNode {
   // Loads scene and rig (throws ConfigError naming the file and key) and starts the clock thread.
   // private_nh names its diagnostics.
   SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOptions& options);
+  // Stops the clock thread, giving up a frame it is rendering.
   ~SimNode();
   SimNode(const SimNode&) = delete;
   SimNode& operator=(const SimNode&) = delete;
@@ -81,6 +90,8 @@ class SimNode {
                         const std::vector<double>& power_percent = {});
   void startDevice();
   void stepDevice(double t);  // firmware mode: one clock step of the device and its links
+  // Firmware mode, after the scan's end: lets the process stop once no device node is linked.
+  void onLeaveTimer(const ros::WallTimerEvent& event);
 
   SimNodeOptions options_;
   ros::NodeHandle nh_;
@@ -101,6 +112,10 @@ class SimNode {
   std::mutex link_mutex_;
   std::deque<std::pair<uint8_t, std::vector<uint8_t>>> link_in_;
   std::deque<sim::SimExposure> exposures_;  // ended, waiting for their image's readout
+  std::unique_ptr<ScanEndWatch> end_watch_;
+  ros::WallTimer leave_timer_;
+  ros::WallTime end_heard_;
+  std::atomic<bool> end_seen_{false};
 
   // Triggers from the callback threads, consumed by the clock thread.
   std::mutex trigger_mutex_;

@@ -21,7 +21,11 @@ constexpr char kCloud[] = "scan_cloud";              // sensor_msgs/PointCloud2,
 constexpr char kScanProgress[] = "scan_progress";    // scanner/ScanProgress
 constexpr char kSaveCloud[] = "save_cloud";          // service scanner/SaveCloud
 constexpr char kCalibration[] = "calibration";       // std_msgs/String, latched: the YAML in use
-constexpr char kScanSettings[] = "scan_settings";    // std_msgs/String, latched: ScanSettings YAML
+// The settings of each stage (core/stage_settings.h), std_msgs/String YAML, latched.
+constexpr char kScanSettings[] = "scan_settings";    // the accumulator's
+constexpr char kLineExtractorSettings[] = "line_extractor_settings";
+constexpr char kTriangulatorSettings[] = "triangulator_settings";
+constexpr char kScanEnd[] = "scan_end";              // scanner/ScanEnd, latched (scan_end.h)
 
 // The simulated serial links to the firmware inside scanner_sim (std_msgs/UInt8MultiArray):
 // sim/device/<channel>/to_device and .../from_device, channel one of kDeviceChannels.

@@ -18,22 +18,27 @@
 
 #include "scanner/LaserLine.h"
 #include "scanner/core/calibration.h"
+#include "scanner/core/stage_settings.h"
 #include "scanner/core/triangulation.h"
 #include "scanner/ros/node_diagnostics.h"
+#include "scanner/ros/scan_end.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
 
 struct TriangulatorNodeOptions {
-  std::string calibration_path;     // required: the calibration YAML
+  std::string calibration_path;     // required: the calibration YAML (bag:FILE: a bag's)
   Calibration calibration;          // loaded from it
-  TriangulationOptions triangulation;
+  // The settings (core/stage_settings.h): the defaults, or with the parameter
+  // `settings: bag:FILE` what that bag recorded; then the parameters of the settings' names.
+  ResolvedSettings<TriangulationOptions> settings;
   int queue_size = 8;
 };
 
-// Reads and validates the private parameters (calibration, min_range_m, max_range_m,
-// min_ray_plane_angle_deg, strength_scale, max_sharp_width_px, width_scale_px, queue_size) and
-// loads the calibration; throws std::invalid_argument or ConfigError naming what is wrong.
+// Reads and validates the private parameters (calibration, settings, the settings' keys:
+// min_range_m, max_range_m, min_ray_plane_angle_deg, strength_scale, max_sharp_width_px,
+// width_scale_px; queue_size) and loads the calibration; throws std::invalid_argument or
+// ConfigError naming what is wrong.
 TriangulatorNodeOptions readTriangulatorNodeOptions(const ros::NodeHandle& private_nh);
 
 class TriangulatorNode {
@@ -52,19 +57,21 @@ class TriangulatorNode {
 
  private:
   void onLines(const LaserLine::ConstPtr& msg);
-  // Stops the process with a message when the lines cannot belong to this calibration.
+  // Ends the scan (scan_end.h) with a message when the lines cannot belong to this calibration;
+  // the frames after it give no points.
   void checkCamera(const LaserLine& msg);
 
   const TriangulatorNodeOptions options_;
   const Triangulator triangulator_;
   ros::NodeHandle nh_;
   ros::Subscriber lines_sub_;
-  ros::Publisher points_pub_;
+  ros::Publisher points_pub_, settings_pub_;
 
   mutable std::mutex mutex_;
   Stats stats_;
   bool fatal_ = false;
   WarnThrottle warn_unknown_{10.0}, warn_bad_{5.0};
+  std::unique_ptr<ScanEndWatch> end_watch_;
 
   // Last, so that it stops first: its timer calls the tasks, which read the members above.
   std::unique_ptr<NodeDiagnostics> diagnostics_;

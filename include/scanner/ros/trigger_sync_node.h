@@ -49,9 +49,10 @@ class TriggerSyncNode {
   TriggerSyncNode& operator=(const TriggerSyncNode&) = delete;
 
  private:
-  void onDeviceEvent(const scanner_fw::Frame& frame, double host_receive_s);
+  void onDeviceEvent(const scanner_fw::Frame& frame);
   void onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& info);
-  void supervise();  // keeps the device in the wanted state (after a connect, reset or watchdog)
+  // Keeps the device in the wanted state (after a connect, reset or watchdog).
+  void supervise(const LinkStatus& status, bool fresh);
   bool onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   void pairingDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat);
@@ -61,14 +62,9 @@ class TriggerSyncNode {
   ros::Publisher event_pub_;
   ros::Subscriber info_sub_;
   ros::ServiceServer start_srv_, stop_srv_;
-  ros::WallTimer supervise_timer_;
-  std::unique_ptr<FirmwareLink> link_;
-  LinkStatus reported_link_;  // at the last diagnostics update (the updater's thread only)
 
   std::atomic<bool> want_running_;
   std::atomic<bool> running_{false};  // the device confirmed the start since the last connect
-  std::atomic<bool> reconnected_{false};
-  std::atomic<uint64_t> replies_at_command_{0};  // heartbeat replies when the last start/stop was sent
 
   // note: pairing_ and the counters are shared by the link thread and the spinner's callbacks.
   std::mutex mutex_;
@@ -82,9 +78,12 @@ class TriggerSyncNode {
   uint32_t last_sequence_ = 0;
   double last_stamp_s_ = 0.0;
 
-  // Last, so that it stops first: its timer calls the tasks, which read the members above.
+  // Last, so that they stop first: their timers and the link's thread call the tasks and
+  // handlers, which read the members above. The destructor stops the diagnostics' tasks, leaves
+  // the device safe and closes the channel, in this order.
   std::unique_ptr<NodeDiagnostics> diagnostics_;
   diagnostic_updater::TopicDiagnostic* event_diag_ = nullptr;
+  std::unique_ptr<DeviceChannel> channel_;
 };
 
 }  // namespace scanner

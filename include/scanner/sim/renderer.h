@@ -2,6 +2,7 @@
 // into the scene (DESIGN.md, "The simulator"), and applies the sensor model.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -34,6 +35,9 @@ struct FrameSpec {
   // scene and the pose of its target frame in scanner_base, in place of the scene file's. Any
   // other index makes the render throw std::invalid_argument.
   std::vector<std::pair<int, Rigid3>> target_poses;
+  // Set by another thread to give the frame up (the simulator is stopping; a frame of many sheets
+  // renders for seconds): the render then returns an empty image. Null: never.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 class Renderer {
@@ -45,7 +49,8 @@ class Renderer {
 
   // Expected photo-electrons per pixel (CV_32FC3, channels R, G, B) before any sensor noise:
   // ambient light and the laser sheets on the surfaces seen, with shadows, incidence, albedo,
-  // Lambert-Beer attenuation on both paths, and backscatter. Deterministic.
+  // Lambert-Beer attenuation on both paths, and backscatter. Deterministic. Empty when
+  // frame.cancel was set during the render (likewise render()).
   cv::Mat renderElectrons(const FrameSpec& frame) const;
 
   // As above, and the part of it that is laser light (surface and backscatter) in *laser.

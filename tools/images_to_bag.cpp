@@ -32,7 +32,7 @@
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/calibration.h"
 #include "scanner/core/geometry.h"
-#include "scanner/ros/scan_settings.h"
+#include "scanner/core/stage_settings.h"
 #include "scanner/ros/topics.h"
 
 namespace {
@@ -205,12 +205,12 @@ int main(int argc, char** argv) {
   }
   const std::string root = "/";
   const ros::Time t0(rows.front().start_s);
-  ScanSettings settings;
+  AccumulatorSettings settings = defaultAccumulatorSettings();
   settings.accumulator.revolutions = 0;  // every frame
   settings.encoder.smoothing_window_s = 0;
   settings.encoder.max_gap_s = std::max(0.05, 2.0 * max_spacing);
   std_msgs::String text;
-  text.data = scanSettingsToYaml(settings);
+  text.data = toYaml(settings);
   bag.write(root + topics::kScanSettings, t0, text);
   if (calibration) {
     text.data = calibrationToYaml(*calibration);

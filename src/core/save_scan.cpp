@@ -1,0 +1,35 @@
+// saveScanCloud (cloud_filters.h), apart from the PCL code: saving needs none of it.
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+#include "scanner/core/cloud_filters.h"
+#include "scanner/core/files.h"
+#include "scanner/core/scan_cloud.h"
+
+namespace scanner {
+
+std::string pcdPathFor(const std::string& ply_path) {
+  std::filesystem::path p(ply_path);
+  p.replace_extension(".pcd");
+  return p.string();
+}
+
+std::string saveScanCloud(const std::string& ply_path, std::vector<ScanPoint> points,
+                          const OutlierFilterOptions& outliers, bool pcd, size_t* saved) {
+  prepareOutputFile(ply_path, "the cloud");
+  size_t removed = 0;
+  if (outliers.mean_k > 0) points = removeStatisticalOutliers(points, outliers, &removed);
+  savePly(ply_path, points);
+  std::ostringstream m;
+  m << "saved " << points.size() << " points to " << ply_path;
+  if (pcd) {
+    savePcd(pcdPathFor(ply_path), points);
+    m << " and " << pcdPathFor(ply_path);
+  }
+  if (outliers.mean_k > 0) m << " (" << removed << " statistical outliers removed)";
+  if (saved) *saved = points.size();
+  return m.str();
+}
+
+}  // namespace scanner

@@ -1,0 +1,133 @@
+#include "scanner/ros/scan_end.h"
+
+#include <memory>
+#include <set>
+#include <vector>
+
+#include "scanner/ros/topics.h"
+
+namespace scanner {
+namespace {
+
+ScanEnd makeScanEnd(const std::string& node_name, bool complete, const std::string& reason) {
+  ScanEnd msg;
+  msg.header.stamp = ros::Time::now();
+  msg.complete = complete;
+  msg.node = node_name;
+  msg.reason = reason;
+  return msg;
+}
+
+// The process's stop: its holders, whether an end was heard, and the announcements of nodes that
+// are gone.
+struct ProcessState {
+  std::mutex mutex;
+  std::set<const void*> holders;
+  bool ended = false;
+  bool stopping = false;
+  std::function<void()> stop = [] { ros::requestShutdown(); };
+  std::vector<ros::Publisher> forever;  // announcements outliving their node
+  ros::WallTimer orphan_check;          // stops a process no stage holds
+};
+
+ProcessState& processState() {
+  // Never destroyed: its publishers and timer must not outlive roscpp's own statics, which are
+  // torn down at exit in an order nobody controls. The process's end reclaims it.
+  static ProcessState* state = new ProcessState;
+  return *state;
+}
+
+// Under state.mutex: stops the process once an end was heard and nothing holds it any more.
+void stopIfDone(ProcessState& state) {
+  if (!state.ended || !state.holders.empty() || state.stopping) return;
+  state.stopping = true;
+  state.stop();
+}
+
+}  // namespace
+
+ScanEndWatch::ScanEndWatch(ros::NodeHandle nh, std::string node_name, Handler on_end)
+    : node_name_(std::move(node_name)), on_end_(std::move(on_end)), nh_(nh) {
+  pub_ = nh_.advertise<ScanEnd>(topics::kScanEnd, 1, true);
+  sub_ = nh_.subscribe(topics::kScanEnd, 10, &ScanEndWatch::onEnd, this);
+}
+
+void ScanEndWatch::announce(bool complete, const std::string& reason) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (announced_) return;
+    announced_ = true;
+  }
+  pub_.publish(makeScanEnd(node_name_, complete, reason));
+}
+
+bool ScanEndWatch::ended() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return ended_;
+}
+
+void ScanEndWatch::onEnd(const ScanEnd::ConstPtr& end) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (ended_) return;
+    ended_ = true;
+  }
+  {
+    ProcessState& state = processState();
+    std::lock_guard<std::mutex> lock(state.mutex);
+    state.ended = true;
+  }
+  if (on_end_) on_end_(*end);
+}
+
+std::string describeScanEnd(const ScanEnd& end) {
+  if (end.complete) return "complete: " + end.reason;
+  return "ended early by " + end.node + ": " + end.reason;
+}
+
+void announceScanEndForever(const std::string& node_name, bool complete,
+                            const std::string& reason) {
+  ProcessState& state = processState();
+  ros::NodeHandle nh;  // the global callback queue: it outlives any nodelet's
+  ros::Publisher pub = nh.advertise<ScanEnd>(topics::kScanEnd, 1, true);
+  pub.publish(makeScanEnd(node_name, complete, reason));
+  std::lock_guard<std::mutex> lock(state.mutex);
+  state.forever.push_back(pub);
+  state.ended = true;
+  // The stages loaded after this one hear the end and let go; if none is left to, stop here.
+  state.orphan_check = nh.createWallTimer(
+      ros::WallDuration(1.0),
+      [](const ros::WallTimerEvent&) {
+        ProcessState& s = processState();
+        std::lock_guard<std::mutex> l(s.mutex);
+        stopIfDone(s);
+      },
+      true);
+}
+
+void ProcessStop::onStop(std::function<void()> stop) {
+  ProcessState& state = processState();
+  std::lock_guard<std::mutex> lock(state.mutex);
+  state.stop = std::move(stop);
+}
+
+void ProcessStop::hold(const void* holder) {
+  ProcessState& state = processState();
+  std::lock_guard<std::mutex> lock(state.mutex);
+  state.holders.insert(holder);
+}
+
+void ProcessStop::letGo(const void* holder) {
+  ProcessState& state = processState();
+  std::lock_guard<std::mutex> lock(state.mutex);
+  if (state.holders.erase(holder) == 0) return;
+  stopIfDone(state);
+}
+
+void ProcessStop::drop(const void* holder) {
+  ProcessState& state = processState();
+  std::lock_guard<std::mutex> lock(state.mutex);
+  state.holders.erase(holder);
+}
+
+}  // namespace scanner
