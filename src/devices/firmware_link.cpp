@@ -132,7 +132,9 @@ FirmwareLink::FirmwareLink(LinkFactory factory, HostClock clock, FirmwareLinkOpt
   positive(options_.probe_period_s, "probe_period_s");
 }
 
-FirmwareLink::~FirmwareLink() {
+FirmwareLink::~FirmwareLink() { stop(); }
+
+void FirmwareLink::stop() {
   {
     std::lock_guard<std::mutex> lock(stop_mutex_);
     stop_ = true;

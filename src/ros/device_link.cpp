@@ -129,9 +129,11 @@ DeviceChannel::DeviceChannel(ros::NodeHandle nh, const DeviceLinkOptions& option
                               [this](const ros::WallTimerEvent&) { onTimer(); });
 }
 
-DeviceChannel::~DeviceChannel() {
+DeviceChannel::~DeviceChannel() { close(); }
+
+void DeviceChannel::close() {
   timer_.stop();
-  link_.reset();
+  link_->stop();
 }
 
 void DeviceChannel::onTimer() {

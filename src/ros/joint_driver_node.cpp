@@ -79,7 +79,7 @@ JointDriverNode::JointDriverNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 JointDriverNode::~JointDriverNode() {
   diagnostics_->stop();  // its tasks read the channel
   channel_->leaveSafe(&jointStop, "joint stopped", "stops the joint");
-  channel_.reset();  // no event comes after it
+  channel_->close();  // no event comes after it
 }
 
 void JointDriverNode::onDeviceEvent(const scanner_fw::Frame& frame) {

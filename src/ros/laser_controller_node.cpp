@@ -87,7 +87,7 @@ LaserControllerNode::~LaserControllerNode() {
   std::ostringstream watchdog;
   watchdog << "switches the lasers off within " << options_.watchdog_s * 1e3 << " ms";
   channel_->leaveSafe(&laserDisable, "lasers disarmed", watchdog.str());
-  channel_.reset();  // no event comes after it
+  channel_->close();  // no event comes after it
 }
 
 bool LaserControllerNode::configure(std::string* error) {

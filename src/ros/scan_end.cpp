@@ -2,7 +2,11 @@
 
 #include <memory>
 #include <set>
+#include <thread>
 #include <vector>
+
+#include <nodelet/NodeletList.h>
+#include <nodelet/NodeletUnload.h>
 
 #include "scanner/ros/topics.h"
 
@@ -18,6 +22,30 @@ ScanEnd makeScanEnd(const std::string& node_name, bool complete, const std::stri
   return msg;
 }
 
+// Stops the process. In a nodelet manager its nodelets are unloaded first, while ROS still works:
+// each stops with its messages still going out, and each one's loader hears its bond broken at
+// once and exits (rather than seconds later, when the bond times out); then the manager shuts
+// down. Elsewhere, ros::requestShutdown().
+void stopProcess() {
+  const std::string self = ros::this_node::getName();
+  if (!ros::service::exists(self + "/list", false)) {
+    ros::requestShutdown();
+    return;
+  }
+  // Not on the caller's thread: that may be a nodelet's, which its unloading waits for.
+  std::thread([self] {
+    nodelet::NodeletList list;
+    if (ros::service::call(self + "/list", list)) {
+      for (const std::string& name : list.response.nodelets) {
+        nodelet::NodeletUnload unload;
+        unload.request.name = name;
+        ros::service::call(self + "/unload_nodelet", unload);
+      }
+    }
+    ros::requestShutdown();
+  }).detach();
+}
+
 // The process's stop: its holders, whether an end was heard, and the announcements of nodes that
 // are gone.
 struct ProcessState {
@@ -25,7 +53,7 @@ struct ProcessState {
   std::set<const void*> holders;
   bool ended = false;
   bool stopping = false;
-  std::function<void()> stop = [] { ros::requestShutdown(); };
+  std::function<void()> stop = stopProcess;
   std::vector<ros::Publisher> forever;  // announcements outliving their node
   ros::WallTimer orphan_check;          // stops a process no stage holds
 };

@@ -74,7 +74,7 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 TriggerSyncNode::~TriggerSyncNode() {
   diagnostics_->stop();  // its tasks read the channel
   channel_->leaveSafe(&triggerStop, "trigger stopped", "stops the trigger");
-  channel_.reset();  // no event comes after it
+  channel_->close();  // no event comes after it
   std::lock_guard<std::mutex> lock(mutex_);
   const FramePairingStats& s = pairing_.stats();
   ROS_INFO_STREAM("trigger_sync: " << pulses_ << " pulses published, " << pulses_lost_

@@ -83,6 +83,9 @@ class FirmwareLink {
   FirmwareLink(LinkFactory factory, HostClock clock, FirmwareLinkOptions options);
   // Stops the thread and closes the link (the device's watchdog then makes its outputs safe).
   ~FirmwareLink();
+  // The same, keeping the object: no handler runs once it returns, and commands fail. For an
+  // owner whose handlers read what it is about to take down.
+  void stop();
   FirmwareLink(const FirmwareLink&) = delete;
   FirmwareLink& operator=(const FirmwareLink&) = delete;
 

@@ -77,6 +77,8 @@ class DeviceChannel {
                 Handlers handlers, std::string error_consequence = "");
   // Closes the link (the device's watchdogs then make its outputs safe).
   ~DeviceChannel();
+  // The same, keeping the object: no handler runs once it returns.
+  void close();
   DeviceChannel(const DeviceChannel&) = delete;
   DeviceChannel& operator=(const DeviceChannel&) = delete;
 

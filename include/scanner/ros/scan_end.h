@@ -60,8 +60,10 @@ void announceScanEndForever(const std::string& node_name, bool complete, const s
 // letting go (unloaded, interrupted) only drops its hold. Thread-safe.
 class ProcessStop {
  public:
-  // What stopping does: ros::requestShutdown() unless set (a plain node's main stops its loop,
-  // so that its node is destroyed while ROS still works).
+  // What stopping does, unless set: in a nodelet manager, its nodelets unloaded (while ROS
+  // works, so that their loaders exit at once) and then ros::requestShutdown(); elsewhere the
+  // shutdown alone. A plain node's main sets its own: it stops its loop, so that its node is
+  // destroyed while ROS still works.
   static void onStop(std::function<void()> stop);
   static void hold(const void* holder);
   static void letGo(const void* holder);  // done after the end; nothing for a holder not held

@@ -79,10 +79,12 @@ int runNode(int argc, char** argv, const char* name, Options (*read)(const ros::
   std::signal(SIGTERM, on_signal);
   ProcessStop::onStop([] { detail::nodeStopRequested() = true; });
   ros::NodeHandle nh, private_nh("~");
+  // The spinner outlives the stage: a device node's last commands wait for replies that come
+  // through its callbacks.
+  ros::AsyncSpinner spinner(threads);
+  spinner.start();
   try {
     ScanStage<Node> stage(name, nh, private_nh, read);
-    ros::AsyncSpinner spinner(threads);
-    spinner.start();
     while (!detail::nodeStopRequested() && ros::ok()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
