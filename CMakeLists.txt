@@ -244,10 +244,13 @@ if(CATKIN_ENABLE_TESTING)
     test/ros/test_calibration_collector.cpp)
   target_link_libraries(test_calibration_collector scanner_ros)
 
-  add_rostest_gtest(test_bag_replay test/ros/bag_replay.test test/ros/test_bag_replay.cpp)
-  target_link_libraries(test_bag_replay scanner_ros)
-  add_dependencies(test_bag_replay reconstruct_bag)
-  target_compile_definitions(test_bag_replay PRIVATE
+  # A scan's life on one master of its own: a recorded scan, its replay, another scan, each launch
+  # run as a user runs it and ending on its own; then the bag rebuilt and damaged (about 2 min).
+  catkin_add_gtest(test_scan_lifecycle test/ros/test_scan_lifecycle.cpp TIMEOUT 1200)
+  target_link_libraries(test_scan_lifecycle scanner_ros gtest_main)
+  add_dependencies(test_scan_lifecycle reconstruct_bag scan_recorder scanner_sim_node trigger_sync
+    laser_controller joint_driver)
+  target_compile_definitions(test_scan_lifecycle PRIVATE
     SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>")
 
   catkin_add_gtest(test_images_to_bag test/ros/test_images_to_bag.cpp)

@@ -68,7 +68,13 @@
             linear interpolation between the two samples around it"/>
   <arg name="encoder_latency_s" default="$(eval 0.002 if sim else 0.0)"
        doc="how long before its stamp the encoder measured (the simulated encoder: 2 ms)"/>
-  <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
+  <arg name="exit_when_done" default="true"
+       doc="every node stops on its own once the cloud is saved (or the scan ends early)"/>
+  <arg name="idle_timeout_s" default="20"
+       doc="the scan ends incomplete after this long without a frame: seconds of simulated time
+            in the simulator, which waits while the simulator is rendering a slow frame"/>
+  <arg name="sim_min_frame_wall_s" default="0"
+       doc="sim: each frame takes at least this long on the wall clock, as on a loaded machine"/>
   <arg name="record" default=""
        doc="record the raw topics (images, camera_info, trigger events, joint and laser states, the
             calibration and settings in use) into this bag; empty: no bag"/>
@@ -101,6 +107,7 @@
     <param name="noise" value="$(arg noise)"/>
     <param name="encoding" value="$(arg encoding)"/>
     <param name="trigger_mode" value="firmware"/>
+    <param name="min_frame_wall_s" value="$(arg sim_min_frame_wall_s)"/>
   </node>
 
   <include file="$(find scanner)/launch/scanner_devices.launch">
@@ -145,7 +152,7 @@
     <param name="encoder_smoothing_s" value="$(arg encoder_smoothing_s)"/>
     <param name="encoder_latency_s" value="$(arg encoder_latency_s)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
-    <param name="idle_timeout_s" value="20"/>
+    <param name="idle_timeout_s" value="$(arg idle_timeout_s)"/>
   </node>
 
   <!-- Everything downstream can be redone from these (reconstruct_bag, offline_reconstruct.launch):

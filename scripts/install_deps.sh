@@ -14,9 +14,11 @@ PACKAGES=(
   librosbag-dev libnodelet-dev pluginlib-dev libdiagnostic-updater-dev libmessage-filters-dev
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   libsensor-msgs-dev libstd-msgs-dev libstd-srvs-dev python3-rostest python3-roslaunch rosbash rviz
+  # the command-line tools the README and the tests use on the nodes' services and topics
+  python3-rosservice python3-rostopic python3-rosparam python3-rosnode python3-std-srvs
   # libraries
   libpcl-dev libopencv-dev libceres-dev libapriltag-dev libeigen3-dev libembree-dev
-  libyaml-cpp-dev libgtest-dev googletest liblz4-dev
+  libyaml-cpp-dev libgtest-dev googletest liblz4-dev libbz2-dev
   # headless display and screenshots for rviz and rendered frames
   xvfb x11-apps imagemagick
 )

@@ -325,10 +325,12 @@ void FirmwareLink::serviceOnce(double max_wait_s) {
     }
     due = now >= next_heartbeat_;
     if (due) {
-      // A device that does not answer gets a probe now and then instead of the heartbeat: if
+      // A device that stopped answering gets a probe now and then instead of the heartbeat: if
       // only its replies are lost, its watchdog trips and it makes its outputs safe (lasers off).
-      next_heartbeat_ += toDuration(stale_logged_ ? options_.probe_period_s
-                                                  : options_.heartbeat_period_s);
+      // One that has not answered yet has never been armed: it gets the heartbeats, so that its
+      // watchdog does not trip while both ends are still starting.
+      next_heartbeat_ += toDuration(stale_logged_ && have_frame_ ? options_.probe_period_s
+                                                                 : options_.heartbeat_period_s);
       // After a stall (a slow handler) the schedule restarts instead of bursting to catch up.
       if (next_heartbeat_ < now) next_heartbeat_ = now + toDuration(options_.heartbeat_period_s);
     }

@@ -151,8 +151,8 @@ AccumulatorNode::~AccumulatorNode() {
     snapshot = placer_.accumulator().snapshot();
     summary = summaryLocked();
   }
-  ROS_WARN_STREAM("accumulator: stopped before the scan was complete; saving what it has: "
-                  << summary);
+  logWarnAlways("accumulator: stopped before the scan was complete; saving what it has: " +
+                summary);
   save(options_.output, snapshot);
 }
 
@@ -520,13 +520,13 @@ SaveCloud::Response AccumulatorNode::save(const std::string& path,
     reply.success = true;
     reply.points = saved;
     reply.message = m.str();
-    ROS_INFO_STREAM("accumulator: " << reply.message);
+    logInfoAlways("accumulator: " + reply.message);
     std::lock_guard<std::mutex> lock(mutex_);
     ++counters_.saves;
   } catch (const std::exception& e) {
     reply.success = false;
     reply.message = std::string("could not save the cloud: ") + e.what();
-    ROS_ERROR_STREAM("accumulator: " << reply.message);
+    logErrorAlways("accumulator: " + reply.message);
   }
   return reply;
 }

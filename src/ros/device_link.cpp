@@ -105,7 +105,7 @@ DeviceChannel::DeviceChannel(ros::NodeHandle nh, const DeviceLinkOptions& option
                              uint8_t channel, const std::string& node_name,
                              NodeDiagnostics* diagnostics, double period_s, Handlers handlers,
                              std::string error_consequence)
-    : node_name_(node_name), handlers_(std::move(handlers)) {
+    : node_name_(node_name), simulated_(options.device == "sim"), handlers_(std::move(handlers)) {
   link_ = makeFirmwareLink(nh, options, channel, node_name);
   diagnostics->add("device link", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
     linkDiagnostics(link_->status(), &stat, &reported_);
@@ -162,8 +162,14 @@ bool DeviceChannel::leaveSafe(const std::function<bool(FirmwareLink&, std::strin
   }
   std::string error;
   if (!command(*link_, &error)) {
-    ROS_WARN_STREAM(node_name_ << ": could not leave the device safe on shutdown (" << error
-                               << "); its watchdog " << watchdog_does);
+    if (simulated_) {
+      // Interrupted, every node stops at once: the simulator, and its device, may go first.
+      ROS_INFO_STREAM(node_name_ << ": the simulator stopped first (" << error
+                                 << "); its device stopped with it");
+    } else {
+      ROS_WARN_STREAM(node_name_ << ": could not leave the device safe on shutdown (" << error
+                                 << "); its watchdog " << watchdog_does);
+    }
     return false;
   }
   ROS_INFO_STREAM(node_name_ << ": " << done);

@@ -56,7 +56,13 @@ struct ProcessState {
   std::function<void()> stop = stopProcess;
   std::vector<ros::Publisher> forever;  // announcements outliving their node
   ros::WallTimer orphan_check;          // stops a process no stage holds
+  // A refused start's end is latched by this process's publisher while the launch's other nodes
+  // may still be starting: the process stays up a little after it, so that they hear it.
+  std::optional<ros::WallTime> refused_at;
+  ros::WallTimer grace;
 };
+
+constexpr double kRefusedGrace_s = 3.0;
 
 ProcessState& processState() {
   // Never destroyed: its publishers and timer must not outlive roscpp's own statics, which are
@@ -68,9 +74,26 @@ ProcessState& processState() {
 // Under state.mutex: stops the process once an end was heard and nothing holds it any more.
 void stopIfDone(ProcessState& state) {
   if (!state.ended || !state.holders.empty() || state.stopping) return;
+  if (state.refused_at) {
+    const double left = kRefusedGrace_s - (ros::WallTime::now() - *state.refused_at).toSec();
+    if (left > 0) {
+      ros::NodeHandle nh;
+      state.grace = nh.createWallTimer(
+          ros::WallDuration(left + 0.01),
+          [](const ros::WallTimerEvent&) {
+            ProcessState& s = processState();
+            std::lock_guard<std::mutex> l(s.mutex);
+            stopIfDone(s);
+          },
+          true);
+      return;
+    }
+  }
   state.stopping = true;
   state.stop();
 }
+
+
 
 }  // namespace
 
@@ -122,6 +145,7 @@ void announceScanEndForever(const std::string& node_name, bool complete,
   std::lock_guard<std::mutex> lock(state.mutex);
   state.forever.push_back(pub);
   state.ended = true;
+  if (!state.refused_at) state.refused_at = ros::WallTime::now();
   // The stages loaded after this one hear the end and let go; if none is left to, stop here.
   state.orphan_check = nh.createWallTimer(
       ros::WallDuration(1.0),

@@ -137,6 +137,9 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
     end_watch_ = std::make_unique<ScanEndWatch>(nh_, "scanner_sim", [this](const ScanEnd&) {
       end_heard_ = ros::WallTime::now();
       end_seen_ = true;
+      // No frame is wanted any more: the one being rendered is given up, so that the firmware
+      // answers the device nodes leaving it safe at once, not after a slow frame.
+      give_up_frames_ = true;
     });
     leave_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), &SimNode::onLeaveTimer, this);
   } else {
@@ -163,6 +166,15 @@ SimNode::~SimNode() {
   leave_timer_.stop();
   end_watch_.reset();
   ProcessStop::drop(this);
+  give_up_frames_ = true;
+  // Interrupted (Ctrl-C reaches every node at once): the device nodes are leaving the device
+  // safe as the simulator goes, so its firmware answers them a little longer.
+  const ros::WallTime leave_by = ros::WallTime::now() + ros::WallDuration(1.5);
+  while (device_ && ros::ok() && ros::WallTime::now() < leave_by &&
+         std::any_of(link_pubs_.begin(), link_pubs_.end(),
+                     [](const ros::Publisher& p) { return p.getNumSubscribers() > 0; })) {
+    ros::WallDuration(0.02).sleep();
+  }
   // The clock thread ticks the diagnostics' stream monitor: it stops first.
   stop_ = true;
   if (thread_.joinable()) thread_.join();
@@ -263,17 +275,17 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
   frame.lasers_on = lasers;
   frame.power_percent = power_percent;
   frame.exposure_us = exposure_s * 1e6;
-  frame.cancel = &stop_;
+  frame.cancel = &give_up_frames_;
   const auto started = std::chrono::steady_clock::now();
   const cv::Mat image =
       renderer_->render(frame, format_, static_cast<uint64_t>(options_.seed) * 7919u + sequence,
                         options_.noise);
   const auto due = started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                  std::chrono::duration<double>(options_.min_frame_wall_s));
-  while (!stop_ && std::chrono::steady_clock::now() < due) {
+  while (!give_up_frames_ && std::chrono::steady_clock::now() < due) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  if (image.empty() || stop_) return;  // stopping: the frame is given up
+  if (image.empty() || give_up_frames_) return;  // the scan is over: the frame is given up
 
   // A camera driver stamps the frame when it arrives, not when it was exposed.
   std_msgs::Header header;

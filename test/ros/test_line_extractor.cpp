@@ -258,7 +258,7 @@ TEST(LineExtractorOptions, BadParametersAreRejectedWithTheirNames) {
   auto message = [&]() -> std::string {
     try {
       readLineExtractorNodeOptions(pnh);
-    } catch (const std::invalid_argument& e) {
+    } catch (const std::exception& e) {
       return e.what();
     }
     return "";
@@ -279,12 +279,45 @@ TEST(LineExtractorOptions, BadParametersAreRejectedWithTheirNames) {
   pnh.setParam("frame_queue_size", 0);
   EXPECT_NE(message().find("frame_queue_size"), std::string::npos) << message();
   pnh.deleteParam("frame_queue_size");
+  // An integer given with a fraction is an error, not rounded.
+  pnh.setParam("min_points", 12.5);
+  EXPECT_NE(message().find("min_points"), std::string::npos) << message();
+  EXPECT_NE(message().find("whole number"), std::string::npos) << message();
+  pnh.deleteParam("min_points");
+  pnh.setParam("image_queue_size", 2.7);
+  EXPECT_NE(message().find("image_queue_size"), std::string::npos) << message();
+  pnh.deleteParam("image_queue_size");
+  pnh.setParam("settings", "/no/bag:here");
+  EXPECT_NE(message().find("bag:FILE"), std::string::npos) << message();
+  pnh.deleteParam("settings");
   pnh.setParam("color", "red");
   pnh.setParam("min_signal", 40);  // an int where a double is expected is fine
   EXPECT_EQ(message(), "");
   const LineExtractorNodeOptions o = readLineExtractorNodeOptions(pnh);
-  EXPECT_EQ(o.extractor.segmentation.color, LaserColor::kRed);
-  EXPECT_EQ(o.extractor.segmentation.min_signal, 40.0);
+  EXPECT_EQ(o.settings.settings.extractor.segmentation.color, LaserColor::kRed);
+  EXPECT_EQ(o.settings.settings.extractor.segmentation.min_signal, 40.0);
+  // What the parameters changed, for the log.
+  ASSERT_EQ(o.settings.changes.size(), 2u);
+  EXPECT_NE(o.settings.changes[0].find("color"), std::string::npos) << o.settings.changes[0];
+  EXPECT_NE(o.settings.changes[1].find("min_signal: 25 -> 40"), std::string::npos)
+      << o.settings.changes[1];
+}
+
+// The ranges the node reads its settings with are the ones the reconfigure sliders offer.
+TEST(LineExtractorOptions, SettingRangesAreTheReconfigureRanges) {
+  const LineExtractorConfig& lo = LineExtractorConfig::__getMin__();
+  const LineExtractorConfig& hi = LineExtractorConfig::__getMax__();
+  const std::map<std::string, std::pair<double, double>> cfg{
+      {"min_signal", {lo.min_signal, hi.min_signal}},
+      {"high_pass_sigma_px", {lo.high_pass_sigma_px, hi.high_pass_sigma_px}},
+      {"sample_step", {lo.sample_step, hi.sample_step}},
+      {"sigma_px", {lo.sigma_px, hi.sigma_px}},
+      {"min_strength", {lo.min_strength, hi.min_strength}},
+      {"min_anisotropy", {lo.min_anisotropy, hi.min_anisotropy}},
+      {"max_link_distance_px", {lo.max_link_distance_px, hi.max_link_distance_px}},
+      {"max_link_angle_deg", {lo.max_link_angle_deg, hi.max_link_angle_deg}},
+      {"min_points", {lo.min_points, hi.min_points}}};
+  EXPECT_EQ(cfg, lineExtractorTunableRanges());
 }
 
 TEST(LineExtractorOptions, ReconfigureDefaultsAreTheCoreDefaults) {

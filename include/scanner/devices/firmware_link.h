@@ -53,8 +53,9 @@ struct FirmwareLinkOptions {
   double reply_timeout_s = 0.25;     // a command or request with no reply this long fails
   double retry_period_s = 2.0;       // between attempts to open the link
   double stale_after_s = 0.5;        // no frame from the device this long -> "device not answering"
-  // While the device does not answer, a heartbeat only this often (a probe), so that a device
-  // whose replies are lost still sees its watchdog trip (longer than the firmware's watchdogs).
+  // While the device does not answer after it has answered, a heartbeat only this often (a
+  // probe), so that a device whose replies are lost still sees its watchdog trip (longer than
+  // the firmware's watchdogs). Before its first answer it gets every heartbeat.
   double probe_period_s = 1.0;
   // Heartbeats, reply timeouts and staleness on the HostClock rather than the steady clock: the
   // simulator's device lives on simulated time, which stands still while a frame renders (a

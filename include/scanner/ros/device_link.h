@@ -101,6 +101,7 @@ class DeviceChannel {
   void onTimer();
 
   const std::string node_name_;
+  const bool simulated_;  // the simulator's device, which stops with it
   Handlers handlers_;
   std::unique_ptr<FirmwareLink> link_;
   ros::WallTimer timer_;

@@ -116,6 +116,7 @@ class SimNode {
   ros::WallTimer leave_timer_;
   ros::WallTime end_heard_;
   std::atomic<bool> end_seen_{false};
+  std::atomic<bool> give_up_frames_{false};  // the scan ended or the node stops: render no more
 
   // Triggers from the callback threads, consumed by the clock thread.
   std::mutex trigger_mutex_;

@@ -1,4 +1,5 @@
-// Throttled warnings for the nodes: a bad message is logged, but not at the message rate.
+// The nodes' log lines that need more than rosconsole: throttled warnings (a bad message is
+// logged, but not at the message rate), and lines that must be seen even after ROS shut down.
 #pragma once
 
 #include <chrono>
@@ -27,5 +28,12 @@ class WarnThrottle {
 
 // " (N more like it since the last)", or "" when n is 0: the tail of a throttled warning.
 std::string heldBack(uint64_t n);
+
+// Logs a line that must be seen even when ROS has shut down already: a nodelet destroyed after
+// its manager's shutdown (Ctrl-C reaches the manager first) saying where its cloud went.
+// rosconsole prints nothing after ros::shutdown(), so the line then goes to stderr in its form.
+void logInfoAlways(const std::string& text);
+void logWarnAlways(const std::string& text);
+void logErrorAlways(const std::string& text);
 
 }  // namespace scanner
