@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -92,8 +93,9 @@ std::vector<LogLine> readLog(const std::string& path) {
 class SerialLinkTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    char dir[] = "/tmp/scanner_test_devices_XXXXXX";
-    ASSERT_NE(::mkdtemp(dir), nullptr);
+    std::string dir =
+        (std::filesystem::temp_directory_path() / "scanner_test_devices_XXXXXX").string();
+    ASSERT_NE(::mkdtemp(&dir[0]), nullptr);
     dir_ = dir;
     EmulatedDeviceOptions options;
     options.link_dir = dir_ + "/links";

@@ -127,7 +127,7 @@ TEST_F(AccumulatorNodeTest, PlacesFramesCountsBadOnesAndSavesOnSigint) {
   ros::ServiceClient save = nh_.serviceClient<SaveCloud>("accumulator/save_cloud");
   ASSERT_TRUE(save.waitForExistence(ros::Duration(5.0)));
   SaveCloud srv;
-  srv.request.path = "/tmp/scanner_rostest_accumulator_service.ply";
+  srv.request.path = output_ + ".service.ply";
   ASSERT_TRUE(save.call(srv));
   ASSERT_TRUE(srv.response.success) << srv.response.message;
   EXPECT_EQ(srv.response.points, 19u);

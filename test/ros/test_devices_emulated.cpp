@@ -401,7 +401,7 @@ TEST_F(DevicesEmulatedTest, BadPortAndBadScheduleAreReportedClearly) {
       // roscpp takes no lists on the command line: the outputs go to the parameter server.
       "rosparam set /trigger_missing/outputs '[0, 1]' && "
       "timeout 4 rosrun scanner trigger_sync __name:=trigger_missing _device:=serial "
-      "_port:=/tmp/scanner_no_such_port _retry_period_s:=0.25 "
+      "_port:=/dev/scanner_no_such_port _retry_period_s:=0.25 "
       "trigger_events:=/unused_trigger_events camera/camera_info:=/unused_info",
       &out);
   EXPECT_EQ(missing, 124) << "it should keep running and retrying:\n" << out;
@@ -411,7 +411,7 @@ TEST_F(DevicesEmulatedTest, BadPortAndBadScheduleAreReportedClearly) {
     ++mentions;
   }
   EXPECT_EQ(mentions, 1u) << "logged once, not on every retry:\n" << out;
-  EXPECT_NE(out.find("/tmp/scanner_no_such_port"), std::string::npos) << out;
+  EXPECT_NE(out.find("/dev/scanner_no_such_port"), std::string::npos) << out;
 
   const int bad = test_support::run(
       "rosparam set /laser_bad/outputs '[0, 1]' && "
