@@ -164,6 +164,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_core scanner_core Ceres::ceres PkgConfig::APRILTAG apriltag-utils
     gtest_main)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
+  # The residuals' tests read the core's internal header.
+  target_include_directories(test_core PRIVATE src/core)
   # The extract_lines tool is tested end to end by running it; test_core still links the core only.
   add_dependencies(test_core extract_lines)
   target_compile_definitions(test_core PRIVATE

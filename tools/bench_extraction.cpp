@@ -13,35 +13,23 @@
 #include "scanner/core/geometry.h"
 #include "scanner/core/line_extraction.h"
 #include "scanner/sim/renderer.h"
+#include "tool_args.h"
 
 int main(int argc, char** argv) {
   using namespace scanner;
   using Clock = std::chrono::steady_clock;
-  std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
-  std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  double angle_deg = 30.0;
-  int runs = 200;
-  bool with_baseline = true;
-  for (int i = 1; i < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--no-baseline") {  // for profiling the extractor alone
-      with_baseline = false;
-      --i;
-      continue;
-    }
-    if (i + 1 >= argc) {
-      std::cerr << "bench_extraction: " << a << " needs a value\n";
-      return 2;
-    }
-    if (a == "--scene") scene_path = argv[i + 1];
-    else if (a == "--rig") rig_path = argv[i + 1];
-    else if (a == "--angle-deg") angle_deg = std::stod(argv[i + 1]);
-    else if (a == "--runs") runs = std::max(1, std::stoi(argv[i + 1]));
-    else {
-      std::cerr << "bench_extraction: unknown option " << a << "\n";
-      return 2;
-    }
-  }
+  const tools::ToolArgs args(
+      argc, argv,
+      "usage: bench_extraction [--scene FILE] [--rig FILE] [--angle-deg A] [--runs N] "
+      "[--no-baseline]\n",
+      {"no-baseline"}, {"scene", "rig", "angle-deg", "runs"});
+  const std::string scene_path =
+      args.get("scene", std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml");
+  const std::string rig_path =
+      args.get("rig", std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml");
+  const double angle_deg = args.number("angle-deg", 30.0, -360.0, 360.0);
+  const int runs = args.integer("runs", 200, 1, 1000000);
+  const bool with_baseline = !args.has("no-baseline");  // off: profiling the extractor alone
   cv::setNumThreads(1);  // the figures are for one core
   try {
     sim::Renderer renderer(sim::loadScene(scene_path), sim::loadRig(rig_path));

@@ -20,6 +20,7 @@
 #include "../test/support/synthetic_stripes.h"
 #include "scanner/core/line_estimators_baseline.h"
 #include "scanner/core/line_extraction.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -313,36 +314,23 @@ std::string summary(const std::vector<Result>& results) {
   return s.str();
 }
 
-int usage(const std::string& error) {
-  if (!error.empty()) std::cerr << "bench_line_accuracy: " << error << "\n";
-  std::cerr << "usage: bench_line_accuracy [--set all|clean|noisy|arcs|colour] [--seeds N]\n"
-               "                           [--filter-factor F] [--filter-min PX]\n";
-  return 2;
-}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string set = "all";
-  int seeds = 4;
+  const scanner::tools::ToolArgs args(
+      argc, argv,
+      "usage: bench_line_accuracy [--set all|clean|noisy|arcs|colour] [--seeds N]\n"
+      "                           [--filter-factor F] [--filter-min PX]\n",
+      {}, {"set", "seeds", "filter-factor", "filter-min"});
+  const std::string set = args.get("set", "all");
+  const int seeds = args.integer("seeds", 4, 1, 1000);
   Tuning tuning;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") return usage("");
-    if (i + 1 >= argc) return usage(a + " needs a value");
-    const std::string v = argv[++i];
-    try {
-      if (a == "--set") set = v;
-      else if (a == "--seeds") seeds = std::max(1, std::stoi(v));
-      else if (a == "--filter-factor") tuning.filter_sigma_factor = std::stod(v);
-      else if (a == "--filter-min") tuning.filter_sigma_min_px = std::stod(v);
-      else return usage("unknown option '" + a + "'");
-    } catch (const std::exception& e) {
-      return usage("bad value for " + a + ": " + e.what());
-    }
-  }
+  tuning.filter_sigma_factor =
+      args.number("filter-factor", tuning.filter_sigma_factor, 0.0, 100.0);
+  tuning.filter_sigma_min_px = args.number("filter-min", tuning.filter_sigma_min_px, 0.0, 100.0);
   const std::vector<Config> configs = configurations(set);
-  if (configs.empty()) return usage("unknown set '" + set + "'");
+  if (configs.empty()) args.fail("unknown set '" + set + "'");
   cv::setNumThreads(1);
   try {
     std::vector<Result> results;

@@ -21,6 +21,7 @@
 #include "scanner/core/scan_accumulator.h"
 #include "scanner/core/triangulation.h"
 #include "scanner/sim/renderer.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -38,25 +39,15 @@ double percentile(std::vector<double> v, double q) {
 int main(int argc, char** argv) {
   using namespace scanner;
   using Clock = std::chrono::steady_clock;
-  std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
-  std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  int frames = 72, passes = 5;
-  for (int i = 1; i < argc; i += 2) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) {
-      std::cerr << "bench_pipeline: " << a << " needs a value\n";
-      return 2;
-    }
-    if (a == "--scene") scene_path = argv[i + 1];
-    else if (a == "--rig") rig_path = argv[i + 1];
-    else if (a == "--frames") frames = std::max(2, std::stoi(argv[i + 1]));
-    else if (a == "--passes") passes = std::max(1, std::stoi(argv[i + 1]));
-    else {
-      std::cerr << "bench_pipeline: unknown option " << a
-                << "\nusage: bench_pipeline [--scene FILE] [--rig FILE] [--frames N] [--passes P]\n";
-      return 2;
-    }
-  }
+  const tools::ToolArgs args(
+      argc, argv, "usage: bench_pipeline [--scene FILE] [--rig FILE] [--frames N] [--passes P]\n",
+      {}, {"scene", "rig", "frames", "passes"});
+  const std::string scene_path =
+      args.get("scene", std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml");
+  const std::string rig_path =
+      args.get("rig", std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml");
+  const int frames = args.integer("frames", 72, 2, 100000);
+  const int passes = args.integer("passes", 5, 1, 1000);
   cv::setNumThreads(1);  // the figures are for one core
   try {
     const sim::Scene scene = sim::loadScene(scene_path);

@@ -47,8 +47,8 @@ int main(int argc, char** argv) {
     }
     const std::string output = args.get("output");
     std::vector<TargetDetection> views;
-    int width = static_cast<int>(args.number("width", 0));
-    int height = static_cast<int>(args.number("height", 0));
+    int width = args.integer("width", 0, 0, 100000);
+    int height = args.integer("height", 0, 0, 100000);
     if (args.has("images")) {
       const CalibrationTarget target = loadTarget(args.get("target"));
       DetectorOptions options;
@@ -77,10 +77,7 @@ int main(int argc, char** argv) {
       views = readCornerCsvDirectory(args.get("detections"));
     }
     CameraCalibrationOptions options;
-    options.radial_coefficients = static_cast<int>(args.number("radial", 2));
-    if (options.radial_coefficients < 2 || options.radial_coefficients > 3) {
-      args.fail("--radial must be 2 or 3");
-    }
+    options.radial_coefficients = args.integer("radial", 2, 2, 3);
     options.fix_tangential = args.has("no-tangential");
     options.outlier_sigmas = args.number("outlier-sigmas", options.outlier_sigmas);
     const CameraCalibrationResult result = calibrateCamera(views, width, height, options);

@@ -32,6 +32,7 @@
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/core/target_detection.h"
+#include "scanner/core/detection_drawing.h"
 #include "tool_support.h"
 
 namespace {
@@ -56,17 +57,6 @@ const char* kUsage =
     "  is refused. --coded-config gives the decoder's options (the hues of the colours);\n"
     "  --hues-out writes them with each colour's hue as measured in these images.\n";
 
-std::string encodingOf(const cv::Mat& image) {
-  switch (image.type()) {
-    case CV_8UC1: return "mono8";
-    case CV_8UC3: return "bgr8";
-    case CV_16UC1: return "mono16";
-    case CV_16UC3: return "bgr16";
-    default:
-      throw std::invalid_argument("unsupported image type (8- or 16-bit grey or colour only)");
-  }
-}
-
 struct LaserInput {
   int id = 0;
   std::string pattern;
@@ -75,6 +65,7 @@ struct LaserInput {
 // One image of the target: its pose, or why there is none.
 struct TargetView {
   cv::Mat image;
+  std::string encoding;
   std::optional<scanner::Rigid3> pose;
   double pose_rms = 0.0;
   std::string rejection;
@@ -108,6 +99,12 @@ TargetView viewTarget(const std::string& file, const std::string& off,
   const TargetDetection detection =
       dark.empty() ? detector.detect(view.image, file) : detector.detect(dark, off);
   if (!dark.empty()) cv::subtract(view.image, dark, view.image);  // saturates at 0
+  try {
+    view.encoding = fileImageEncoding(&view.image);
+  } catch (const std::exception& e) {
+    view.rejection = std::string("the image ") + e.what();
+    return view;
+  }
   if (!detection.usable()) {
     view.rejection = "target: " + detection.rejection;
   } else if (!(view.pose = estimateTargetPose(camera, detection, &view.pose_rms))) {
@@ -144,7 +141,7 @@ int main(int argc, char** argv) {
     const bool coded = args.has("coded");
     std::vector<LaserInput> inputs;
     if (args.has("images")) {
-      inputs.push_back({static_cast<int>(args.number("laser-id", 0)), args.get("images")});
+      inputs.push_back({args.integer("laser-id", 0, 0, 1 << 20), args.get("images")});
     }
     for (const std::string& spec : args.all("laser")) {
       if (coded) args.fail("--coded takes --images GLOB (every sheet in each image), not --laser");
@@ -233,7 +230,7 @@ int main(int argc, char** argv) {
           view.rejection = t.rejection;
           if (t.rejection.empty()) {
             std::vector<Pixel> centres;
-            for (const LinePolyline& line : extractor.extract(t.image, encodingOf(t.image)).lines) {
+            for (const LinePolyline& line : extractor.extract(t.image, t.encoding).lines) {
               for (const LinePoint& p : line.points) centres.emplace_back(p.u, p.v);
             }
             view = laserPointsOnTarget(camera, target, *t.pose, centres, margin_m);
@@ -256,8 +253,8 @@ int main(int argc, char** argv) {
         std::map<int, std::vector<Pixel>> centres;  // by sheet
         size_t undecoded = 0;
         if (t.rejection.empty()) {
-          const LineDetections d = coded_extractor->extract(t.image, encodingOf(t.image));
-          const cv::Mat rgb = colorImageRgb(t.image, encodingOf(t.image));
+          const LineDetections d = coded_extractor->extract(t.image, t.encoding);
+          const cv::Mat rgb = colorImageRgb(t.image, t.encoding);
           for (size_t i = 0; i < d.lines.size(); ++i) {
             if (d.line_laser_ids[i] < 0) {
               undecoded += d.lines[i].points.size();

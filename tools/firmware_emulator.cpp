@@ -4,7 +4,7 @@
 //
 //   firmware_emulator --link-dir DIR [--log FILE] [--clock-offset-s X] [--drift-ppm Y]
 //       [--jitter-s Z] [--seed N] [--lasers N] [--joint-angle-rad A] [--encoder-noise-counts C]
-// Arguments starting with __ (roslaunch's __name:=, __log:=) are ignored.
+// Arguments starting with __ (roslaunch's __name:=, __log:=) are passed over (tool_args.h).
 #include <signal.h>
 
 #include <cstdio>
@@ -14,6 +14,7 @@
 #include <string>
 
 #include "scanner/devices/emulated_device.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -26,73 +27,29 @@ const char* kUsage =
     "  (default 0.002); --log writes a CSV of every trigger edge, laser change and watchdog\n"
     "  trip (host_time_s,device_us,event,value).\n";
 
-[[noreturn]] void fail(const std::string& message) {
-  std::fprintf(stderr, "%sfirmware_emulator: %s\n", kUsage, message.c_str());
-  std::exit(2);
-}
-
-double toNumber(const std::string& key, const std::string& text) {
-  char* end = nullptr;
-  const double value = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0') fail("--" + key + " must be a number, not '" + text + "'");
-  return value;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::map<std::string, bool> known = {{"link-dir", true},
-                                             {"log", true},
-                                             {"clock-offset-s", true},
-                                             {"drift-ppm", true},
-                                             {"jitter-s", true},
-                                             {"seed", true},
-                                             {"lasers", true},
-                                             {"joint-angle-rad", true},
-                                             {"encoder-noise-counts", true}};
-  std::map<std::string, std::string> values;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg.rfind("__", 0) == 0) continue;  // roslaunch's remapping arguments
-    if (arg == "-h" || arg == "--help") {
-      std::printf("%s", kUsage);
-      return 0;
-    }
-    if (arg.rfind("--", 0) != 0) fail("unexpected argument '" + arg + "'");
-    const std::string key = arg.substr(2);
-    if (!known.count(key)) fail("unknown option --" + key);
-    if (i + 1 >= argc) fail("--" + key + " needs a value");
-    values[key] = argv[++i];
-  }
-  if (!values.count("link-dir")) fail("--link-dir is required: the folder for the channel links");
-
+  const scanner::tools::ToolArgs args(
+      argc, argv, kUsage, {},
+      {"link-dir", "log", "clock-offset-s", "drift-ppm", "jitter-s", "seed", "lasers",
+       "joint-angle-rad", "encoder-noise-counts"});
+  if (!args.positional().empty()) args.fail("unexpected argument '" + args.positional()[0] + "'");
   scanner::EmulatedDeviceOptions options;
-  options.link_dir = values["link-dir"];
-  if (values.count("log")) options.log_path = values["log"];
-  if (values.count("clock-offset-s")) {
-    options.clock_offset_s = toNumber("clock-offset-s", values["clock-offset-s"]);
-    if (options.clock_offset_s < 0)
-      fail("--clock-offset-s must be >= 0 (the device clock is unsigned)");
-  }
-  if (values.count("drift-ppm")) options.drift_ppm = toNumber("drift-ppm", values["drift-ppm"]);
-  if (values.count("jitter-s")) {
-    options.reply_jitter_s = toNumber("jitter-s", values["jitter-s"]);
-    if (options.reply_jitter_s < 0 || options.reply_jitter_s > 1) fail("--jitter-s must be 0..1");
-  }
-  if (values.count("seed")) options.seed = static_cast<uint32_t>(toNumber("seed", values["seed"]));
-  if (values.count("lasers")) {
-    const double n = toNumber("lasers", values["lasers"]);
-    if (n < 1 || n > scanner_fw::kMaxLasers || n != static_cast<int>(n)) {
-      fail("--lasers must be a whole number 1.." + std::to_string(scanner_fw::kMaxLasers));
-    }
-    options.firmware.laser_count = static_cast<uint8_t>(n);
-  }
-  if (values.count("joint-angle-rad")) {
-    options.initial_joint_angle_rad = toNumber("joint-angle-rad", values["joint-angle-rad"]);
-  }
-  if (values.count("encoder-noise-counts")) {
-    options.encoder_noise_counts = toNumber("encoder-noise-counts", values["encoder-noise-counts"]);
-  }
+  options.link_dir = args.get("link-dir");
+  options.log_path = args.get("log", options.log_path);
+  // The device clock is unsigned: its offset cannot be negative.
+  options.clock_offset_s = args.number("clock-offset-s", options.clock_offset_s, 0.0, 1e9);
+  options.drift_ppm = args.number("drift-ppm", options.drift_ppm, -1e5, 1e5);
+  options.reply_jitter_s = args.number("jitter-s", options.reply_jitter_s, 0.0, 1.0);
+  options.seed = static_cast<uint32_t>(
+      args.integer("seed", static_cast<int>(options.seed), 0, 2147483647));
+  options.firmware.laser_count = static_cast<uint8_t>(
+      args.integer("lasers", options.firmware.laser_count, 1, scanner_fw::kMaxLasers));
+  options.initial_joint_angle_rad =
+      args.number("joint-angle-rad", options.initial_joint_angle_rad, -1e6, 1e6);
+  options.encoder_noise_counts =
+      args.number("encoder-noise-counts", options.encoder_noise_counts, 0.0, 1e6);
 
   // The signals are taken by sigwait below, not by a handler: blocked before any thread starts,
   // so that the device thread never receives them.

@@ -31,9 +31,11 @@
 
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/calibration.h"
+#include "scanner/core/detection_drawing.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/stage_settings.h"
 #include "scanner/ros/topics.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -122,50 +124,24 @@ std::vector<Row> readCsv(const std::string& path) {
   return rows;
 }
 
-std::string encodingOf(const cv::Mat& image) {
-  const bool sixteen = image.depth() == CV_16U;
-  if (image.channels() == 1) return sixteen ? "mono16" : "mono8";
-  if (image.channels() == 3) return sixteen ? "bgr16" : "bgr8";
-  if (image.channels() == 4) return sixteen ? "bgra16" : "bgra8";
-  return "";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace scanner;
-  std::string images_dir, csv, output, calibration_path;
-  int laser_id = 0;
-  double frame_rate = 10.0, exposure_s = 0.001;
-  bool negate = false, lz4 = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) fail(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--images") images_dir = value();
-      else if (a == "--csv") csv = value();
-      else if (a == "-o" || a == "--output") output = value();
-      else if (a == "--calibration") calibration_path = value();
-      else if (a == "--laser-id") laser_id = std::stoi(value());
-      else if (a == "--frame-rate") frame_rate = std::stod(value());
-      else if (a == "--exposure-s") exposure_s = std::stod(value());
-      else if (a == "--negate-angles") negate = true;
-      else if (a == "--lz4") lz4 = true;
-      else fail("unknown option " + a);
-    } catch (const std::invalid_argument&) {
-      fail(a + " needs a number");
-    }
-  }
-  if (images_dir.empty() || csv.empty() || output.empty()) {
-    fail("usage: images_to_bag --images DIR --csv FILE -o BAG [--calibration FILE] "
-         "[--laser-id N] [--frame-rate HZ] [--exposure-s S] [--negate-angles] [--lz4]");
-  }
-  if (!(frame_rate > 0) || !(exposure_s > 0) || exposure_s > 0.04) {
-    fail("--frame-rate must be > 0 and --exposure-s in (0, 0.04] s");
-  }
+  const tools::ToolArgs args(
+      argc, argv,
+      "usage: images_to_bag --images DIR --csv FILE -o BAG [--calibration FILE] [--laser-id N]\n"
+      "         [--frame-rate HZ] [--exposure-s S] [--negate-angles] [--lz4]\n",
+      {"negate-angles", "lz4"},
+      {"images", "csv", "output", "calibration", "laser-id", "frame-rate", "exposure-s"},
+      {{"-o", "output"}});
+  if (!args.positional().empty()) args.fail("unexpected " + args.positional()[0]);
+  const std::string images_dir = args.get("images"), csv = args.get("csv"),
+                    output = args.get("output"), calibration_path = args.get("calibration", "");
+  const int laser_id = args.integer("laser-id", 0, 0, 1 << 20);
+  const double frame_rate = args.number("frame-rate", 10.0, 1e-3, 1e4);
+  const double exposure_s = args.number("exposure-s", 0.001, 1e-6, 0.04);
+  const bool negate = args.has("negate-angles"), lz4 = args.has("lz4");
   ros::Time::init();
   std::vector<Row> rows = readCsv(csv);
   std::optional<Calibration> calibration;
@@ -221,10 +197,14 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < rows.size(); ++i) {
     const Row& r = rows[i];
     const std::string file = (std::filesystem::path(images_dir) / r.image).string();
-    const cv::Mat image = cv::imread(file, cv::IMREAD_UNCHANGED);
+    cv::Mat image = cv::imread(file, cv::IMREAD_UNCHANGED);
     if (image.empty()) fail("cannot read image '" + file + "' (row " + std::to_string(i + 2) + ")");
-    const std::string encoding = encodingOf(image);
-    if (encoding.empty()) fail("image '" + file + "' has an unsupported channel count");
+    std::string encoding;
+    try {
+      encoding = fileImageEncoding(&image);
+    } catch (const std::exception& e) {
+      fail("image '" + file + "' " + e.what());
+    }
     if (i == 0) size = image.size();
     if (image.size() != size) {
       fail("image '" + file + "' is " + std::to_string(image.cols) + "x" +

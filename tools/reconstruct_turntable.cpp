@@ -20,6 +20,7 @@
 #include "scanner/core/cloud_render.h"
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/core/turntable.h"
+#include "scanner/core/detection_drawing.h"
 #include "tool_support.h"
 
 namespace {
@@ -56,32 +57,6 @@ const char* kUsage =
     "  PLY: x y z in metres in the turntable frame (z up the axis, origin at the top's centre),\n"
     "  intensity = the line's strength, laser_id, time = the photo's index in the sorted list.\n";
 
-std::string encodingOf(const cv::Mat& image) {
-  switch (image.type()) {
-    case CV_8UC1: return "mono8";
-    case CV_8UC3: return "bgr8";
-    case CV_8UC4: return "bgra8";
-    case CV_16UC1: return "mono16";
-    case CV_16UC3: return "bgr16";
-    default:
-      throw std::invalid_argument("unsupported image type (8- or 16-bit grey or colour only)");
-  }
-}
-
-// The photo as 8-bit BGR, to draw on.
-cv::Mat bgr8(const cv::Mat& image) {
-  cv::Mat out = image;
-  if (out.depth() == CV_16U) out.convertTo(out, CV_8U, 1.0 / 256);
-  if (out.channels() == 1) cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
-  if (out.channels() == 4) cv::cvtColor(out, out, cv::COLOR_BGRA2BGR);
-  return out.data == image.data ? image.clone() : out;
-}
-
-cv::Mat grey8(const cv::Mat& image) {
-  cv::Mat grey;
-  cv::cvtColor(bgr8(image), grey, cv::COLOR_BGR2GRAY);
-  return grey;
-}
 
 std::string agreementLine(const scanner::ViewAgreement& a) {
   char line[200];
@@ -120,7 +95,7 @@ int main(int argc, char** argv) {
   try {
     const CameraModel camera = tools::loadCameraModel(args.get("camera"), "");
     const CalibrationParts laser_part = loadCalibrationParts(args.get("lasers"));
-    const int laser_id = static_cast<int>(args.number("laser-id", 0));
+    const int laser_id = args.integer("laser-id", 0, 0, 1 << 20);
     Calibration calibration;
     calibration.camera = camera.intrinsics();
     calibration.port = camera.port();
@@ -136,10 +111,8 @@ int main(int argc, char** argv) {
     if (axis_point != "on-top" && axis_point != "as-given") {
       args.fail("--axis-point must be on-top or as-given");
     }
-    const int image_step = static_cast<int>(args.number("image-step", 1));
-    if (image_step < 1) args.fail("--image-step must be >= 1");
-    const int overlay_step = static_cast<int>(args.number("overlay-step", 1));
-    if (overlay_step < 1) args.fail("--overlay-step must be >= 1");
+    const int image_step = args.integer("image-step", 1, 1, 100000);
+    const int overlay_step = args.integer("overlay-step", 1, 1, 100000);
     const TurntableAxis given_axis = loadTurntableAxis(args.get("axis"));
     const std::vector<TurntableAngle> angles = loadTurntableAngles(args.get("angles"));
     TurntableVolume volume;
@@ -181,20 +154,31 @@ int main(int argc, char** argv) {
     std::vector<cv::Mat> overlay_photos(files.size());
     std::vector<cv::Mat> greys;
     for (size_t i = 0; i < files.size(); i += image_step) {
-      const cv::Mat image = cv::imread(files[i], cv::IMREAD_UNCHANGED);
+      cv::Mat image = cv::imread(files[i], cv::IMREAD_UNCHANGED);
       if (image.empty()) throw ConfigError(files[i] + ": cannot read the image");
+      std::string encoding;
+      try {
+        encoding = fileImageEncoding(&image);
+      } catch (const std::exception& e) {
+        throw ConfigError(files[i] + " " + e.what());
+      }
       if (image.cols != k.width || image.rows != k.height) {
         throw ConfigError(files[i] + " is " + std::to_string(image.cols) + "x" +
                           std::to_string(image.rows) + " but the camera is calibrated for " +
                           std::to_string(k.width) + "x" + std::to_string(k.height) +
                           ": give this camera's calibration");
       }
-      TurntableView view = turntableViewFromImage(image, encodingOf(image), extractor,
+      TurntableView view = turntableViewFromImage(image, encoding, extractor,
                                                   triangulator, laser_id, static_cast<double>(i));
       view.source = files[i];
       view.angle_rad = turntableAngleOf(angles, files[i]);
-      if (args.has("overlays") && views.size() % overlay_step == 0) overlay_photos[views.size()] = image;
-      greys.push_back(grey8(image));
+      const cv::Mat picture = drawableImage(image, encoding);
+      if (args.has("overlays") && views.size() % overlay_step == 0) {
+        overlay_photos[views.size()] = picture;
+      }
+      cv::Mat grey;
+      cv::cvtColor(picture, grey, cv::COLOR_BGR2GRAY);
+      greys.push_back(grey);
       views.push_back(std::move(view));
     }
 
@@ -410,7 +394,7 @@ int main(int argc, char** argv) {
       for (size_t v = 0; v < views.size(); ++v) {
         if (overlay_photos[v].empty()) continue;
         const std::string name = views[v].source.substr(views[v].source.find_last_of('/') + 1);
-        cv::Mat lines = bgr8(overlay_photos[v]);
+        cv::Mat lines = overlay_photos[v].clone();
         for (const Pixel& c : views[v].centres) {
           cv::circle(lines, cv::Point(std::lround(c.x()), std::lround(c.y())), 1,
                      cv::Scalar(255, 80, 0), cv::FILLED);
@@ -422,7 +406,7 @@ int main(int argc, char** argv) {
         }
         writeImage(dir + "/" + name, lines);
         // The whole cloud seen from this photo's pose, the nearest point winning each pixel.
-        cv::Mat seen = bgr8(overlay_photos[v]);
+        cv::Mat seen = overlay_photos[v].clone();
         cv::Mat_<float> depth(seen.size(), std::numeric_limits<float>::infinity());
         const Rigid3 c_T_t = turntableTCamera(axis, sign * views[v].angle_rad).inverse();
         for (size_t i = 0; i < cloud.size(); ++i) {

@@ -70,23 +70,20 @@
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scene.h"
 #include "scanner/sim/target_texture.h"
+#include "tool_args.h"
 
 namespace {
 
 using namespace scanner;
 namespace fs = std::filesystem;
 
-int usage(const std::string& error) {
-  if (!error.empty()) std::cerr << "render_calibration_views: " << error << "\n";
-  std::cerr
-      << "usage: render_calibration_views --target FILE --output DIR [--mode camera|lasers|axis]\n"
-         "           [--views N] [--seed S] [--rig FILE] [--scene FILE] [--medium water|air]\n"
-         "           [--bit-depth 8|12] [--encoding mono|bgr] [--no-noise]\n"
-         "           [--laser-power-percent P] [--fixture-pose X,Y,Z,ROLL,PITCH,YAW]\n"
-         "           [--no-port]\n"
-         "(see the header of tools/render_calibration_views.cpp for the output format)\n";
-  return 2;
-}
+constexpr const char* kUsage =
+    "usage: render_calibration_views --target FILE --output DIR [--mode camera|lasers|axis]\n"
+    "           [--views N] [--seed S] [--rig FILE] [--scene FILE] [--medium water|air]\n"
+    "           [--bit-depth 8|12] [--encoding mono|bgr] [--no-noise]\n"
+    "           [--laser-power-percent P] [--fixture-pose X,Y,Z,ROLL,PITCH,YAW]\n"
+    "           [--no-port]\n"
+    "(see the header of tools/render_calibration_views.cpp for the output format)\n";
 
 struct Options {
   std::string target_path, output, mode = "camera", medium;
@@ -454,49 +451,40 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const scanner::tools::ToolArgs args(
+      argc, argv, kUsage, {"no-noise", "no-port"},
+      {"target", "output", "mode", "views", "seed", "rig", "scene", "medium", "bit-depth",
+       "encoding", "laser-power-percent", "fixture-pose"});
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
+  o.target_path = args.get("target");
+  o.output = args.get("output");
+  o.mode = args.get("mode", o.mode);
+  o.views = args.integer("views", o.views, 1, 100000);
+  o.seed = static_cast<uint64_t>(args.integer("seed", static_cast<int>(o.seed), 0, 2147483647));
+  o.rig_path = args.get("rig", o.rig_path);
+  o.scene_path = args.get("scene", o.scene_path);
+  o.medium = args.get("medium", o.medium);
+  o.bit_depth = args.integer("bit-depth", o.bit_depth, 8, 12);
+  o.encoding = args.get("encoding", o.encoding);
+  o.noise = !args.has("no-noise");
+  o.no_port = args.has("no-port");
+  o.laser_power_percent = args.number("laser-power-percent", o.laser_power_percent, 1e-6, 100.0);
+  if (args.has("fixture-pose")) {
     try {
-      if (a == "--target") o.target_path = value();
-      else if (a == "--output") o.output = value();
-      else if (a == "--mode") o.mode = value();
-      else if (a == "--views") o.views = std::stoi(value());
-      else if (a == "--seed") o.seed = std::stoull(value());
-      else if (a == "--rig") o.rig_path = value();
-      else if (a == "--scene") o.scene_path = value();
-      else if (a == "--medium") o.medium = value();
-      else if (a == "--bit-depth") o.bit_depth = std::stoi(value());
-      else if (a == "--encoding") o.encoding = value();
-      else if (a == "--no-noise") o.noise = false;
-      else if (a == "--no-port") o.no_port = true;
-      else if (a == "--laser-power-percent") o.laser_power_percent = std::stod(value());
-      else if (a == "--fixture-pose") {
-        const std::vector<double> v = numberList(value(), 6, "--fixture-pose");
-        o.base_T_fixture = rigidFromRpyDeg(Vector3(v[0], v[1], v[2]), Vector3(v[3], v[4], v[5]));
-      } else if (a == "-h" || a == "--help") return usage("");
-      else return usage("unknown option '" + a + "'");
+      const std::vector<double> v = numberList(args.get("fixture-pose"), 6, "--fixture-pose");
+      o.base_T_fixture = rigidFromRpyDeg(Vector3(v[0], v[1], v[2]), Vector3(v[3], v[4], v[5]));
     } catch (const std::exception& e) {
-      return usage(std::string("bad value for ") + a + ": " + e.what());
+      args.fail(e.what());
     }
   }
-  if (o.target_path.empty() || o.output.empty()) return usage("--target and --output are required");
   if (o.mode != "camera" && o.mode != "lasers" && o.mode != "axis") {
-    return usage("--mode must be camera, lasers or axis, not '" + o.mode + "'");
+    args.fail("--mode must be camera, lasers or axis, not '" + o.mode + "'");
   }
   if (!o.medium.empty() && o.medium != "water" && o.medium != "air") {
-    return usage("--medium must be water or air, not '" + o.medium + "'");
+    args.fail("--medium must be water or air, not '" + o.medium + "'");
   }
-  if (o.bit_depth != 8 && o.bit_depth != 12) return usage("--bit-depth must be 8 or 12");
-  if (o.encoding != "mono" && o.encoding != "bgr") return usage("--encoding must be mono or bgr");
-  if (!(o.laser_power_percent > 0.0 && o.laser_power_percent <= 100.0)) {
-    return usage("--laser-power-percent must lie in (0, 100]");
-  }
-  if (o.views == 0 || o.views < -1) return usage("--views must be at least 1");
+  if (o.bit_depth != 8 && o.bit_depth != 12) args.fail("--bit-depth must be 8 or 12");
+  if (o.encoding != "mono" && o.encoding != "bgr") args.fail("--encoding must be mono or bgr");
   try {
     return run(o);
   } catch (const std::exception& e) {

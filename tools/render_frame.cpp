@@ -16,17 +16,15 @@
 #include "scanner/core/geometry.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/renderer.h"
+#include "tool_args.h"
 
 namespace {
 
-int usage(const std::string& error) {
-  if (!error.empty()) std::cerr << "render_frame: " << error << "\n";
-  std::cerr << "usage: render_frame [--scene FILE] [--rig FILE] [--angle-deg A] [--lasers 0,1]\n"
-               "                    [--encoding bgr8|mono8|bayer_rggb8|bgr16|mono16|bayer_rggb16]\n"
-               "                    [--no-noise] [--seed N] [--calibration-out FILE]\n"
-               "                    [--overlay FILE.png] --out IMAGE\n";
-  return 2;
-}
+constexpr const char* kUsage =
+    "usage: render_frame [--scene FILE] [--rig FILE] [--angle-deg A] [--lasers 0,1]\n"
+    "                    [--encoding bgr8|mono8|bayer_rggb8|bgr16|mono16|bayer_rggb16]\n"
+    "                    [--no-noise] [--seed N] [--calibration-out FILE]\n"
+    "                    [--overlay FILE.png] --out IMAGE\n";
 
 // The frame as 8-bit colour, brightened, with red dots where the camera sees the traced lines.
 void writeOverlay(const scanner::sim::Renderer& renderer, const scanner::sim::FrameSpec& frame,
@@ -54,36 +52,19 @@ void writeOverlay(const scanner::sim::Renderer& renderer, const scanner::sim::Fr
 
 int main(int argc, char** argv) {
   using namespace scanner;
-  std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
-  std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  std::string out, calibration_out, overlay, encoding = "bgr8", lasers = "0";
-  double angle_deg = 0.0;
-  bool noise = true;
-  uint64_t seed = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--scene") scene_path = value();
-      else if (a == "--rig") rig_path = value();
-      else if (a == "--angle-deg") angle_deg = std::stod(value());
-      else if (a == "--lasers") lasers = value();
-      else if (a == "--encoding") encoding = value();
-      else if (a == "--no-noise") noise = false;
-      else if (a == "--seed") seed = std::stoull(value());
-      else if (a == "--calibration-out") calibration_out = value();
-      else if (a == "--out") out = value();
-      else if (a == "--overlay") overlay = value();
-      else if (a == "-h" || a == "--help") return usage("");
-      else return usage("unknown option '" + a + "'");
-    } catch (const std::exception& e) {
-      return usage(std::string("bad value for ") + a + ": " + e.what());
-    }
-  }
-  if (out.empty()) return usage("--out is required");
+  const tools::ToolArgs args(argc, argv, kUsage, {"no-noise"},
+                             {"scene", "rig", "angle-deg", "lasers", "encoding", "seed",
+                              "calibration-out", "out", "overlay"});
+  const std::string scene_path =
+      args.get("scene", std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml");
+  const std::string rig_path =
+      args.get("rig", std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml");
+  const std::string out = args.get("out"), calibration_out = args.get("calibration-out", ""),
+                    overlay = args.get("overlay", ""), encoding = args.get("encoding", "bgr8"),
+                    lasers = args.get("lasers", "0");
+  const double angle_deg = args.number("angle-deg", 0.0, -1e4, 1e4);
+  const bool noise = !args.has("no-noise");
+  const uint64_t seed = static_cast<uint64_t>(args.integer("seed", 1, 0, 2147483647));
   try {
     const sim::Scene scene = sim::loadScene(scene_path);
     const sim::RigConfig rig = sim::loadRig(rig_path);

@@ -23,6 +23,7 @@
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -57,45 +58,24 @@ struct Arguments {
   scanner::sim::EvaluationOptions options;
 };
 
-double number(const std::string& option, const std::string& text) {
-  size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(v)) {
-    throw InputError(option + " needs a number, not '" + text + "'");
-  }
-  return v;
-}
-
 Arguments parseArguments(int argc, char** argv) {
+  const scanner::tools::ToolArgs args(
+      argc, argv, kUsage, {"no-coverage", "json"},
+      {"cloud", "scene", "rig", "blocks", "outlier-mm", "coverage-step-deg", "coverage-radius-mm"});
   Arguments a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw InputError(arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--cloud") a.cloud = value();
-    else if (arg == "--scene") a.scene = value();
-    else if (arg == "--rig") a.rig = value();
-    else if (arg == "--no-coverage") a.coverage = false;
-    else if (arg == "--json") a.json = true;
-    else if (arg == "--blocks") a.blocks_board = value();
-    else if (arg == "--outlier-mm") a.options.outlier_mm = number(arg, value());
-    else if (arg == "--coverage-step-deg") a.options.coverage_step_deg = number(arg, value());
-    else if (arg == "--coverage-radius-mm") a.options.coverage_radius_mm = number(arg, value());
-    else throw InputError("unknown option '" + arg + "'");
-  }
-  if (a.cloud.empty()) throw InputError("--cloud is required");
-  if (a.scene.empty()) throw InputError("--scene is required");
+  a.cloud = args.get("cloud");
+  a.scene = args.get("scene");
+  a.rig = args.get("rig", a.rig);
+  a.coverage = !args.has("no-coverage");
+  a.json = args.has("json");
+  a.blocks_board = args.get("blocks", a.blocks_board);
+  a.options.outlier_mm = args.number("outlier-mm", a.options.outlier_mm);
+  a.options.coverage_step_deg = args.number("coverage-step-deg", a.options.coverage_step_deg);
+  a.options.coverage_radius_mm = args.number("coverage-radius-mm", a.options.coverage_radius_mm);
   try {
     scanner::sim::validate(a.options);
   } catch (const std::invalid_argument& e) {
-    throw InputError(e.what());
+    args.fail(e.what());
   }
   return a;
 }
@@ -104,20 +84,7 @@ Arguments parseArguments(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   using namespace scanner;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "-h" || arg == "--help") {
-      std::cout << kUsage;
-      return 0;
-    }
-  }
-  Arguments args;
-  try {
-    args = parseArguments(argc, argv);
-  } catch (const InputError& e) {
-    std::cerr << "scan_eval: " << e.what() << "\n" << kUsage;
-    return 2;
-  }
+  const Arguments args = parseArguments(argc, argv);
 
   std::vector<ScanPoint> cloud;
   sim::Scene scene;

@@ -11,24 +11,20 @@
 
 #include "scanner/core/geometry.h"
 #include "scanner/sim/renderer.h"
+#include "tool_args.h"
 
 int main(int argc, char** argv) {
   using namespace scanner;
   using Clock = std::chrono::steady_clock;
-  std::string scene_path = std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml";
-  std::string rig_path = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  int frames = 24, threads = 1;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--scene") scene_path = argv[i + 1];
-    else if (a == "--rig") rig_path = argv[i + 1];
-    else if (a == "--frames") frames = std::max(1, std::stoi(argv[i + 1]));
-    else if (a == "--threads") threads = std::max(1, std::stoi(argv[i + 1]));
-    else {
-      std::cerr << "sim_benchmark: unknown option " << a << "\n";
-      return 2;
-    }
-  }
+  const tools::ToolArgs args(
+      argc, argv, "usage: sim_benchmark [--scene FILE] [--rig FILE] [--frames N] [--threads T]\n",
+      {}, {"scene", "rig", "frames", "threads"});
+  const std::string scene_path =
+      args.get("scene", std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml");
+  const std::string rig_path =
+      args.get("rig", std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml");
+  const int frames = args.integer("frames", 24, 1, 100000);
+  const int threads = args.integer("threads", 1, 1, 256);
   cv::setNumThreads(threads);
   try {
     const auto t0 = Clock::now();

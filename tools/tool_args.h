@@ -1,5 +1,7 @@
 // The command line of every tool: positional arguments, --flag and --name value options (a
-// short alias such as -o may stand for one), numbers read whole and range-checked. A wrong
+// short alias such as -o may stand for one), numbers read whole and range-checked. roslaunch's
+// own arguments (__name:=, __log:=) are passed over, so that a tool can run as a launch file's
+// node. A wrong
 // option, a missing value, a number that is not one or out of range prints the usage and exits
 // with 2; --help and -h print it and exit with 0. Header-only.
 #pragma once
@@ -27,6 +29,7 @@ class ToolArgs {
     if (slash != std::string::npos) name_ = name_.substr(slash + 1);
     for (int i = 1; i < argc; ++i) {
       std::string arg = argv[i];
+      if (arg.rfind("__", 0) == 0) continue;
       if (arg == "-h" || arg == "--help") {
         std::printf("%s", usage_.c_str());
         std::exit(0);

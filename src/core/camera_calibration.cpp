@@ -11,7 +11,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
-#include "scanner/core/calibration_residuals.h"
+#include "calibration_residuals.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/yaml_strict.h"
 
@@ -22,6 +22,8 @@ using residuals::kRayleighMedian;
 using residuals::median;
 using residuals::poseBlock;
 using residuals::poseFromBlock;
+using residuals::SolveKind;
+using residuals::solverOptions;
 
 using residuals::kPoseSize;
 
@@ -254,16 +256,6 @@ void finishViewStats(const std::vector<ViewReport>& reports, int* views_used) {
   for (const ViewReport& r : reports) *views_used += r.used ? 1 : 0;
 }
 
-ceres::Solver::Options solverOptions() {
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_SCHUR;
-  options.max_num_iterations = 200;
-  options.function_tolerance = 1e-12;
-  options.gradient_tolerance = 1e-12;
-  options.parameter_tolerance = 1e-12;
-  options.num_threads = 1;
-  return options;
-}
 
 }  // namespace
 
@@ -427,7 +419,7 @@ CameraCalibrationResult calibrateCamera(const std::vector<TargetDetection>& view
       problem->SetManifold(distortion.data(), new ceres::SubsetManifold(5, held));
     }
     ceres::Solver::Summary summary;
-    ceres::Solve(solverOptions(), problem.get(), &summary);
+    ceres::Solve(solverOptions(SolveKind::kBundle), problem.get(), &summary);
     return summary.IsSolutionUsable() ? summary.BriefReport() : "FAILED: " + summary.BriefReport();
   };
   auto error_px = [&](size_t v, size_t i) {
@@ -545,7 +537,7 @@ PortCalibrationResult calibratePort(const Intrinsics& in_air, const FlatPort& in
     problem->SetParameterLowerBound(&distance, 0, 0.0);
     problem->SetParameterUpperBound(&distance, 0, 0.5);
     ceres::Solver::Summary summary;
-    ceres::Solve(solverOptions(), problem.get(), &summary);
+    ceres::Solve(solverOptions(SolveKind::kBundle), problem.get(), &summary);
     return summary.IsSolutionUsable() ? summary.BriefReport() : "FAILED: " + summary.BriefReport();
   };
   auto error_px = [&](size_t v, size_t i) {
@@ -613,10 +605,8 @@ std::optional<Rigid3> estimateTargetPose(const CameraModel& camera,
     problem.AddResidualBlock(residuals::RayPointError::Create(rays[i], detection.points[i], focal),
                              new ceres::HuberLoss(1.0), pose.data());
   }
-  ceres::Solver::Options options = solverOptions();
-  options.linear_solver_type = ceres::DENSE_QR;
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  ceres::Solve(solverOptions(SolveKind::kPose), &problem, &summary);
   if (!summary.IsSolutionUsable()) return std::nullopt;
   if (rms_px) {
     double sum = 0.0;

@@ -9,7 +9,7 @@
 #include <ceres/ceres.h>
 #include <ceres/manifold.h>
 
-#include "scanner/core/calibration_residuals.h"
+#include "calibration_residuals.h"
 
 namespace scanner {
 namespace {
@@ -18,6 +18,8 @@ using residuals::kRayleighMedian;
 using residuals::median;
 using residuals::poseBlock;
 using residuals::poseFromBlock;
+using residuals::SolveKind;
+using residuals::solverOptions;
 
 // Beyond this from the surface a triangulated centre is not on the laser line at all.
 constexpr double kAgreementOutlierM = 0.02;
@@ -60,15 +62,6 @@ Plane cameraSidePositive(Plane plane) {
   return plane;
 }
 
-ceres::Solver::Options solverOptions() {
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 200;
-  options.function_tolerance = 1e-14;
-  options.gradient_tolerance = 1e-14;
-  options.parameter_tolerance = 1e-14;
-  return options;
-}
 
 }  // namespace
 
@@ -184,7 +177,7 @@ LaserPlaneResult fitLaserPlane(const std::vector<LaserViewPoints>& views,
   }
   problem.SetManifold(normal.data(), new ceres::SphereManifold<3>());
   ceres::Solver::Summary summary;
-  ceres::Solve(solverOptions(), &problem, &summary);
+  ceres::Solve(solverOptions(SolveKind::kMetric), &problem, &summary);
   result.solver_report = summary.BriefReport();
   // With the start already at the least-squares optimum (many clean points), the tight
   // tolerances can end in steps that are numerically invalid: Ceres then reports FAILURE with the
@@ -467,7 +460,7 @@ AxisCalibrationResult calibrateAxis(const CameraModel& camera, const std::vector
       problem->SetParameterBlockConstant(&offset);
       problem->SetManifold(translation.data(), new ceres::SubsetManifold(3, {2}));
     }
-    ceres::Solver::Options solver = solverOptions();
+    ceres::Solver::Options solver = solverOptions(SolveKind::kMetric);
     ceres::Solver::Summary summary;
     ceres::Solve(solver, problem.get(), &summary);
     result.solver_report = summary.BriefReport();

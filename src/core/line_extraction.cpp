@@ -769,6 +769,21 @@ cv::Mat colorImageRgb(const cv::Mat& image, const std::string& encoding) {
   return rgb;
 }
 
+cv::Mat drawableImage(const cv::Mat& image, const std::string& encoding) {
+  const DecodedImage d = decodeImage(image, encoding);
+  cv::Mat out;
+  d.image.convertTo(out, CV_8U, d.scale);
+  if (!d.colour) {
+    cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
+    return out;
+  }
+  std::vector<cv::Mat> channels;
+  cv::split(out, channels);
+  cv::merge(std::vector<cv::Mat>{channels[d.order.b], channels[d.order.g], channels[d.order.r]},
+            out);
+  return out;
+}
+
 cv::Mat laserSignal(const cv::Mat& image, const std::string& encoding, LaserColor color) {
   const SignalSource s = makeSource(image, encoding, color);
   return signalOf(s, cv::Rect(0, 0, s.image.cols, s.image.rows));

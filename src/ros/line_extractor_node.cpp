@@ -14,6 +14,7 @@
 #include "scanner/LaserLine.h"
 #include <std_msgs/String.h>
 
+#include "scanner/core/detection_drawing.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/ros/recorded_scan.h"
 #include "scanner/ros/conversions.h"
@@ -347,55 +348,8 @@ void LineExtractorNode::process(const Ready& frame, const FrameLineExtractor& ex
 
 void LineExtractorNode::publishDebug(const sensor_msgs::Image& image,
                                      const LineDetections& detections, int32_t laser_id) {
-  cv_bridge::CvImagePtr canvas;
-  try {
-    canvas = cv_bridge::toCvCopy(image, sensor_msgs::image_encodings::BGR8);
-  } catch (const cv_bridge::Exception& e) {
-    uint64_t held = 0;
-    if (warn_debug_.due(&held)) {
-      ROS_WARN_STREAM("line_extractor: no debug image for encoding " << image.encoding << ": "
-                                                                     << e.what() << heldBack(held));
-    }
-    return;
-  }
-  cv::Mat& bgr = canvas->image;
-  for (const cv::Rect& region : detections.regions) {
-    cv::rectangle(bgr, region, cv::Scalar(160, 80, 0), 1);
-  }
-  // Sub-pixel drawing: coordinates in 1/16 px. Magenta stands out against every laser colour.
-  constexpr int kShift = 4;
-  std::vector<cv::Point> points;
-  // Coded: each line in the colour of the sheet it was decoded as (its hue at full brightness),
-  // undecoded lines in white, and the sheet's index beside its top.
-  const CodedProjector* coded = coded_projector_ ? &*coded_projector_ : nullptr;
-  for (size_t i = 0; i < detections.lines.size(); ++i) {
-    const LinePolyline& line = detections.lines[i];
-    if (line.points.empty()) continue;
-    points.clear();
-    for (const LinePoint& p : line.points) {
-      points.emplace_back(cvRound(p.u * (1 << kShift)), cvRound(p.v * (1 << kShift)));
-    }
-    cv::Scalar color(255, 0, 255);
-    if (coded && i < detections.line_laser_ids.size()) {
-      const auto at = std::find(coded->laser_ids.begin(), coded->laser_ids.end(),
-                                detections.line_laser_ids[i]);
-      color = cv::Scalar(255, 255, 255);
-      if (at != coded->laser_ids.end()) {
-        const size_t sheet = static_cast<size_t>(at - coded->laser_ids.begin());
-        const double hue = coded->code.colors[coded->code.code[sheet]].hue_deg;
-        cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue / 2, 255, 255)), rgb;
-        cv::cvtColor(hsv, rgb, cv::COLOR_HSV2BGR);
-        const cv::Vec3b c = rgb.at<cv::Vec3b>(0, 0);
-        color = cv::Scalar(c[0], c[1], c[2]);
-        const LinePoint& top = *std::min_element(
-            line.points.begin(), line.points.end(),
-            [](const LinePoint& a, const LinePoint& b) { return a.v < b.v; });
-        cv::putText(bgr, std::to_string(sheet), cv::Point(cvRound(top.u) - 8, cvRound(top.v) - 6),
-                    cv::FONT_HERSHEY_SIMPLEX, 0.45, color, 1);
-      }
-    }
-    cv::polylines(bgr, points, false, color, 1, cv::LINE_AA, kShift);
-  }
+  // The frame is readable: it was extracted from.
+  cv::Mat picture = drawableImage(toImageMatrix(image), image.encoding);
   std::ostringstream label;
   if (!detections.line_laser_ids.empty()) {
     const auto decoded = std::count_if(detections.line_laser_ids.begin(),
@@ -407,9 +361,12 @@ void LineExtractorNode::publishDebug(const sensor_msgs::Image& image,
     label << "laser " << laser_id << ": " << detections.lines.size() << " line(s), "
           << detections.points() << " points";
   }
-  cv::putText(bgr, label.str(), cv::Point(20, 40), cv::FONT_HERSHEY_SIMPLEX, 1.0,
-              cv::Scalar(255, 255, 255), 2);
-  debug_pub_.publish(canvas->toImageMsg());
+  // Magenta stands out against every laser colour; a coded line takes its sheet's colour.
+  drawDetections(&picture, detections, cv::Scalar(255, 0, 255),
+                 coded_projector_ ? &*coded_projector_ : nullptr, label.str());
+  std_msgs::Header header = image.header;
+  debug_pub_.publish(cv_bridge::CvImage(header, sensor_msgs::image_encodings::BGR8, picture)
+                         .toImageMsg());
 }
 
 }  // namespace scanner

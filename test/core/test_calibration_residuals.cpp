@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "scanner/core/calibration_residuals.h"
+#include "calibration_residuals.h"  // internal to the core (src/core)
 #include "scanner/core/camera_model.h"
 
 namespace scanner {

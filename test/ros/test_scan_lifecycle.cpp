@@ -312,7 +312,9 @@ TEST_F(ScanLifecycle, ANodeletThatRefusesToStartEndsTheScanSayingWhy) {
   EXPECT_NE(out.find("all processes on machine have died"), std::string::npos)
       << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
   // The accumulator still saves what it had on the way out: nothing.
-  if (exists(dir_ + "/never.ply")) EXPECT_EQ(loadPly(dir_ + "/never.ply").size(), 0u);
+  if (exists(dir_ + "/never.ply")) {
+    EXPECT_EQ(loadPly(dir_ + "/never.ply").size(), 0u);
+  }
 }
 
 // A recording that cannot be made stops the scan before it starts, saying why.

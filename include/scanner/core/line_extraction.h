@@ -111,6 +111,11 @@ cv::Mat laserSignal(const cv::Mat& image, const std::string& encoding, LaserColo
 // unknown encoding, or a size that does not match it.
 cv::Mat colorImageRgb(const cv::Mat& image, const std::string& encoding);
 
+// An 8-bit BGR picture of an image of any encoding LineExtractor::extract reads (Bayer
+// demosaiced, 16-bit scaled down, grey as grey), a copy to draw on. Throws as colorImageRgb does
+// for an unknown encoding or a size that does not match it.
+cv::Mat drawableImage(const cv::Mat& image, const std::string& encoding);
+
 // The plain full-frame Steger detector (every filter over the whole image, no segmentation):
 // the baseline the benchmark compares against, and a reference in tests.
 LineDetections extractFullFrame(const cv::Mat& signal, const StegerOptions& options);

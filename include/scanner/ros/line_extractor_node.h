@@ -127,7 +127,7 @@ class LineExtractorNode {
   std::mutex process_mutex_;
 
   WarnThrottle warn_bad_image_{5.0}, warn_bad_encoding_{5.0}, warn_unpaired_{5.0};
-  WarnThrottle warn_no_source_{30.0}, warn_debug_{30.0};
+  WarnThrottle warn_no_source_{30.0};
 
   // Last, so that it stops first: its timer calls the tasks, which read the members above.
   std::unique_ptr<NodeDiagnostics> diagnostics_;

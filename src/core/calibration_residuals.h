@@ -1,7 +1,8 @@
-// The residuals of the calibration solvers, one Ceres functor each (../shared/STYLE.md, "Ceres"):
-// a static Create(), a templated operator(), const members, block sizes at the AutoDiffCostFunction
-// arguments. Each has a test on fixed numbers (test/core/test_calibration_residuals.cpp).
-// Pulls in Ceres: include only from .cpp files.
+// The residuals of the calibration solvers, one Ceres functor each (STYLE.md, "Ceres"): a static
+// Create(), a templated operator(), const members, block sizes at the AutoDiffCostFunction
+// arguments. Each has a test on fixed numbers (test/core/test_calibration_residuals.cpp). And the
+// solvers' options, in one place. Internal to the core library: it pulls in Ceres, which nothing
+// outside the calibration code needs to compile.
 #pragma once
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/covariance.h>
 #include <ceres/rotation.h>
+#include <ceres/solver.h>
 
 #include "scanner/core/types.h"
 
@@ -335,6 +337,34 @@ struct PlanePointError {
 
   const double point[3];
 };
+
+// The kinds of problem the calibrations solve, and the Ceres options each is solved with.
+enum class SolveKind {
+  // The camera's and the port's adjustments: many views, six pose parameters each, around a few
+  // shared ones. The Schur complement eliminates the poses (DENSE_SCHUR). Residuals are pixels.
+  kBundle,
+  // One view's pose alone: six parameters, nothing to eliminate (DENSE_QR). Pixels.
+  kPose,
+  // The laser planes and the rotation axis: planes, poses and a few shared parameters, a small
+  // dense problem (DENSE_QR). Residuals are metres, so costs and gradients are some 1e-6 of a
+  // pixel problem's: the gradient tolerance, which is absolute, is two orders tighter, and the
+  // others with it.
+  kMetric,
+};
+
+// Every solve: at most 200 iterations, one thread (the tools run one solve at a time, and a
+// run repeats exactly).
+inline ceres::Solver::Options solverOptions(SolveKind kind) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = kind == SolveKind::kBundle ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+  options.max_num_iterations = 200;
+  const double tolerance = kind == SolveKind::kMetric ? 1e-14 : 1e-12;
+  options.function_tolerance = tolerance;
+  options.gradient_tolerance = tolerance;
+  options.parameter_tolerance = tolerance;
+  options.num_threads = 1;
+  return options;
+}
 
 }  // namespace residuals
 }  // namespace scanner
