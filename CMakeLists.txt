@@ -273,6 +273,10 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_devices_emulated firmware_emulator trigger_sync laser_controller
     joint_driver)
 
+  # The bag reader against bags rosbag writes (no master).
+  catkin_add_gtest(test_bag_file test/ros/test_bag_file.cpp)
+  target_link_libraries(test_bag_file scanner_ros gtest_main)
+
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions scanner_ros gtest_main)
 endif()

@@ -1,4 +1,4 @@
-# scanner calibration (DESIGN.md, "The calibration file"); metres, radians, pixels.
+# scanner calibration (docs/design.md, "The calibration file"); metres, radians, pixels.
 camera:
   width: 1920
   height: 1200

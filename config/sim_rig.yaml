@@ -1,4 +1,4 @@
-# The simulated scanner: the reference unit of DESIGN.md ("The instrument").
+# The simulated scanner: the reference unit of docs/design.md ("The instrument").
 # Frames: camera_optical (z forward, x right, y down) and scanner_rotor (z along the joint axis).
 camera:                       # FLIR Blackfly 2.3 MP colour (Sony IMX249) with a 12.5 mm lens
   width: 1920

@@ -1,4 +1,4 @@
-# The simulated scanner with the coded multi-line projector (DESIGN.md, "The instrument"): the
+# The simulated scanner with the coded multi-line projector (docs/design.md, "The instrument"): the
 # reference unit's camera, port, mount, sensor and encoder (sim_rig.yaml).
 # Frames: camera_optical (z forward, x right, y down) and scanner_rotor (z along the joint axis).
 camera:                       # FLIR Blackfly 2.3 MP colour (Sony IMX249) with a 12.5 mm lens

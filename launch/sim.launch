@@ -2,7 +2,7 @@
      joint states, laser states, trigger events and ground truth, in place of the hardware. -->
 <launch>
   <arg name="scene" default="$(find scanner)/config/scenes/tank_clear.yaml"
-       doc="scene YAML (DESIGN.md schema, scanner_base metres)"/>
+       doc="scene YAML (docs/design.md schema, scanner_base metres)"/>
   <arg name="rig" default="$(find scanner)/config/sim_rig.yaml" doc="rig YAML"/>
   <arg name="revolutions" default="1" doc="joint revolutions, then it stops; 0 turns for ever"/>
   <arg name="speed_deg_s" default="10" doc="joint speed"/>
@@ -18,8 +18,7 @@
   <arg name="lasers" default="true" doc="fire the lasers (false: plain images, for calibration)"/>
 
   <param name="/use_sim_time" value="true"/>
-  <node pkg="scanner" type="scanner_sim" name="scanner_sim" output="screen"
-        required="$(arg exit_when_done)">
+  <node pkg="scanner" type="scanner_sim" name="scanner_sim" output="screen" clear_params="true">
     <param name="scene" value="$(arg scene)"/>
     <param name="rig" value="$(arg rig)"/>
     <param name="revolutions" value="$(arg revolutions)"/>

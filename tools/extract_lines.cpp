@@ -3,7 +3,7 @@
 //   extract_lines [--config FILE] [--color green|red|blue|white] [--laser-id N] [--overlay DIR]
 //                 --csv OUT.csv IMAGE...
 // One row per centre: image,laser_id,u,v,strength,width (pixels in the OpenCV convention,
-// DESIGN.md). A per-image summary goes to stderr. Exit status: 0 when every image was read and
+// docs/design.md). A per-image summary goes to stderr. Exit status: 0 when every image was read and
 // searched, 1 when some image could not be read or its overlay not written (the others are
 // still processed), 2 for bad options (nothing is processed).
 #include <cstdio>

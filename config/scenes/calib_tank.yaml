@@ -4,7 +4,7 @@
 # target_poses) or replaces it with another (--target).
 # Ambient 0.2 brings the grid's white (albedo 0.8) at 1.5 m to about 60 % of full scale in the
 # image's centre with the rig's 400 us exposure, and the black (0.04) to 3 %.
-# scanner_base coordinates (z up along the joint axis), metres; the schema is in DESIGN.md,
+# scanner_base coordinates (z up along the joint axis), metres; the schema is in docs/design.md,
 # "The simulator".
 medium:
   type: water

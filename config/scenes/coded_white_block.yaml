@@ -3,7 +3,7 @@
 # camera (scanner_rotor [0.05, 0.25, 0], tilted 15 degrees down) looks at the block's middle, the
 # board facing it; the scene stands there so that a sweep from 0 (10.8 degrees in the rostest)
 # carries all 54 sheets of the 9-degree fan across the block.
-# scanner_base coordinates, metres (DESIGN.md, "The simulator").
+# scanner_base coordinates, metres (docs/design.md, "The simulator").
 medium:
   type: water
   attenuation_per_m: [0.45, 0.07, 0.05]   # fresh, clear water

@@ -3,7 +3,7 @@
 # about 1 m, 2 m and 3.5 m horizontal range, all round the joint (any azimuth is seen as the joint
 # turns). Heights follow the camera's view, tilted 15 degrees down with about +-11.5 degrees
 # vertical field in water: at horizontal range R it sees z from about -0.07 R to -0.47 R.
-# scanner_base coordinates (z up along the joint axis), metres; the schema is in DESIGN.md,
+# scanner_base coordinates (z up along the joint axis), metres; the schema is in docs/design.md,
 # "The simulator".
 # tank_coastal.yaml and tank_turbid.yaml hold the same objects in murkier water: keep them in step
 # (test_scene checks that they match).

@@ -1,7 +1,7 @@
 # Towing-tank test scene in coastal water: the objects of tank_clear.yaml (keep them in step;
 # test_scene checks that they match) in greener, more scattering water, as in a harbour or near a
 # shore: red is lost within a couple of metres and the sheets' backscatter veils the image.
-# scanner_base coordinates (z up along the joint axis), metres; the schema is in DESIGN.md,
+# scanner_base coordinates (z up along the joint axis), metres; the schema is in docs/design.md,
 # "The simulator".
 
 medium:

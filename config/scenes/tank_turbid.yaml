@@ -2,7 +2,7 @@
 # test_scene checks that they match) in silty water, the hard case for line extraction: strong
 # attenuation in every channel (the far targets are barely lit), heavy backscatter and little
 # ambient light.
-# scanner_base coordinates (z up along the joint axis), metres; the schema is in DESIGN.md,
+# scanner_base coordinates (z up along the joint axis), metres; the schema is in docs/design.md,
 # "The simulator".
 
 medium:

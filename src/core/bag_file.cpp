@@ -165,10 +165,12 @@ BagMessageStream::~BagMessageStream() {
   for (std::thread& t : threads_) t.join();
 }
 
-void BagMessageStream::fail(size_t chunk, const std::string& what) {
+void BagMessageStream::fail(size_t chunk, const std::string& what, bool keep_chunk) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (chunk < error_chunk_) {
-    error_chunk_ = chunk;
+  const size_t stop = keep_chunk ? chunk + 1 : chunk;
+  if (stop < error_chunk_) {
+    error_chunk_ = stop;
+    error_at_ = chunk;
     error_ = what;
   }
   cv_.notify_all();
@@ -275,7 +277,8 @@ void BagMessageStream::decodeLoop() {
                 "', which is not read here; `rosbag decompress` the bag first";
     }
     std::deque<Item> items;
-    if (problem.empty()) problem = decodeChunk(k, *records, &items);
+    const bool decompressed_ok = problem.empty();
+    if (decompressed_ok) problem = decodeChunk(k, *records, &items);
     if (records == &decompressed) plain.swap(decompressed.data);  // keep the buffer
     if (!problem.empty()) {
       {
@@ -284,8 +287,10 @@ void BagMessageStream::decodeLoop() {
         while (connections_done_ < registered_.size() && registered_[connections_done_]) {
           ++connections_done_;
         }
+        // A bad record inside a chunk that decompressed: the messages before it are good.
+        if (decompressed_ok) decoded_.emplace(k, std::move(items));
       }
-      fail(k, problem);
+      fail(k, problem, decompressed_ok);
       continue;
     }
     std::lock_guard<std::mutex> lock(mutex_);
@@ -396,8 +401,8 @@ std::string BagMessageStream::problem() const {
   if (error_.empty() || next_chunk_ < error_chunk_) return "";
   std::ostringstream m;
   const bool cut = error_.find("cut off") != std::string::npos;
-  m << "the bag " << (cut ? "ends" : "is damaged") << " in chunk " << error_chunk_;
-  if (next_chunk_ > 0) {
+  m << "the bag " << (cut ? "ends" : "is damaged") << " in chunk " << error_at_;
+  if (last_time_s_ > 0) {
     m << ", after the message recorded at " << std::fixed << std::setprecision(3)
       << last_time_s_ << " s";
   }

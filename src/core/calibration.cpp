@@ -174,7 +174,7 @@ Calibration loadCalibration(const std::string& path) {
 std::string calibrationToYaml(const Calibration& cal) {
   std::ostringstream out;
   out << std::setprecision(17);
-  out << "# scanner calibration (DESIGN.md, \"The calibration file\"); metres, radians, pixels.\n";
+  out << "# scanner calibration (docs/design.md, \"The calibration file\"); metres, radians, pixels.\n";
   if (cal.projector == ProjectorKind::kCoded) out << "projector: coded\n";
   writeCamera(out, cal.camera);
   writePort(out, cal.port);

@@ -1,4 +1,4 @@
-// The residuals of the calibration solvers, one Ceres functor each (STYLE.md, "Ceres"): a static
+// The residuals of the calibration solvers, one Ceres functor each (../shared/STYLE.md, "Ceres"): a static
 // Create(), a templated operator(), const members, block sizes at the AutoDiffCostFunction
 // arguments. Each has a test on fixed numbers (test/core/test_calibration_residuals.cpp). And the
 // solvers' options, in one place. Internal to the core library: it pulls in Ceres, which nothing

@@ -59,6 +59,46 @@ struct Frame {
   std::string problem;             // the image cannot be read
 };
 
+// The messages the reconstruction reads, deserialised on the stream's threads; null for others.
+std::shared_ptr<void> decodeMessage(const BagConnection& c, const uint8_t* data, uint32_t size) {
+  static const std::set<std::string> settings_topics{rooted(topics::kLineExtractorSettings),
+                                                     rooted(topics::kTriangulatorSettings),
+                                                     rooted(topics::kScanSettings)};
+  auto m = std::make_shared<Message>();
+  if (c.topic == rooted(topics::kImage)) {
+    m->kind = Message::kImage;
+    m->image = deserialise<sensor_msgs::Image>(data, size);
+  } else if (c.topic == rooted(topics::kTriggerEvents)) {
+    m->kind = Message::kTrigger;
+    m->trigger = deserialise<TriggerEvent>(data, size);
+  } else if (c.topic == rooted(topics::kJointStates)) {
+    m->kind = Message::kJoint;
+    m->joint = deserialise<sensor_msgs::JointState>(data, size);
+  } else if (settings_topics.count(c.topic)) {
+    m->kind = Message::kSettings;
+    m->text = stringMessage(std::vector<uint8_t>(data, data + size));
+  } else {
+    return nullptr;
+  }
+  return m;
+}
+
+// "the settings on /x changed while the scan ran, at T s (a: 1 -> 2): ...", or "" when the text
+// is the first one seen on the topic or the same as it.
+std::string settingsChangeNote(const std::string& topic, double time_s, const std::string& text,
+                               std::map<std::string, std::string>* first) {
+  const auto seen = first->emplace(topic, text);
+  if (seen.second || seen.first->second == text) return "";
+  std::ostringstream note;
+  note << "the settings on " << topic << " changed while the scan ran, at " << std::fixed
+       << std::setprecision(3) << time_s << " s (";
+  const auto changes = settingsChanges(seen.first->second, text);
+  for (size_t i = 0; i < changes.size(); ++i) note << (i ? "; " : "") << changes[i];
+  note << "): the rebuild uses the first ones throughout";
+  seen.first->second = text;
+  return note.str();
+}
+
 // The settings of each stage: the recorded ones (or the defaults, said so), with the options'
 // layers over them.
 void resolveStages(const BagReconstructionOptions& options, const RecordedScan& recorded,
@@ -201,31 +241,8 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
 
   // One pass in the order the messages were recorded; they are deserialised on the stream's
   // threads.
-  const std::string extractor_settings_topic = rooted(topics::kLineExtractorSettings);
-  const std::set<std::string> settings_topics{extractor_settings_topic,
-                                              rooted(topics::kTriangulatorSettings),
-                                              rooted(topics::kScanSettings)};
-  BagMessageStream stream(
-      path, [&](const BagConnection& c, double, const uint8_t* data,
-                uint32_t size) -> std::shared_ptr<void> {
-        auto m = std::make_shared<Message>();
-        if (c.topic == image_topic) {
-          m->kind = Message::kImage;
-          m->image = deserialise<sensor_msgs::Image>(data, size);
-        } else if (c.topic == trigger_topic) {
-          m->kind = Message::kTrigger;
-          m->trigger = deserialise<TriggerEvent>(data, size);
-        } else if (c.topic == joint_topic) {
-          m->kind = Message::kJoint;
-          m->joint = deserialise<sensor_msgs::JointState>(data, size);
-        } else if (settings_topics.count(c.topic)) {
-          m->kind = Message::kSettings;
-          m->text = stringMessage(std::vector<uint8_t>(data, data + size));
-        } else {
-          return nullptr;
-        }
-        return m;
-      });
+  BagMessageStream stream(path, [](const BagConnection& c, double, const uint8_t* data,
+                                   uint32_t size) { return decodeMessage(c, data, size); });
   std::map<std::string, std::string> first_settings;  // topic -> its first text
   const std::string& joint_name = accumulation.joint_name;
   double waited_s = 0;
@@ -255,18 +272,9 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
       frame->arrival_s = item.time_s;
       takeDecided(pairing.addFrame(frame, m.image->header.stamp.toSec(), item.time_s));
     } else {
-      const std::string& topic = item.connection->topic;
-      const auto first = first_settings.emplace(topic, m.text);
-      if (!first.second && first.first->second != m.text) {
-        std::ostringstream note;
-        note << "the settings on " << topic << " changed while the scan ran, at "
-             << std::fixed << std::setprecision(3) << item.time_s << " s (";
-        const auto changes = settingsChanges(first.first->second, m.text);
-        for (size_t i = 0; i < changes.size(); ++i) note << (i ? "; " : "") << changes[i];
-        note << "): the rebuild uses the first ones throughout";
-        result.notes.push_back(note.str());
-        first.first->second = m.text;
-      }
+      const std::string note =
+          settingsChangeNote(item.connection->topic, item.time_s, m.text, &first_settings);
+      if (!note.empty()) result.notes.push_back(note);
     }
     processReady(false);
     if (progress) progress(stream.bytesRead(), stream.fileSize());

@@ -13,6 +13,7 @@
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/core/target_detection.h"
 #include "../support/image_files.h"
+#include "../support/real_data.h"
 
 namespace scanner {
 namespace {
@@ -47,7 +48,9 @@ Views detectAll(const std::string& target_file, const std::string& dir) {
 
 class StripeOnCheckerboard : public ::testing::Test {
  protected:
+  void SetUp() override { SCANNER_NEEDS_REAL_DATA(kReal + "/stripe_on_checkerboard/images"); }
   static void SetUpTestSuite() {
+    if (!std::filesystem::exists(kReal + "/stripe_on_checkerboard/images")) return;
     views_ = new Views(detectAll(kConfig + "/targets/checkerboard_stripe.yaml",
                                  kReal + "/stripe_on_checkerboard/images"));
     result_ = new CameraCalibrationResult(
@@ -110,6 +113,7 @@ TEST_F(StripeOnCheckerboard, LaserPlaneFitsTheLineOnEveryBoard) {
 }
 
 TEST(GreenLaserDesktop, CameraFromTheChessboardAndTheLaserPlaneFromTheHandHeldBoard) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/green_laser_desktop");
   const Views views = detectAll(kConfig + "/targets/checkerboard_green_desktop.yaml",
                                 kReal + "/green_laser_desktop/camera_calib");
   const CameraCalibrationResult r = calibrateCamera(views.detections, views.width, views.height);
@@ -152,6 +156,7 @@ TEST(GreenLaserDesktop, CameraFromTheChessboardAndTheLaserPlaneFromTheHandHeldBo
 }
 
 TEST(EurocAprilGrid, CameraFromCornerDetectionsMatchesThePublishedCalibration) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/euroc_aprilgrid_corners/cam0");
   const std::vector<TargetDetection> views =
       readCornerCsvDirectory(kReal + "/euroc_aprilgrid_corners/cam0");
   ASSERT_EQ(views.size(), 288u);

@@ -13,7 +13,7 @@
 namespace scanner {
 namespace {
 
-// The reference unit of DESIGN.md: 1920x1200, 5.86 um pixels, 12.5 mm lens, with a mild lens
+// The reference unit of docs/design.md: 1920x1200, 5.86 um pixels, 12.5 mm lens, with a mild lens
 // distortion of the size a real calibration gives.
 Intrinsics referenceIntrinsics() {
   Intrinsics c;

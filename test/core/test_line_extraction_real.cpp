@@ -18,6 +18,7 @@
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/line_extraction_config.h"
 #include "../support/image_files.h"
+#include "../support/real_data.h"
 
 namespace scanner {
 namespace {
@@ -221,6 +222,7 @@ BoardFigures boardFigures(const LineDetections& d, double sigma_px) {
 // A red line across a black-and-white checkerboard on a plane, then across the turntable's
 // patterned top: the centres must follow the line and ignore the squares' edges.
 TEST(RealImages, StripeOnCheckerboardIsSmoothWithNothingOnTheSquaresEdges) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/stripe_on_checkerboard/images");
   const std::string dir = kReal + "/stripe_on_checkerboard/images";
   const auto images = imagesIn(dir);
   REQUIRE_IMAGES(images, dir);
@@ -263,6 +265,7 @@ TEST(RealImages, StripeOnCheckerboardIsSmoothWithNothingOnTheSquaresEdges) {
 // A green line on a hand-held chessboard, 640x480 JPEG: on the board it must be a smooth curve.
 // On the white board the line is nearly white (faint in a few photos: see the config).
 TEST(RealImages, GreenLaserOnTheHandHeldBoardIsSmooth) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/green_laser_desktop/laser_calib");
   const std::string dir = kReal + "/green_laser_desktop/laser_calib";
   const auto images = imagesIn(dir);
   REQUIRE_IMAGES(images, dir);
@@ -309,6 +312,7 @@ TEST(RealImages, GreenLaserOnTheHandHeldBoardIsSmooth) {
 // A red line on a clay vase on a turntable, and beyond it on the wall behind, which does not
 // move: the wall's line must come out the same in all 72 photos.
 TEST(RealImages, TurntableVaseCountsAndTheStillWallLineRepeats) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/turntable_vase/images");
   const std::string dir = kReal + "/turntable_vase/images";
   const auto images = imagesIn(dir);
   REQUIRE_IMAGES(images, dir);
@@ -395,6 +399,7 @@ double ellipseDistance(const cv::RotatedRect& e, const LinePoint& p) {
 // (the camera's wide lens bends it a little). The two lit frames (image.png, image1.png), where
 // the ring is almost invisible against the yellow pipe wall, are reported and not checked.
 TEST(RealImages, PipeRingLaserLiesOnAnEllipse) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/pipe_ring_laser");
   const std::string dir = kReal + "/pipe_ring_laser";
   const auto images = imagesIn(dir);
   REQUIRE_IMAGES(images, dir);

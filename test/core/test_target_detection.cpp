@@ -27,6 +27,7 @@
 #include "scanner/core/target_detection.h"
 #include "scanner/core/yaml_strict.h"
 #include "../support/image_files.h"
+#include "../support/real_data.h"
 
 namespace scanner {
 namespace {
@@ -548,6 +549,7 @@ PhotoMatch matchPhotos(bool libapriltag_decoder) {
 }
 
 TEST(TargetAprilTagPhotos, SameImageGivesLibapriltagsCorners) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/apriltag_photos");
   ASSERT_EQ(imagesIn(kReal + "/apriltag_photos").size(), 3u)
       << "missing " << kReal << "/apriltag_photos";
   const PhotoMatch m = matchPhotos(true);
@@ -564,6 +566,7 @@ TEST(TargetAprilTagPhotos, SameImageGivesLibapriltagsCorners) {
 }
 
 TEST(TargetAprilTagPhotos, OpenCvsJpegDecoderMovesCornersByLittle) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/apriltag_photos");
   ASSERT_EQ(imagesIn(kReal + "/apriltag_photos").size(), 3u);
   const PhotoMatch m = matchPhotos(false);
   EXPECT_EQ(m.found, 47u);
@@ -636,6 +639,7 @@ using Method = DetectorOptions::CheckerboardMethod;
 // 14 views of a vertical board, the last with the board cut off by the image's edge. Beside it
 // lies a ChArUco-like board, which the sector-based finder stumbles on.
 TEST(TargetCheckerboardReal, StripeOnCheckerboard) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/stripe_on_checkerboard/images");
   const std::string dir = kReal + "/stripe_on_checkerboard/images";
   const SetResult r = detectSet(dir, "checkerboard_stripe.yaml");
   ASSERT_EQ(r.images, 14) << "missing " << dir;
@@ -659,6 +663,7 @@ TEST(TargetCheckerboardReal, StripeOnCheckerboard) {
 
 // 27 views of a board held up for calibration.
 TEST(TargetCheckerboardReal, GreenLaserDesktopCameraCalib) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/green_laser_desktop/camera_calib");
   const std::string dir = kReal + "/green_laser_desktop/camera_calib";
   const SetResult r = detectSet(dir, "checkerboard_green_desktop.yaml");
   ASSERT_EQ(r.images, 27) << "missing " << dir;
@@ -674,6 +679,7 @@ TEST(TargetCheckerboardReal, GreenLaserDesktopCameraCalib) {
 // 31 views of a hand-held board under a laser line; in 7 the board runs out of the image, and
 // in Image115 and Image131 it moves during the exposure.
 TEST(TargetCheckerboardReal, GreenLaserDesktopLaserCalib) {
+  SCANNER_NEEDS_REAL_DATA(kReal + "/green_laser_desktop/laser_calib");
   const std::string dir = kReal + "/green_laser_desktop/laser_calib";
   const SetResult r = detectSet(dir, "checkerboard_green_desktop.yaml");
   ASSERT_EQ(r.images, 31) << "missing " << dir;
@@ -692,6 +698,7 @@ TEST(TargetCheckerboardReal, GreenLaserDesktopLaserCalib) {
 const std::string kEurocCorners = kReal + "/euroc_aprilgrid_corners/cam0";
 
 TEST(TargetCornerCsv, EurocCornersMatchOurGridGeometry) {
+  SCANNER_NEEDS_REAL_DATA(kEurocCorners);
   const CalibrationTarget target = loadTarget(kTargets + "aprilgrid_6x6_88mm.yaml");
   std::map<int, Point3> ours;
   for (const TargetPoint& p : targetPoints(target)) ours[p.id] = p.position;

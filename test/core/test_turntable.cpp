@@ -24,6 +24,7 @@
 #include "scanner/core/turntable.h"
 #include "scanner/core/yaml_strict.h"
 #include "../support/image_files.h"
+#include "../support/real_data.h"
 
 namespace scanner {
 namespace {
@@ -43,6 +44,7 @@ std::string axisError(const std::string& yaml) {
 }
 
 TEST(TurntableAxisFile, TheAuthorsFileGivesAnOrthonormalFrameOnTheirAxis) {
+  SCANNER_NEEDS_REAL_DATA(kVase);
   const TurntableAxis axis = loadTurntableAxis(kVase + "/turntable_axis.yaml");
   EXPECT_NEAR(axis.point_m.x(), -0.022423177, 1e-12);
   EXPECT_NEAR(axis.point_m.y(), 0.058515176, 1e-12);
@@ -103,6 +105,7 @@ TEST(TurntableAnglesFile, RowsAndErrors) {
   }
   EXPECT_THROW(parseTurntableAngles("image,angle_deg\na.png,0\n", "a.csv"), ConfigError);
   EXPECT_THROW(parseTurntableAngles("image,angle_rad\na.png,0\na.png,1\n", "a.csv"), ConfigError);
+  SCANNER_NEEDS_REAL_DATA(kVase);  // the rest reads the real set's file
   const auto real = loadTurntableAngles(kVase + "/turntable_angles.csv");
   ASSERT_EQ(real.size(), 72u);
   EXPECT_NEAR(real.back().angle_rad, -6.256182580, 1e-12);
@@ -465,10 +468,8 @@ class TurntableVase : public ::testing::Test {
     camera_ = nullptr;
   }
   void SetUp() override {
-    if (!data_) {
-      GTEST_SKIP() << "no stripe_on_checkerboard or turntable_vase photos: the real data sets "
-                      "belong in ../shared/data/real/ beside the repository";
-    }
+    SCANNER_NEEDS_REAL_DATA(kVase + "/images");
+    SCANNER_NEEDS_REAL_DATA(kReal + "/stripe_on_checkerboard/images");
     ASSERT_TRUE(views_ != nullptr) << error_;
   }
 

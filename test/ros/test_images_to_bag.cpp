@@ -21,6 +21,7 @@
 #include "scanner/sim/renderer.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "../support/processes.h"
+#include "../support/real_data.h"
 
 namespace scanner {
 namespace {
@@ -31,8 +32,7 @@ using test_support::run;
 const std::string kSource = SCANNER_SOURCE_DIR;
 
 TEST(ImagesToBag, SimulatedFramesWithAnglesReconstructAccurately) {
-  const std::string dir = ::testing::TempDir() + "/scanner_images_to_bag";
-  std::filesystem::remove_all(dir);
+  const std::string dir = test_support::freshFolder("scanner_images_to_bag");
   std::filesystem::create_directories(dir + "/images");
   const sim::Scene scene = sim::loadScene(kSource + "/config/scenes/tank_clear.yaml");
   const sim::RigConfig rig = sim::loadRig(kSource + "/config/sim_rig.yaml");
@@ -78,9 +78,9 @@ TEST(ImagesToBag, SimulatedFramesWithAnglesReconstructAccurately) {
 }
 
 TEST(ImagesToBag, TheRealTurntableSequenceBecomesABag) {
+  SCANNER_NEEDS_REAL_DATA(std::string(SCANNER_SHARED_DATA) + "/real/turntable_vase");
   const std::string data = std::string(SCANNER_SHARED_DATA) + "/real/turntable_vase";
-  const std::string dir = ::testing::TempDir() + "/scanner_turntable";
-  std::filesystem::create_directories(dir);
+  const std::string dir = test_support::freshFolder("scanner_turntable");
   std::string out;
   // The turntable turns the object: the scanner, seen from it, turns the other way.
   ASSERT_EQ(run(std::string(SCANNER_IMAGES_TO_BAG) + " --images " + data + "/images --csv " +
@@ -126,7 +126,8 @@ TEST(ImagesToBag, TheRealTurntableSequenceBecomesABag) {
                     "/vase.ply --calibration " + kSource + "/config/calibration_sim_truth.yaml",
                 &out),
             1);
-  EXPECT_NE(out.find("1152x768 but the calibration is for 1920x1200"), std::string::npos) << out;
+  EXPECT_NE(out.find("1152x768 images but the calibration"), std::string::npos) << out;
+  EXPECT_NE(out.find("is for 1920x1200"), std::string::npos) << out;
   // A CSV row with a bad number is named.
   std::ofstream(dir + "/bad.csv") << "image,angle_rad\nimage001.png,zero\n";
   EXPECT_EQ(run(std::string(SCANNER_IMAGES_TO_BAG) + " --images " + data + "/images --csv " + dir +

@@ -40,6 +40,17 @@ bool exists(const std::string& path) {
   return stat(path.c_str(), &st) == 0;
 }
 
+// A copy of a bag without some of its topics.
+void copyBagWithout(const std::string& from, const std::string& to,
+                    const std::set<std::string>& left_out) {
+  rosbag::Bag in(from), out(to, rosbag::bagmode::Write);
+  for (const rosbag::MessageInstance& m : rosbag::View(in)) {
+    if (!left_out.count(m.getTopic())) {
+      out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+    }
+  }
+}
+
 // What must never appear when a launch ends normally: roslaunch's escalation and crash reports,
 // and errors.
 void expectCleanEnd(const TimedRun& r, const std::string& what) {
@@ -211,15 +222,7 @@ TEST_F(ScanLifecycle, AnOverriddenSettingIsUsedAndSaidSo) {
 
 TEST_F(ScanLifecycle, ABagWithoutRecordedSettingsRebuildsWithTheDefaults) {
   // As a bag recorded before the stages' settings were: the same scan without them.
-  {
-    rosbag::Bag in(bag_), out(dir_ + "/old.bag", rosbag::bagmode::Write);
-    for (const rosbag::MessageInstance& m : rosbag::View(in)) {
-      if (m.getTopic() == "/line_extractor_settings" || m.getTopic() == "/triangulator_settings") {
-        continue;
-      }
-      out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
-    }
-  }
+  copyBagWithout(bag_, dir_ + "/old.bag", {"/line_extractor_settings", "/triangulator_settings"});
   int status = 0;
   const std::string out = reconstruct(dir_ + "/old.bag -o " + dir_ + "/old.ply", &status);
   ASSERT_EQ(status, 0) << out;
@@ -265,14 +268,7 @@ TEST_F(ScanLifecycle, ADamagedBagKeepsWhatCameBeforeTheDamage) {
 
 TEST_F(ScanLifecycle, MissingTopicsAndAMismatchedCalibrationAreNamed) {
   // Without the encoder.
-  {
-    rosbag::Bag in(bag_), out(dir_ + "/no_joints.bag", rosbag::bagmode::Write);
-    for (const rosbag::MessageInstance& m : rosbag::View(in)) {
-      if (m.getTopic() != "/joint_states") {
-        out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
-      }
-    }
-  }
+  copyBagWithout(bag_, dir_ + "/no_joints.bag", {"/joint_states"});
   int status = 0;
   std::string out = reconstruct(dir_ + "/no_joints.bag -o " + dir_ + "/x.ply", &status);
   EXPECT_EQ(status, 2) << out;

@@ -6,6 +6,7 @@
 #include <sensor_msgs/PointCloud2.h>
 
 #include "scanner/LaserLine.h"
+#include "scanner/ScanEnd.h"
 #include "scanner/core/calibration.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/topics.h"
@@ -87,7 +88,11 @@ TEST_F(TriangulatorNodeTest, PointsFromLinesAndAStopForLinesOfAnotherCamera) {
   EXPECT_EQ(cloud->width, 0u);
   EXPECT_TRUE(nodeRunning("/good/triangulator"));
 
-  // Lines from 640x480 images: not the calibrated camera. The node stops.
+  // Lines from 640x480 images: not the calibrated camera. The scan ends, saying why, and the
+  // node stops.
+  ScanEnd::ConstPtr size_end;
+  ros::Subscriber size_end_sub = nh_.subscribe<ScanEnd>(
+      "/size/scan_end", 1, [&](const ScanEnd::ConstPtr& e) { size_end = e; });
   ros::Publisher size = linesPublisher("size");
   LaserLine small = lineOf(laser.id, truth);
   small.image_width = 640;
@@ -99,6 +104,10 @@ TEST_F(TriangulatorNodeTest, PointsFromLinesAndAStopForLinesOfAnotherCamera) {
   EXPECT_TRUE(test_support::spinUntil(
       [] { return !nodeRunning("/size/triangulator") && !nodeRunning("/laser/triangulator"); },
       15.0));
+  ASSERT_TRUE(size_end != nullptr);
+  EXPECT_FALSE(size_end->complete);
+  EXPECT_EQ(size_end->node, "triangulator");
+  EXPECT_NE(size_end->reason.find("640x480"), std::string::npos) << size_end->reason;
   EXPECT_TRUE(nodeRunning("/good/triangulator"));
 }
 

@@ -1,5 +1,5 @@
 // Tests of the simulator's renderer and sensor model against the analytic geometry and physics
-// they are meant to reproduce (DESIGN.md, "The simulator", "Geometry", "Frames").
+// they are meant to reproduce (docs/design.md, "The simulator", "Geometry", "Frames").
 #include <gtest/gtest.h>
 
 #include <algorithm>

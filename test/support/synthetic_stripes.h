@@ -5,7 +5,7 @@
 // A stripe is I(x) = background + amplitude * exp(-q(x)^2 / (2 sigma^2)), q the distance of x
 // from the centre curve, and each pixel holds the integral of I over its square (what a sensor
 // records), not a point sample at its centre. Pixel (u, v) is the square [u - 1/2, u + 1/2] x
-// [v - 1/2, v + 1/2] (DESIGN.md, "Frames": (0, 0) is the centre of the top-left pixel).
+// [v - 1/2, v + 1/2] (docs/design.md, "Frames": (0, 0) is the centre of the top-left pixel).
 #pragma once
 
 #include <algorithm>

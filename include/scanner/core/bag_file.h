@@ -83,7 +83,9 @@ class BagMessageStream {
   struct Decoded;
   void readLoop();
   void decodeLoop();
-  void fail(size_t chunk, const std::string& what);
+  // The stream stops before `chunk`, or after it (keep_chunk: its messages before the damage are
+  // handed on).
+  void fail(size_t chunk, const std::string& what, bool keep_chunk = false);
   // Decodes chunk k's records: connections registered, messages decoded. "" or the damage.
   std::string decodeChunk(size_t k, const Chunk& chunk, std::deque<Item>* out);
   const BagConnection* connection(uint32_t id, size_t chunk);
@@ -103,7 +105,8 @@ class BagMessageStream {
   size_t next_chunk_ = 0;         // the one next() takes next
   size_t chunks_read_ = 0;
   bool reading_done_ = false, stop_ = false;
-  size_t error_chunk_ = SIZE_MAX;
+  size_t error_chunk_ = SIZE_MAX;  // the first chunk not handed on
+  size_t error_at_ = 0;            // the chunk the damage is in
   std::string error_;
   uint64_t bytes_read_ = 0;
   double last_time_s_ = 0.0;      // of the last message handed on

@@ -1,4 +1,4 @@
-// The calibration file (DESIGN.md, "The calibration file"): camera intrinsics and distortion, the
+// The calibration file (docs/design.md, "The calibration file"): camera intrinsics and distortion, the
 // port model, every laser and its plane, the camera-to-rotor transform and the encoder offset.
 // Loaded and validated here and nowhere else.
 #pragma once

@@ -1,5 +1,5 @@
 // The camera: a pinhole with OpenCV's 5-coefficient (plumb_bob) distortion, optionally behind a
-// flat refractive port traced exactly with Snell's law (DESIGN.md, "Geometry").
+// flat refractive port traced exactly with Snell's law (docs/design.md, "Geometry").
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// The joint angle at any moment, from the encoder's samples (DESIGN.md, "Time"): interpolated
+// The joint angle at any moment, from the encoder's samples (docs/design.md, "Time"): interpolated
 // between the samples around the moment, never "the latest". ROS-free.
 //
 // Samples arrive in stamp order; a sample stamped at or before the newest one is a duplicate or

@@ -1,5 +1,5 @@
 // Placing each frame's points at the joint angle of its exposure, by the rules the accumulator
-// node and the offline reconstruction both follow, here once (DESIGN.md, "Time"). ROS-free; not
+// node and the offline reconstruction both follow, here once (docs/design.md, "Time"). ROS-free; not
 // thread-safe (the node serialises its callbacks).
 //
 // A frame waits for the encoder samples after its moment (with smoothing, up to the end of its

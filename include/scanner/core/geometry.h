@@ -10,7 +10,7 @@
 namespace scanner {
 
 // The plane n . X + d = 0; n is unit length, d in metres. Laser sheets are planes in
-// camera_optical (DESIGN.md, "Geometry").
+// camera_optical (docs/design.md, "Geometry").
 struct Plane {
   Vector3 normal = Vector3::UnitZ();
   double d = 0.0;

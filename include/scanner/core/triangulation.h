@@ -1,5 +1,5 @@
 // Triangulation: the camera ray of each sub-pixel line centre, through the port model when the
-// calibration has one, intersected with the plane of the laser that made the line (DESIGN.md,
+// calibration has one, intersected with the plane of the laser that made the line (docs/design.md,
 // "Geometry"). ROS-free.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Domain names for the Eigen types used throughout the ROS-free core (DESIGN.md, "Frames").
+// Domain names for the Eigen types used throughout the ROS-free core (docs/design.md, "Frames").
 #pragma once
 
 #include <Eigen/Core>

@@ -39,7 +39,7 @@ constexpr char kLaserSettings[] = "laser_settings";    // scanner/LaserSettings,
 
 constexpr char kJointName[] = "scanner_joint";
 
-// Frame ids (DESIGN.md, "Frames").
+// Frame ids (docs/design.md, "Frames").
 constexpr char kBaseFrame[] = "scanner_base";
 constexpr char kRotorFrame[] = "scanner_rotor";
 constexpr char kCameraFrame[] = "camera_optical";

@@ -1,5 +1,5 @@
 // Renders camera frames of the scanner under water by tracing each pixel's ray through the port
-// into the scene (DESIGN.md, "The simulator"), and applies the sensor model.
+// into the scene (docs/design.md, "The simulator"), and applies the sensor model.
 #pragma once
 
 #include <atomic>

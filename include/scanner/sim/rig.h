@@ -1,5 +1,5 @@
 // The simulated scanner rig: camera and port, projector, joint and encoder, sensor. Read from a
-// rig YAML file (config/sim_rig.yaml is the reference unit of DESIGN.md).
+// rig YAML file (config/sim_rig.yaml is the reference unit of docs/design.md).
 #pragma once
 
 #include <string>

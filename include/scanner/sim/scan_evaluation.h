@@ -1,7 +1,7 @@
 // How well a measured cloud matches the scene it was scanned from: each point is assigned to the
 // object whose true surface is nearest, and per object (and per range bin) the distance statistics
 // and the fraction of the visible surface that the cloud covers are reported. Everything is in
-// scanner_base (DESIGN.md, "Frames"), metres, unless a name says mm.
+// scanner_base (docs/design.md, "Frames"), metres, unless a name says mm.
 #pragma once
 
 #include <cstddef>

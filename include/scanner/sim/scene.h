@@ -1,5 +1,5 @@
 // The simulated world: what lies between the ports and the scene, and the objects in it, read
-// from scene YAML files in scanner_base coordinates, metres (DESIGN.md, "The simulator").
+// from scene YAML files in scanner_base coordinates, metres (docs/design.md, "The simulator").
 #pragma once
 
 #include <memory>
