@@ -20,6 +20,7 @@
 
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
+#include <std_msgs/String.h>
 #include <ros/time.h>
 
 #include "scanner/core/calibration.h"
@@ -232,6 +233,29 @@ TEST_F(ScanLifecycle, ABagWithoutRecordedSettingsRebuildsWithTheDefaults) {
       << out;
   // The default threshold (25) is not the scan's (30): the cloud differs, and says why.
   EXPECT_FALSE(fileBytes(dir_ + "/old.ply") == fileBytes(dir_ + "/live.ply"));
+
+  // A bag from before builds were recorded: the accumulator's settings as they were written then,
+  // with no standstill_deg (every frame was kept).
+  copyBagWithout(bag_, dir_ + "/older.bag",
+                 {"/line_extractor_settings", "/triangulator_settings", "/scan_settings"});
+  {
+    rosbag::Bag older(dir_ + "/older.bag", rosbag::bagmode::Append);
+    std_msgs::String text;
+    text.data = "# scanner accumulator settings (reconstruct_bag reads them back)\n"
+                "revolutions: 0.10000000000000001\nvoxel_m: 0\nencoder_latency_s: 0.002\n"
+                "encoder_smoothing_s: 0.040000000000000001\nencoder_max_gap_s: 0.050000000000000003\n"
+                "joint_name: \"scanner_joint\"\n";
+    older.write("/scan_settings", ros::Time(1.0), text);
+  }
+  const std::string older =
+      reconstruct(dir_ + "/older.bag -o " + dir_ + "/older.ply", &status);
+  ASSERT_EQ(status, 0) << older;
+  EXPECT_NE(older.find("accumulator settings: as recorded in " + dir_ +
+                       "/older.bag (/scan_settings) by an unrecorded build"),
+            std::string::npos)
+      << older;
+  // Every frame at the standstill kept: more points than the scan, which left them out.
+  EXPECT_GT(loadPly(dir_ + "/older.ply").size(), loadPly(dir_ + "/old.ply").size()) << older;
 }
 
 TEST_F(ScanLifecycle, ADamagedBagKeepsWhatCameBeforeTheDamage) {
