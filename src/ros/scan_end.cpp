@@ -1,7 +1,13 @@
 #include "scanner/ros/scan_end.h"
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -22,10 +28,36 @@ ScanEnd makeScanEnd(const std::string& node_name, bool complete, const std::stri
   return msg;
 }
 
+// The parent of a process, from /proc; -1 when it cannot be read.
+pid_t parentOf(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t name_end = stat.rfind(')');  // the command name may hold spaces
+  if (name_end == std::string::npos) return -1;
+  std::istringstream fields(stat.substr(name_end + 1));
+  std::string state;
+  pid_t ppid = -1;
+  fields >> state >> ppid;
+  return ppid;
+}
+
+// Tells the roslaunch that started this process that the scan is over, when it started the
+// master too. roslaunch ends by itself once every node has exited, but not then: its core
+// processes (rosmaster, rosout) keep it waiting. Asked to stop (SIGINT, as Ctrl-C does) it ends at
+// once, stopping the core with it.
+void endLaunch() {
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  if (!ros::master::execute("getPid", args, result, payload, false)) return;
+  const pid_t master = static_cast<int>(payload);
+  const pid_t launch = getppid();
+  if (master > 0 && parentOf(master) == launch) kill(launch, SIGINT);
+}
+
 // Stops the process. In a nodelet manager its nodelets are unloaded first, while ROS still works:
 // each stops with its messages still going out, and each one's loader hears its bond broken at
-// once and exits (rather than seconds later, when the bond times out); then the manager shuts
-// down. Elsewhere, ros::requestShutdown().
+// once and exits (rather than seconds later, when the bond times out); then the manager tells its
+// launch that the scan is over, and shuts down. Elsewhere, ros::requestShutdown().
 void stopProcess() {
   const std::string self = ros::this_node::getName();
   if (!ros::service::exists(self + "/list", false)) {
@@ -42,6 +74,7 @@ void stopProcess() {
         ros::service::call(self + "/unload_nodelet", unload);
       }
     }
+    endLaunch();
     ros::requestShutdown();
   }).detach();
 }

@@ -349,6 +349,26 @@ TEST_F(ScanLifecycle, ARecordingThatCannotBeMadeStopsTheScan) {
   EXPECT_NE(out.find("all processes on machine have died"), std::string::npos);
 }
 
+// With no master running, roslaunch starts its own, as `roslaunch scanner rotate_scan.launch`
+// does on a fresh machine (the README's main job): its core would keep it waiting after the
+// nodes, so the scan's end tells it to stop too.
+TEST(ScanOwnMaster, ALaunchThatStartsItsOwnMasterEndsToo) {
+  const std::string dir = test_support::freshFolder("scanner_own_master");
+  const std::string port = std::to_string(test_support::freePort());
+  const TimedRun r = test_support::runTimed(
+      "ROS_MASTER_URI=http://localhost:" + port + " timeout 200 stdbuf -oL -eL roslaunch -p " +
+      port + " scanner rotate_scan.launch rviz:=false revolutions:=0.02 output:=" + dir +
+      "/own.ply");
+  EXPECT_EQ(r.status, 0) << r.tail();
+  for (const char* bad : {"[ERROR]", "[FATAL]", "escalating", "SIGKILL", "REQUIRED process",
+                          "has died", "Shutdown errors"}) {
+    EXPECT_EQ(r.timeOf(bad), -1.0) << bad << "\n" << r.tail();
+  }
+  EXPECT_GE(r.timeOf("lasers disarmed"), 0.0) << r.tail();
+  EXPECT_GE(r.timeOf("shutting down processing monitor"), 0.0) << r.tail();
+  EXPECT_GT(loadPly(dir + "/own.ply").size(), 1000u);
+}
+
 // The paths a scan may end by, with the simulator slowed on purpose (each frame at least
 // sim_min_frame_wall_s of the wall clock, simulated time standing still meanwhile, as on a loaded
 // machine rendering the coded projector's 54 sheets): none may crash a node or need roslaunch's
