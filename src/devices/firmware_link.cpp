@@ -134,6 +134,13 @@ FirmwareLink::FirmwareLink(LinkFactory factory, HostClock clock, FirmwareLinkOpt
 
 FirmwareLink::~FirmwareLink() { stop(); }
 
+void FirmwareLink::stopping() {
+  const auto deadline = SteadyClock::now() + toDuration(options_.reply_timeout_s);
+  stop_deadline_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          deadline.time_since_epoch()).count();
+  stopping_ = true;
+}
+
 void FirmwareLink::stop() {
   {
     std::lock_guard<std::mutex> lock(stop_mutex_);
@@ -484,6 +491,11 @@ bool FirmwareLink::transact(uint8_t type, const uint8_t* payload, uint8_t size, 
   const bool wall = stopping_ || !options_.timers_on_host_clock;
   auto now = [&] { return wall ? SteadyClock::now() : timerNow(); };
   const auto deadline = now() + toDuration(options_.reply_timeout_s);
+  // A command that began on the simulated clock gives up once the host is stopping.
+  auto given_up = [this] {
+    return stopping_ && SteadyClock::now().time_since_epoch() >=
+                            std::chrono::nanoseconds(stop_deadline_ns_.load());
+  };
   if (onLinkThread()) {
     // A handler's command: nobody else reads the link, so serve it here until the reply.
     while (true) {
@@ -492,14 +504,14 @@ bool FirmwareLink::transact(uint8_t type, const uint8_t* payload, uint8_t size, 
         if (pending.done) break;
       }
       const auto t = now();
-      if (t >= deadline || !link_ || stop_) break;
+      if (t >= deadline || !link_ || stop_ || given_up()) break;
       serviceOnce(std::min(secondsBetween(t, deadline), options_.heartbeat_period_s));
     }
   }
   std::unique_lock<std::mutex> lock(mutex_);
   while (!pending.done) {
     const auto t = now();
-    if (t >= deadline) break;
+    if (t >= deadline || given_up()) break;
     // The timers' clock may be simulated: wait in wall-clock slices and read it again.
     replied_.wait_for(lock, std::min<SteadyClock::duration>(
                                 deadline - t, toDuration(options_.heartbeat_period_s)));

@@ -154,8 +154,10 @@ bool DeviceChannel::flagsCurrent(const LinkStatus& status) const {
 
 bool DeviceChannel::leaveSafe(const std::function<bool(FirmwareLink&, std::string*)>& command,
                               const std::string& done, const std::string& watchdog_does) {
-  timer_.stop();
+  // Stopping first: a command the supervision timer has under way then ends within the reply
+  // timeout, and stopping the timer (which waits for it) cannot hang on a stopped clock.
   link_->stopping();
+  timer_.stop();
   if (!link_->status().answering) {
     ROS_INFO_STREAM(node_name_ << ": the device does not answer; its watchdog " << watchdog_does);
     return false;

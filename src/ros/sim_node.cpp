@@ -87,6 +87,7 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   o.link_latency_s = p.inRange("link_latency_s", o.link_latency_s, 0.0, 0.5);
   o.link_jitter_s = p.inRange("link_jitter_s", o.link_jitter_s, 0.0, 0.5);
   o.min_frame_wall_s = p.inRange("min_frame_wall_s", o.min_frame_wall_s, 0.0, 600.0);
+  o.exit_when_done = p.optional<bool>(kExitWhenDoneParam, o.exit_when_done);
   if (o.camera_frame.empty() || o.camera_frame[0] == '/') {
     throw std::invalid_argument("parameter 'camera_frame' must be a frame id without a leading /");
   }
@@ -137,9 +138,9 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
     end_watch_ = std::make_unique<ScanEndWatch>(nh_, "scanner_sim", [this](const ScanEnd&) {
       end_heard_ = ros::WallTime::now();
       end_seen_ = true;
-      // No frame is wanted any more: the one being rendered is given up, so that the firmware
-      // answers the device nodes leaving it safe at once, not after a slow frame.
-      give_up_frames_ = true;
+      // Stopping: no frame is wanted any more. The one being rendered is given up, so that the
+      // firmware answers the device nodes leaving it safe at once, not after a slow frame.
+      if (options_.exit_when_done) give_up_frames_ = true;
     });
     leave_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), &SimNode::onLeaveTimer, this);
   } else {

@@ -109,8 +109,9 @@ class FirmwareLink {
 
   // The host is shutting down: from now on command() and request() wait for their replies on
   // the wall clock, even with timers_on_host_clock (a simulated clock stops with its simulator),
-  // so that the commands that leave the device safe end within reply_timeout_s. Thread-safe.
-  void stopping() { stopping_ = true; }
+  // so that the commands that leave the device safe end within reply_timeout_s; one already
+  // waiting gives up reply_timeout_s of the wall clock after this call. Thread-safe.
+  void stopping();
 
   LinkStatus status() const;
   // The host time (seconds, HostClock's) of a device instant, through the clock sync fed by the
@@ -160,6 +161,7 @@ class FirmwareLink {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> stopping_{false};
+  std::atomic<int64_t> stop_deadline_ns_{0};  // steady clock: a waiting command gives up then
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;  // wakes the retry wait
 

@@ -63,6 +63,9 @@ struct SimNodeOptions {
   // (simulated time stands still meanwhile): the tests of slow simulations set it. 0: as fast
   // as it renders.
   double min_frame_wall_s = 0.0;
+  // The process stops at the scan's end (scan_end.h): then the frame being rendered is given up
+  // and no more are, so that the firmware answers the device nodes leaving it at once.
+  bool exit_when_done = false;
 };
 
 // Reads and validates the private parameters; throws std::invalid_argument naming the parameter.
