@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The main job: a simulated 360-degree scan to a cloud file. Installs what is missing, builds, and
 # runs roslaunch scanner rotate_scan.launch (simulator, default scene, its true calibration, one
-# revolution), which writes OUTPUT_DIR/scan.ply and scan.pcd; then measures the cloud against the
-# scene's true surfaces (scan_eval) into OUTPUT_DIR/scan_eval.txt.
+# revolution), which writes OUTPUT_DIR/scan.ply and scan.pcd, and the frames that made them in
+# scan.frames.csv; then measures the cloud against the surfaces its camera saw (scan_eval) into
+# OUTPUT_DIR/scan_eval.txt.
 #   sudo scripts/scan.sh [OUTPUT_DIR] [rotate_scan.launch args, e.g. speed_deg_s:=10 scene:=FILE]
 # OUTPUT_DIR defaults to output/sim_scan in the repository.
 set -euo pipefail
@@ -30,7 +31,7 @@ for a in "$@"; do
     sim:=*) sim=${a#sim:=} ;;
   esac
 done
-rm -f "$out/scan.ply" "$out/scan.pcd"
+rm -f "$out/scan.ply" "$out/scan.pcd" "$out/scan.frames.csv"
 start=$(date +%s)
 roslaunch scanner rotate_scan.launch output:="$out/scan.ply" "$@"
 [ -f "$out/scan.ply" ] || { echo "scan.sh: no cloud was written to $out/scan.ply" >&2; exit 1; }

@@ -12,6 +12,7 @@
 #include <ros/time.h>
 
 #include "scanner/core/cloud_filters.h"
+#include "scanner/core/scan_frames.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/ros/bag_reconstruction.h"
 #include "tool_args.h"
@@ -119,20 +120,20 @@ int main(int argc, char** argv) {
   printStage("accumulator", describeSettings(r.accumulator));
   for (const std::string& note : r.notes) std::printf("reconstruct_bag: note: %s\n", note.c_str());
   try {
-    saveScanCloud(output, r.points, r.accumulator.settings.outliers, true);
+    saveScanCloud(output, r.points, r.placed, r.accumulator.settings.outliers, true);
   } catch (const std::exception& e) {
     std::cerr << "reconstruct_bag: " << e.what() << "\n";
     return 2;
   }
   std::printf("reconstruct_bag: %zu points from %lu frames (%lu without a known laser, %lu at a "
-              "standstill, %lu before the encoder, %lu dropped) of %lu images, %s; written to %s\n",
+              "standstill, %lu before the encoder, %lu dropped) of %lu images, %s; written to %s (its frames to %s)\n",
               r.points.size(), static_cast<unsigned long>(r.frames),
               static_cast<unsigned long>(r.unknown_laser),
               static_cast<unsigned long>(r.standstill),
               static_cast<unsigned long>(r.before_encoder), static_cast<unsigned long>(r.dropped),
               static_cast<unsigned long>(r.images),
               r.complete ? "the requested revolutions complete" : "the scan is incomplete",
-              output.c_str());
+              output.c_str(), framesPathFor(output).c_str());
   std::printf("reconstruct_bag: %.2f s for a scan of %.2f s: %.1f times faster than real time "
               "(%d threads; waiting for the bag %.2f s, processing %.2f s)\n",
               wall_s, r.scan_duration_s, wall_s > 0 ? r.scan_duration_s / wall_s : 0.0,

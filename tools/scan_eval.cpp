@@ -1,11 +1,15 @@
 // Measures a scanned cloud against the scene it was scanned from: per object the distance of its
-// points to the true surface and the fraction of its visible surface the cloud covers, the same
-// pooled by range, and the outliers.
-//   scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml | --no-coverage] [--json]
-//             [--outlier-mm 10] [--coverage-step-deg 2] [--coverage-radius-mm 20]
-//             [--blocks BOARD]
+// points to the surface their camera saw, the points on a surface it did not see there, and the
+// fraction of its visible surface the cloud covers; the same pooled by range, and the outliers.
+//   scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml] [--frames FILE | --nearest]
+//             [--no-coverage] [--json] [--outlier-mm 10] [--wrong-surface-mm 3]
+//             [--coverage-step-deg 2] [--coverage-radius-mm 20] [--blocks BOARD]
+// The frames file saved beside the cloud (FILE.frames.csv) traces each point to its frame and
+// camera ray; without one (or with --nearest) points are scored against the nearest surface,
+// which a point on a hidden surface fools, and the report says so.
 // --blocks measures every box of the scene whose name ends in _block as the coded-projector
-// paper did (points, length, width, depth, against the board it stands on).
+// paper did (points, length, width, depth, against the board it stands on), from the points
+// scored on the block and the board.
 // The cloud is in scanner_base, metres (what the accumulator saves). Exit status: 0 on success,
 // 2 for bad options or input (nothing is reported), 1 for anything else that fails.
 #include <algorithm>
@@ -19,6 +23,7 @@
 #include <vector>
 
 #include "scanner/core/scan_cloud.h"
+#include "scanner/core/scan_frames.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
@@ -28,16 +33,23 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml | --no-coverage]\n"
-    "                 [--json] [--outlier-mm MM] [--coverage-step-deg DEG]\n"
+    "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml]\n"
+    "                 [--frames FILE | --nearest] [--no-coverage] [--json] [--outlier-mm MM]\n"
+    "                 [--wrong-surface-mm MM] [--coverage-step-deg DEG]\n"
     "                 [--coverage-radius-mm MM] [--blocks BOARD]\n"
     "  --cloud FILE             the scanned cloud, PLY in scanner_base metres\n"
     "  --scene FILE             the scene it was scanned from (config/scenes/*.yaml)\n"
-    "  --rig FILE               the rig the scan used, for coverage (default\n"
+    "  --rig FILE               the rig the scan used: its camera and joint (default\n"
     "                           config/sim_rig.yaml)\n"
+    "  --frames FILE            the cloud's frames (default: FILE.frames.csv beside the\n"
+    "                           cloud, when there): score each point against the surface its\n"
+    "                           camera saw\n"
+    "  --nearest                score each point against the nearest true surface instead\n"
     "  --no-coverage            skip the coverage ray casting\n"
     "  --json                   a JSON document on stdout instead of the tables\n"
-    "  --outlier-mm MM          points farther than this from every surface are outliers (10)\n"
+    "  --outlier-mm MM          points farther than this from their surface are outliers (10)\n"
+    "  --wrong-surface-mm MM    a point farther than this from what its camera saw, and within\n"
+    "                           it of another surface, is on a wrong surface (3)\n"
     "  --coverage-step-deg DEG  joint angle step of the visibility ray casting (2)\n"
     "  --coverage-radius-mm MM  a visible sample is covered by a point of its object within\n"
     "                           this distance (20)\n"
@@ -53,23 +65,34 @@ struct InputError : std::runtime_error {
 struct Arguments {
   std::string cloud, scene;
   std::string rig = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  bool coverage = true, json = false;
+  bool json = false, nearest = false;
+  std::string frames;        // --frames, or the cloud's when it has one
   std::string blocks_board;  // --blocks
   scanner::sim::EvaluationOptions options;
 };
 
 Arguments parseArguments(int argc, char** argv) {
   const scanner::tools::ToolArgs args(
-      argc, argv, kUsage, {"no-coverage", "json"},
-      {"cloud", "scene", "rig", "blocks", "outlier-mm", "coverage-step-deg", "coverage-radius-mm"});
+      argc, argv, kUsage, {"no-coverage", "json", "nearest"},
+      {"cloud", "scene", "rig", "frames", "blocks", "outlier-mm", "wrong-surface-mm",
+       "coverage-step-deg", "coverage-radius-mm"});
   Arguments a;
   a.cloud = args.get("cloud");
   a.scene = args.get("scene");
   a.rig = args.get("rig", a.rig);
-  a.coverage = !args.has("no-coverage");
+  a.options.coverage = !args.has("no-coverage");
   a.json = args.has("json");
+  a.nearest = args.has("nearest");
+  if (a.nearest && args.has("frames")) args.fail("--frames and --nearest exclude each other");
+  a.frames = args.get("frames", a.frames);
+  if (a.frames.empty() && !a.nearest &&
+      std::filesystem::is_regular_file(scanner::framesPathFor(a.cloud))) {
+    a.frames = scanner::framesPathFor(a.cloud);
+  }
   a.blocks_board = args.get("blocks", a.blocks_board);
   a.options.outlier_mm = args.number("outlier-mm", a.options.outlier_mm);
+  a.options.wrong_surface_mm =
+      args.number("wrong-surface-mm", std::min(a.options.wrong_surface_mm, a.options.outlier_mm));
   a.options.coverage_step_deg = args.number("coverage-step-deg", a.options.coverage_step_deg);
   a.options.coverage_radius_mm = args.number("coverage-radius-mm", a.options.coverage_radius_mm);
   try {
@@ -89,6 +112,8 @@ int main(int argc, char** argv) {
   std::vector<ScanPoint> cloud;
   sim::Scene scene;
   sim::RigConfig rig;
+  std::vector<PlacedFrame> frames;
+  const bool need_rig = args.options.coverage || !args.frames.empty();
   try {
     if (!std::filesystem::is_regular_file(args.cloud)) {
       throw InputError("no cloud file '" + args.cloud +
@@ -109,11 +134,18 @@ int main(int argc, char** argv) {
     } catch (const ConfigError& e) {
       throw InputError(std::string(e.what()) + " (--scene)");
     }
-    if (args.coverage) {
+    if (need_rig) {
       try {
         rig = sim::loadRig(args.rig);
       } catch (const ConfigError& e) {
-        throw InputError(std::string(e.what()) + " (--rig; or --no-coverage to skip coverage)");
+        throw InputError(std::string(e.what()) + " (--rig)");
+      }
+    }
+    if (!args.frames.empty()) {
+      try {
+        frames = loadFrames(args.frames);
+      } catch (const std::runtime_error& e) {
+        throw InputError(std::string(e.what()) + " (--frames; or --nearest to score without)");
       }
     }
   } catch (const InputError& e) {
@@ -123,14 +155,21 @@ int main(int argc, char** argv) {
 
   try {
     const auto start = std::chrono::steady_clock::now();
-    const sim::ScanEvaluation evaluation =
-        sim::evaluateScan(scene, args.coverage ? &rig : nullptr, cloud, args.options);
+    sim::ScanEvaluation evaluation;
+    try {
+      evaluation = sim::evaluateScan(scene, need_rig ? &rig : nullptr, cloud, args.options,
+                                     args.frames.empty() ? nullptr : &frames);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(e.what());
+    }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (args.json) {
       std::cout << sim::toJson(evaluation);
     } else {
-      std::cout << "Cloud " << args.cloud << " against scene " << args.scene << "\n\n"
+      std::cout << "Cloud " << args.cloud << " against scene " << args.scene;
+      if (!args.frames.empty()) std::cout << ", its frames " << args.frames;
+      std::cout << "\n\n"
                 << sim::toTable(evaluation);
     }
     if (!args.blocks_board.empty()) {
@@ -139,8 +178,13 @@ int main(int argc, char** argv) {
         if (o.name == args.blocks_board) board = &o;
       }
       if (!board) throw InputError("--blocks: the scene has no object '" + args.blocks_board + "'");
+      // The points scored on some surface: scored by sight, none its camera did not see there.
       std::vector<Point3> points;
-      for (const ScanPoint& p : cloud) points.emplace_back(p.x, p.y, p.z);
+      for (size_t i = 0; i < cloud.size(); ++i) {
+        if (evaluation.verdicts[i] >= 0 || !evaluation.scored_by_sight) {
+          points.emplace_back(cloud[i].x, cloud[i].y, cloud[i].z);
+        }
+      }
       std::printf("\nBlocks on %s (the coded-projector paper's measures; errors against the "
                   "true size)\n%-14s %8s %18s %18s %18s\n", args.blocks_board.c_str(), "block",
                   "points", "length mm", "width mm", "depth mm");

@@ -6,6 +6,7 @@
 #include "scanner/core/cloud_filters.h"
 #include "scanner/core/files.h"
 #include "scanner/core/scan_cloud.h"
+#include "scanner/core/scan_frames.h"
 
 namespace scanner {
 
@@ -16,6 +17,7 @@ std::string pcdPathFor(const std::string& ply_path) {
 }
 
 std::string saveScanCloud(const std::string& ply_path, std::vector<ScanPoint> points,
+                          const std::vector<PlacedFrame>& frames,
                           const OutlierFilterOptions& outliers, bool pcd, size_t* saved) {
   prepareOutputFile(ply_path, "the cloud");
   size_t removed = 0;
@@ -27,6 +29,9 @@ std::string saveScanCloud(const std::string& ply_path, std::vector<ScanPoint> po
     savePcd(pcdPathFor(ply_path), points);
     m << " and " << pcdPathFor(ply_path);
   }
+  const std::string frames_path = framesPathFor(ply_path);
+  saveFrames(frames_path, frames, std::filesystem::path(ply_path).filename().string());
+  m << ", their " << frames.size() << " frames to " << frames_path;
   if (outliers.mean_k > 0) m << " (" << removed << " statistical outliers removed)";
   if (saved) *saved = points.size();
   return m.str();

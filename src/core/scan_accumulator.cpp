@@ -64,6 +64,10 @@ size_t ScanAccumulator::addFrame(const std::vector<ScanPoint>& camera_points,
     cloud_.append(b);
     ++added;
   }
+  if (added > 0) {
+    frames_.push_back(PlacedFrame{camera_points.front().time, joint_angle_rad, base_T_camera,
+                                  static_cast<uint32_t>(added)});
+  }
   for (const auto& [laser, is_fresh] : fresh) {
     if (is_fresh) laser_angle_[laser] = joint_angle_rad;
   }

@@ -142,6 +142,7 @@ AccumulatorNode::~AccumulatorNode() {
   worker_cv_.notify_all();
   if (worker_.joinable()) worker_.join();  // finishes the queued jobs first
   BlockCloud::Snapshot snapshot;
+  std::vector<PlacedFrame> frames;
   std::string summary;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -149,11 +150,12 @@ AccumulatorNode::~AccumulatorNode() {
       return;
     }
     snapshot = placer_.accumulator().snapshot();
+    frames = placer_.accumulator().frames();
     summary = summaryLocked();
   }
   logWarnAlways("accumulator: stopped before the scan was complete; saving what it has: " +
                 summary);
-  save(options_.output, snapshot);
+  save(options_.output, snapshot, frames);
 }
 
 AccumulatorNode::Counters AccumulatorNode::counters() const {
@@ -451,10 +453,12 @@ void AccumulatorNode::workerLoop() {
       jobs_.pop_front();
     }
     BlockCloud::Snapshot snapshot;
+    std::vector<PlacedFrame> frames;  // for a save: the frames of that snapshot
     ros::Time stamp;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       snapshot = placer_.accumulator().snapshot();
+      if (job.kind != Job::kPublish) frames = placer_.accumulator().frames();
       stamp = ros::Time(std::max(0.0, last_frame_s_));
       if (job.kind == Job::kPublish) {
         publish_queued_ = false;
@@ -471,7 +475,7 @@ void AccumulatorNode::workerLoop() {
       reply.message = "no output path: the cloud is not saved (set the 'output' parameter)";
       ROS_WARN_STREAM("accumulator: " << reply.message);
     } else {
-      reply = save(job.path, snapshot);
+      reply = save(job.path, snapshot, frames);
     }
     if (reply.success && job.path == options_.output) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -507,13 +511,14 @@ void AccumulatorNode::publishCloud(const BlockCloud::Snapshot& snapshot, const r
 }
 
 SaveCloud::Response AccumulatorNode::save(const std::string& path,
-                                          const BlockCloud::Snapshot& snapshot) {
+                                          const BlockCloud::Snapshot& snapshot,
+                                          const std::vector<PlacedFrame>& frames) {
   SaveCloud::Response reply;
   const auto t0 = std::chrono::steady_clock::now();
   try {
     size_t saved = 0;
     std::ostringstream m;
-    m << saveScanCloud(path, snapshot.flatten(), options_.settings.settings.outliers,
+    m << saveScanCloud(path, snapshot.flatten(), frames, options_.settings.settings.outliers,
                        options_.save_pcd, &saved)
       << " in " << std::fixed << std::setprecision(2)
       << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s";

@@ -300,6 +300,7 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   result.before_encoder = c.before_encoder;
   result.complete = p.complete;
   result.points = placer.accumulator().snapshot().flatten();
+  result.placed = placer.accumulator().frames();
   result.scan_duration_s = have_first ? last_s - first_s : 0.0;
   return result;
 }

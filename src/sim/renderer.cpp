@@ -687,15 +687,21 @@ struct Renderer::Impl {
     return found;
   }
 
-  // Distance along a camera_optical ray to the first surface of the prepared frame.
-  std::optional<double> firstHit(const Frame& f, const Ray& ray) const {
+  // The first surface along a camera_optical ray in the prepared frame.
+  std::optional<SurfaceHit> surfaceHit(const Frame& f, const Ray& ray) const {
     std::vector<int> all(f.prims.size());
     for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
     Hit hit;
     if (!intersect(f, all, !f.mesh_prims.empty(), ray.origin, ray.direction, kInf, &hit)) {
       return std::nullopt;
     }
-    return hit.t;
+    return SurfaceHit{hit.t, hit.normal, hit.object};
+  }
+
+  // Distance along a camera_optical ray to the first surface of the prepared frame.
+  std::optional<double> firstHit(const Frame& f, const Ray& ray) const {
+    const std::optional<SurfaceHit> hit = surfaceHit(f, ray);
+    return hit ? std::optional<double>(hit->t) : std::nullopt;
   }
 
   // True when something blocks the segment from p to q.
@@ -1015,6 +1021,17 @@ std::vector<std::optional<double>> Renderer::firstHits(double joint_angle_rad,
   std::vector<std::optional<double>> hits;
   hits.reserve(rays.size());
   for (const Ray& ray : rays) hits.push_back(impl_->firstHit(f, ray));
+  return hits;
+}
+
+std::vector<std::optional<SurfaceHit>> Renderer::surfaceHits(double joint_angle_rad,
+                                                             const std::vector<Ray>& rays) const {
+  FrameSpec spec;
+  spec.joint_angle_rad = joint_angle_rad;
+  const Impl::Frame f = impl_->prepare(spec);
+  std::vector<std::optional<SurfaceHit>> hits;
+  hits.reserve(rays.size());
+  for (const Ray& ray : rays) hits.push_back(impl_->surfaceHit(f, ray));
   return hits;
 }
 

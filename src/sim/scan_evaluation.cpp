@@ -446,6 +446,8 @@ void validate(const EvaluationOptions& o) {
     if (!ok) throw std::invalid_argument("scan evaluation: " + what);
   };
   require(o.outlier_mm > 0, "outlier_mm must be positive (mm), e.g. 10");
+  require(o.wrong_surface_mm > 0 && o.wrong_surface_mm <= o.outlier_mm,
+          "wrong_surface_mm must be positive and at most outlier_mm (mm), e.g. 3");
   require(o.coverage_step_deg > 0 && o.coverage_step_deg <= 360,
           "coverage_step_deg must lie in (0, 360], e.g. 2");
   require(o.coverage_pixel_step >= 1, "coverage_pixel_step must be at least 1 pixel, e.g. 16");
@@ -558,43 +560,161 @@ std::vector<std::vector<Point3>> visibleSurface(const Scene& scene, const RigCon
   return samples;
 }
 
-ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
-                            const std::vector<ScanPoint>& cloud,
-                            const EvaluationOptions& options) {
-  validate(options);
-  if (scene.objects.size() >= (size_t(1) << (64 - 3 * kCellBits))) {
-    throw std::invalid_argument("evaluateScan: the scene has more than 1023 objects");
-  }
-  ScanEvaluation e;
-  e.options = options;
-  e.has_coverage = rig != nullptr;
-  const SceneDistance distance(scene);
-  const double outlier_m = 1e-3 * options.outlier_mm;
+namespace {
 
-  // -2: not finite, -1: outlier, else the object.
-  std::vector<int> assignment(cloud.size(), -1);
-  std::vector<float> point_distance(cloud.size(), 0.0f);
+// Each point against the nearest true surface: its object, or kOutlier beyond outlier_mm.
+void scoreByNearest(const std::vector<ScanPoint>& cloud, const SceneDistance& distance,
+                    const EvaluationOptions& options, std::vector<int>* verdicts,
+                    std::vector<float>* point_distance) {
+  const double outlier_m = 1e-3 * options.outlier_mm;
   cv::parallel_for_(cv::Range(0, static_cast<int>((cloud.size() + 4095) / 4096)),
                     [&](const cv::Range& range) {
     const size_t end = std::min(cloud.size(), size_t(range.end) * 4096);
     for (size_t i = size_t(range.start) * 4096; i < end; ++i) {
       const Point3 p(cloud[i].x, cloud[i].y, cloud[i].z);
       if (!p.allFinite()) {
-        assignment[i] = -2;
+        (*verdicts)[i] = kNonFinite;
         continue;
       }
       const NearestSurface n = distance.nearest(p);
-      point_distance[i] = static_cast<float>(n.distance_m);
-      assignment[i] = n.distance_m <= outlier_m ? n.object : -1;
+      (*point_distance)[i] = static_cast<float>(n.distance_m);
+      (*verdicts)[i] = n.distance_m <= outlier_m ? n.object : kOutlier;
     }
   });
+}
+
+// Each point against what its camera saw: traced by its time field to its frame, through the
+// camera at that frame's joint angle to its pixel, and along that pixel's ray to the first surface
+// (object k, hit H, normal n). Its distance is |n.(p - H)|. Farther than wrong_surface_mm from
+// there and within it of any true surface: kWrongSurface (*seen_on: k); beyond outlier_mm:
+// kOutlier; no surface on the ray or no pixel: kUnseen.
+void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<ScanPoint>& cloud,
+                  const std::vector<PlacedFrame>& frames, const SceneDistance& distance,
+                  const EvaluationOptions& options, std::vector<int>* verdicts,
+                  std::vector<float>* point_distance, std::vector<int>* seen_on) {
+  std::vector<size_t> by_time(frames.size());
+  for (size_t k = 0; k < frames.size(); ++k) by_time[k] = k;
+  std::sort(by_time.begin(), by_time.end(),
+            [&](size_t a, size_t b) { return frames[a].time_s < frames[b].time_s; });
+  // A point's time is its frame's, to the digit (the frames file keeps every digit).
+  constexpr double kSameTime_s = 1e-6;
+  std::vector<std::vector<size_t>> members(frames.size());
+  size_t unmatched = 0;
+  double first_unmatched_s = 0.0;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    if (!Point3(cloud[i].x, cloud[i].y, cloud[i].z).allFinite()) {
+      (*verdicts)[i] = kNonFinite;
+      continue;
+    }
+    const double t = cloud[i].time;
+    auto it = std::lower_bound(by_time.begin(), by_time.end(), t - kSameTime_s,
+                               [&](size_t k, double v) { return frames[k].time_s < v; });
+    if (it == by_time.end() || std::abs(frames[*it].time_s - t) > kSameTime_s) {
+      if (unmatched++ == 0) first_unmatched_s = t;
+      continue;
+    }
+    members[*it].push_back(i);
+  }
+  if (unmatched > 0) {
+    std::ostringstream m;
+    m << std::setprecision(17) << "evaluateScan: " << unmatched << " of " << cloud.size()
+      << " points have a time that no frame of the frames file has (the first " << first_unmatched_s
+      << " s): the frames file is not this cloud's; give the one saved beside it";
+    throw std::invalid_argument(m.str());
+  }
+
+  const Renderer renderer(scene, rig);
+  const CameraModel& camera = renderer.camera();
+  const double outlier_m = 1e-3 * options.outlier_mm;
+  const double wrong_m = 1e-3 * options.wrong_surface_mm;
+  cv::parallel_for_(cv::Range(0, static_cast<int>(frames.size())), [&](const cv::Range& range) {
+    for (int k = range.start; k < range.end; ++k) {
+      if (members[k].empty()) continue;
+      const double angle = frames[k].joint_angle_rad;
+      const Rigid3 camera_T_base = renderer.baseTCamera(angle).inverse();
+      std::vector<Ray> rays;
+      std::vector<size_t> traced;
+      std::vector<Point3> at;  // the points in camera_optical
+      for (const size_t i : members[k]) {
+        const Point3 p = camera_T_base * Point3(cloud[i].x, cloud[i].y, cloud[i].z);
+        const std::optional<Pixel> pixel = camera.project(p);
+        if (!pixel) {
+          (*verdicts)[i] = kUnseen;
+          continue;
+        }
+        rays.push_back(camera.pixelToRay(*pixel));
+        traced.push_back(i);
+        at.push_back(p);
+      }
+      const std::vector<std::optional<SurfaceHit>> hits = renderer.surfaceHits(angle, rays);
+      for (size_t j = 0; j < traced.size(); ++j) {
+        const size_t i = traced[j];
+        if (!hits[j]) {
+          (*verdicts)[i] = kUnseen;
+          continue;
+        }
+        const double off = std::abs(hits[j]->normal.dot(at[j] - rays[j].at(hits[j]->t)));
+        (*point_distance)[i] = static_cast<float>(off);
+        if (off > wrong_m &&
+            distance.nearest(Point3(cloud[i].x, cloud[i].y, cloud[i].z)).distance_m <= wrong_m) {
+          (*verdicts)[i] = kWrongSurface;
+          (*seen_on)[i] = hits[j]->object;
+        } else {
+          (*verdicts)[i] = off <= outlier_m ? hits[j]->object : kOutlier;
+        }
+      }
+    }
+  });
+}
+
+}  // namespace
+
+ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
+                            const std::vector<ScanPoint>& cloud,
+                            const EvaluationOptions& options,
+                            const std::vector<PlacedFrame>* frames) {
+  validate(options);
+  if (scene.objects.size() >= (size_t(1) << (64 - 3 * kCellBits))) {
+    throw std::invalid_argument("evaluateScan: the scene has more than 1023 objects");
+  }
+  if (frames && !rig) {
+    throw std::invalid_argument(
+        "evaluateScan: scoring by what the camera saw needs the rig (its camera and joint)");
+  }
+  ScanEvaluation e;
+  e.options = options;
+  e.has_coverage = rig != nullptr && options.coverage;
+  e.scored_by_sight = frames != nullptr;
+  const SceneDistance distance(scene);
+
+  std::vector<int>& assignment = e.verdicts;
+  assignment.assign(cloud.size(), kOutlier);
+  std::vector<float> point_distance(cloud.size(), 0.0f);
+  std::vector<int> seen_on(cloud.size(), -1);
+  if (frames) {
+    scoreBySight(scene, *rig, cloud, *frames, distance, options, &assignment, &point_distance,
+                 &seen_on);
+  } else {
+    scoreByNearest(cloud, distance, options, &assignment, &point_distance);
+  }
 
   const size_t objects = scene.objects.size();
-  std::vector<size_t> counts(objects, 0);
-  for (const int a : assignment) {
-    if (a >= 0) ++counts[a];
-    else if (a == -1) ++e.outliers;
-    else ++e.non_finite_points;
+  std::vector<size_t> counts(objects, 0), wrong(objects, 0);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const int a = assignment[i];
+    if (a >= 0) {
+      ++counts[a];
+    } else if (a == kNonFinite) {
+      ++e.non_finite_points;
+    } else {
+      ++e.outliers;
+      if (a == kWrongSurface) {
+        ++e.wrong_surface;
+        ++wrong[seen_on[i]];
+      } else if (a == kUnseen) {
+        ++e.unseen;
+      }
+    }
   }
   e.total_points = cloud.size() - e.non_finite_points;
   e.outlier_percent = e.total_points ? 100.0 * e.outliers / e.total_points : 0.0;
@@ -625,6 +745,10 @@ ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
     s.is_plane = o.type == SceneObject::Type::kPlane;
     s.range_m = median(ranges[i]);
     ranges[i] = {};
+    s.wrong_surface = wrong[i];
+    if (counts[i] + wrong[i] > 0) {
+      s.wrong_surface_percent = 100.0 * wrong[i] / (counts[i] + wrong[i]);
+    }
     e.objects.push_back(s);
   }
 
@@ -666,7 +790,7 @@ ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
     distances[i] = {};
   }
 
-  if (rig) {
+  if (e.has_coverage) {
     const std::vector<std::vector<Point3>> visible =
         visibleSurface(scene, *rig, distance, options);
     const double radius = 1e-3 * options.coverage_radius_mm;
@@ -688,7 +812,10 @@ ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
 std::string toJson(const ScanEvaluation& e) {
   const EvaluationOptions& o = e.options;
   std::ostringstream out;
-  out << "{\n  \"parameters\": {\"outlier_mm\": " << jsonNumber(o.outlier_mm)
+  out << "{\n  \"parameters\": {\"scored_by\": "
+      << (e.scored_by_sight ? "\"sight\"" : "\"nearest surface\"")
+      << ", \"outlier_mm\": " << jsonNumber(o.outlier_mm)
+      << ", \"wrong_surface_mm\": " << jsonNumber(o.wrong_surface_mm)
       << ", \"coverage\": " << (e.has_coverage ? "true" : "false")
       << ", \"coverage_step_deg\": " << jsonNumber(o.coverage_step_deg)
       << ", \"coverage_pixel_step\": " << o.coverage_pixel_step
@@ -704,7 +831,8 @@ std::string toJson(const ScanEvaluation& e) {
       << ", \"non_finite_points\": " << e.non_finite_points
       << ", \"inliers\": {" << statsJson(e.inliers) << "}},\n";
   out << "  \"outliers\": {\"points\": " << e.outliers
-      << ", \"percent\": " << jsonNumber(e.outlier_percent) << "},\n";
+      << ", \"percent\": " << jsonNumber(e.outlier_percent)
+      << ", \"wrong_surface\": " << e.wrong_surface << ", \"unseen\": " << e.unseen << "},\n";
   out << "  \"objects\": [";
   for (size_t i = 0; i < e.objects.size(); ++i) {
     const ObjectStats& s = e.objects[i];
@@ -713,7 +841,9 @@ std::string toJson(const ScanEvaluation& e) {
         << ", \"range_m\": " << jsonNumber(s.range_m)
         << ", \"visible_samples\": " << s.visible_samples
         << ", \"covered_samples\": " << s.covered_samples
-        << ", \"coverage\": " << jsonNumber(s.coverage) << "}";
+        << ", \"coverage\": " << jsonNumber(s.coverage)
+        << ", \"wrong_surface\": " << s.wrong_surface
+        << ", \"wrong_surface_percent\": " << jsonNumber(s.wrong_surface_percent) << "}";
   }
   out << "\n  ],\n  \"bins\": [";
   for (size_t b = 0; b < e.bins.size(); ++b) {
@@ -735,6 +865,7 @@ std::string toTable(const ScanEvaluation& e) {
   std::vector<std::vector<std::string>> rows;
   rows.push_back({"object", "type", "points", "rms_mm", "mean_mm", "p95_mm", "max_mm", "range_m",
                   "coverage"});
+  if (e.scored_by_sight) rows.back().push_back("wrong surface");
   auto objectRow = [&](const ObjectStats& s) {
     std::vector<std::string> row = {s.name, s.type};
     for (std::string& c : statsCells(s.distance)) row.push_back(c);
@@ -742,12 +873,21 @@ std::string toTable(const ScanEvaluation& e) {
     row.push_back(e.has_coverage && std::isfinite(s.coverage)
                       ? fixed(100.0 * s.coverage, 1) + " %"
                       : "-");
+    if (e.scored_by_sight) {
+      row.push_back(std::to_string(s.wrong_surface) +
+                    (std::isfinite(s.wrong_surface_percent)
+                         ? " (" + fixed(s.wrong_surface_percent, 2) + " %)"
+                         : std::string()));
+    }
     rows.push_back(row);
   };
   for (const ObjectStats& s : e.objects) {
     if (!s.is_plane) objectRow(s);
   }
-  out << "Objects (distance to the true surface)\n" << alignedTable(rows) << "\n";
+  out << (e.scored_by_sight
+              ? "Objects (distance to the surface each point's camera ray met first)\n"
+              : "Objects (distance to the nearest true surface)\n")
+      << alignedTable(rows) << "\n";
 
   rows.resize(1);
   rows[0][0] = "plane";
@@ -775,9 +915,18 @@ std::string toTable(const ScanEvaluation& e) {
   if (e.non_finite_points) out << " (and " << e.non_finite_points << " non-finite, skipped)";
   out << "; inliers rms " << fixed(e.inliers.rms_mm, 2) << " mm, p95 " << fixed(e.inliers.p95_mm, 2)
       << " mm\n";
-  out << "Outliers (farther than " << fixed(e.options.outlier_mm, 1)
-      << " mm from every surface): " << e.outliers << " (" << fixed(e.outlier_percent, 3)
-      << " %)\n";
+  if (e.scored_by_sight) {
+    out << "Outliers (farther than " << fixed(e.options.outlier_mm, 1)
+        << " mm from the surface their camera saw, on a wrong surface, or unseen): " << e.outliers
+        << " (" << fixed(e.outlier_percent, 3) << " %); on a wrong surface (over "
+        << fixed(e.options.wrong_surface_mm, 1) << " mm from what their camera saw, within it of "
+        << "another surface) " << e.wrong_surface << ", unseen " << e.unseen << "\n";
+  } else {
+    out << "Outliers (farther than " << fixed(e.options.outlier_mm, 1)
+        << " mm from every surface): " << e.outliers << " (" << fixed(e.outlier_percent, 3)
+        << " %); scored against the nearest surface: give the cloud's frames to score what the "
+           "camera saw\n";
+  }
   if (e.has_coverage) {
     out << "Coverage: visible surface on a " << fixed(e.options.coverage_voxel_mm, 1)
         << " mm grid, camera rays every " << e.options.coverage_pixel_step << " px, joint every "

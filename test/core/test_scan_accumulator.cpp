@@ -6,11 +6,15 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "scanner/core/geometry.h"
+#include "scanner/core/cloud_filters.h"
 #include "scanner/core/scan_accumulator.h"
+#include "scanner/core/scan_frames.h"
+#include "../support/processes.h"
 
 namespace scanner {
 namespace {
@@ -172,6 +176,71 @@ TEST(BlockCloud, TenMillionPointsTakeWellUnderAGigabyte) {
   EXPECT_LT(heap, 0.4e9);   // 32 bytes a point is 320 MB
   EXPECT_GT(heap, 0.3e9);   // and the points are really there
   EXPECT_LT(grown, 0.4e9);  // nothing else grew beside them
+}
+
+// The record of how the cloud was made: each frame that added points, with the time its points
+// carry and its pose; a frame left out whole (a still joint) is not in it.
+TEST(ScanAccumulator, RecordsTheFramesThatAddedPoints) {
+  ScanAccumulator acc(AccumulatorOptions{});
+  std::vector<ScanPoint> frame = {at(0.1f, 0.0f, 1.0f), at(0.2f, 0.0f, 1.0f)};
+  frame[0].time = frame[1].time = 1797133188.123456789;
+  const Rigid3 pose = rotationAboutZ(0.3) * rigidFromRpyDeg(Vector3(0.1, 0, 0), Vector3(-90, 0, 0));
+  acc.addFrame(frame, pose, 0.3, 0.0);
+  acc.addFrame(frame, pose, 0.3, 0.0);  // the joint has not moved: a repeat, left out
+  frame[0].time = frame[1].time = 1797133188.323456789;
+  acc.addFrame(frame, rotationAboutZ(0.5) * pose, 0.5);
+  ASSERT_EQ(acc.frames().size(), 2u);
+  EXPECT_EQ(acc.frames()[0].time_s, 1797133188.123456789);
+  EXPECT_EQ(acc.frames()[0].points, 2u);
+  EXPECT_EQ(acc.frames()[1].joint_angle_rad, 0.5);
+  EXPECT_TRUE(acc.frames()[1].base_T_camera.isApprox(rotationAboutZ(0.5) * pose));
+}
+
+// Saved with the cloud, the frames come back to the last digit; a damaged file is refused
+// with its line and what is wrong.
+TEST(ScanFrames, SavedBesideTheCloudAndReadBackExactly) {
+  const std::string folder = test_support::freshFolder("scanner_frames");
+  ASSERT_FALSE(folder.empty());
+  std::vector<PlacedFrame> frames(3);
+  for (int k = 0; k < 3; ++k) {
+    frames[k].time_s = 1797133188.25 + 0.2 * k + 1e-9 * k;
+    frames[k].joint_angle_rad = 0.1 * k - 7.0;
+    frames[k].base_T_camera =
+        rotationAboutZ(0.1 * k) * rigidFromRpyDeg(Vector3(0.05, 0.2, -0.1), Vector3(-105, 3, -90));
+    frames[k].points = 100 + k;
+  }
+  std::vector<ScanPoint> points = {at(0, 0, 1), at(0, 1, 1)};
+  const std::string ply = folder + "/scans/scan.ply";
+  const std::string said = saveScanCloud(ply, points, frames, OutlierFilterOptions{}, false);
+  EXPECT_EQ(framesPathFor(ply), folder + "/scans/scan.frames.csv");
+  EXPECT_NE(said.find("their 3 frames to " + framesPathFor(ply)), std::string::npos) << said;
+  const std::vector<PlacedFrame> back = loadFrames(framesPathFor(ply));
+  ASSERT_EQ(back.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(back[k].time_s, frames[k].time_s);
+    EXPECT_EQ(back[k].joint_angle_rad, frames[k].joint_angle_rad);
+    EXPECT_EQ(back[k].points, frames[k].points);
+    EXPECT_TRUE(back[k].base_T_camera.isApprox(frames[k].base_T_camera, 1e-12));
+  }
+  auto refused = [&](const std::string& text, const std::string& expected) {
+    const std::string path = folder + "/bad.frames.csv";
+    std::ofstream(path) << text;
+    try {
+      loadFrames(path);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  const std::string header = "time_s,joint_angle_rad,points,x,y,z,qx,qy,qz,qw\n";
+  refused("", "no header line");
+  refused("time,angle\n", "the header must be");
+  refused(header + "1,0,5,0,0,0,0,0,0,1\n1,0,5,0,0,0,0,0,0\n", "line 3: 10 fields expected, 9");
+  refused(header + "1,0,5,0,0,nan,0,0,0,1\n", "field 6 ('nan') is not a finite number");
+  refused(header + "1,0,2.5,0,0,0,0,0,0,1\n", "points must be a whole number");
+  refused(header + "1,0,5,0,0,0,0,0,0,2\n", "not of unit length");
+  EXPECT_THROW(loadFrames(folder + "/none.frames.csv"), std::runtime_error);
+  std::filesystem::remove_all(folder);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_cloud.h"
+#include "scanner/core/scan_frames.h"
 #include "scanner/sim/renderer.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "../support/processes.h"
@@ -66,7 +67,13 @@ TEST(ImagesToBag, SimulatedFramesWithAnglesReconstructAccurately) {
   EXPECT_NE(out.find("from 24 frames"), std::string::npos) << out;
   const std::vector<ScanPoint> points = loadPly(dir + "/seq.ply");
   ASSERT_GT(points.size(), 10000u);
-  const sim::ScanEvaluation eval = sim::evaluateScan(scene, nullptr, points, {});
+  // Scored by what the camera saw, through the frames reconstruct_bag saved beside the cloud.
+  const std::vector<PlacedFrame> frames = loadFrames(framesPathFor(dir + "/seq.ply"));
+  EXPECT_EQ(frames.size(), 24u);
+  sim::EvaluationOptions options;
+  options.coverage = false;
+  const sim::ScanEvaluation eval = sim::evaluateScan(scene, &rig, points, options, &frames);
+  ASSERT_TRUE(eval.scored_by_sight);
   EXPECT_EQ(eval.outliers, 0u);
   for (const auto& o : eval.objects) {
     if (o.name == "red_block") {

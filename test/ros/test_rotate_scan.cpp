@@ -15,6 +15,7 @@
 
 #include "scanner/ScanProgress.h"
 #include "scanner/core/scan_cloud.h"
+#include "scanner/core/scan_frames.h"
 #include "scanner/ros/topics.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
@@ -102,13 +103,22 @@ TEST(RotateScan, OneRevolutionGivesAnAccurateSavedCloud) {
   std::ifstream pcd(output.substr(0, output.size() - 4) + ".pcd");
   EXPECT_TRUE(pcd.good());
 
+  // Scored by what the camera saw: the frames saved beside the cloud trace each point to its ray.
+  const std::vector<PlacedFrame> frames = loadFrames(framesPathFor(output));
+  size_t framed_points = 0;
+  for (const PlacedFrame& f : frames) framed_points += f.points;
+  EXPECT_GE(framed_points, points.size());  // the outlier filter on save takes a few out
+  EXPECT_GE(frames.size(), 300u);
   const sim::Scene scene = sim::loadScene(scene_path);
   const sim::RigConfig rig = sim::loadRig(rig_path);
   const sim::ScanEvaluation eval =
-      sim::evaluateScan(scene, &rig, points, sim::EvaluationOptions());
+      sim::evaluateScan(scene, &rig, points, sim::EvaluationOptions(), &frames);
   std::printf("%s\n", sim::toTable(eval).c_str());
+  ASSERT_TRUE(eval.scored_by_sight);
   EXPECT_GT(eval.total_points, 150000u);
   EXPECT_LT(eval.outlier_percent, 1.0);
+  EXPECT_LT(eval.wrong_surface, 0.001 * eval.total_points);
+  EXPECT_EQ(eval.unseen, 0u);
   // The targets of issue 4 (true calibration, clear water, default noise).
   ASSERT_EQ(eval.bins.size(), 3u);
   const double targets_mm[] = {0.5, 1.5, 3.0};

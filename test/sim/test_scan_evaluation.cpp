@@ -4,12 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <iostream>
+#include <optional>
 #include <cmath>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "scanner/core/geometry.h"
+#include "scanner/core/camera_model.h"
+#include "scanner/sim/renderer.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
@@ -424,6 +428,173 @@ TEST_F(ScanEvaluationTank, VisibleSamplesLieOnTheirObjectFacingTheScanner) {
     // The far side (beyond the centre, seen from the joint axis) is hidden.
     EXPECT_LT(p.y(), c.y() + 0.05) << p.transpose();
   }
+}
+
+// A synthetic scan that saw exactly what the camera saw: at each joint angle, a grid of camera
+// rays to their first surfaces, each hit a point with the frame's time; and the frames that made
+// it, as the accumulator records them.
+struct SeenScan {
+  std::vector<ScanPoint> cloud;
+  std::vector<PlacedFrame> frames;
+  std::vector<int> seen;          // per point, the object its ray met first
+  std::vector<Ray> rays;          // per point, that ray (camera_optical of its frame)
+  std::vector<double> hit_t;      // and the distance along it
+  std::vector<Vector3> normals;   // and the surface's normal there
+  std::vector<size_t> frame_of;   // per point, its frame's index
+};
+
+SeenScan seenScan(const Scene& scene, const RigConfig& rig, int angles, int pixel_step) {
+  const Renderer renderer(scene, rig);
+  const CameraModel& camera = renderer.camera();
+  std::vector<Ray> grid;
+  for (int v = pixel_step / 2; v < rig.camera.height; v += pixel_step) {
+    for (int u = pixel_step / 2; u < rig.camera.width; u += pixel_step) {
+      grid.push_back(camera.pixelToRay(Pixel(u, v)));
+    }
+  }
+  SeenScan scan;
+  for (int k = 0; k < angles; ++k) {
+    PlacedFrame f;
+    f.time_s = 1700000000.0 + 0.2 * k + 1e-7 * k;  // ROS time: the digits matter
+    f.joint_angle_rad = 2 * kPi * k / angles;
+    f.base_T_camera = renderer.baseTCamera(f.joint_angle_rad);
+    const auto hits = renderer.surfaceHits(f.joint_angle_rad, grid);
+    for (size_t i = 0; i < grid.size(); ++i) {
+      if (!hits[i]) continue;
+      ScanPoint p = scanPoint(f.base_T_camera * grid[i].at(hits[i]->t));
+      p.time = f.time_s;
+      scan.cloud.push_back(p);
+      scan.seen.push_back(hits[i]->object);
+      scan.rays.push_back(grid[i]);
+      scan.hit_t.push_back(hits[i]->t);
+      scan.normals.push_back(hits[i]->normal);
+      scan.frame_of.push_back(scan.frames.size());
+      ++f.points;
+    }
+    scan.frames.push_back(f);
+  }
+  return scan;
+}
+
+TEST_F(ScanEvaluationTank, ScoredBySightAPointOnTheSurfaceItsCameraSawIsRight) {
+  const RigConfig rig = loadRig(kRigPath);
+  const SeenScan scan = seenScan(*scene_, rig, 24, 24);
+  ASSERT_GT(scan.cloud.size(), 20000u);
+  EvaluationOptions options;
+  options.coverage = false;
+  const ScanEvaluation e = evaluateScan(*scene_, &rig, scan.cloud, options, &scan.frames);
+  ASSERT_TRUE(e.scored_by_sight);
+  EXPECT_FALSE(e.has_coverage);
+  EXPECT_EQ(e.wrong_surface, 0u);
+  EXPECT_EQ(e.unseen, 0u);
+  EXPECT_EQ(e.outliers, 0u);
+  // Each point is scored on the object its ray met, within the cloud's float rounding.
+  size_t same = 0;
+  for (size_t i = 0; i < scan.cloud.size(); ++i) same += e.verdicts[i] == scan.seen[i];
+  EXPECT_EQ(same, scan.cloud.size());
+  EXPECT_LT(e.inliers.max_mm, 0.01);
+}
+
+// What the nearest-surface measure cannot see: points moved along their camera ray from the
+// block their camera saw onto the surface hidden behind it lie exactly on a true surface. Scored
+// against the nearest surface they pass; scored by sight every one of them is on a wrong
+// surface, counted on the block; and a point moved less than wrong_surface_mm is not.
+TEST_F(ScanEvaluationTank, APointOnAHiddenSurfaceFailsBySightAndFoolsTheNearestSurface) {
+  const RigConfig rig = loadRig(kRigPath);
+  SeenScan scan = seenScan(*scene_, rig, 24, 24);
+  const Renderer renderer(*scene_, rig);
+  const int red = objectNamed(*scene_, "red_block");
+  size_t moved = 0, nudged = 0, candidates = 0;
+  for (size_t i = 0; i < scan.cloud.size(); ++i) {
+    if (scan.seen[i] != red) continue;
+    ++candidates;
+    const PlacedFrame& f = scan.frames[scan.frame_of[i]];
+    const Ray& ray = scan.rays[i];
+    if (candidates % 3 == 0) {  // a third moved 2 mm along the ray: still the block
+      ScanPoint& q = scan.cloud[i];
+      const Point3 off = f.base_T_camera * ray.at(scan.hit_t[i] - 0.002);
+      q.x = static_cast<float>(off.x());
+      q.y = static_cast<float>(off.y());
+      q.z = static_cast<float>(off.z());
+      ++nudged;
+      continue;
+    }
+    // Through the block and on to the next surface along the same ray.
+    double t = scan.hit_t[i] + 1e-4;
+    std::optional<SurfaceHit> next;
+    for (int hop = 0; hop < 8; ++hop) {
+      const Ray from{ray.at(t), ray.direction};
+      next = renderer.surfaceHits(f.joint_angle_rad, {from})[0];
+      if (!next) break;
+      t += next->t;
+      if (next->object != red) break;
+      t += 1e-4;
+    }
+    // Only where the hidden surface lies clearly behind (not a ray that clips a corner).
+    if (!next || next->object == red ||
+        (t - scan.hit_t[i]) * std::abs(scan.normals[i].dot(ray.direction)) < 0.01) {
+      continue;
+    }
+    const Point3 behind = f.base_T_camera * ray.at(t);
+    ScanPoint& q = scan.cloud[i];
+    q.x = static_cast<float>(behind.x());
+    q.y = static_cast<float>(behind.y());
+    q.z = static_cast<float>(behind.z());
+    ++moved;
+  }
+  ASSERT_GT(moved, 50u);
+  EvaluationOptions options;
+  options.coverage = false;
+  const ScanEvaluation nearest = evaluateScan(*scene_, nullptr, scan.cloud, options);
+  EXPECT_FALSE(nearest.scored_by_sight);
+  EXPECT_EQ(nearest.outliers, 0u);  // fooled: every moved point lies on a true surface
+  const ScanEvaluation sight = evaluateScan(*scene_, &rig, scan.cloud, options, &scan.frames);
+  EXPECT_EQ(sight.wrong_surface, moved);
+  EXPECT_EQ(sight.outliers, moved);
+  EXPECT_EQ(sight.objects[red].wrong_surface, moved);
+  EXPECT_NEAR(sight.objects[red].wrong_surface_percent, 100.0 * moved / candidates, 1e-9);
+  EXPECT_EQ(sight.objects[red].distance.points, candidates - moved);
+  // The nudged points stay on the block, 2 mm off along their ray.
+  EXPECT_GT(sight.objects[red].distance.max_mm, 1.0);
+  EXPECT_LE(sight.objects[red].distance.max_mm, 2.0 + 1e-3);
+  for (const ObjectStats& s : sight.objects) {
+    if (s.index != red) EXPECT_EQ(s.wrong_surface, 0u) << s.name;
+  }
+  const std::string json = toJson(sight);
+  EXPECT_NE(json.find("\"scored_by\": \"sight\""), std::string::npos);
+  EXPECT_NE(json.find("\"wrong_surface\": " + std::to_string(moved)), std::string::npos);
+  std::cout << moved << " of " << candidates << " red_block points moved onto the hidden surface "
+            << "behind it: nearest-surface outliers " << nearest.outliers << ", by sight "
+            << sight.wrong_surface << " on a wrong surface; " << nudged << " nudged 2 mm\n";
+}
+
+TEST_F(ScanEvaluationTank, ScoringBySightRefusesAnotherCloudsFramesAndCountsTheUnseen) {
+  const RigConfig rig = loadRig(kRigPath);
+  SeenScan scan = seenScan(*scene_, rig, 4, 64);
+  EvaluationOptions options;
+  options.coverage = false;
+  // Frames without a rig, and a cloud whose times are not the frames'.
+  EXPECT_THROW(evaluateScan(*scene_, nullptr, scan.cloud, options, &scan.frames),
+               std::invalid_argument);
+  std::vector<ScanPoint> shifted = scan.cloud;
+  shifted[5].time += 0.01;
+  try {
+    evaluateScan(*scene_, &rig, shifted, options, &scan.frames);
+    ADD_FAILURE() << "a point without its frame was scored";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("1 of "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not this cloud's"), std::string::npos) << e.what();
+  }
+  // A point behind the camera and one in open water past every wall are unseen.
+  std::vector<ScanPoint> cloud = scan.cloud;
+  const Rigid3& pose = scan.frames[0].base_T_camera;
+  ScanPoint behind = scanPoint(pose * Point3(0, 0, -0.5));
+  behind.time = scan.frames[0].time_s;
+  cloud.push_back(behind);
+  const ScanEvaluation e = evaluateScan(*scene_, &rig, cloud, options, &scan.frames);
+  EXPECT_EQ(e.unseen, 1u);
+  EXPECT_EQ(e.outliers, 1u);
+  EXPECT_EQ(e.verdicts.back(), kUnseen);
 }
 
 TEST(ScanEvaluation, DistanceStatsOfKnownValues) {

@@ -46,6 +46,17 @@ struct AccumulationProgress {
   bool complete = false;
 };
 
+// A frame as it entered the cloud: the time field its points carry (the triangulator stamps every
+// point of a frame with its exposure's middle), its continuous joint angle, the pose its points
+// were placed with, and how many points it added. The cloud's record of how it was made, saved
+// beside it (scan_frames.h): with it an evaluation finds each point's camera ray.
+struct PlacedFrame {
+  double time_s = 0.0;
+  double joint_angle_rad = 0.0;
+  Rigid3 base_T_camera = Rigid3::Identity();
+  uint32_t points = 0;
+};
+
 class ScanAccumulator {
  public:
   // Throws std::invalid_argument for a negative voxel or revolutions.
@@ -54,7 +65,8 @@ class ScanAccumulator {
   // Adds one frame's points (camera_optical) at base_T_camera; joint_angle_rad is the continuous
   // (unwrapped) joint angle of the frame, for the progress and the standstill test, and
   // joint_travel_rad how far the joint travelled just before it (EncoderTrack::Query's
-  // travel_rad; infinity: turning). Returns the points added.
+  // travel_rad; infinity: turning). Returns the points added. A frame that adds any is recorded
+  // in frames().
   size_t addFrame(const std::vector<ScanPoint>& camera_points, const Rigid3& base_T_camera,
                   double joint_angle_rad,
                   double joint_travel_rad = std::numeric_limits<double>::infinity());
@@ -62,11 +74,14 @@ class ScanAccumulator {
   const AccumulationProgress& progress() const { return progress_; }
   BlockCloud::Snapshot snapshot() const { return cloud_.snapshot(); }
   size_t size() const { return cloud_.size(); }
+  // Every frame that added points, in the order they came.
+  const std::vector<PlacedFrame>& frames() const { return frames_; }
   const AccumulatorOptions& options() const { return options_; }
 
  private:
   AccumulatorOptions options_;
   BlockCloud cloud_;
+  std::vector<PlacedFrame> frames_;
   std::unordered_set<uint64_t> voxels_;  // occupied voxel keys when voxel_m > 0
   std::unordered_map<int32_t, double> laser_angle_;  // each laser's last accumulated angle
   bool have_first_angle_ = false;

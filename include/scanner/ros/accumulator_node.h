@@ -127,8 +127,9 @@ class AccumulatorNode {
   bool idleLocked(const ros::WallTime& now);
   void enqueue(Job job);
   void workerLoop();
-  // Writes the snapshot; returns the reply (also logged).
-  SaveCloud::Response save(const std::string& path, const BlockCloud::Snapshot& snapshot);
+  // Writes the snapshot and the frames that made it; returns the reply (also logged).
+  SaveCloud::Response save(const std::string& path, const BlockCloud::Snapshot& snapshot,
+                           const std::vector<PlacedFrame>& frames);
   void publishCloud(const BlockCloud::Snapshot& snapshot, const ros::Time& stamp);
   std::string summaryLocked() const;
   double revolutions() const { return options_.settings.settings.accumulator.revolutions; }

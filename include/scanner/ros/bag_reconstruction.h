@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "scanner/core/calibration.h"
+#include "scanner/core/scan_accumulator.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/stage_settings.h"
 
@@ -29,6 +30,7 @@ struct BagReconstructionOptions {
 
 struct BagReconstructionResult {
   std::vector<ScanPoint> points;  // scanner_base
+  std::vector<PlacedFrame> placed;  // the frames that made them (ScanAccumulator::frames)
   Calibration calibration;
   std::string calibration_origin;  // "recorded in BAG" or the file given
   ResolvedSettings<LineExtractionSettings> line_extractor;

@@ -40,6 +40,14 @@ struct FrameSpec {
   const std::atomic<bool>* cancel = nullptr;
 };
 
+// What a camera ray meets first at a joint angle: the distance along it (metres), the surface's
+// unit normal there (camera_optical, facing the ray's origin) and the scene object's index.
+struct SurfaceHit {
+  double t = 0.0;
+  Vector3 normal = Vector3::UnitZ();
+  int object = -1;
+};
+
 class Renderer {
  public:
   Renderer(Scene scene, RigConfig rig);
@@ -77,6 +85,9 @@ class Renderer {
   // firstHit for many rays at one joint angle, the scene prepared once: entry i is rays[i]'s.
   std::vector<std::optional<double>> firstHits(double joint_angle_rad,
                                                const std::vector<Ray>& rays_camera) const;
+  // The same rays' first surfaces whole: which object each meets, where and facing how.
+  std::vector<std::optional<SurfaceHit>> surfaceHits(double joint_angle_rad,
+                                                     const std::vector<Ray>& rays_camera) const;
 
   // Where the projector's sheet `laser_id` meets the scene at this joint angle, traced from the
   // projector's side: `samples` rays spread over the fan, each to its first surface, in

@@ -1,7 +1,12 @@
-// How well a measured cloud matches the scene it was scanned from: each point is assigned to the
-// object whose true surface is nearest, and per object (and per range bin) the distance statistics
-// and the fraction of the visible surface that the cloud covers are reported. Everything is in
-// scanner_base (docs/design.md, "Frames"), metres, unless a name says mm.
+// How well a measured cloud matches the scene it was scanned from. With the frames that made the
+// cloud (scan_frames.h), each point is scored against what its camera saw: the surface that the
+// camera ray through the point met first at the point's frame. A point on a surface the camera did
+// not see there (a hidden board behind a block, a sheet decoded a line off) is on a wrong surface
+// and an outlier, however near some true surface it lies. Without the frames each point is
+// assigned to the object whose true surface is nearest, which such points fool. Per object (and
+// per range bin) the distance statistics and the fraction of the visible surface that the cloud
+// covers are reported. Everything is in scanner_base (docs/design.md, "Frames"), metres, unless a
+// name says mm.
 #pragma once
 
 #include <cstddef>
@@ -10,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "scanner/core/scan_accumulator.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/types.h"
 #include "scanner/sim/rig.h"
@@ -53,7 +59,12 @@ class SceneDistance {
 };
 
 struct EvaluationOptions {
-  double outlier_mm = 10.0;          // points farther than this from every surface are outliers
+  double outlier_mm = 10.0;          // points farther than this from their surface are outliers
+  // Scored by what the camera saw: a point farther than this from the surface its camera ray met
+  // first (along that surface's normal at the hit), and within it of some true surface, lies on
+  // a surface the camera did not see there.
+  double wrong_surface_mm = 3.0;
+  bool coverage = true;              // with a rig, measure the coverage (it casts many rays)
   // Coverage (needs a rig): camera rays every coverage_pixel_step px at joint angles every
   // coverage_step_deg over a full turn; a visible sample is covered when a point of the same
   // object lies within coverage_radius_mm.
@@ -98,6 +109,11 @@ struct ObjectStats {
   size_t visible_samples = 0;
   size_t covered_samples = 0;
   double coverage = std::numeric_limits<double>::quiet_NaN();
+  // Scored by what the camera saw: points whose camera saw this object but which lie on another
+  // surface (or another part of this one), and their share of all the points seen on it
+  // (distance.points + wrong_surface); NaN when none were.
+  size_t wrong_surface = 0;
+  double wrong_surface_percent = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct RangeBinStats {
@@ -110,13 +126,27 @@ struct RangeBinStats {
   DistanceStats distance;
 };
 
+// What became of a point in the evaluation: the object it was scored on (>= 0), or one of these.
+enum PointVerdict : int {
+  kOutlier = -1,       // farther than outlier_mm from its surface
+  kNonFinite = -2,     // NaN or infinite coordinates, skipped
+  kWrongSurface = -3,  // on a surface its camera did not see there (scored by what it saw)
+  kUnseen = -4,        // its camera ray meets nothing, or the point is outside the image
+};
+
 struct ScanEvaluation {
   EvaluationOptions options;
-  bool has_coverage = false;     // a rig was given
+  bool has_coverage = false;     // a rig was given and options.coverage set
+  bool scored_by_sight = false;  // frames were given: scored against what the camera saw
   size_t total_points = 0;       // finite points of the cloud
   size_t non_finite_points = 0;  // NaN or infinite coordinates, skipped
-  size_t outliers = 0;           // farther than outlier_mm from every surface
+  // Outliers: farther than outlier_mm from their surface, on a wrong surface, or unseen.
+  size_t outliers = 0;
   double outlier_percent = 0.0;  // of total_points
+  size_t wrong_surface = 0;      // of the outliers, those on a wrong surface
+  size_t unseen = 0;             // of the outliers, those no camera ray of their frame saw
+  // Per cloud point, the object it was scored on or its PointVerdict.
+  std::vector<int> verdicts;
   DistanceStats inliers;         // all assigned points pooled
   std::vector<ObjectStats> objects;  // one per scene object, in scene order
   std::vector<RangeBinStats> bins;
@@ -131,10 +161,16 @@ std::vector<std::vector<Point3>> visibleSurface(const Scene& scene, const RigCon
                                                 const SceneDistance& distance,
                                                 const EvaluationOptions& options);
 
-// Evaluates a cloud (scanner_base) against the scene. rig may be null: no coverage. Parallel over
-// points and angles. Throws std::invalid_argument on invalid options or more than 1023 objects.
+// Evaluates a cloud (scanner_base) against the scene. rig may be null: no coverage and no
+// scoring by sight. frames (the cloud's frames file, loadFrames) may be null: each point is then
+// scored against the nearest surface. With them each point is traced by its time field to its
+// frame, and its camera ray at that frame's joint angle (the rig's camera, which is the truth in
+// the simulator) to the surface it met first. Parallel over points, frames and angles. Throws
+// std::invalid_argument on invalid options, more than 1023 objects, frames without a rig, or a
+// point whose time matches no frame (the frames file is not this cloud's).
 ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
-                            const std::vector<ScanPoint>& cloud, const EvaluationOptions& options);
+                            const std::vector<ScanPoint>& cloud, const EvaluationOptions& options,
+                            const std::vector<PlacedFrame>* frames = nullptr);
 
 // A JSON document: parameters, totals, outliers, objects, bins. NaN becomes null.
 std::string toJson(const ScanEvaluation& evaluation);
