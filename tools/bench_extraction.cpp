@@ -1,7 +1,11 @@
 // Benchmark (prints JSON; not a test): line extraction time for a 1920x1200 bgr8 frame holding
 // one laser line, rendered by the simulator, single-threaded; beside it, in the same process, the
-// baseline: a plain full-frame Steger (conversion and every filter over the whole image).
+// baseline: a plain full-frame Steger (conversion and every filter over the whole image); and the
+// coded projector's extraction (coloured lines, decoding, pieces) of a frame with all 54 sheets
+// over the paper's white block (sim_rig_coded.yaml, coded_white_block.yaml, the decoder options
+// of coded_decoder_sim.yaml).
 //   bench_extraction [--scene FILE] [--rig FILE] [--angle-deg A] [--runs N] [--no-baseline]
+//                    [--coded-runs N] [--no-coded]
 #include <algorithm>
 #include <chrono>
 #include <iostream>
@@ -10,9 +14,12 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "scanner/core/coded_decoding.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/line_extraction.h"
+#include "scanner/core/line_extraction_config.h"
 #include "scanner/sim/renderer.h"
+#include "scanner/sim/rig.h"
 #include "tool_args.h"
 
 int main(int argc, char** argv) {
@@ -21,8 +28,8 @@ int main(int argc, char** argv) {
   const tools::ToolArgs args(
       argc, argv,
       "usage: bench_extraction [--scene FILE] [--rig FILE] [--angle-deg A] [--runs N] "
-      "[--no-baseline]\n",
-      {"no-baseline"}, {"scene", "rig", "angle-deg", "runs"});
+      "[--no-baseline] [--coded-runs N] [--no-coded]\n",
+      {"no-baseline", "no-coded"}, {"scene", "rig", "angle-deg", "runs", "coded-runs"});
   const std::string scene_path =
       args.get("scene", std::string(SCANNER_SOURCE_DIR) + "/config/scenes/tank_clear.yaml");
   const std::string rig_path =
@@ -30,6 +37,8 @@ int main(int argc, char** argv) {
   const double angle_deg = args.number("angle-deg", 30.0, -360.0, 360.0);
   const int runs = args.integer("runs", 200, 1, 1000000);
   const bool with_baseline = !args.has("no-baseline");  // off: profiling the extractor alone
+  const bool with_coded = !args.has("no-coded");
+  const int coded_runs = args.integer("coded-runs", 20, 1, 100000);
   cv::setNumThreads(1);  // the figures are for one core
   try {
     sim::Renderer renderer(sim::loadScene(scene_path), sim::loadRig(rig_path));
@@ -66,13 +75,46 @@ int main(int argc, char** argv) {
     };
     if (baseline.empty()) baseline.push_back(0.0);
     const double median = quantile(times, 0.5), base = quantile(baseline, 0.5);
+    // The coded projector's frame, in the same process.
+    std::vector<double> coded_times;
+    size_t coded_points = 0, coded_decoded = 0;
+    if (with_coded) {
+      const std::string config = std::string(SCANNER_SOURCE_DIR) + "/config";
+      const sim::Scene coded_scene = sim::loadScene(config + "/scenes/coded_white_block.yaml");
+      const sim::RigConfig coded_rig = sim::loadRig(config + "/sim_rig_coded.yaml");
+      const sim::Renderer coded_renderer(coded_scene, coded_rig);
+      sim::FrameSpec coded_frame;
+      coded_frame.joint_angle_rad = degToRad(6.0);  // the block in the middle of the pattern
+      for (const sim::SimLaser& l : coded_rig.lasers) coded_frame.lasers_on.push_back(l.laser.id);
+      const cv::Mat coded_image = coded_renderer.render(coded_frame, sim::PixelFormat::kBgr8, 11);
+      const CodedLineExtractor coded(
+          codedProjectorOf(sim::trueCalibration(coded_rig, coded_scene.medium)),
+          loadCodedLineExtractorOptions(config + "/coded_decoder_sim.yaml"));
+      for (int i = 0; i < coded_runs; ++i) {
+        const auto a = Clock::now();
+        const LineDetections d = coded.extract(coded_image, "bgr8");
+        coded_times.push_back(ms(a, Clock::now()));
+        coded_points = d.points();
+        coded_decoded = 0;
+        for (size_t k = 0; k < d.lines.size(); ++k) {
+          if (d.line_laser_ids[k] >= 0) coded_decoded += d.lines[k].points.size();
+        }
+      }
+    }
+    if (coded_times.empty()) coded_times.push_back(0.0);
     std::cout << "{\"benchmark\": \"line_extraction\", \"image\": \"1920x1200 bgr8, one laser line "
                  "(simulator)\", \"threads\": 1, \"runs\": " << runs
               << ", \"median_ms\": " << median << ", \"p99_ms\": " << quantile(times, 0.99)
               << ", \"baseline_median_ms\": " << base << ", \"speedup\": " << base / median
               << ", \"points\": " << points << ", \"baseline_points\": " << baseline_points
               << ", \"regions\": " << regions << ", \"target_median_ms\": 5"
-              << ", \"target_speedup\": 10}\n";
+              << ", \"target_speedup\": 10"
+              << ", \"coded_image\": \"1920x1200 bgr8, 54 sheets over the white block\""
+              << ", \"coded_runs\": " << (with_coded ? coded_runs : 0)
+              << ", \"coded_median_ms\": " << quantile(coded_times, 0.5)
+              << ", \"coded_p99_ms\": " << quantile(coded_times, 0.99)
+              << ", \"coded_points\": " << coded_points
+              << ", \"coded_decoded_points\": " << coded_decoded << "}\n";
   } catch (const std::exception& e) {
     std::cerr << "bench_extraction: " << e.what() << "\n";
     return 1;

@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <stdexcept>
+#include <tuple>
 
 namespace scanner {
 
@@ -20,7 +21,9 @@ std::vector<int> decodePaper(const ColorCode& code, const std::vector<ObservedLi
     for (int j = i - half; j <= i + (n - 1 - half); ++j) window.push_back(lines[j].color);
     if (std::find(window.begin(), window.end(), -1) != window.end()) continue;
     const int start = code.sheetOfWindow(window);
-    if (start >= 0) index[i] = start + half;
+    if (start >= 0 && start + half >= lines[i].first_sheet && start + half <= lines[i].last_sheet) {
+      index[i] = start + half;
+    }
   }
   // Far from the moving average of (index - position): removed. Then along v the index never
   // decreases: an index below the last one kept is removed.
@@ -72,6 +75,7 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
     double best = kInf;  // min over s of cost[i][s + 1] - missing * s, for s < t
     int best_s = -2;
     for (int t = 0; t < sheets; ++t) {
+      const bool in_band = t >= line.first_sheet && t <= line.last_sheet;
       // candidates: s = -1 (free start), or s in [0, t - 1]
       double start = cost[i][0];
       double via = best + o.missing_sheet_cost * (t - 1);
@@ -88,7 +92,7 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
                                 : line.color == code.code[t]
                                     ? 0.0
                                     : o.wrong_color_cost * std::max(0.1, line.confidence);
-      if (prior + color_cost < cost[i + 1][t + 1]) {
+      if (in_band && prior + color_cost < cost[i + 1][t + 1]) {
         cost[i + 1][t + 1] = prior + color_cost;
         from[i + 1][t + 1] = -3 - prior_state;  // matched; came from state prior_state
       }
@@ -178,15 +182,17 @@ std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines,
   for (size_t i = 0; i < lines.size(); ++i) {
     // The centre nearest the row, if one lies within half a pixel of it.
     float best = 0.5f;
-    const ColoredLinePoint* at = nullptr;
-    for (const ColoredLinePoint& p : lines[i].points) {
-      const float d = std::abs(p.point.v - static_cast<float>(row));
+    size_t at = lines[i].points.size();
+    for (size_t k = 0; k < lines[i].points.size(); ++k) {
+      const float d = std::abs(lines[i].points[k].point.v - static_cast<float>(row));
       if (d <= best) {
         best = d;
-        at = &p;
+        at = k;
       }
     }
-    if (at) crossing.push_back(RowCrossing{i, at->point.u});
+    if (at < lines[i].points.size()) {
+      crossing.push_back(RowCrossing{i, at, lines[i].points[at].point.u});
+    }
   }
   std::sort(crossing.begin(), crossing.end(), [&](const RowCrossing& a, const RowCrossing& b) {
     return sheets_ascend_with_u ? a.u < b.u : a.u > b.u;
@@ -194,33 +200,176 @@ std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines,
   return crossing;
 }
 
-std::vector<int> decodeFrameLines(const ColorCode& code, const std::vector<ColoredPolyline>& lines,
-                                  int image_rows, bool sheets_ascend_with_u, CodedDecoder decoder,
-                                  int row_step) {
-  std::vector<std::map<int, int>> votes(lines.size());
-  std::vector<int> decoded_rows(lines.size(), 0);
-  for (int row = 0; row < image_rows; row += std::max(1, row_step)) {
+namespace {
+
+// One decoded row of a line: the centre where the row crosses it and the sheet the row gave it
+// (-1: none).
+struct RowVote {
+  size_t centre;
+  int sheet;
+};
+
+// Whether the line shows an edge of the surface between its centres a and b (a < b): it steps
+// sideways there, or its brightness changes (the median strength of the kEdgeSide centres on
+// either side differs by the ratio).
+constexpr size_t kEdgeSide = 6;
+bool edgeBetween(const std::vector<ColoredLinePoint>& points, size_t a, size_t b,
+                 const FrameDecodingOptions& o) {
+  const size_t n = points.size();
+  for (size_t k = a > 2 ? a - 2 : 1; k <= std::min(n - 1, b + 2); ++k) {
+    if (lineStepPx(points, k) > o.edge_step_px) return true;
+  }
+  const double before = medianStrength(points, a + 1 > kEdgeSide ? a + 1 - kEdgeSide : 0, a + 1);
+  const double after = medianStrength(points, b, b + kEdgeSide);
+  return before > o.edge_strength_ratio * after || after > o.edge_strength_ratio * before;
+}
+
+// A line's pieces from its rows' votes (in the order of its centres): see decodeFrameLines.
+void piecesOfLine(const std::vector<ColoredLinePoint>& points, size_t line,
+                  const std::vector<RowVote>& votes, const FrameDecodingOptions& o,
+                  std::vector<DecodedPiece>* out) {
+  const size_t centres = points.size();
+  // Runs of one sheet over the decoded votes (an undecoded row neither breaks nor joins one).
+  struct Run {
+    int sheet;
+    size_t first, last;  // vote indices
+    int count;
+  };
+  std::vector<Run> runs;
+  for (size_t k = 0; k < votes.size(); ++k) {
+    if (votes[k].sheet < 0) continue;
+    if (!runs.empty() && runs.back().sheet == votes[k].sheet) {
+      runs.back().last = k;
+      ++runs.back().count;
+    } else {
+      runs.push_back(Run{votes[k].sheet, k, k, 1});
+    }
+  }
+  // Short runs are noise; the runs either side are joined when they agree, and when they do not
+  // but the line shows no edge of the surface between them: then a row decoder erred over a
+  // stretch of one surface, and the run with more rows is taken (its agreement checked below).
+  std::vector<Run> lasting;
+  for (const Run& r : runs) {
+    if (r.count < o.min_rows) continue;
+    if (!lasting.empty() && lasting.back().sheet == r.sheet) {
+      lasting.back().last = r.last;
+      lasting.back().count += r.count;
+    } else if (!lasting.empty() &&
+               !edgeBetween(points, votes[lasting.back().last].centre, votes[r.first].centre, o)) {
+      Run& l = lasting.back();
+      if (r.count > l.count) l.sheet = r.sheet;
+      l.last = r.last;
+      l.count = std::max(l.count, r.count);
+    } else {
+      lasting.push_back(r);
+    }
+  }
+  // Each lasting run's centres: to halfway to the votes either side of it, and at the line's
+  // ends as far as the rows not sampled (row_step - 1 centres) past its first and last vote.
+  const size_t reach = static_cast<size_t>(std::max(0, o.row_step - 1));
+  size_t next = 0;  // the first centre not yet in a piece
+  auto undecoded_until = [&](size_t end) {
+    if (end > next) out->push_back(DecodedPiece{line, next, end, -1});
+    next = std::max(next, end);
+  };
+  for (const Run& r : lasting) {
+    const size_t a = votes[r.first].centre, b = votes[r.last].centre;
+    const size_t first = r.first > 0 ? (votes[r.first - 1].centre + a) / 2 + 1
+                                     : (a > reach ? a - reach : 0);
+    const size_t end = r.last + 1 < votes.size() ? (b + votes[r.last + 1].centre) / 2 + 1
+                                                 : std::min(centres, b + reach + 1);
+    int decoded = 0, agreeing = 0;
+    for (size_t k = r.first; k <= r.last; ++k) {
+      decoded += votes[k].sheet >= 0 ? 1 : 0;
+      agreeing += votes[k].sheet == r.sheet ? 1 : 0;
+    }
+    const bool agreed = agreeing >= o.min_agreement * decoded;
+    undecoded_until(std::max(first, next));
+    const size_t from = next;
+    if (end > from) {
+      out->push_back(DecodedPiece{line, from, end, agreed ? r.sheet : -1});
+      next = end;
+    }
+  }
+  undecoded_until(centres);
+}
+
+}  // namespace
+
+std::vector<DecodedPiece> decodeFrameLines(const ColorCode& code,
+                                           const std::vector<ColoredPolyline>& lines,
+                                           int image_rows, bool sheets_ascend_with_u,
+                                           const FrameDecodingOptions& options,
+                                           const CodedProjector* band_projector,
+                                           const SheetBandRange& band) {
+  if (options.row_step < 1 || options.min_rows < 1 || !(options.min_agreement > 0.5) ||
+      options.min_agreement > 1.0) {
+    throw std::invalid_argument("frame decoding needs row_step >= 1, min_rows >= 1 and a "
+                                "min_agreement in (0.5, 1]");
+  }
+  std::vector<std::vector<RowVote>> votes(lines.size());
+  for (int row = 0; row < image_rows; row += options.row_step) {
     const std::vector<RowCrossing> crossing = rowCrossings(lines, row, sheets_ascend_with_u);
     if (crossing.empty()) continue;
     std::vector<ObservedLine> observed;
     for (const RowCrossing& c : crossing) {
-      observed.push_back(ObservedLine{lines[c.line].color, lines[c.line].confidence});
+      ObservedLine o{lines[c.line].color, lines[c.line].confidence};
+      if (o.confidence < options.min_color_confidence) o.color = -1;
+      if (band_projector) {
+        const LinePoint& p = lines[c.line].points[c.centre].point;
+        std::tie(o.first_sheet, o.last_sheet) = sheetBand(*band_projector, Pixel(p.u, p.v), band);
+      }
+      observed.push_back(o);
     }
-    const std::vector<int> sheet =
-        decoder == CodedDecoder::kDp ? decodeDp(code, observed) : decodePaper(code, observed);
+    const std::vector<int> sheet = options.decoder == CodedDecoder::kDp
+                                       ? decodeDp(code, observed)
+                                       : decodePaper(code, observed);
     for (size_t k = 0; k < crossing.size(); ++k) {
-      if (sheet[k] < 0) continue;
-      ++votes[crossing[k].line][sheet[k]];
-      ++decoded_rows[crossing[k].line];
+      votes[crossing[k].line].push_back(RowVote{crossing[k].centre, sheet[k]});
     }
   }
-  std::vector<int> result(lines.size(), -1);
+  std::vector<DecodedPiece> pieces;
   for (size_t i = 0; i < lines.size(); ++i) {
-    for (const auto& [sheet, n] : votes[i]) {
-      if (2 * n > decoded_rows[i]) result[i] = sheet;
+    std::vector<RowVote>& v = votes[i];
+    std::stable_sort(v.begin(), v.end(),
+                     [](const RowVote& a, const RowVote& b) { return a.centre < b.centre; });
+    // One row crossing a line twice (a line folding back) keeps its first vote.
+    v.erase(std::unique(v.begin(), v.end(),
+                        [](const RowVote& a, const RowVote& b) { return a.centre == b.centre; }),
+            v.end());
+    piecesOfLine(lines[i].points, i, v, options, &pieces);
+  }
+  return pieces;
+}
+
+std::vector<std::vector<int>> sheetPerCentre(const std::vector<ColoredPolyline>& lines,
+                                             const std::vector<DecodedPiece>& pieces) {
+  std::vector<std::vector<int>> sheets(lines.size());
+  for (size_t i = 0; i < lines.size(); ++i) sheets[i].assign(lines[i].points.size(), -1);
+  for (const DecodedPiece& p : pieces) {
+    for (size_t k = p.first; k < p.end; ++k) sheets[p.line][k] = p.sheet;
+  }
+  return sheets;
+}
+
+std::pair<int, int> sheetBand(const CodedProjector& projector, const Pixel& pixel,
+                              const SheetBandRange& range) {
+  if (!projector.camera) return {0, std::numeric_limits<int>::max()};
+  const Ray ray = projector.camera->pixelToRay(pixel);
+  int first = std::numeric_limits<int>::max(), last = -1;
+  for (size_t i = 0; i < projector.planes.size(); ++i) {
+    const Plane& plane = projector.planes[i];
+    const double along = plane.normal.dot(ray.direction);
+    if (std::abs(along) < 1e-12) continue;
+    const double t = -plane.signedDistance(ray.origin) / along;
+    const double r = ray.at(t).norm();
+    if (t > 0 && r >= range.min_m && r <= range.max_m) {
+      first = std::min(first, static_cast<int>(i));
+      last = std::max(last, static_cast<int>(i));
     }
   }
-  return result;
+  if (last < 0) return {0, -1};
+  return {first, last};
 }
 
 CodedProjector codedProjectorOf(const Calibration& calibration) {
@@ -257,7 +406,9 @@ CodedProjector codedProjectorOf(const Calibration& calibration) {
                                   l.color + "), which no decoder can tell apart");
     }
     projector.laser_ids.push_back(l.id);
+    projector.planes.push_back(l.plane);
   }
+  projector.camera = calibration.cameraModel();
   std::string last_error;
   for (int window = 1; window <= 6 && projector.code.code.empty(); ++window) {
     try {
@@ -287,7 +438,16 @@ CodedProjector codedProjectorOf(const Calibration& calibration) {
 CodedLineExtractor::CodedLineExtractor(const CodedProjector& projector,
                                        const CodedLineExtractorOptions& options)
     : projector_(projector), options_(options) {
-  if (options_.row_step < 1) throw std::invalid_argument("row_step must be at least 1");
+  const FrameDecodingOptions& d = options_.decoding;
+  if (d.row_step < 1) throw std::invalid_argument("row_step must be at least 1");
+  if (d.min_rows < 1 || !(d.min_agreement > 0.5) || d.min_agreement > 1.0) {
+    throw std::invalid_argument("a piece of a coded line needs min_rows >= 1 rows and a "
+                                "min_agreement in (0.5, 1] of them");
+  }
+  if (!(options_.band.min_m >= 0) || !(options_.band.max_m > options_.band.min_m)) {
+    throw std::invalid_argument("the coded decoder's working range needs 0 <= band_min_m < "
+                                "band_max_m (metres from the camera)");
+  }
   if (!(options_.extraction.high_pass_sigma_px > 0)) {
     throw std::invalid_argument("the coded projector's high-pass sigma must be > 0 px (the "
                                 "paper's image minus its blur; 5 px by default)");
@@ -297,6 +457,11 @@ CodedLineExtractor::CodedLineExtractor(const CodedProjector& projector,
   for (const CodeColor& c : projector_.code.colors) {
     const auto named = options_.hues_deg.find(c.name);
     hues.push_back(named == options_.hues_deg.end() ? c.hue_deg : named->second);
+  }
+  hues_now_ = hues;
+  if (options_.follow_hue_passes < 0 || options_.follow_min_centres < 1) {
+    throw std::invalid_argument("follow_hue_passes must be >= 0 (0: the hues are held) and "
+                                "follow_min_centres >= 1");
   }
   for (const auto& named : options_.hues_deg) {
     const auto& colors = projector_.code.colors;
@@ -308,19 +473,75 @@ CodedLineExtractor::CodedLineExtractor(const CodedProjector& projector,
   }
 }
 
+std::vector<std::optional<double>> decodedHueOffsets(const ColorCode& code,
+                                                     const std::vector<ColoredPolyline>& lines,
+                                                     const std::vector<DecodedPiece>& pieces,
+                                                     const std::vector<double>& expected,
+                                                     double min_saturation, int min_centres) {
+  std::vector<std::vector<double>> offsets(code.colors.size());
+  for (const DecodedPiece& piece : pieces) {
+    if (piece.sheet < 0) continue;
+    const size_t color = static_cast<size_t>(code.code[static_cast<size_t>(piece.sheet)]);
+    for (size_t k = piece.first; k < piece.end; ++k) {
+      const ColoredLinePoint& p = lines[piece.line].points[k];
+      if (p.saturation < min_saturation) continue;
+      offsets[color].push_back(std::remainder(p.hue_deg - expected[color], 360.0));
+    }
+  }
+  std::vector<std::optional<double>> out(code.colors.size());
+  for (size_t c = 0; c < offsets.size(); ++c) {
+    std::vector<double>& o = offsets[c];
+    if (static_cast<int>(o.size()) < std::max(1, min_centres)) continue;
+    std::nth_element(o.begin(), o.begin() + static_cast<std::ptrdiff_t>(o.size() / 2), o.end());
+    out[c] = o[o.size() / 2];
+  }
+  return out;
+}
+
+std::vector<double> CodedLineExtractor::hues() const {
+  std::lock_guard<std::mutex> lock(hues_mutex_);
+  return hues_now_;
+}
+
 LineDetections CodedLineExtractor::extract(const cv::Mat& image, const std::string& encoding) const {
-  const std::vector<ColoredPolyline> lines =
-      extractColoredLines(image, encoding, projector_.code, options_.extraction);
-  const std::vector<int> sheets =
-      decodeFrameLines(projector_.code, lines, image.rows, projector_.sheets_ascend_with_u,
-                       options_.decoder, options_.row_step);
+  CodedExtractionOptions extraction = options_.extraction;
+  const LineCentres centres = findLineCentres(image, encoding, extraction);
+  std::vector<ColoredPolyline> lines;
+  std::vector<DecodedPiece> pieces;
+  for (int pass = 0;; ++pass) {
+    lines = colorLines(centres, projector_.code, extraction);
+    pieces = decodeFrameLines(projector_.code, lines, image.rows, projector_.sheets_ascend_with_u,
+                              options_.decoding, &projector_, options_.band);
+    if (pass >= options_.follow_hue_passes) break;
+    const std::vector<std::optional<double>> offsets =
+        decodedHueOffsets(projector_.code, lines, pieces, extraction.expected_hues_deg,
+                          extraction.min_saturation, options_.follow_min_centres);
+    bool moved = false;
+    for (size_t c = 0; c < offsets.size(); ++c) {
+      if (offsets[c] && std::abs(*offsets[c]) >= options_.follow_min_shift_deg) {
+        extraction.expected_hues_deg[c] =
+            std::fmod(extraction.expected_hues_deg[c] + *offsets[c] + 360.0, 360.0);
+        moved = true;
+      }
+    }
+    if (!moved) break;
+  }
+  {
+    std::lock_guard<std::mutex> lock(hues_mutex_);
+    hues_now_ = extraction.expected_hues_deg;
+  }
   LineDetections out;
-  out.lines.resize(lines.size());
-  out.line_laser_ids.resize(lines.size(), -1);
-  for (size_t i = 0; i < lines.size(); ++i) {
-    out.lines[i].points.reserve(lines[i].points.size());
-    for (const ColoredLinePoint& p : lines[i].points) out.lines[i].points.push_back(p.point);
-    if (sheets[i] >= 0) out.line_laser_ids[i] = projector_.laser_ids[static_cast<size_t>(sheets[i])];
+  out.lines.reserve(pieces.size());
+  out.line_laser_ids.reserve(pieces.size());
+  for (const DecodedPiece& piece : pieces) {
+    LinePolyline line;
+    line.points.reserve(piece.end - piece.first);
+    for (size_t k = piece.first; k < piece.end; ++k) {
+      line.points.push_back(lines[piece.line].points[k].point);
+    }
+    out.lines.push_back(std::move(line));
+    out.line_laser_ids.push_back(
+        piece.sheet >= 0 ? projector_.laser_ids[static_cast<size_t>(piece.sheet)] : -1);
   }
   return out;
 }

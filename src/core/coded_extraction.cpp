@@ -19,6 +19,123 @@ cv::Vec3f sample(const cv::Mat& image, float u, float v) {
   return (a * (1 - fx) + b * fx) * (1 - fy) + (c * (1 - fx) + d * fx) * fy;
 }
 
+// The colour most of a line's centres have (weighted by confidence) and its share.
+void takeMajorityColor(ColoredPolyline* line, size_t colors) {
+  std::vector<double> weight(colors, 0.0);
+  for (const ColoredLinePoint& p : line->points) {
+    if (p.color >= 0) weight[static_cast<size_t>(p.color)] += p.confidence;
+  }
+  const auto best = std::max_element(weight.begin(), weight.end());
+  if (best != weight.end() && *best > 0) {
+    line->color = static_cast<int>(best - weight.begin());
+    line->confidence = static_cast<float>(*best / static_cast<double>(line->points.size()));
+  }
+}
+
+// Where a line steps sideways by more than max_px (lineStepPx), the largest step of a
+// neighbourhood only.
+std::vector<size_t> stepsAcross(const std::vector<ColoredLinePoint>& points, double max_px) {
+  std::vector<size_t> steps;
+  const size_t n = points.size();
+  if (!(max_px > 0) || n < 2 * kLineStepFit) return steps;
+  std::vector<double> step(n, 0.0);
+  for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) step[k] = lineStepPx(points, k);
+  for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) {
+    if (step[k] <= max_px) continue;
+    bool largest = true;
+    for (size_t j = k - kLineStepFit; j <= std::min(n - 1, k + kLineStepFit); ++j) {
+      if (step[j] > step[k] || (step[j] == step[k] && j < k)) largest = false;
+    }
+    if (largest) steps.push_back(k);
+  }
+  return steps;
+}
+
+// Where a line's brightness changes: the centres k at which the median strength of the
+// kLineStepFit centres before k and of those from k on differ by more than the ratio (the
+// largest change of a neighbourhood only). The albedo or the range changes there.
+std::vector<size_t> brightnessChangesAcross(const std::vector<ColoredLinePoint>& points,
+                                            double max_ratio) {
+  std::vector<size_t> changes;
+  const size_t n = points.size();
+  if (!(max_ratio > 1) || n < 2 * kLineStepFit) return changes;
+  std::vector<double> ratio(n, 1.0);
+  for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) {
+    const double before = medianStrength(points, k - kLineStepFit, k);
+    const double after = medianStrength(points, k, k + kLineStepFit);
+    ratio[k] = std::max(before, after) / std::max(1e-9, std::min(before, after));
+  }
+  for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) {
+    if (ratio[k] <= max_ratio) continue;
+    bool largest = true;
+    for (size_t j = k - kLineStepFit; j <= std::min(n - 1, k + kLineStepFit); ++j) {
+      if (ratio[j] > ratio[k] || (ratio[j] == ratio[k] && j < k)) largest = false;
+    }
+    if (largest) changes.push_back(k);
+  }
+  return changes;
+}
+
+// A linked line cut where its centres' colour changes for good: at a depth edge the centres of
+// one sheet on the near surface link on to another sheet's on the far one (the jump moves a line
+// by whole sheet spacings, and some line always lies within the link distance), and their colours
+// differ. A change lasting fewer than min_color_run centres is noise and cuts nothing; centres
+// with no colour never cut. It is cut too where it steps sideways (stepsAcross), which catches
+// the sheets of one colour. Each piece takes its own colour; pieces shorter than min_points are
+// dropped.
+std::vector<ColoredPolyline> cutAtColorChanges(const std::vector<ColoredLinePoint>& points,
+                                               size_t colors, const CodedExtractionOptions& o) {
+  // Runs of one colour over the coloured centres: [first, last] centre indices.
+  struct Run {
+    int color;
+    size_t first, last, count;
+  };
+  std::vector<Run> runs;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const int c = points[i].color;
+    if (c < 0) continue;
+    if (!runs.empty() && runs.back().color == c) {
+      runs.back().last = i;
+      ++runs.back().count;
+    } else {
+      runs.push_back(Run{c, i, i, 1});
+    }
+  }
+  // Short runs are noise: dropped, and the runs either side of one joined when they agree.
+  std::vector<Run> lasting;
+  for (const Run& r : runs) {
+    if (static_cast<int>(r.count) < o.min_color_run) continue;
+    if (!lasting.empty() && lasting.back().color == r.color) {
+      lasting.back().last = r.last;
+      lasting.back().count += r.count;
+    } else {
+      lasting.push_back(r);
+    }
+  }
+  std::vector<size_t> cuts;  // a piece starts at each
+  for (size_t k = 1; k < lasting.size(); ++k) {
+    cuts.push_back((lasting[k - 1].last + 1 + lasting[k].first) / 2);
+  }
+  for (const size_t k : stepsAcross(points, o.max_step_px)) cuts.push_back(k);
+  for (const size_t k : brightnessChangesAcross(points, o.max_brightness_ratio)) cuts.push_back(k);
+  std::sort(cuts.begin(), cuts.end());
+  cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());
+  cuts.push_back(points.size());
+  std::vector<ColoredPolyline> pieces;
+  size_t begin = 0;
+  for (const size_t end : cuts) {
+    if (static_cast<int>(end - begin) >= std::max(1, o.steger.min_points)) {
+      ColoredPolyline piece;
+      piece.points.assign(points.begin() + static_cast<std::ptrdiff_t>(begin),
+                          points.begin() + static_cast<std::ptrdiff_t>(end));
+      takeMajorityColor(&piece, colors);
+      pieces.push_back(std::move(piece));
+    }
+    begin = end;
+  }
+  return pieces;
+}
+
 }  // namespace
 
 ColorClass classifyColor(double r, double g, double b, const ColorCode& code,
@@ -69,14 +186,47 @@ double sensorHueDeg(const Rgb& channel_response) {
       .hue_deg;
 }
 
-std::vector<ColoredPolyline> extractColoredLines(const cv::Mat& image, const std::string& encoding,
-                                                 const ColorCode& code,
-                                                 const CodedExtractionOptions& options) {
+double medianStrength(const std::vector<ColoredLinePoint>& points, size_t begin, size_t end) {
+  std::vector<float> s;
+  for (size_t k = begin; k < std::min(end, points.size()); ++k) s.push_back(points[k].point.strength);
+  if (s.empty()) return 0.0;
+  std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2), s.end());
+  return s[s.size() / 2];
+}
+
+double lineStepPx(const std::vector<ColoredLinePoint>& points, size_t k) {
+  const size_t n = points.size();
+  if (k == 0 || k >= n) return 0.0;
+  const size_t begin = k >= kLineStepFit ? k - kLineStepFit : 0;
+  const size_t end = std::min(n, k + kLineStepFit);
+  auto fitAt = [&](size_t from, size_t to, double v) {  // the least-squares line u(v) at v
+    double sv = 0, su = 0, svv = 0, suv = 0;
+    for (size_t i = from; i < to; ++i) {
+      const double pv = points[i].point.v, pu = points[i].point.u;
+      sv += pv;
+      su += pu;
+      svv += pv * pv;
+      suv += pu * pv;
+    }
+    const double m = static_cast<double>(to - from), den = m * svv - sv * sv;
+    if (std::abs(den) < 1e-9) return su / m;
+    const double slope = (m * suv - sv * su) / den;
+    return (su - slope * sv) / m + slope * v;
+  };
+  const double v = 0.5 * (points[k - 1].point.v + points[k].point.v);
+  return std::abs(fitAt(begin, k, v) - fitAt(k, end, v));
+}
+
+void checkHues(const ColorCode& code, const CodedExtractionOptions& options) {
   if (!options.expected_hues_deg.empty() &&
       options.expected_hues_deg.size() != code.colors.size()) {
     throw std::invalid_argument("expected_hues_deg must hold one hue per colour of the code (" +
                                 std::to_string(code.colors.size()) + ")");
   }
+}
+
+LineCentres findLineCentres(const cv::Mat& image, const std::string& encoding,
+                            const CodedExtractionOptions& options) {
   // The paper's high-pass: each channel minus its Gaussian blur, negative parts dropped.
   const cv::Mat rgb = colorImageRgb(image, encoding);
   cv::Mat blur;
@@ -92,28 +242,42 @@ std::vector<ColoredPolyline> extractColoredLines(const cv::Mat& image, const std
   line_options.segmentation.min_signal = options.min_signal;
   line_options.segmentation.high_pass_sigma_px = 0.0;
   line_options.steger = options.steger;
-  const LineDetections found = LineExtractor(line_options).extractFromSignal(signal);
+  LineCentres out;
+  out.lines = LineExtractor(line_options).extractFromSignal(signal).lines;
+  out.rgb.resize(out.lines.size());
+  for (size_t i = 0; i < out.lines.size(); ++i) {
+    out.rgb[i].reserve(out.lines[i].points.size());
+    for (const LinePoint& p : out.lines[i].points) out.rgb[i].push_back(sample(high, p.u, p.v));
+  }
+  return out;
+}
 
+std::vector<ColoredPolyline> colorLines(const LineCentres& centres, const ColorCode& code,
+                                        const CodedExtractionOptions& options) {
+  checkHues(code, options);
   std::vector<ColoredPolyline> lines;
-  for (const LinePolyline& poly : found.lines) {
-    ColoredPolyline out;
-    std::vector<double> weight(code.colors.size(), 0.0);
-    double total = 0;
-    for (const LinePoint& p : poly.points) {
-      const cv::Vec3f v = sample(high, p.u, p.v);
+  for (size_t i = 0; i < centres.lines.size(); ++i) {
+    const LinePolyline& poly = centres.lines[i];
+    std::vector<ColoredLinePoint> points;
+    points.reserve(poly.points.size());
+    for (size_t k = 0; k < poly.points.size(); ++k) {
+      const cv::Vec3f& v = centres.rgb[i][k];
       const ColorClass c = classifyColor(v[0], v[1], v[2], code, options);
-      out.points.push_back(ColoredLinePoint{p, c.color, c.confidence});
-      if (c.color >= 0) weight[c.color] += c.confidence;
-      total += 1.0;
+      points.push_back(ColoredLinePoint{poly.points[k], c.color, c.confidence, c.hue_deg,
+                                        c.saturation});
     }
-    const auto best = std::max_element(weight.begin(), weight.end());
-    if (*best > 0) {
-      out.color = static_cast<int>(best - weight.begin());
-      out.confidence = static_cast<float>(*best / total);
+    for (ColoredPolyline& piece : cutAtColorChanges(points, code.colors.size(), options)) {
+      lines.push_back(std::move(piece));
     }
-    lines.push_back(std::move(out));
   }
   return lines;
+}
+
+std::vector<ColoredPolyline> extractColoredLines(const cv::Mat& image, const std::string& encoding,
+                                                 const ColorCode& code,
+                                                 const CodedExtractionOptions& options) {
+  checkHues(code, options);
+  return colorLines(findLineCentres(image, encoding, options), code, options);
 }
 
 }  // namespace scanner

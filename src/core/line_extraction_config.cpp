@@ -61,7 +61,7 @@ std::string codedLineExtractorOptionsToYaml(const CodedLineExtractorOptions& opt
   std::ostringstream out;
   std::istringstream lines(comment);
   for (std::string line; std::getline(lines, line);) out << "# " << line << "\n";
-  out << "decoder: " << (options.decoder == CodedDecoder::kDp ? "dp" : "paper") << "\n";
+  out << "decoder: " << (options.decoding.decoder == CodedDecoder::kDp ? "dp" : "paper") << "\n";
   if (!options.hues_deg.empty()) {
     out << "hues_deg: {";
     bool first = true;

@@ -135,11 +135,24 @@ std::string toYaml(const LineExtractionSettings& s) {
   w.number("max_wait_s", s.pairing.max_wait_s);
   w.integer("trigger_queue_size", static_cast<long long>(s.pairing.max_triggers));
   w.integer("frame_queue_size", static_cast<long long>(s.pairing.max_frames));
-  w.text("decoder", s.coded.decoder == CodedDecoder::kDp ? "dp" : "paper");
-  w.integer("row_step", s.coded.row_step);
+  w.text("decoder", s.coded.decoding.decoder == CodedDecoder::kDp ? "dp" : "paper");
+  w.integer("row_step", s.coded.decoding.row_step);
   w.numbers("hues_deg", s.coded.hues_deg);
   w.number("min_saturation", s.coded.extraction.min_saturation);
   w.number("max_hue_distance_deg", s.coded.extraction.max_hue_distance_deg);
+  w.integer("min_color_run", s.coded.extraction.min_color_run);
+  w.number("max_step_px", s.coded.extraction.max_step_px);
+  w.number("max_brightness_ratio", s.coded.extraction.max_brightness_ratio);
+  w.integer("min_rows", s.coded.decoding.min_rows);
+  w.number("min_agreement", s.coded.decoding.min_agreement);
+  w.number("edge_step_px", s.coded.decoding.edge_step_px);
+  w.number("edge_strength_ratio", s.coded.decoding.edge_strength_ratio);
+  w.number("min_color_confidence", s.coded.decoding.min_color_confidence);
+  w.integer("follow_hue_passes", s.coded.follow_hue_passes);
+  w.integer("follow_min_centres", s.coded.follow_min_centres);
+  w.number("follow_min_shift_deg", s.coded.follow_min_shift_deg);
+  w.number("band_min_m", s.coded.band.min_m);
+  w.number("band_max_m", s.coded.band.max_m);
   return w.str();
 }
 
@@ -197,9 +210,9 @@ void readPairingKeys(StrictMap& m, FramePairingOptions* p) {
 
 void readCodedKeys(StrictMap& m, CodedLineExtractorOptions* c) {
   const std::string decoder =
-      m.choice("decoder", {"dp", "paper"}, c->decoder == CodedDecoder::kDp ? "dp" : "paper");
-  c->decoder = decoder == "dp" ? CodedDecoder::kDp : CodedDecoder::kPaper;
-  c->row_step = m.integerInRange("row_step", 1, 64, c->row_step);
+      m.choice("decoder", {"dp", "paper"}, c->decoding.decoder == CodedDecoder::kDp ? "dp" : "paper");
+  c->decoding.decoder = decoder == "dp" ? CodedDecoder::kDp : CodedDecoder::kPaper;
+  c->decoding.row_step = m.integerInRange("row_step", 1, 64, c->decoding.row_step);
   if (m.defined("hues_deg")) {
     StrictMap hues = m.map("hues_deg");
     c->hues_deg.clear();
@@ -211,6 +224,25 @@ void readCodedKeys(StrictMap& m, CodedLineExtractorOptions* c) {
   CodedExtractionOptions& e = c->extraction;
   e.min_saturation = m.inRange("min_saturation", 0.0, 1.0, e.min_saturation);
   e.max_hue_distance_deg = m.inRange("max_hue_distance_deg", 1.0, 90.0, e.max_hue_distance_deg);
+  e.min_color_run = m.integerInRange("min_color_run", 1, 1000, e.min_color_run);
+  e.max_step_px = m.inRange("max_step_px", 0.0, 10.0, e.max_step_px);
+  e.max_brightness_ratio = m.inRange("max_brightness_ratio", 0.0, 100.0, e.max_brightness_ratio);
+  FrameDecodingOptions& d = c->decoding;
+  d.min_rows = m.integerInRange("min_rows", 1, 1000, d.min_rows);
+  d.min_agreement = m.inRange("min_agreement", 0.51, 1.0, d.min_agreement);
+  d.edge_step_px = m.inRange("edge_step_px", 0.0, 10.0, d.edge_step_px);
+  d.edge_strength_ratio = m.inRange("edge_strength_ratio", 1.0, 100.0, d.edge_strength_ratio);
+  d.min_color_confidence = m.inRange("min_color_confidence", 0.0, 1.0, d.min_color_confidence);
+  c->follow_hue_passes = m.integerInRange("follow_hue_passes", 0, 10, c->follow_hue_passes);
+  c->follow_min_centres = m.integerInRange("follow_min_centres", 1, 1000000, c->follow_min_centres);
+  c->follow_min_shift_deg = m.inRange("follow_min_shift_deg", 0.0, 90.0, c->follow_min_shift_deg);
+  c->band.min_m = m.inRange("band_min_m", 0.0, 100.0, c->band.min_m);
+  c->band.max_m = m.inRange("band_max_m", 0.0, 100.0, c->band.max_m);
+  if (!(c->band.max_m > c->band.min_m)) {
+    throw ConfigError("band_max_m (" + std::to_string(c->band.max_m) +
+                      ") must be greater than band_min_m (" + std::to_string(c->band.min_m) +
+                      "): the coded decoder's working range");
+  }
 }
 
 LineExtractionSettings readLineExtractionSettings(const std::string& yaml,

@@ -153,7 +153,7 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
   const std::string what =
       coded_projector_
           ? "coded projector (" + std::to_string(coded_projector_->laser_ids.size()) +
-                " sheets, " + (settings_.coded.decoder == CodedDecoder::kDp ? "dp" : "paper") +
+                " sheets, " + (settings_.coded.decoding.decoder == CodedDecoder::kDp ? "dp" : "paper") +
                 " decoder)"
           : laserColorName(settings_.extractor.segmentation.color);
   ROS_INFO_STREAM("line_extractor: " << what << " lines in " << image_sub_.getTopic() << " -> "

@@ -943,10 +943,25 @@ BlockMeasurement measureBlock(const SceneObject& block, const SceneObject& board
   if (block.type != SceneObject::Type::kBox) {
     throw std::invalid_argument("measureBlock: " + block.label + " is not a box");
   }
-  // The block's axes, shortest to longest edge.
-  int order[3] = {0, 1, 2};
-  std::sort(order, order + 3, [&](int a, int b) { return block.size[a] < block.size[b]; });
-  const int thin = order[0], mid = order[1], longest = order[2];
+  // The block's axes: its depth along the one nearest the normal of the board it stands on
+  // (a box board's thinnest axis, a plane's normal), its width and length along the shorter and
+  // the longer of the other two. (A block may stand off the board by more than it is wide.)
+  Vector3 board_normal = board.normal;
+  if (board.type == SceneObject::Type::kBox) {
+    int board_thin = 0;
+    for (int a = 1; a < 3; ++a) {
+      if (board.size[a] < board.size[board_thin]) board_thin = a;
+    }
+    board_normal = board.rotation.col(board_thin);
+  }
+  const Vector3 normal_in_block = block.rotation.transpose() * board_normal;
+  const Vector3 to_board = block.rotation.transpose() * (board.center - block.center);
+  int thin = 0;
+  for (int a = 1; a < 3; ++a) {
+    if (std::abs(normal_in_block[a]) > std::abs(normal_in_block[thin])) thin = a;
+  }
+  int mid = (thin + 1) % 3, longest = (thin + 2) % 3;
+  if (block.size[mid] > block.size[longest]) std::swap(mid, longest);
   std::vector<Vector3> on_block, on_board;
   for (const Point3& p : points) {
     const Vector3 q = block.rotation.transpose() * (p - block.center);
@@ -967,7 +982,6 @@ BlockMeasurement measureBlock(const SceneObject& block, const SceneObject& board
   if (on_block.empty()) return m;
   // The face towards the camera: the one away from the board the block stands on. (Counting
   // points would not do: the board beside the block lies within the tolerance of its base.)
-  const Vector3 to_board = block.rotation.transpose() * (board.center - block.center);
   const double side = to_board[thin] > 0 ? -1.0 : 1.0;
   std::vector<double> face, along_long, along_mid;
   for (const Vector3& q : on_block) {

@@ -147,14 +147,14 @@ TEST(LineExtractorConfig, EveryShippedFileLoadsAndBuildsAnExtractor) {
 // reads back as written, and a bad key in it is still named.
 TEST(CodedLineExtractorConfig, WrittenOptionsReadBack) {
   CodedLineExtractorOptions o;
-  o.decoder = CodedDecoder::kPaper;
+  o.decoding.decoder = CodedDecoder::kPaper;
   o.hues_deg = {{"red", 4.14}, {"magenta", 251.96}};
   o.extraction.min_saturation = 0.3;
   o.extraction.max_hue_distance_deg = 25;
   const std::string text = codedLineExtractorOptionsToYaml(o, "measured\nfrom 6 poses");
   EXPECT_EQ(text.rfind("# measured\n# from 6 poses\n", 0), 0u) << text;
   const CodedLineExtractorOptions back = parseCodedLineExtractorOptions(text, "hues.yaml");
-  EXPECT_EQ(back.decoder, CodedDecoder::kPaper);
+  EXPECT_EQ(back.decoding.decoder, CodedDecoder::kPaper);
   ASSERT_EQ(back.hues_deg.size(), 2u);
   EXPECT_NEAR(back.hues_deg.at("red"), 4.1, 1e-9);
   EXPECT_NEAR(back.hues_deg.at("magenta"), 252.0, 1e-9);

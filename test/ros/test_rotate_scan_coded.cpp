@@ -17,7 +17,9 @@
 
 #include "scanner/ScanProgress.h"
 #include "scanner/core/scan_cloud.h"
+#include "scanner/core/scan_frames.h"
 #include "scanner/ros/topics.h"
+#include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
 #include "../support/diagnostics.h"
@@ -29,8 +31,9 @@ namespace {
 
 TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   ros::NodeHandle nh, pnh("~");
-  std::string output, scene_path, bag, coded_config;
+  std::string output, scene_path, rig_path, bag, coded_config;
   ASSERT_TRUE(pnh.getParam("output", output));
+  ASSERT_TRUE(pnh.getParam("rig", rig_path));
   ASSERT_TRUE(pnh.getParam("scene", scene_path));
   ASSERT_TRUE(pnh.getParam("bag", bag));
   ASSERT_TRUE(pnh.getParam("coded_config", coded_config));
@@ -73,18 +76,26 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
       << "no saved cloud at " << output;
   const std::vector<ScanPoint> points = loadPly(output);
   const sim::Scene scene = sim::loadScene(scene_path);
+  // Scored by what the camera saw (the frames saved beside the cloud).
+  const std::vector<PlacedFrame> frames = loadFrames(framesPathFor(output));
+  const sim::RigConfig rig = sim::loadRig(rig_path);
   sim::EvaluationOptions options;
+  options.coverage = false;
   options.bin_edges_m = {};
   options.bin_labels = {"about 1 m"};
-  const sim::ScanEvaluation eval = sim::evaluateScan(scene, nullptr, points, options);
+  const sim::ScanEvaluation eval = sim::evaluateScan(scene, &rig, points, options, &frames);
   std::printf("%s\n", sim::toTable(eval).c_str());
+  ASSERT_TRUE(eval.scored_by_sight);
   EXPECT_LT(eval.outlier_percent, 1.0);
   ASSERT_EQ(eval.bins.size(), 1u);
   EXPECT_LT(eval.bins[0].distance.rms_mm, 1.0);
 
-  // The block as the paper measured it; its bound is 1.4 % of the range (14 mm at 1 m).
+  // The block as the paper measured it, from the points on what the camera saw; its bound is
+  // 1.4 % of the range (14 mm at 1 m).
   std::vector<Point3> base;
-  for (const ScanPoint& p : points) base.emplace_back(p.x, p.y, p.z);
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (eval.verdicts[i] >= 0) base.emplace_back(points[i].x, points[i].y, points[i].z);
+  }
   const sim::SceneObject* block = nullptr;
   const sim::SceneObject* board = nullptr;
   for (const sim::SceneObject& o : scene.objects) {
@@ -93,16 +104,22 @@ TEST(RotateScanCoded, ASweepOverTheWhiteBlockMeasuresIt) {
   }
   ASSERT_TRUE(block && board);
   const sim::BlockMeasurement m = sim::measureBlock(*block, *board, base);
+  const sim::ObjectStats& block_stats = eval.objects[block - &scene.objects[0]];
   std::printf("white block from the scan: %zu points (paper: 14166), length %.1f mm, width %.1f "
-              "mm, depth %.1f mm (truth 140 x 20 x 20)\n", m.points, m.length_m * 1e3,
-              m.width_m * 1e3, m.depth_m * 1e3);
+              "mm, depth %.1f mm (truth 140 x 20 x 20); %zu points its camera saw it for lie on "
+              "another surface (%.2f %%)\n", m.points, m.length_m * 1e3, m.width_m * 1e3,
+              m.depth_m * 1e3, block_stats.wrong_surface, block_stats.wrong_surface_percent);
   // The paper's figure to beat: 14,166 points. (The frames taken before the joint starts repeat
-  // the first view; the accumulator leaves them out.)
+  // the first view; the accumulator leaves them out.) Issue 16's targets: under 0.5 % of the
+  // block's points on a wrong surface (lines on the block decoded with the board's sheets put
+  // 10.5 % there), length within 5 mm, width and depth within 2 mm.
   EXPECT_GT(m.points, 14166u);
-  EXPECT_NEAR(m.length_m, 0.140, 0.014);
-  EXPECT_NEAR(m.width_m, 0.020, 0.014);
+  EXPECT_GT(block_stats.distance.points, 0u);
+  EXPECT_LT(block_stats.wrong_surface_percent, 0.5);
+  EXPECT_NEAR(m.length_m, 0.140, 0.005);
+  EXPECT_NEAR(m.width_m, 0.020, 0.002);
   ASSERT_TRUE(m.has_depth);
-  EXPECT_NEAR(m.depth_m, 0.020, 0.014);
+  EXPECT_NEAR(m.depth_m, 0.020, 0.002);
 
   // The offline tool decodes the recorded frames as the live chain did: the same cloud. The
   // recorder closes the bag on SIGINT, as at the end of a launch.

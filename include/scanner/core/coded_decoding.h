@@ -17,12 +17,17 @@
 // and miscoloured lines.
 #pragma once
 
+#include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
 #include "scanner/core/calibration.h"
+#include "scanner/core/camera_model.h"
 #include "scanner/core/coded_extraction.h"
 #include "scanner/core/color_code.h"
 
@@ -32,6 +37,10 @@ namespace scanner {
 struct ObservedLine {
   int color = -1;            // index into the code's colours; -1: unclassified
   double confidence = 1.0;   // of the colour, 0..1
+  // The sheets it can be: where the line lies, only these sheets' light falls within the working
+  // range (sheetBand). The decoders match it to no other.
+  int first_sheet = 0;
+  int last_sheet = std::numeric_limits<int>::max();
 };
 
 struct PaperDecoderOptions {
@@ -61,20 +70,71 @@ std::vector<int> decodeDp(const ColorCode& code, const std::vector<ObservedLine>
 enum class CodedDecoder { kPaper, kDp };
 
 // The lines one image row crosses, in the order the sheets run across the image: each line's
-// index into `lines` and the u where it crosses.
+// index into `lines`, the centre nearest the row and the u where it crosses.
 struct RowCrossing {
   size_t line = 0;
+  size_t centre = 0;
   float u = 0.0f;
 };
 std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines, int row,
                                       bool sheets_ascend_with_u);
 
-// The sheet of every coloured line of a frame: each image row (every row_step-th) is decoded
-// across the lines it crosses, and each line takes the sheet most of its rows gave it (-1 when
-// none, or when no sheet has more than half of its decoded rows).
-std::vector<int> decodeFrameLines(const ColorCode& code, const std::vector<ColoredPolyline>& lines,
-                                  int image_rows, bool sheets_ascend_with_u, CodedDecoder decoder,
-                                  int row_step = 2);
+// The centres [first, end) of lines[line], decoded as one sheet (-1: not decoded).
+struct DecodedPiece {
+  size_t line = 0;
+  size_t first = 0, end = 0;
+  int sheet = -1;
+};
+
+struct FrameDecodingOptions {
+  CodedDecoder decoder = CodedDecoder::kDp;
+  int row_step = 2;  // every row_step-th image row is decoded
+  // A piece of a line is decoded when at least this many of its rows in a row gave it one sheet
+  // (fewer are noise: they neither decode nor cut a piece)...
+  int min_rows = 3;
+  // ... and that sheet has at least this share of the piece's decoded rows.
+  double min_agreement = 2.0 / 3.0;
+  // Where the rows' sheet changes along a line, the line is cut only where it shows an edge of
+  // the surface: it steps sideways by more than this (px, lineStepPx) ...
+  double edge_step_px = 0.15;
+  // ... or its brightness changes by this ratio (median strength either side). Elsewhere a row
+  // decoder erred over a stretch of one surface, and the sheet with more rows is kept.
+  double edge_strength_ratio = 1.4;
+  // A line whose colour has less than this share of its centres' weight is read as one of no
+  // colour (a piece of one colour has about 0.9).
+  double min_color_confidence = 0.6;
+};
+
+// The working range of the coded decoder: a line's sheet must put its points this far from the
+// camera (metres), which bands each sheet's line into part of the image.
+struct SheetBandRange {
+  double min_m = 0.4;
+  double max_m = 3.0;
+};
+
+struct CodedProjector;
+
+// The sheet of every piece of every coloured line of a frame. Each image row (every row_step-th)
+// is decoded across the lines it crosses; then each line is cut where its rows' sheets change
+// for good, and each piece takes the sheet its rows gave it. A line is not one sheet's: at a
+// depth edge one sheet's line on the near surface links on to another's on the far one (and the
+// colour cut, cutAtColorChanges, misses the sheets of one colour), and the majority of its rows
+// would give the near piece the far sheet, moving it onto the far surface. The centres between
+// two pieces of different sheets, and at a line's end past its last decoded row, are left out;
+// so is a piece whose rows do not agree (min_rows, min_agreement). The pieces of each line
+// cover its centres in order, the undecoded ones with sheet -1.
+// With `band`, each crossing can only be the sheets sheetBand gives its centre.
+std::vector<DecodedPiece> decodeFrameLines(const ColorCode& code,
+                                           const std::vector<ColoredPolyline>& lines,
+                                           int image_rows, bool sheets_ascend_with_u,
+                                           const FrameDecodingOptions& options =
+                                               FrameDecodingOptions(),
+                                           const CodedProjector* band_projector = nullptr,
+                                           const SheetBandRange& band = SheetBandRange());
+
+// Each centre's sheet (-1: none) from the pieces, per line.
+std::vector<std::vector<int>> sheetPerCentre(const std::vector<ColoredPolyline>& lines,
+                                             const std::vector<DecodedPiece>& pieces);
 
 // The coded projector as a calibration file describes it: its lasers in id order are the
 // pattern's sheets, each with its colour.
@@ -85,7 +145,15 @@ struct CodedProjector {
   // planes where they cross the optical axis's row 1 m out; their order is the same at every range
   // in front of the projector.
   bool sheets_ascend_with_u = true;
+  // Sheet i's plane (camera_optical) and the camera, for the sheets a pixel can see (sheetBand).
+  std::vector<Plane> planes;
+  std::optional<CameraModel> camera;
 };
+
+// The sheets whose planes the pixel's ray meets within the range, as (first, last) sheet indices;
+// (0, -1) when none. Every sheet when the projector has no camera.
+std::pair<int, int> sheetBand(const CodedProjector& projector, const Pixel& pixel,
+                              const SheetBandRange& range);
 
 // Throws std::invalid_argument naming what is wrong: fewer than 3 lasers, a laser whose colour
 // is not one of sixColors(), two neighbouring sheets of one colour, no window length up to 6
@@ -95,16 +163,26 @@ CodedProjector codedProjectorOf(const Calibration& calibration);
 
 struct CodedLineExtractorOptions {
   CodedExtractionOptions extraction;
-  CodedDecoder decoder = CodedDecoder::kDp;
-  int row_step = 2;  // every row_step-th image row is decoded
+  FrameDecodingOptions decoding;
+  SheetBandRange band;  // where the projector has its planes and camera (codedProjectorOf)
   // The hue each colour has in this camera's images, by colour name (e.g. {"red", 4.1}); a
   // colour not named keeps its nominal hue (sixColors()). The camera's filters move them:
   // sensorHueDeg of the colour's channel response.
   std::map<std::string, double> hues_deg;
+  // The hues follow the range through a scan: each frame is decoded with the hues given, then
+  // each colour's hue is moved to the median hue of the centres decoded as its sheets and the
+  // frame's colours decoded again, up to this many times (0: the hues are held as given). A
+  // colour of two diodes changes hue with range (magenta: 254 degrees at 1 m, 237 at 2 m). Each
+  // frame starts from the hues given, so that a frame decodes the same whatever came before it
+  // (live, and offline in any order).
+  int follow_hue_passes = 2;
+  int follow_min_centres = 100;  // a colour with fewer such centres in a frame is left as it is
+  double follow_min_shift_deg = 1.0;  // smaller corrections are not worth another pass
 };
 
-// The coded projector's frame extractor: the coloured lines (extractColoredLines), each line's
-// sheet (decodeFrameLines), and its laser id in LineDetections::line_laser_ids.
+// The coded projector's frame extractor: the coloured lines (extractColoredLines), the sheet of
+// each piece of them (decodeFrameLines), one LineDetections line per piece and its laser id in
+// LineDetections::line_laser_ids (-1 for the pieces not decoded).
 class CodedLineExtractor : public FrameLineExtractor {
  public:
   // Throws std::invalid_argument for impossible options (a hue for a colour the projector lacks).
@@ -114,10 +192,24 @@ class CodedLineExtractor : public FrameLineExtractor {
 
   const CodedProjector& projector() const { return projector_; }
   const CodedLineExtractorOptions& options() const { return options_; }
+  // The hues (in the code's colour order) the last frame was decoded with: the ones given, as
+  // that frame's own decoded lines moved them (follow_hue_passes). For reports.
+  std::vector<double> hues() const;
 
  private:
   CodedProjector projector_;
   CodedLineExtractorOptions options_;
+  mutable std::mutex hues_mutex_;
+  mutable std::vector<double> hues_now_;
 };
+
+// Where each colour's hue lies in a frame, from the centres of the pieces decoded as its
+// sheets (saturated enough to have a hue): per colour, the median of their hues' signed distances
+// from `expected` (degrees), or nullopt with fewer than min_centres.
+std::vector<std::optional<double>> decodedHueOffsets(const ColorCode& code,
+                                                     const std::vector<ColoredPolyline>& lines,
+                                                     const std::vector<DecodedPiece>& pieces,
+                                                     const std::vector<double>& expected,
+                                                     double min_saturation, int min_centres);
 
 }  // namespace scanner

@@ -1,8 +1,9 @@
 // Line extraction for the coded multi-line projector, after the coded-projector paper: the image
 // minus its Gaussian blur (high-pass, per colour channel) removes the smooth background; Steger's
 // detector finds the centres of every line in the brightest channel of that; each centre is
-// classified by its hue (HSV) among the pattern's colours, and each linked line takes the colour
-// most of its centres have, with a confidence. ROS-free.
+// classified by its hue (HSV) among the pattern's colours; a linked line is cut where its centres'
+// colour changes for good, and each piece takes the colour most of its centres have, with a
+// confidence. ROS-free.
 #pragma once
 
 #include <string>
@@ -25,6 +26,15 @@ struct CodedExtractionOptions {
   // The hue each code colour is expected to have in the image (degrees), in the code's colour
   // order; empty: their nominal hues. The camera's colour filters move them (sensorHueDeg).
   std::vector<double> expected_hues_deg;
+  // A linked line is cut where its centres change colour for at least this many centres in a
+  // row (at a depth edge one sheet's line links on to another's, of another colour).
+  int min_color_run = 3;
+  // ... and where it steps sideways by more than this, px (0: never): the straight lines fitted
+  // to the centres either side miss each other by it. On a smooth surface a line bends slowly.
+  double max_step_px = 1.0;
+  // ... and where its brightness changes by more than this ratio (the median strength of the
+  // kLineStepFit centres either side; 0: never): the albedo or the range changes there.
+  double max_brightness_ratio = 1.4;
 };
 
 // A centre with its colour.
@@ -32,6 +42,8 @@ struct ColoredLinePoint {
   LinePoint point;
   int color = -1;          // index into the code's colours; -1: none
   float confidence = 0.0f; // 0..1
+  float hue_deg = 0.0f;    // its high-passed colour's HSV hue and saturation
+  float saturation = 0.0f;
 };
 
 struct ColoredPolyline {
@@ -55,6 +67,28 @@ ColorClass classifyColor(double r, double g, double b, const ColorCode& code,
 // `channel_response`. Light of one wavelength keeps its hue through water (all its channels fade
 // alike); a colour made of two diodes (magenta: red and blue) would not.
 double sensorHueDeg(const Rgb& channel_response);
+
+// How far a line steps sideways between its centres k - 1 and k, px: the straight lines (u
+// against v) fitted to the kLineStepFit centres before k and to those from k on miss each other
+// by it halfway between the two centres (0 at the line's ends). On a smooth surface a line bends
+// slowly; one sheet's line on a near surface that links on to another's on a far one steps by up
+// to the link distance.
+constexpr size_t kLineStepFit = 4;
+double lineStepPx(const std::vector<ColoredLinePoint>& points, size_t k);
+// The median strength of centres [begin, end) (0 when none).
+double medianStrength(const std::vector<ColoredLinePoint>& points, size_t begin, size_t end);
+
+// The two halves of extractColoredLines: the linked centres of every line with the high-passed
+// R, G, B at each (which no hue changes), and their colours, classified with the expected hues
+// and cut into pieces. A decoder that corrects the hues runs only the second again.
+struct LineCentres {
+  std::vector<LinePolyline> lines;
+  std::vector<std::vector<cv::Vec3f>> rgb;  // per line, per centre
+};
+LineCentres findLineCentres(const cv::Mat& image, const std::string& encoding,
+                            const CodedExtractionOptions& options);
+std::vector<ColoredPolyline> colorLines(const LineCentres& centres, const ColorCode& code,
+                                        const CodedExtractionOptions& options);
 
 // Extracts the coloured lines of a colour image (bgr8, rgb8, their 16-bit and alpha forms, or raw
 // Bayer: colorImageRgb). Throws std::invalid_argument for a mono or unknown encoding, a size

@@ -183,8 +183,8 @@ std::string toTable(const ScanEvaluation& evaluation);
 struct BlockMeasurement {
   size_t points = 0;        // within tolerance of the block's surface
   double length_m = 0.0;    // the points' extent along the block's longest edge
-  double width_m = 0.0;     // along its middle edge, on the face towards the camera
-  double depth_m = 0.0;     // from that face to the board, along its shortest edge
+  double width_m = 0.0;     // on the face towards the camera, along its shorter edge
+  double depth_m = 0.0;     // from that face to the board, along the block's axis towards it
   bool has_depth = false;   // the board was seen beside the block
 };
 
