@@ -32,23 +32,30 @@ void takeMajorityColor(ColoredPolyline* line, size_t colors) {
   }
 }
 
+// The centres k (at least kLineStepFit from either end) whose value exceeds the threshold and is
+// the largest within kLineStepFit centres (the first of equal ones).
+std::vector<size_t> peaksAbove(const std::vector<double>& value, double threshold) {
+  std::vector<size_t> peaks;
+  const size_t n = value.size();
+  for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) {
+    if (value[k] <= threshold) continue;
+    bool largest = true;
+    for (size_t j = k - kLineStepFit; j <= std::min(n - 1, k + kLineStepFit); ++j) {
+      if (value[j] > value[k] || (value[j] == value[k] && j < k)) largest = false;
+    }
+    if (largest) peaks.push_back(k);
+  }
+  return peaks;
+}
+
 // Where a line steps sideways by more than max_px (lineStepPx), the largest step of a
 // neighbourhood only.
 std::vector<size_t> stepsAcross(const std::vector<ColoredLinePoint>& points, double max_px) {
-  std::vector<size_t> steps;
   const size_t n = points.size();
-  if (!(max_px > 0) || n < 2 * kLineStepFit) return steps;
+  if (!(max_px > 0) || n < 2 * kLineStepFit) return {};
   std::vector<double> step(n, 0.0);
   for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) step[k] = lineStepPx(points, k);
-  for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) {
-    if (step[k] <= max_px) continue;
-    bool largest = true;
-    for (size_t j = k - kLineStepFit; j <= std::min(n - 1, k + kLineStepFit); ++j) {
-      if (step[j] > step[k] || (step[j] == step[k] && j < k)) largest = false;
-    }
-    if (largest) steps.push_back(k);
-  }
-  return steps;
+  return peaksAbove(step, max_px);
 }
 
 // Where a line's brightness changes: the centres k at which the median strength of the
@@ -56,24 +63,15 @@ std::vector<size_t> stepsAcross(const std::vector<ColoredLinePoint>& points, dou
 // largest change of a neighbourhood only). The albedo or the range changes there.
 std::vector<size_t> brightnessChangesAcross(const std::vector<ColoredLinePoint>& points,
                                             double max_ratio) {
-  std::vector<size_t> changes;
   const size_t n = points.size();
-  if (!(max_ratio > 1) || n < 2 * kLineStepFit) return changes;
+  if (!(max_ratio > 1) || n < 2 * kLineStepFit) return {};
   std::vector<double> ratio(n, 1.0);
   for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) {
     const double before = medianStrength(points, k - kLineStepFit, k);
     const double after = medianStrength(points, k, k + kLineStepFit);
     ratio[k] = std::max(before, after) / std::max(1e-9, std::min(before, after));
   }
-  for (size_t k = kLineStepFit; k + kLineStepFit <= n; ++k) {
-    if (ratio[k] <= max_ratio) continue;
-    bool largest = true;
-    for (size_t j = k - kLineStepFit; j <= std::min(n - 1, k + kLineStepFit); ++j) {
-      if (ratio[j] > ratio[k] || (ratio[j] == ratio[k] && j < k)) largest = false;
-    }
-    if (largest) changes.push_back(k);
-  }
-  return changes;
+  return peaksAbove(ratio, max_ratio);
 }
 
 // A linked line cut where its centres' colour changes for good: at a depth edge the centres of

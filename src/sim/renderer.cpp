@@ -1015,12 +1015,11 @@ std::optional<double> Renderer::firstHit(double joint_angle_rad, const Ray& ray)
 
 std::vector<std::optional<double>> Renderer::firstHits(double joint_angle_rad,
                                                        const std::vector<Ray>& rays) const {
-  FrameSpec spec;
-  spec.joint_angle_rad = joint_angle_rad;
-  const Impl::Frame f = impl_->prepare(spec);
   std::vector<std::optional<double>> hits;
   hits.reserve(rays.size());
-  for (const Ray& ray : rays) hits.push_back(impl_->firstHit(f, ray));
+  for (const std::optional<SurfaceHit>& hit : surfaceHits(joint_angle_rad, rays)) {
+    hits.push_back(hit ? std::optional<double>(hit->t) : std::nullopt);
+  }
   return hits;
 }
 

@@ -418,12 +418,14 @@ TEST_F(SlowScan, CtrlCWhileRenderingEndsPromptlyAndKeepsTheCloud) {
       env_ + "exec stdbuf -oL -eL roslaunch scanner rotate_scan.launch rviz:=false "
              "frame_rate_hz:=5 sim_min_frame_wall_s:=2 output:=" + dir_ + "/interrupted.ply >" +
       log + " 2>&1");
-  // A few 2 s frames after the trigger starts (those at the start, the joint still, are in the
-  // cloud), then in the middle of one.
+  // A few 2 s frames after the trigger starts and the joint turns (a loaded machine can take
+  // seconds to bring the joint up, and frames before it are left out), then in the middle of one.
   bool triggering = false;
   for (int i = 0; i < 600 && !triggering; ++i) {
     ros::WallDuration(0.1).sleep();
-    triggering = fileBytes(log).find("trigger_sync: triggering at") != std::string::npos;
+    const std::string text = fileBytes(log);
+    triggering = text.find("trigger_sync: triggering at") != std::string::npos &&
+                 text.find("joint_driver: sweeping") != std::string::npos;
   }
   ASSERT_TRUE(triggering) << fileBytes(log);
   ros::WallDuration(9.0).sleep();
