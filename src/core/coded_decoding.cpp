@@ -296,17 +296,21 @@ void piecesOfLine(const std::vector<ColoredLinePoint>& points, size_t line,
 
 }  // namespace
 
+void validate(const FrameDecodingOptions& options) {
+  if (options.row_step < 1) throw std::invalid_argument("row_step must be at least 1");
+  if (options.min_rows < 1 || !(options.min_agreement > 0.5) || options.min_agreement > 1.0) {
+    throw std::invalid_argument("a piece of a coded line needs min_rows >= 1 rows and a "
+                                "min_agreement in (0.5, 1] of them");
+  }
+}
+
 std::vector<DecodedPiece> decodeFrameLines(const ColorCode& code,
                                            const std::vector<ColoredPolyline>& lines,
                                            int image_rows, bool sheets_ascend_with_u,
                                            const FrameDecodingOptions& options,
                                            const CodedProjector* band_projector,
                                            const SheetBandRange& band) {
-  if (options.row_step < 1 || options.min_rows < 1 || !(options.min_agreement > 0.5) ||
-      options.min_agreement > 1.0) {
-    throw std::invalid_argument("frame decoding needs row_step >= 1, min_rows >= 1 and a "
-                                "min_agreement in (0.5, 1]");
-  }
+  validate(options);
   std::vector<std::vector<RowVote>> votes(lines.size());
   for (int row = 0; row < image_rows; row += options.row_step) {
     const std::vector<RowCrossing> crossing = rowCrossings(lines, row, sheets_ascend_with_u);
@@ -438,12 +442,7 @@ CodedProjector codedProjectorOf(const Calibration& calibration) {
 CodedLineExtractor::CodedLineExtractor(const CodedProjector& projector,
                                        const CodedLineExtractorOptions& options)
     : projector_(projector), options_(options) {
-  const FrameDecodingOptions& d = options_.decoding;
-  if (d.row_step < 1) throw std::invalid_argument("row_step must be at least 1");
-  if (d.min_rows < 1 || !(d.min_agreement > 0.5) || d.min_agreement > 1.0) {
-    throw std::invalid_argument("a piece of a coded line needs min_rows >= 1 rows and a "
-                                "min_agreement in (0.5, 1] of them");
-  }
+  validate(options_.decoding);
   if (!(options_.band.min_m >= 0) || !(options_.band.max_m > options_.band.min_m)) {
     throw std::invalid_argument("the coded decoder's working range needs 0 <= band_min_m < "
                                 "band_max_m (metres from the camera)");

@@ -112,6 +112,10 @@ struct SheetBandRange {
   double max_m = 3.0;
 };
 
+// Throws std::invalid_argument naming what is wrong: row_step or min_rows below 1, min_agreement
+// outside (0.5, 1].
+void validate(const FrameDecodingOptions& options);
+
 struct CodedProjector;
 
 // The sheet of every piece of every coloured line of a frame. Each image row (every row_step-th)
