@@ -29,6 +29,10 @@ max_hue_distance_deg: 30.0
 # min_color_run: 3
 # max_step_px: 1.0
 # max_brightness_ratio: 1.4
+# A line whose median hue is within ambiguous_hue_deg of being as near a second colour's hue as
+# its own may be either (magenta turns towards blue with range): it is decoded only where the
+# pattern has one place for its run. 0: every line is its nearest colour.
+# ambiguous_hue_deg: 8.0
 # A piece of a line is decoded when min_rows of its decoded rows in a row give it one sheet and
 # that sheet has min_agreement of them; it is cut again where its rows' sheet changes and the
 # line steps by edge_step_px or changes brightness by edge_strength_ratio there. A line whose

@@ -50,16 +50,70 @@ std::vector<int> decodePaper(const ColorCode& code, const std::vector<ObservedLi
 
 namespace {
 
+bool fitsColor(const ObservedLine& line, int color) {
+  return line.color >= 0 && (line.color == color || line.alt_color == color);
+}
+
+// The fractional sheet at which the line's ray meets range r (between the two sheets whose
+// ranges bracket it; the ranges run monotonically over the sheets that meet it in front), NaN
+// when r lies beyond all of them.
+double sheetAtRange(const std::vector<float>& ranges, double r) {
+  constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+  int lo = 0, hi = static_cast<int>(ranges.size()) - 1;
+  while (lo <= hi && std::isnan(ranges[static_cast<size_t>(lo)])) ++lo;
+  while (hi >= lo && std::isnan(ranges[static_cast<size_t>(hi)])) --hi;
+  if (hi <= lo || std::isnan(r)) return kNan;
+  const double first = ranges[static_cast<size_t>(lo)], last = ranges[static_cast<size_t>(hi)];
+  if (r < std::min(first, last) || r > std::max(first, last)) return kNan;
+  const bool rising = last > first;
+  while (hi - lo > 1) {  // r lies between the ranges of sheets lo and hi
+    const int mid = (lo + hi) / 2;
+    const double at = ranges[static_cast<size_t>(mid)];
+    if (std::isnan(at)) return kNan;
+    ((at <= r) == rising ? lo : hi) = mid;
+  }
+  const double a = ranges[static_cast<size_t>(lo)], b = ranges[static_cast<size_t>(hi)];
+  return a == b ? lo : lo + (r - a) / (b - a);
+}
+
+// Whether another place in the pattern fits every line of the run [a, b) (each its colour or
+// its second, within its band) as well as sheets sheet[a..b).
+bool placedUniquely(const ColorCode& code, const std::vector<ObservedLine>& lines,
+                    const std::vector<int>& which, const std::vector<int>& sheet, int a, int b) {
+  const int sheets = code.size();
+  for (int shift = -sheets; shift <= sheets; ++shift) {
+    if (shift == 0) continue;
+    bool fits = true;
+    for (int j = a; j < b && fits; ++j) {
+      const ObservedLine& line = lines[which[j]];
+      const int t = sheet[j] + shift;
+      fits = t >= 0 && t < sheets && t >= line.first_sheet && t <= line.last_sheet &&
+             fitsColor(line, code.code[t]);
+    }
+    if (fits) return false;
+  }
+  return true;
+}
+
 // One monotone alignment of the lines `which` (in order) to the sheets; sheet per entry or -1.
 std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine>& lines,
                            const std::vector<int>& which, const DpDecoderOptions& o) {
   const int m = static_cast<int>(which.size());
   const int sheets = code.size();
   constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double kNoRange = std::numeric_limits<double>::quiet_NaN();
+  const bool geometry = std::all_of(which.begin(), which.end(), [&](int w) {
+    return static_cast<int>(lines[w].sheet_range_m.size()) == sheets;
+  });
+  // With the geometry, skipped sheets cost little and an edge costs; without, each skip costs.
+  const double skip_cost = geometry ? o.unseen_sheet_cost : o.missing_sheet_cost;
+  const int near = geometry ? std::max(1, o.max_continuous_skip + 1) : 0;
   // cost[i][s + 1]: the best alignment of the first i lines whose last matched sheet is s
-  // (s = -1: none yet). Leading and trailing sheets are free to be unseen.
+  // (s = -1: none yet). Leading and trailing sheets are free to be unseen. range[i][s + 1]: the
+  // range of that alignment's last matched line.
   std::vector<std::vector<double>> cost(m + 1, std::vector<double>(sheets + 1, kInf));
   std::vector<std::vector<int>> from(m + 1, std::vector<int>(sheets + 1, -2));
+  std::vector<std::vector<double>> range(m + 1, std::vector<double>(sheets + 1, kNoRange));
   cost[0][0] = 0.0;
   for (int i = 0; i < m; ++i) {
     const ObservedLine& line = lines[which[i]];
@@ -68,38 +122,63 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
       if (cost[i][s] + o.extra_line_cost < cost[i + 1][s]) {
         cost[i + 1][s] = cost[i][s] + o.extra_line_cost;
         from[i + 1][s] = s;
+        range[i + 1][s] = range[i][s];
       }
     }
-    // Matched to sheet t after the last matched s: the skipped sheets in between cost, unless
-    // nothing was matched yet. A running minimum over s makes it linear in the sheets.
-    double best = kInf;  // min over s of cost[i][s + 1] - missing * s, for s < t
+    // Where each state's last range puts this line, in sheets (with the geometry).
+    std::vector<double> at(sheets, std::numeric_limits<double>::quiet_NaN());
+    if (geometry) {
+      for (int s = 0; s < sheets; ++s) {
+        if (cost[i][s + 1] < kInf) at[s] = sheetAtRange(line.sheet_range_m, range[i][s + 1]);
+      }
+    }
+    // Matched to sheet t after the last matched s. Far back (s < t - near, and every s without
+    // the geometry) the skipped sheets cost, plus an edge with the geometry: a running minimum
+    // over s keeps that linear in the sheets. Near, each s is costed by where its range puts t.
+    double best = kInf;  // min over s < t - near of cost[i][s + 1] - skip_cost * s
     int best_s = -2;
     for (int t = 0; t < sheets; ++t) {
+      if (t - near - 1 >= 0) {
+        const int s = t - near - 1;
+        const double here = cost[i][s + 1] - skip_cost * s;
+        if (here < best) {
+          best = here;
+          best_s = s + 1;
+        }
+      }
       const bool in_band = t >= line.first_sheet && t <= line.last_sheet;
-      // candidates: s = -1 (free start), or s in [0, t - 1]
-      double start = cost[i][0];
-      double via = best + o.missing_sheet_cost * (t - 1);
-      double prior;
-      int prior_state;
-      if (start <= via) {
-        prior = start;
-        prior_state = 0;
-      } else {
-        prior = via;
+      if (!in_band) continue;
+      double prior = cost[i][0];  // the first match: free
+      int prior_state = 0;
+      const double far = best + skip_cost * (t - 1) + (geometry ? o.depth_edge_cost : 0.0);
+      if (far < prior) {
+        prior = far;
         prior_state = best_s;
       }
+      for (int s = std::max(0, t - near); s < t; ++s) {
+        if (!(cost[i][s + 1] < kInf)) continue;
+        double step = skip_cost * (t - s - 1);
+        if (geometry) {
+          const double e = std::isnan(at[s]) ? kInf : std::abs(t - at[s]);
+          step += e <= o.continuity_tolerance_sheets
+                      ? 0.0
+                      : std::min(o.depth_edge_cost, e - o.continuity_tolerance_sheets);
+        }
+        if (cost[i][s + 1] + step < prior) {
+          prior = cost[i][s + 1] + step;
+          prior_state = s + 1;
+        }
+      }
       const double color_cost = line.color < 0 ? o.unknown_color_cost
-                                : line.color == code.code[t]
-                                    ? 0.0
+                                : line.color == code.code[t] ? 0.0
+                                : line.alt_color == code.code[t]
+                                    ? o.alt_color_cost
                                     : o.wrong_color_cost * std::max(0.1, line.confidence);
-      if (in_band && prior + color_cost < cost[i + 1][t + 1]) {
+      if (prior + color_cost < cost[i + 1][t + 1]) {
         cost[i + 1][t + 1] = prior + color_cost;
         from[i + 1][t + 1] = -3 - prior_state;  // matched; came from state prior_state
-      }
-      const double here = cost[i][t + 1] - o.missing_sheet_cost * t;
-      if (here < best) {
-        best = here;
-        best_s = t + 1;
+        range[i + 1][t + 1] =
+            geometry ? static_cast<double>(line.sheet_range_m[static_cast<size_t>(t)]) : kNoRange;
       }
     }
   }
@@ -114,21 +193,39 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
       state = f;
     }
   }
-  // Keep the matches that lie in runs of lines with their own colours on consecutive sheets
+  // Keep the matches that lie in runs of lines with their own colours on consecutive sheets, on
+  // one surface (with the geometry), placed where no other part of the pattern fits them
   // (allowing an unseen sheet inside a run doubles the wrong decodes caused by extra lines).
+  auto matched = [&](int i) { return sheet[i] >= 0 && fitsColor(lines[which[i]], code.code[sheet[i]]); };
   std::vector<int> kept(m, -1);
   int run_start = 0;
   for (int i = 0; i <= m; ++i) {
-    const bool continues = i < m && sheet[i] >= 0 && lines[which[i]].color == code.code[sheet[i]] &&
-                           i > run_start && sheet[i - 1] >= 0 && sheet[i] == sheet[i - 1] + 1;
+    bool continues = i < m && matched(i) && i > run_start && sheet[i - 1] >= 0 &&
+                     (sheet[i] == sheet[i - 1] + 1 ||
+                      (geometry && sheet[i] > sheet[i - 1] + 1 &&
+                       sheet[i] <= sheet[i - 1] + o.max_run_step_sheets));
+    if (continues) {
+      const float a = lines[which[i - 1]].strength, b = lines[which[i]].strength;
+      continues = !(a > 0 && b > 0 && std::max(a, b) > o.max_run_strength_ratio * std::min(a, b));
+    }
+    if (continues && geometry) {
+      // Where the last line's range puts this one: on its surface a sheet's place, or across
+      // an edge anywhere; halfway between two sheets' places it is on neither for sure (a side
+      // face, a corner).
+      const ObservedLine& last = lines[which[i - 1]];
+      const double at = sheetAtRange(lines[which[i]].sheet_range_m,
+                                     last.sheet_range_m[static_cast<size_t>(sheet[i - 1])]);
+      const double off = std::abs(at - std::round(at));
+      continues = sheet[i] == sheet[i - 1] + 1
+                      ? std::isnan(at) || off <= o.continuity_tolerance_sheets
+                      : std::abs(sheet[i] - at) <= o.continuity_tolerance_sheets;
+    }
     if (!continues) {
-      if (i - run_start >= o.min_run) {
+      if (i - run_start >= o.min_run && placedUniquely(code, lines, which, sheet, run_start, i)) {
         for (int j = run_start; j < i; ++j) kept[j] = sheet[j];
       }
       run_start = i;
-      if (i < m && !(sheet[i] >= 0 && lines[which[i]].color == code.code[sheet[i]])) {
-        run_start = i + 1;
-      }
+      if (i < m && !matched(i)) run_start = i + 1;
     }
   }
   // Lines inside a run's span whose colour was wrong still take their sheet when both
@@ -318,10 +415,13 @@ std::vector<DecodedPiece> decodeFrameLines(const ColorCode& code,
     std::vector<ObservedLine> observed;
     for (const RowCrossing& c : crossing) {
       ObservedLine o{lines[c.line].color, lines[c.line].confidence};
-      if (o.confidence < options.min_color_confidence) o.color = -1;
-      if (band_projector) {
+      o.alt_color = lines[c.line].alt_color;
+      o.strength = lines[c.line].points[c.centre].point.strength;
+      if (o.confidence < options.min_color_confidence) o.color = o.alt_color = -1;
+      if (band_projector && band_projector->camera) {
         const LinePoint& p = lines[c.line].points[c.centre].point;
-        std::tie(o.first_sheet, o.last_sheet) = sheetBand(*band_projector, Pixel(p.u, p.v), band);
+        o.sheet_range_m = sheetRanges(*band_projector, Pixel(p.u, p.v));
+        std::tie(o.first_sheet, o.last_sheet) = sheetBandOf(o.sheet_range_m, band);
       }
       observed.push_back(o);
     }
@@ -356,24 +456,36 @@ std::vector<std::vector<int>> sheetPerCentre(const std::vector<ColoredPolyline>&
   return sheets;
 }
 
-std::pair<int, int> sheetBand(const CodedProjector& projector, const Pixel& pixel,
-                              const SheetBandRange& range) {
-  if (!projector.camera) return {0, std::numeric_limits<int>::max()};
+std::vector<float> sheetRanges(const CodedProjector& projector, const Pixel& pixel) {
+  if (!projector.camera) return {};
   const Ray ray = projector.camera->pixelToRay(pixel);
-  int first = std::numeric_limits<int>::max(), last = -1;
+  std::vector<float> ranges(projector.planes.size(), std::numeric_limits<float>::quiet_NaN());
   for (size_t i = 0; i < projector.planes.size(); ++i) {
     const Plane& plane = projector.planes[i];
     const double along = plane.normal.dot(ray.direction);
     if (std::abs(along) < 1e-12) continue;
     const double t = -plane.signedDistance(ray.origin) / along;
-    const double r = ray.at(t).norm();
-    if (t > 0 && r >= range.min_m && r <= range.max_m) {
+    if (t > 0) ranges[i] = static_cast<float>(ray.at(t).norm());
+  }
+  return ranges;
+}
+
+std::pair<int, int> sheetBandOf(const std::vector<float>& ranges, const SheetBandRange& range) {
+  int first = std::numeric_limits<int>::max(), last = -1;
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    if (ranges[i] >= range.min_m && ranges[i] <= range.max_m) {  // false for NaN
       first = std::min(first, static_cast<int>(i));
       last = std::max(last, static_cast<int>(i));
     }
   }
   if (last < 0) return {0, -1};
   return {first, last};
+}
+
+std::pair<int, int> sheetBand(const CodedProjector& projector, const Pixel& pixel,
+                              const SheetBandRange& range) {
+  if (!projector.camera) return {0, std::numeric_limits<int>::max()};
+  return sheetBandOf(sheetRanges(projector, pixel), range);
 }
 
 CodedProjector codedProjectorOf(const Calibration& calibration) {
@@ -481,6 +593,9 @@ std::vector<std::optional<double>> decodedHueOffsets(const ColorCode& code,
   for (const DecodedPiece& piece : pieces) {
     if (piece.sheet < 0) continue;
     const size_t color = static_cast<size_t>(code.code[static_cast<size_t>(piece.sheet)]);
+    // Only lines read as that colour: one decoded as its second colour lies between two
+    // expected hues, and would pull this one towards the other (and the next pass further).
+    if (lines[piece.line].color != static_cast<int>(color)) continue;
     for (size_t k = piece.first; k < piece.end; ++k) {
       const ColoredLinePoint& p = lines[piece.line].points[k];
       if (p.saturation < min_saturation) continue;
@@ -516,10 +631,19 @@ LineDetections CodedLineExtractor::extract(const cv::Mat& image, const std::stri
         decodedHueOffsets(projector_.code, lines, pieces, extraction.expected_hues_deg,
                           extraction.min_saturation, options_.follow_min_centres);
     bool moved = false;
+    std::vector<double>& hues = extraction.expected_hues_deg;
     for (size_t c = 0; c < offsets.size(); ++c) {
-      if (offsets[c] && std::abs(*offsets[c]) >= options_.follow_min_shift_deg) {
-        extraction.expected_hues_deg[c] =
-            std::fmod(extraction.expected_hues_deg[c] + *offsets[c] + 360.0, 360.0);
+      if (!offsets[c] || std::abs(*offsets[c]) < options_.follow_min_shift_deg) continue;
+      const double to = std::fmod(hues[c] + *offsets[c] + 360.0, 360.0);
+      // Never to within half ambiguous_hue_deg of another colour: the two would be one.
+      bool apart = true;
+      for (size_t other = 0; other < hues.size(); ++other) {
+        if (other != c && hueDistanceDeg(to, hues[other]) < 0.5 * extraction.ambiguous_hue_deg) {
+          apart = false;
+        }
+      }
+      if (apart) {
+        hues[c] = to;
         moved = true;
       }
     }

@@ -19,8 +19,11 @@ cv::Vec3f sample(const cv::Mat& image, float u, float v) {
   return (a * (1 - fx) + b * fx) * (1 - fy) + (c * (1 - fx) + d * fx) * fy;
 }
 
-// The colour most of a line's centres have (weighted by confidence) and its share.
-void takeMajorityColor(ColoredPolyline* line, size_t colors) {
+// The colour most of a line's centres have (weighted by confidence) and its share; and the
+// colour its median hue is nearly as near (ambiguous_hue_deg), if another.
+void takeMajorityColor(ColoredPolyline* line, const ColorCode& code,
+                       const CodedExtractionOptions& o) {
+  const size_t colors = code.colors.size();
   std::vector<double> weight(colors, 0.0);
   for (const ColoredLinePoint& p : line->points) {
     if (p.color >= 0) weight[static_cast<size_t>(p.color)] += p.confidence;
@@ -29,6 +32,29 @@ void takeMajorityColor(ColoredPolyline* line, size_t colors) {
   if (best != weight.end() && *best > 0) {
     line->color = static_cast<int>(best - weight.begin());
     line->confidence = static_cast<float>(*best / static_cast<double>(line->points.size()));
+  }
+  if (line->color < 0 || !(o.ambiguous_hue_deg > 0)) return;
+  // The median hue of the coloured centres, as an offset from the line's colour's hue (hues wrap).
+  auto expected = [&](size_t c) {
+    return o.expected_hues_deg.empty() ? code.colors[c].hue_deg : o.expected_hues_deg[c];
+  };
+  const double own = expected(static_cast<size_t>(line->color));
+  std::vector<double> offsets;
+  for (const ColoredLinePoint& p : line->points) {
+    if (p.color >= 0) offsets.push_back(std::remainder(p.hue_deg - own, 360.0));
+  }
+  std::nth_element(offsets.begin(), offsets.begin() + static_cast<std::ptrdiff_t>(offsets.size() / 2),
+                   offsets.end());
+  const double hue = own + offsets[offsets.size() / 2];
+  const double own_distance = hueDistanceDeg(hue, own);
+  double second = o.ambiguous_hue_deg;
+  for (size_t c = 0; c < colors; ++c) {
+    if (static_cast<int>(c) == line->color) continue;
+    const double d = hueDistanceDeg(hue, expected(c)) - own_distance;
+    if (d < second) {
+      second = d;
+      line->alt_color = static_cast<int>(c);
+    }
   }
 }
 
@@ -82,7 +108,8 @@ std::vector<size_t> brightnessChangesAcross(const std::vector<ColoredLinePoint>&
 // the sheets of one colour. Each piece takes its own colour; pieces shorter than min_points are
 // dropped.
 std::vector<ColoredPolyline> cutAtColorChanges(const std::vector<ColoredLinePoint>& points,
-                                               size_t colors, const CodedExtractionOptions& o) {
+                                               const ColorCode& code,
+                                               const CodedExtractionOptions& o) {
   // Runs of one colour over the coloured centres: [first, last] centre indices.
   struct Run {
     int color;
@@ -126,7 +153,7 @@ std::vector<ColoredPolyline> cutAtColorChanges(const std::vector<ColoredLinePoin
       ColoredPolyline piece;
       piece.points.assign(points.begin() + static_cast<std::ptrdiff_t>(begin),
                           points.begin() + static_cast<std::ptrdiff_t>(end));
-      takeMajorityColor(&piece, colors);
+      takeMajorityColor(&piece, code, o);
       pieces.push_back(std::move(piece));
     }
     begin = end;
@@ -264,7 +291,7 @@ std::vector<ColoredPolyline> colorLines(const LineCentres& centres, const ColorC
       points.push_back(ColoredLinePoint{poly.points[k], c.color, c.confidence, c.hue_deg,
                                         c.saturation});
     }
-    for (ColoredPolyline& piece : cutAtColorChanges(points, code.colors.size(), options)) {
+    for (ColoredPolyline& piece : cutAtColorChanges(points, code, options)) {
       lines.push_back(std::move(piece));
     }
   }

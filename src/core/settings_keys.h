@@ -19,7 +19,7 @@ void readStegerKeys(StrictMap& m, StegerOptions* out);
 // max_latency_s, max_wait_s, trigger_queue_size, frame_queue_size.
 void readPairingKeys(StrictMap& m, FramePairingOptions* out);
 // decoder, row_step, hues_deg, min_saturation, max_hue_distance_deg, min_color_run, max_step_px,
-// max_brightness_ratio, min_rows, min_agreement, edge_step_px, edge_strength_ratio,
+// max_brightness_ratio, ambiguous_hue_deg, min_rows, min_agreement, edge_step_px, edge_strength_ratio,
 // min_color_confidence, follow_hue_passes, follow_min_centres,
 // follow_min_shift_deg, band_min_m, band_max_m.
 void readCodedKeys(StrictMap& m, CodedLineExtractorOptions* out);

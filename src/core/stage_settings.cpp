@@ -143,6 +143,7 @@ std::string toYaml(const LineExtractionSettings& s) {
   w.integer("min_color_run", s.coded.extraction.min_color_run);
   w.number("max_step_px", s.coded.extraction.max_step_px);
   w.number("max_brightness_ratio", s.coded.extraction.max_brightness_ratio);
+  w.number("ambiguous_hue_deg", s.coded.extraction.ambiguous_hue_deg);
   w.integer("min_rows", s.coded.decoding.min_rows);
   w.number("min_agreement", s.coded.decoding.min_agreement);
   w.number("edge_step_px", s.coded.decoding.edge_step_px);
@@ -227,6 +228,7 @@ void readCodedKeys(StrictMap& m, CodedLineExtractorOptions* c) {
   e.min_color_run = m.integerInRange("min_color_run", 1, 1000, e.min_color_run);
   e.max_step_px = m.inRange("max_step_px", 0.0, 10.0, e.max_step_px);
   e.max_brightness_ratio = m.inRange("max_brightness_ratio", 0.0, 100.0, e.max_brightness_ratio);
+  e.ambiguous_hue_deg = m.inRange("ambiguous_hue_deg", 0.0, 60.0, e.ambiguous_hue_deg);
   FrameDecodingOptions& d = c->decoding;
   d.min_rows = m.integerInRange("min_rows", 1, 1000, d.min_rows);
   d.min_agreement = m.inRange("min_agreement", 0.51, 1.0, d.min_agreement);

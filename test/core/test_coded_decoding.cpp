@@ -134,6 +134,35 @@ TEST(CodedDecoding, BadLinesCostFewerLinesWithDynamicProgramming) {
   EXPECT_EQ(paper_undecoded, 12);
 }
 
+// A line that may be either of two colours (the two-diode magenta turned towards blue at
+// range) is decoded where the pattern has one place for the run, and left undecoded where two
+// places fit it: sheets 10..13 are yellow, magenta, yellow, cyan and 17..20 yellow, blue,
+// yellow, cyan, so a magenta read as blue fits both. Read as blue with no second colour, the
+// run goes to 17..20, four sheets wrong.
+TEST(CodedDecoding, ALineOfTwoPossibleColoursIsDecodedOnlyWhereOnePlaceFits) {
+  const ColorCode code = paperColorCode();
+  const int blue = code.code[18], magenta = code.code[11];
+  ASSERT_NE(blue, magenta);
+  auto run = [&](int first, int last, int misread) {  // sheets first..last, `misread` as blue
+    std::vector<ObservedLine> lines;
+    for (int s = first; s <= last; ++s) {
+      ObservedLine line{code.code[s], 0.9};
+      if (s == misread) {
+        line.color = blue;
+        line.alt_color = magenta;
+      }
+      lines.push_back(line);
+    }
+    return lines;
+  };
+  std::vector<ObservedLine> ambiguous = run(10, 13, 11);
+  EXPECT_EQ(decodeDp(code, ambiguous), std::vector<int>(4, -1));
+  ambiguous[1].alt_color = -1;  // a blue line for sure: the other place, wrongly
+  EXPECT_EQ(decodeDp(code, ambiguous), (std::vector<int>{17, 18, 19, 20}));
+  // With sheet 9 (blue) seen before it, only 9..13 fits: decoded, the ambiguous line too.
+  EXPECT_EQ(decodeDp(code, run(9, 13, 11)), (std::vector<int>{9, 10, 11, 12, 13}));
+}
+
 TEST(CodedDecoding, WrongDecodeRatesSideBySide) {
   const ColorCode code = paperColorCode();
   std::printf("%-34s %12s %12s %12s %12s\n", "column noise", "paper wrong", "paper found",

@@ -11,6 +11,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -435,15 +436,30 @@ TEST_F(SlowScan, CtrlCWhileRenderingEndsPromptlyAndKeepsTheCloud) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string out = fileBytes(log);
   std::printf("rotate_scan.launch: stopped %.2f s after Ctrl-C\n", stop_s);
-  EXPECT_EQ(status, 0) << out.substr(out.size() > 4000 ? out.size() - 4000 : 0);
-  EXPECT_LT(stop_s, 10.0);
-  for (const char* bad : {"escalating", "SIGKILL", "has died", "[ERROR]", "[FATAL]"}) {
-    EXPECT_EQ(out.find(bad), std::string::npos) << bad << "\n"
-                                                << out.substr(out.size() > 4000 ? out.size() - 4000 : 0);
+  // On a failure: the tail, and every line of the accumulator and of a node's end (a CI log
+  // keeps only the end of a failure's text).
+  std::string said;
+  for (size_t at = 0, end; at < out.size(); at = end + 1) {
+    end = std::min(out.find('\n', at), out.size());
+    const std::string line = out.substr(at, end - at);
+    for (const char* what : {"accumulator:", "escalating", "SIGKILL", "has died", "ERROR", "FATAL"}) {
+      if (line.find(what) != std::string::npos) {
+        said += line + "\n";
+        break;
+      }
+    }
   }
-  EXPECT_NE(out.find("saving what it has"), std::string::npos)
-      << out.substr(out.size() > 4000 ? out.size() - 4000 : 0);
-  EXPECT_GT(loadPly(dir_ + "/interrupted.ply").size(), 0u);
+  const std::string why = "stopped " + std::to_string(stop_s) + " s after Ctrl-C, exit status " +
+                          std::to_string(status) + "; the log's end:\n" +
+                          out.substr(out.size() > 3000 ? out.size() - 3000 : 0) +
+                          "\nits lines of the accumulator and of failures:\n" + said;
+  EXPECT_EQ(status, 0) << why;
+  EXPECT_LT(stop_s, 10.0) << why;
+  for (const char* bad : {"escalating", "SIGKILL", "has died", "[ERROR]", "[FATAL]"}) {
+    EXPECT_EQ(out.find(bad), std::string::npos) << bad << "\n" << why;
+  }
+  EXPECT_NE(out.find("saving what it has"), std::string::npos) << why;
+  EXPECT_GT(loadPly(dir_ + "/interrupted.ply").size(), 0u) << why;
 }
 
 // A real timeout: the trigger stopped while the simulator runs on, so no frame comes for the

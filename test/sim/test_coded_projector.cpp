@@ -153,13 +153,17 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
     }
   }
 
-  // Each piece of a line given its rows' sheet, scored per centre.
+  // Each piece of a line given its rows' sheet, scored per centre; with the sheets' planes and
+  // the camera, as the nodes decode.
+  const Calibration calibration = trueCalibration(rig, scene.medium);
+  const CodedProjector projector = codedProjectorOf(calibration);
   const std::vector<std::vector<int>> sheet_of_centre = sheetPerCentre(
-      lines, decodeFrameLines(code, lines, image.rows, ascending));
+      lines, decodeFrameLines(code, lines, image.rows, ascending, FrameDecodingOptions(),
+                              &projector));
   FrameDecodingOptions paper_decoding;
   paper_decoding.decoder = CodedDecoder::kPaper;
   const std::vector<std::vector<int>> paper_sheet_of_centre = sheetPerCentre(
-      lines, decodeFrameLines(code, lines, image.rows, ascending, paper_decoding));
+      lines, decodeFrameLines(code, lines, image.rows, ascending, paper_decoding, &projector));
   std::vector<Ray> rays;  // of the centres dynamic programming decoded, for the surface seen
   std::vector<bool> right;
   for (size_t i = 0; i < lines.size(); ++i) {
@@ -184,13 +188,12 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
   }
 
   // The points of the lines dynamic programming decoded, and the blocks measured from them.
-  const Calibration calibration = trueCalibration(rig, scene.medium);
   // The frame extractor the nodes run, built from the calibration alone, decodes the same.
   CodedLineExtractorOptions extractor_options;
   for (size_t c = 0; c < code.colors.size(); ++c) {
     extractor_options.hues_deg[code.colors[c].name] = options.expected_hues_deg[c];
   }
-  const CodedLineExtractor extractor(codedProjectorOf(calibration), extractor_options);
+  const CodedLineExtractor extractor(projector, extractor_options);
   EXPECT_EQ(extractor.projector().sheets_ascend_with_u, ascending);
   const LineDetections detections = extractor.extract(image, "bgr8");
   {  // sheet i is laser i in this rig
@@ -311,8 +314,9 @@ TEST(CodedProjector, ColourBlocksOnAGreyBoard) {
                "grey_board");
   EXPECT_GT(run.right_color, run.centres_on_sheet * 95 / 100);
   // Most sheets are missing on a coloured block, so single rows decode worse; piece by piece,
-  // dynamic programming decodes a tenth more centres than the paper's windows, and is wrong on
-  // few of them (0.26 % here, against the windows' 0.07 %).
+  // with the sheets' ranges (a red block's yellow and magenta lines run on over the sheets it
+  // does not return), dynamic programming decodes a tenth more centres than the paper's windows,
+  // and is wrong on few of them (0.03 % here, against the windows' 0.07 %).
   EXPECT_GE(run.dp_rows.right, run.paper_rows.right);
   EXPECT_GT(run.dp_centres.right, run.paper_centres.right + run.centres_on_sheet / 20);
   EXPECT_LT(run.dp_centres.wrongPercent(), 0.5);
@@ -441,9 +445,12 @@ TEST(CodedProjector, BlocksStandingOffTheBoardKeepTheirSheets) {
 // block scored per centre against the sheet that lit what the camera saw, and measured from the
 // points: under 0.5 % of its centres on a wrong sheet, length within 5 mm, width and depth within
 // 2 mm. Not met yet, and so not asserted (issue 16 stays open for them): on the dark board the
-// narrow bright blocks (20 and 15 mm, 4 and 3 sheets across, with the board's lines too faint
-// beside them to give the rows their order) decode mostly wrong; the dark block's width on the
-// white board comes out 12.6 mm of 15 (its edge lines are too faint to be found).
+// pale block 15 mm wide shows 3 sheets, which no run of the pattern's colours places for sure
+// (it is left undecoded, no centre wrong), and the bright block's depth cannot be measured (the
+// board's lines beside it are too sparse); the dark block's width on the white board comes out
+// 12.0 mm of 15 (its edge lines are too faint to be found). Before the decoder took the sheets'
+// ranges and a line's second colour, the bright block on the dark board had 67.9 % of its
+// centres on a wrong sheet (magenta read as blue at 1.45 m fitted another place of the pattern).
 TEST(CodedProjector, OwnBlocksOnWhiteAndDarkBoards) {
   const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
   const CodedLineExtractorOptions options =
@@ -467,11 +474,17 @@ TEST(CodedProjector, OwnBlocksOnWhiteAndDarkBoards) {
                   s.wrongPercent(), m.length_m * 1e3, o.size[2] * 1e3, m.width_m * 1e3,
                   o.size[1] * 1e3, m.has_depth ? m.depth_m * 1e3 : NAN, o.size[0] * 1e3);
       const std::string what = file + " " + o.name;
-      if (board == "dark_board" && o.name != "grey_block") continue;  // not met yet (above)
+      if (o.name == "pale_block") {  // not met yet (above): none decoded, and none wrong
+        EXPECT_EQ(s.wrong, 0u) << what;
+        continue;
+      }
       EXPECT_GT(s.right, 500u) << what;
       EXPECT_LT(s.wrongPercent(), 0.5) << what;
       EXPECT_NEAR(m.length_m, o.size[2], 0.005) << what;
-      if (o.name != "dark_block") EXPECT_NEAR(m.width_m, o.size[1], 0.002) << what;
+      if (o.name != "dark_block") {
+        EXPECT_NEAR(m.width_m, o.size[1], 0.002) << what;
+      }
+      if (board == "dark_board" && o.name == "bright_block") continue;  // no depth (above)
       EXPECT_TRUE(m.has_depth) << what;
       EXPECT_NEAR(m.depth_m, o.size[0], 0.002) << what;
     }

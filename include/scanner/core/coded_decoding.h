@@ -41,6 +41,13 @@ struct ObservedLine {
   // range (sheetBand). The decoders match it to no other.
   int first_sheet = 0;
   int last_sheet = std::numeric_limits<int>::max();
+  int alt_color = -1;        // the other colour it may be (ColoredPolyline::alt_color)
+  float strength = 0.0f;     // its ridge strength there (0: not known)
+  // Where each sheet's plane meets its pixel's ray: the range (metres) per sheet, NaN where
+  // none lies in front (sheetRanges); empty when the projector's geometry is not known. Two
+  // neighbouring lines on one surface lie at about one range, which puts the next line's sheet
+  // where the gap between them says, however many sheets between them are not seen.
+  std::vector<float> sheet_range_m = {};
 };
 
 struct PaperDecoderOptions {
@@ -62,6 +69,29 @@ struct DpDecoderOptions {
   // consecutive sheets with their right colours (fewer cannot tell the sheet: windows of 3; one
   // more halves the wrong decodes on noisy columns for 3 % fewer lines found).
   int min_run = 4;
+  // A line that may be either of two colours (ObservedLine::alt_color) matched to a sheet of
+  // its second colour. A run with such lines is kept only where no other place in the pattern
+  // fits all its colours.
+  double alt_color_cost = 0.2;
+  // With the sheets' ranges (ObservedLine::sheet_range_m): a line matched to a sheet farther than
+  // this (in sheets) from where the last matched line's range puts it is across a depth edge ...
+  double continuity_tolerance_sheets = 0.35;
+  // ... which costs up to this (a line's worth: the surface is mostly continuous); the sheets
+  // skipped between two matched lines then cost only this each, since the range says how many
+  // lie between them (those of a colour the surface does not return are not seen) ...
+  double depth_edge_cost = 1.0;
+  double unseen_sheet_cost = 0.05;
+  // A run of lines on consecutive sheets (min_run) ends at a line that lies more than
+  // continuity_tolerance_sheets from every sheet's place on the last line's surface. Skips of more sheets than this are taken as across an edge (bounds the work).
+  int max_continuous_skip = 16;
+  // A run also ends between two neighbouring lines whose strengths differ by more than this
+  // ratio: the albedo changes there, an edge of the surface (sheets of one surface differ by
+  // about 2 at most). Across it, a line of the one surface may take the sheets of the other.
+  double max_run_strength_ratio = 3.0;
+  // With the geometry, a run goes on over sheets not seen (a red block returns only the sheets
+  // with red in them) where the range puts the next line on the next sheet it has, up to this
+  // many sheets on: a longer gap leaves room for a line of another surface to fit the pattern.
+  int max_run_step_sheets = 4;
 };
 
 std::vector<int> decodeDp(const ColorCode& code, const std::vector<ObservedLine>& lines,
@@ -158,6 +188,11 @@ struct CodedProjector {
 // (0, -1) when none. Every sheet when the projector has no camera.
 std::pair<int, int> sheetBand(const CodedProjector& projector, const Pixel& pixel,
                               const SheetBandRange& range);
+// Where the pixel's ray meets each sheet's plane: the range from the camera (metres) per sheet,
+// NaN where it meets it behind the camera or not at all; empty when the projector has no camera.
+std::vector<float> sheetRanges(const CodedProjector& projector, const Pixel& pixel);
+// The sheets of those ranges that fall within the range, as sheetBand gives them.
+std::pair<int, int> sheetBandOf(const std::vector<float>& ranges, const SheetBandRange& range);
 
 // Throws std::invalid_argument naming what is wrong: fewer than 3 lasers, a laser whose colour
 // is not one of sixColors(), two neighbouring sheets of one colour, no window length up to 6
@@ -175,7 +210,8 @@ struct CodedLineExtractorOptions {
   std::map<std::string, double> hues_deg;
   // The hues follow the range through a scan: each frame is decoded with the hues given, then
   // each colour's hue is moved to the median hue of the centres decoded as its sheets and the
-  // frame's colours decoded again, up to this many times (0: the hues are held as given). A
+  // frame's colours decoded again, up to this many times (0: the hues are held as given; a hue
+  // is never moved to within half ambiguous_hue_deg of another colour's). A
   // colour of two diodes changes hue with range (magenta: 254 degrees at 1 m, 237 at 2 m). Each
   // frame starts from the hues given, so that a frame decodes the same whatever came before it
   // (live, and offline in any order).
@@ -208,7 +244,7 @@ class CodedLineExtractor : public FrameLineExtractor {
 };
 
 // Where each colour's hue lies in a frame, from the centres of the pieces decoded as its
-// sheets (saturated enough to have a hue): per colour, the median of their hues' signed distances
+// sheets whose lines were read as that colour (saturated enough to have a hue): per colour, the median of their hues' signed distances
 // from `expected` (degrees), or nullopt with fewer than min_centres.
 std::vector<std::optional<double>> decodedHueOffsets(const ColorCode& code,
                                                      const std::vector<ColoredPolyline>& lines,

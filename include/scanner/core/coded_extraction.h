@@ -35,6 +35,10 @@ struct CodedExtractionOptions {
   // ... and where its brightness changes by more than this ratio (the median strength of the
   // kLineStepFit centres either side; 0: never): the albedo or the range changes there.
   double max_brightness_ratio = 1.4;
+  // A line whose median hue is nearly as near a second expected hue as its own (within this,
+  // degrees) may be either colour (ColoredPolyline::alt_color): the two-diode magenta turns
+  // towards blue with range, to within 10 degrees of it at 1.5 m.
+  double ambiguous_hue_deg = 8.0;
 };
 
 // A centre with its colour.
@@ -50,6 +54,9 @@ struct ColoredPolyline {
   std::vector<ColoredLinePoint> points;
   int color = -1;          // the colour most of its centres have (weighted by confidence)
   float confidence = 0.0f; // that colour's share of the weight, 0..1
+  // The other colour it may be (ambiguous_hue_deg), -1: none. The decoders take either, and
+  // decode it only where the pattern allows one of them alone.
+  int alt_color = -1;
 };
 
 struct ColorClass {
