@@ -26,6 +26,10 @@ constexpr char kName[] = "recorder";
 // After the scan's end, how long messages still in flight (the last encoder samples, the latched
 // end itself) are given to arrive before the bag is closed.
 constexpr double kEndGrace_s = 1.0;
+// After announcing that it cannot record: stay until no node has come to hear it for this long,
+// at most the second.
+constexpr double kHeardQuiet_s = 3.0;
+constexpr double kHeardMax_s = 30.0;
 
 struct RecorderNodeOptions {
   std::string output;
@@ -79,7 +83,9 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     ROS_FATAL_STREAM(kName << ": " << e.what() << "; the scan is not started unrecorded");
     end.announce(false, std::string("cannot record: ") + e.what());
-    ros::WallDuration(kEndGrace_s).sleep();  // the latched end reaches the others first
+    // The latched end reaches the others first: under load the stages loaded into the nodelet
+    // manager subscribe seconds after this, and a recorder gone before them left them running.
+    end.waitUntilHeard(kHeardQuiet_s, kHeardMax_s);
     return 1;
   }
 
@@ -98,7 +104,7 @@ int main(int argc, char** argv) {
                             "above: a full or failing disk?); the scan stops with what it has";
     ROS_FATAL_STREAM(kName << ": " << why);
     end.announce(false, why);
-    ros::WallDuration(kEndGrace_s).sleep();
+    end.waitUntilHeard(kHeardQuiet_s, kHeardMax_s);
   }
   return status == 0 ? 0 : 1;
 }

@@ -145,6 +145,22 @@ void ScanEndWatch::announce(bool complete, const std::string& reason) {
   pub_.publish(makeScanEnd(node_name_, complete, reason));
 }
 
+void ScanEndWatch::waitUntilHeard(double quiet_s, double max_s) const {
+  const ros::WallTime start = ros::WallTime::now();
+  ros::WallTime changed = start;
+  uint32_t listeners = pub_.getNumSubscribers();
+  while (ros::ok()) {
+    const ros::WallTime now = ros::WallTime::now();
+    if ((now - changed).toSec() >= quiet_s || (now - start).toSec() >= max_s) return;
+    ros::WallDuration(0.05).sleep();
+    const uint32_t n = pub_.getNumSubscribers();
+    if (n != listeners) {
+      listeners = n;
+      changed = ros::WallTime::now();
+    }
+  }
+}
+
 bool ScanEndWatch::ended() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return ended_;

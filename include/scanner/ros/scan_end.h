@@ -32,6 +32,9 @@ class ScanEndWatch {
   void announce(bool complete, const std::string& reason);
   // An end has been heard (or announced here).
   bool ended() const;
+  // A node that announces an end and then exits must stay until the others have heard it (its
+  // latched message goes with it): until no new node has subscribed for quiet_s, at most max_s.
+  void waitUntilHeard(double quiet_s, double max_s) const;
 
  private:
   void onEnd(const ScanEnd::ConstPtr& end);
