@@ -193,10 +193,13 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
       state = f;
     }
   }
-  // Keep the matches that lie in runs of lines with their own colours on consecutive sheets, on
-  // one surface (with the geometry), placed where no other part of the pattern fits them
-  // (allowing an unseen sheet inside a run doubles the wrong decodes caused by extra lines).
-  auto matched = [&](int i) { return sheet[i] >= 0 && fitsColor(lines[which[i]], code.code[sheet[i]]); };
+  // Keep the matches that lie in runs of lines with their own colours on consecutive sheets,
+  // placed where no other part of the pattern fits them. Without the geometry a run allows no
+  // unseen sheet (that doubles the wrong decodes caused by extra lines); with it, a run goes on
+  // over up to max_run_step_sheets where the last line's range puts the next one.
+  auto matched = [&](int i) {
+    return sheet[i] >= 0 && fitsColor(lines[which[i]], code.code[sheet[i]]);
+  };
   std::vector<int> kept(m, -1);
   int run_start = 0;
   for (int i = 0; i <= m; ++i) {
