@@ -115,6 +115,7 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
   std::vector<std::vector<int>> from(m + 1, std::vector<int>(sheets + 1, -2));
   std::vector<std::vector<double>> range(m + 1, std::vector<double>(sheets + 1, kNoRange));
   cost[0][0] = 0.0;
+  std::vector<double> at(sheets);  // per line: where each state's last range puts it, in sheets
   for (int i = 0; i < m; ++i) {
     const ObservedLine& line = lines[which[i]];
     // Extra: the state carries over.
@@ -126,7 +127,7 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
       }
     }
     // Where each state's last range puts this line, in sheets (with the geometry).
-    std::vector<double> at(sheets, std::numeric_limits<double>::quiet_NaN());
+    std::fill(at.begin(), at.end(), std::numeric_limits<double>::quiet_NaN());
     if (geometry) {
       for (int s = 0; s < sheets; ++s) {
         if (cost[i][s + 1] < kInf) at[s] = sheetAtRange(line.sheet_range_m, range[i][s + 1]);

@@ -19,6 +19,11 @@ cv::Vec3f sample(const cv::Mat& image, float u, float v) {
   return (a * (1 - fx) + b * fx) * (1 - fy) + (c * (1 - fx) + d * fx) * fy;
 }
 
+// The hue colour c of the code is expected to have in the image.
+double expectedHueDeg(const ColorCode& code, const CodedExtractionOptions& o, size_t c) {
+  return o.expected_hues_deg.empty() ? code.colors[c].hue_deg : o.expected_hues_deg[c];
+}
+
 // The colour most of a line's centres have (weighted by confidence) and its share; and the
 // colour its median hue is nearly as near (ambiguous_hue_deg), if another.
 void takeMajorityColor(ColoredPolyline* line, const ColorCode& code,
@@ -35,10 +40,7 @@ void takeMajorityColor(ColoredPolyline* line, const ColorCode& code,
   }
   if (line->color < 0 || !(o.ambiguous_hue_deg > 0)) return;
   // The median hue of the coloured centres, as an offset from the line's colour's hue (hues wrap).
-  auto expected = [&](size_t c) {
-    return o.expected_hues_deg.empty() ? code.colors[c].hue_deg : o.expected_hues_deg[c];
-  };
-  const double own = expected(static_cast<size_t>(line->color));
+  const double own = expectedHueDeg(code, o, static_cast<size_t>(line->color));
   std::vector<double> offsets;
   for (const ColoredLinePoint& p : line->points) {
     if (p.color >= 0) offsets.push_back(std::remainder(p.hue_deg - own, 360.0));
@@ -50,7 +52,7 @@ void takeMajorityColor(ColoredPolyline* line, const ColorCode& code,
   double second = o.ambiguous_hue_deg;
   for (size_t c = 0; c < colors; ++c) {
     if (static_cast<int>(c) == line->color) continue;
-    const double d = hueDistanceDeg(hue, expected(c)) - own_distance;
+    const double d = hueDistanceDeg(hue, expectedHueDeg(code, o, c)) - own_distance;
     if (d < second) {
       second = d;
       line->alt_color = static_cast<int>(c);
@@ -187,9 +189,7 @@ ColorClass classifyColor(double r, double g, double b, const ColorCode& code,
   if (out.saturation < options.min_saturation) return out;
   double best = 1e9;
   for (size_t c = 0; c < code.colors.size(); ++c) {
-    const double expected = options.expected_hues_deg.empty() ? code.colors[c].hue_deg
-                                                              : options.expected_hues_deg[c];
-    const double d = hueDistanceDeg(hue, expected);
+    const double d = hueDistanceDeg(hue, expectedHueDeg(code, options, c));
     if (d < best) {
       best = d;
       out.color = static_cast<int>(c);

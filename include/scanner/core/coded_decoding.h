@@ -81,9 +81,10 @@ struct DpDecoderOptions {
   // lie between them (those of a colour the surface does not return are not seen) ...
   double depth_edge_cost = 1.0;
   double unseen_sheet_cost = 0.05;
-  // A run of lines on consecutive sheets (min_run) ends at a line that lies more than
-  // continuity_tolerance_sheets from every sheet's place on the last line's surface. Skips of more sheets than this are taken as across an edge (bounds the work).
+  // Skips of more sheets than this are taken as across an edge (bounds the work).
   int max_continuous_skip = 16;
+  // A run of lines on consecutive sheets (min_run) ends at a line that lies more than
+  // continuity_tolerance_sheets from every sheet's place on the last line's surface.
   // A run also ends between two neighbouring lines whose strengths differ by more than this
   // ratio: the albedo changes there, an edge of the surface (sheets of one surface differ by
   // about 2 at most). Across it, a line of the one surface may take the sheets of the other.
@@ -244,8 +245,9 @@ class CodedLineExtractor : public FrameLineExtractor {
 };
 
 // Where each colour's hue lies in a frame, from the centres of the pieces decoded as its
-// sheets whose lines were read as that colour (saturated enough to have a hue): per colour, the median of their hues' signed distances
-// from `expected` (degrees), or nullopt with fewer than min_centres.
+// sheets whose lines were read as that colour (saturated enough to have a hue): per colour, the
+// median of their hues' signed distances from `expected` (degrees), or nullopt with fewer than
+// min_centres.
 std::vector<std::optional<double>> decodedHueOffsets(const ColorCode& code,
                                                      const std::vector<ColoredPolyline>& lines,
                                                      const std::vector<DecodedPiece>& pieces,
