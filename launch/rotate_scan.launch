@@ -124,6 +124,8 @@
     <arg name="sweep_speed_deg_s" value="$(arg speed_deg_s)"/>
     <arg name="sweep_revolutions" value="$(arg revolutions)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+    <!-- The camera fires once the chain can take every frame, the first too. -->
+    <arg name="wait_for_stages" value="[line_extractor, triangulator, accumulator]"/>
   </include>
 
   <include file="$(find scanner)/launch/line_extractor.launch">

@@ -33,6 +33,9 @@
        doc="stop each node at the scan's end (scan_end), its device left safe first"/>
   <arg name="respawn" default="false" doc="restart a node that exits"/>
   <arg name="retry_period_s" default="2.0" doc="between attempts to open a missing port"/>
+  <arg name="wait_for_stages" default="[]"
+       doc="the image chain's stages the trigger waits for before it fires the camera, once each
+            hears its inputs (e.g. '[line_extractor, triangulator, accumulator]'); []: at once"/>
 
   <node pkg="scanner" type="trigger_sync" name="trigger_sync" output="screen" clear_params="true"
         respawn="$(arg respawn)" respawn_delay="1">
@@ -45,6 +48,7 @@
     <param name="exposure_us" value="$(arg exposure_us)"/>
     <param name="calibration" value="$(arg calibration)"/>
     <rosparam param="outputs" subst_value="true">$(arg laser_outputs)</rosparam>
+    <rosparam param="wait_for_stages" subst_value="true">$(arg wait_for_stages)</rosparam>
   </node>
 
   <node pkg="scanner" type="laser_controller" name="laser_controller" output="screen" clear_params="true"

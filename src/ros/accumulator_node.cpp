@@ -113,6 +113,11 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
                               &AccumulatorNode::onPoints, this, ros::TransportHints().tcpNoDelay());
   joint_sub_ = nh_.subscribe(topics::kJointStates, 200, &AccumulatorNode::onJointState, this,
                              ros::TransportHints().tcpNoDelay());
+  stage_ready_ = std::make_unique<StageReadyAnnouncer>(
+      nh_, "accumulator",
+      std::vector<StageReadyAnnouncer::Input>{
+          {points_sub_.getTopic(), [this] { return points_sub_.getNumPublishers(); }},
+          {joint_sub_.getTopic(), [this] { return joint_sub_.getNumPublishers(); }}});
   save_srv_ = private_nh.advertiseService(topics::kSaveCloud, &AccumulatorNode::onSave, this);
   timer_ = nh_.createWallTimer(ros::WallDuration(0.1), &AccumulatorNode::onTimer, this);
   std::ostringstream what;

@@ -142,6 +142,11 @@ LineExtractorNode::LineExtractorNode(ros::NodeHandle nh, ros::NodeHandle private
   image_sub_ = it_.subscribe(topics::kImage, static_cast<uint32_t>(options_.image_queue_size),
                              &LineExtractorNode::onImage, this,
                              image_transport::TransportHints(options_.image_transport));
+  stage_ready_ = std::make_unique<StageReadyAnnouncer>(
+      nh_, "line_extractor",
+      std::vector<StageReadyAnnouncer::Input>{
+          {image_sub_.getTopic(), [this] { return image_sub_.getNumPublishers(); }},
+          {trigger_sub_.getTopic(), [this] { return trigger_sub_.getNumPublishers(); }}});
   // Waiting frames are expired often enough that none waits much past max_wait_s.
   const double period = std::clamp(0.25 * pairing_options_.max_wait_s, 0.01, 0.1);
   timer_ = nh_.createTimer(ros::Duration(period), &LineExtractorNode::onTimer, this);

@@ -63,6 +63,10 @@ TriangulatorNode::TriangulatorNode(ros::NodeHandle nh, ros::NodeHandle private_n
   lines_sub_ = nh_.subscribe(topics::kLaserLines, static_cast<uint32_t>(options.queue_size),
                              &TriangulatorNode::onLines, this,
                              ros::TransportHints().tcpNoDelay());
+  stage_ready_ = std::make_unique<StageReadyAnnouncer>(
+      nh_, "triangulator",
+      std::vector<StageReadyAnnouncer::Input>{
+          {lines_sub_.getTopic(), [this] { return lines_sub_.getNumPublishers(); }}});
   std::string ids;
   for (const Laser& l : options.calibration.lasers) ids += (ids.empty() ? "" : ", ") + std::to_string(l.id);
   ROS_INFO_STREAM("triangulator: " << options.calibration_path << " ("

@@ -20,6 +20,7 @@ TriggerSyncOptions readTriggerSyncOptions(const ros::NodeHandle& private_nh) {
                                 std::to_string(1e6 / o.rate_hz) + " us)");
   }
   o.start = p.optional<bool>("start", o.start);
+  o.wait_for_stages = p.optional<std::vector<std::string>>("wait_for_stages", o.wait_for_stages);
   const std::vector<std::string> outputs = p.requiredIdsOrNames("outputs");
   o.calibration_path = p.optional<std::string>("calibration", o.calibration_path);
   if (o.calibration_path.empty()) {
@@ -49,6 +50,8 @@ TriggerSyncNode::TriggerSyncNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
       want_running_(options.start),
       pairing_(options.pairing) {
   event_pub_ = nh_.advertise<TriggerEvent>(topics::kTriggerEvents, 100);
+  stages_ = std::make_unique<StageReadyWait>(nh_, options_.wait_for_stages);
+  stages_since_ = ros::WallTime::now();
   info_sub_ = nh_.subscribe(topics::kCameraInfo, 100, &TriggerSyncNode::onCameraInfo, this);
   start_srv_ = private_nh.advertiseService("start", &TriggerSyncNode::onStart, this);
   stop_srv_ = private_nh.advertiseService("stop", &TriggerSyncNode::onStop, this);
@@ -95,6 +98,7 @@ void TriggerSyncNode::supervise(const LinkStatus& status, bool fresh) {
     running_ = false;
   }
   std::string error;
+  if (want_running_ && !running_ && !stagesReady()) return;
   if (want_running_ && !running_) {
     channel_->markCommand();
     if (triggerStart(channel_->link(), 1.0 / options_.rate_hz, options_.exposure_us * 1e-6, &error)) {
@@ -111,6 +115,29 @@ void TriggerSyncNode::supervise(const LinkStatus& status, bool fresh) {
       ROS_WARN_STREAM_THROTTLE(5.0, "trigger_sync: cannot stop the trigger: " << error);
     }
   }
+}
+
+bool TriggerSyncNode::stagesReady() {
+  const std::vector<std::string> missing = stages_->missing();
+  if (missing.empty()) {
+    if (stages_noted_) {
+      ROS_INFO_STREAM("trigger_sync: the stages waited for hear their inputs after "
+                      << (ros::WallTime::now() - stages_since_).toSec() << " s");
+      stages_noted_ = false;
+    }
+    return true;
+  }
+  std::string names;
+  for (const std::string& m : missing) names += (names.empty() ? "" : ", ") + m;
+  if (!stages_noted_) {
+    ROS_INFO_STREAM("trigger_sync: the trigger waits for " << names << " to hear its inputs");
+    stages_noted_ = true;
+  } else {
+    ROS_INFO_STREAM_THROTTLE(10.0, "trigger_sync: still waiting for " << names << " after "
+                                       << (ros::WallTime::now() - stages_since_).toSec()
+                                       << " s (each says what it lacks)");
+  }
+  return false;
 }
 
 void TriggerSyncNode::onDeviceEvent(const scanner_fw::Frame& frame) {

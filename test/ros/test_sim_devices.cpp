@@ -9,6 +9,7 @@
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
+#include <std_msgs/String.h>
 
 #include "scanner/FrameTruth.h"
 #include "scanner/LaserSettings.h"
@@ -65,6 +66,22 @@ class SimDevicesTest : public ::testing::Test {
   std::map<std::string, diagnostic_msgs::DiagnosticStatus> diagnostics_;
 };
 
+// First: the launch tells trigger_sync to wait for a stage that only this test stands for. Until
+// it announces, the devices run (the encoder is heard) but the camera is not fired; then it is.
+ros::Publisher stage_ready;  // kept for the later tests: its latched message starts the trigger
+
+TEST_F(SimDevicesTest, TheTriggerWaitsForTheStagesOfTheChain) {
+  ASSERT_TRUE(spinUntil([&] { return joints_.size() >= 20; }, 60.0)) << "no encoder";
+  spinUntil([] { return false; }, 3.0);
+  EXPECT_TRUE(triggers_.empty()) << triggers_.size() << " trigger events before the stage was ready";
+  stage_ready = nh_.advertise<std_msgs::String>(topics::stageReadyTopic("test_stage"), 1, true);
+  std_msgs::String name;
+  name.data = "test_stage";
+  stage_ready.publish(name);
+  EXPECT_TRUE(spinUntil([&] { return triggers_.size() >= 5; }, 30.0))
+      << triggers_.size() << " trigger events after the stage announced";
+}
+
 TEST_F(SimDevicesTest, TriggerEventsCarryTheTrueExposureTimesAndLasers) {
   // 6 s of simulated time: the clock estimate has settled after the first seconds.
   ASSERT_TRUE(spinUntil([&] { return truths_.size() >= 120; }, 200.0))
@@ -74,7 +91,6 @@ TEST_F(SimDevicesTest, TriggerEventsCarryTheTrueExposureTimesAndLasers) {
 
   std::vector<double> errors_us;
   size_t checked_lasers = 0;
-  uint64_t first = truths_.begin()->first;
   for (const auto& [sequence, truth] : truths_) {
     const auto it = triggers_.find(sequence);
     if (it == triggers_.end()) continue;
@@ -83,9 +99,10 @@ TEST_F(SimDevicesTest, TriggerEventsCarryTheTrueExposureTimesAndLasers) {
     if (truth.header.stamp.toSec() < truths_.begin()->second.header.stamp.toSec() + 1.0) continue;
     errors_us.push_back((event.header.stamp - truth.header.stamp).toSec() * 1e6);
     EXPECT_EQ(event.laser_ids, truth.laser_ids_on) << "sequence " << sequence;
-    // alternate_ambient: laser 0, laser 1, none, in turn from the trigger's start.
+    // alternate_ambient: laser 0, laser 1, none, in turn from the trigger's start (sequence 0,
+    // before this test subscribed).
     const std::vector<std::vector<int>> cycle = {{0}, {1}, {}};
-    EXPECT_EQ(truth.laser_ids_on, cycle[(sequence - first) % 3]) << "sequence " << sequence;
+    EXPECT_EQ(truth.laser_ids_on, cycle[sequence % 3]) << "sequence " << sequence;
     ++checked_lasers;
   }
   ASSERT_GE(errors_us.size(), 80u);

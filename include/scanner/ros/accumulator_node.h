@@ -49,6 +49,7 @@
 #include "scanner/core/stage_settings.h"
 #include "scanner/ros/scan_end.h"
 #include "scanner/ros/node_diagnostics.h"
+#include "scanner/ros/stage_ready.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
@@ -175,6 +176,8 @@ class AccumulatorNode {
 
   std::unique_ptr<ScanEndWatch> end_watch_;
 
+  // Its timer reads the subscribers above.
+  std::unique_ptr<StageReadyAnnouncer> stage_ready_;
   // Last, so that it stops first: its timer calls the tasks, which read the members above.
   std::unique_ptr<NodeDiagnostics> diagnostics_;
   diagnostic_updater::TopicDiagnostic* progress_diag_ = nullptr;

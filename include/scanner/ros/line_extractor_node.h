@@ -35,6 +35,7 @@
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/stage_settings.h"
 #include "scanner/ros/node_diagnostics.h"
+#include "scanner/ros/stage_ready.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
@@ -129,6 +130,8 @@ class LineExtractorNode {
   WarnThrottle warn_bad_image_{5.0}, warn_bad_encoding_{5.0}, warn_unpaired_{5.0};
   WarnThrottle warn_no_source_{30.0};
 
+  // Its timer reads the subscribers above.
+  std::unique_ptr<StageReadyAnnouncer> stage_ready_;
   // Last, so that it stops first: its timer calls the tasks, which read the members above.
   std::unique_ptr<NodeDiagnostics> diagnostics_;
   diagnostic_updater::TopicDiagnostic* lines_diag_ = nullptr;

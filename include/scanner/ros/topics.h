@@ -26,6 +26,9 @@ constexpr char kScanSettings[] = "scan_settings";    // the accumulator's
 constexpr char kLineExtractorSettings[] = "line_extractor_settings";
 constexpr char kTriangulatorSettings[] = "triangulator_settings";
 constexpr char kScanEnd[] = "scan_end";              // scanner/ScanEnd, latched (scan_end.h)
+// std_msgs/String, latched: the stage's name, once its inputs are connected (stage_ready.h). One
+// topic per stage: the stages of one process share a topic's latched message.
+inline std::string stageReadyTopic(const std::string& stage) { return "scan_stage_ready/" + stage; }
 
 // The simulated serial links to the firmware inside scanner_sim (std_msgs/UInt8MultiArray):
 // sim/device/<channel>/to_device and .../from_device, channel one of kDeviceChannels.

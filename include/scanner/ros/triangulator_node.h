@@ -22,6 +22,7 @@
 #include "scanner/core/triangulation.h"
 #include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/scan_end.h"
+#include "scanner/ros/stage_ready.h"
 #include "scanner/ros/warn_throttle.h"
 
 namespace scanner {
@@ -73,6 +74,8 @@ class TriangulatorNode {
   WarnThrottle warn_unknown_{10.0}, warn_bad_{5.0};
   std::unique_ptr<ScanEndWatch> end_watch_;
 
+  // Its timer reads the subscribers above.
+  std::unique_ptr<StageReadyAnnouncer> stage_ready_;
   // Last, so that it stops first: its timer calls the tasks, which read the members above.
   std::unique_ptr<NodeDiagnostics> diagnostics_;
   diagnostic_updater::TopicDiagnostic* points_diag_ = nullptr;

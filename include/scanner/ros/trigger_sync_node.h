@@ -21,6 +21,7 @@
 #include "scanner/core/laser_schedule.h"
 #include "scanner/ros/device_link.h"
 #include "scanner/ros/node_diagnostics.h"
+#include "scanner/ros/stage_ready.h"
 
 namespace scanner {
 
@@ -29,6 +30,9 @@ struct TriggerSyncOptions {
   double rate_hz = 20.0;          // trigger pulses per second (the camera's frame rate)
   double exposure_us = 400.0;     // the trigger pulse's width: the exposure (trigger-width mode)
   bool start = true;              // start the pulses as soon as the device answers
+  // ... and the stages of the image chain named here hear their inputs (stage_ready.h): the
+  // camera fires only once the chain can take every frame. None: at once.
+  std::vector<std::string> wait_for_stages;
   // Required (parameter `outputs`): the lasers each laser output (bit i) drives, one entry per
   // output, a laser id or a colour (core/laser_schedule.h parseLaserWiring).
   LaserWiring wiring;
@@ -53,6 +57,8 @@ class TriggerSyncNode {
   void onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& info);
   // Keeps the device in the wanted state (after a connect, reset or watchdog).
   void supervise(const LinkStatus& status, bool fresh);
+  // Every stage waited for has announced; logs what it waits for.
+  bool stagesReady();
   bool onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   void pairingDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat);
@@ -65,6 +71,9 @@ class TriggerSyncNode {
 
   std::atomic<bool> want_running_;
   std::atomic<bool> running_{false};  // the device confirmed the start since the last connect
+  std::unique_ptr<StageReadyWait> stages_;
+  bool stages_noted_ = false;     // note: the link's thread only (supervise)
+  ros::WallTime stages_since_;
 
   // note: pairing_ and the counters are shared by the link thread and the spinner's callbacks.
   std::mutex mutex_;
