@@ -246,26 +246,32 @@ __attribute__((always_inline)) inline bool intersectPrim(const Prim& p, const Po
 
 // Backscatter of a camera ray from a sheet at unit power and unit electrons_scale, before the
 // optics: b/4 (in place of albedo G cos i) over the obliquity of the crossing, times the light
-// lost on both paths. 0 when the ray does not cross the sheet inside the fan; *crossing_t is
-// where it crosses (infinity if nowhere).
-double backscatterAt(const SimLaser& sl, double beta, double backscatter, const Point3& o,
-                     const Vector3& d, double* crossing_t) {
+// lost on both paths. 0 when the ray does not cross the sheet inside the fan before t_max;
+// *crossing_t is where it crosses (infinity if nowhere, or t_max and beyond). along and
+// tan_half_fan are the sheet's (sheetAlong, and tan of half its fan).
+double backscatterAt(const SimLaser& sl, const Vector3& along, double tan_half_fan, double beta,
+                     double backscatter, const Point3& o, const Vector3& d, double t_max,
+                     double* crossing_t) {
   *crossing_t = kInf;
   const Vector3& n = sl.laser.plane.normal;
   const double cos_g = n.dot(d);
   if (std::abs(cos_g) < 1e-12) return 0.0;
   const double ts = -(n.dot(o) + sl.laser.plane.d) / cos_g;
-  if (ts <= 0) return 0.0;
+  if (ts <= 0 || ts >= t_max) return 0.0;
   const Vector3 v = o + ts * d - sl.origin_camera;
   const double ahead = v.dot(sl.central_direction);
-  const Vector3 along = n.cross(sl.central_direction).normalized();
-  if (ahead <= 0 || std::abs(v.dot(along)) > ahead * std::tan(0.5 * sl.fan_angle_rad)) return 0.0;
+  if (ahead <= 0 || std::abs(v.dot(along)) > ahead * tan_half_fan) return 0.0;
   *crossing_t = ts;
   const double r_p = v.norm();
   // Integrated through the sheet's thickness; along a ray nearly inside the sheet the path is
   // bounded by the fan's extent rather than infinite.
   const double obliquity = std::max(std::abs(cos_g), sl.sheet_sigma_m * kSqrt2Pi / kMaxSheetPathM);
   return 0.25 * backscatter / (r_p * obliquity) * std::exp(-beta * (r_p + ts));
+}
+
+// The direction in a sheet across its fan.
+Vector3 sheetAlong(const SimLaser& sl) {
+  return sl.laser.plane.normal.cross(sl.central_direction).normalized();
 }
 
 // Whether a plane n . X + offset = 0 can be met by a ray of the cone (apex near origin_center):
@@ -435,6 +441,12 @@ struct Renderer::Impl {
     const size_t n = static_cast<size_t>(width) * height;
     backscatter_t.assign(rig.lasers.size(), std::vector<float>(n));
     backscatter_value.assign(rig.lasers.size(), std::vector<float>(n));
+    std::vector<Vector3> along;
+    std::vector<double> tan_half_fan;
+    for (const SimLaser& l : rig.lasers) {
+      along.push_back(sheetAlong(l));
+      tan_half_fan.push_back(std::tan(0.5 * l.fan_angle_rad));
+    }
     cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         for (int u = 0; u < width; ++u) {
@@ -442,8 +454,8 @@ struct Renderer::Impl {
           for (size_t k = 0; k < rig.lasers.size(); ++k) {
             double ts;
             backscatter_value[k][i] = static_cast<float>(backscatterAt(
-                rig.lasers[k], laser_beta[k], scene.medium.backscatter, origin(u, v),
-                direction(u, v), &ts));
+                rig.lasers[k], along[k], tan_half_fan[k], laser_beta[k],
+                scene.medium.backscatter, origin(u, v), direction(u, v), kInf, &ts));
             backscatter_t[k][i] = static_cast<float>(ts);
           }
         }
@@ -623,7 +635,7 @@ struct Renderer::Impl {
       fl.rig_index = static_cast<size_t>(it - rig.lasers.begin());
       fl.normal = it->laser.plane.normal;
       fl.d = it->laser.plane.d;
-      fl.along = fl.normal.cross(it->central_direction).normalized();
+      fl.along = sheetAlong(*it);
       fl.tan_half_fan = std::tan(0.5 * it->fan_angle_rad);
       fl.sigma = it->sheet_sigma_m;
       const Rgb& resp = it->channel_response;
@@ -746,22 +758,41 @@ struct Renderer::Impl {
     return e;
   }
 
-  // Laser light scattered back to a ray from the sheets it crosses before its surface. Sub-pixel
-  // rays share their pixel's tabulated value: it varies far less than across a pixel.
-  Rgb backscatterElectrons(const Frame& f, size_t pixel, const Point3& o, const Vector3& d,
-                           const Hit& hit, double optic) const {
-    Rgb e = Rgb::Zero();
+  // Laser light scattered back to a pixel's ray by each sheet of the frame: where the pixel's
+  // centre ray crosses it and what it gathers there, tabulated for a few lasers and computed
+  // otherwise (crossings at or beyond t_max, which no ray of the pixel reaches, are left out).
+  // Sub-pixel rays share their pixel's values: they vary far less than across a pixel.
+  struct Crossing {
+    double t;      // along the ray
+    double value;  // backscatterAt's
+    size_t laser;  // into Frame::lasers
+  };
+  void pixelBackscatter(const Frame& f, int u, int v, double t_max,
+                        std::vector<Crossing>* crossings) const {
+    crossings->clear();
     const double backscatter = scene.medium.backscatter;
-    if (backscatter <= 0.0) return e;
-    for (const FrameLaser& fl : f.lasers) {
+    if (backscatter <= 0.0) return;
+    const size_t pixel = static_cast<size_t>(v) * width + u;
+    for (size_t k = 0; k < f.lasers.size(); ++k) {
+      const FrameLaser& fl = f.lasers[k];
       double ts, value;
       if (!backscatter_value.empty()) {
         ts = backscatter_t[fl.rig_index][pixel];
         value = backscatter_value[fl.rig_index][pixel];
       } else {
-        value = backscatterAt(*fl.laser, fl.beta, backscatter, o, d, &ts);
+        value = backscatterAt(*fl.laser, fl.along, fl.tan_half_fan, fl.beta, backscatter,
+                              origin(u, v), direction(u, v), t_max, &ts);
       }
-      if (value > 0 && ts < hit.t) e += value * optic * fl.electrons_scale;
+      if (value > 0 && ts < t_max) crossings->push_back({ts, value, k});
+    }
+  }
+
+  // The backscatter a ray gathers from the pixel's crossings in front of its surface.
+  Rgb backscatterElectrons(const Frame& f, const std::vector<Crossing>& crossings,
+                           const Hit& hit, double optic) const {
+    Rgb e = Rgb::Zero();
+    for (const Crossing& c : crossings) {
+      if (c.t < hit.t) e += c.value * optic * f.lasers[c.laser].electrons_scale;
     }
     return e;
   }
@@ -811,6 +842,9 @@ struct Renderer::Impl {
     // What each pixel centre of the tile and a 1-pixel apron around it sees (textureKey), in
     // tiles with a target.
     std::vector<int64_t> keys;
+    std::vector<Crossing> crossings;  // of the pixel being shaded (pixelBackscatter)
+    std::vector<std::pair<Point3, Vector3>> rays;  // its sub-pixel rays
+    std::vector<Hit> ray_hits;                      // and what they meet
   };
 
   // Pixels whose centres see the same key see the same reflectance: one texture cell of one
@@ -819,6 +853,33 @@ struct Renderer::Impl {
     if (h.object < 0) return -1;
     if (h.white < 0) return -2 - h.object;
     return (static_cast<int64_t>(h.prim) << 32) | static_cast<uint32_t>(h.cell);
+  }
+
+  // The mean of a pixel's sub-pixel rays (scratch.rays): what each meets, lit by the sheets when
+  // lit, with ambient light and the pixel's backscatter.
+  void shadeSamples(const Frame& f, const std::vector<int>& candidates, bool with_meshes, int u,
+                    int v, bool lit, double optic, Scratch& scratch, Rgb* total,
+                    Rgb* laser) const {
+    const size_t m = scratch.rays.size();
+    scratch.ray_hits.assign(m, Hit());
+    double t_max = 0.0;
+    for (size_t j = 0; j < m; ++j) {
+      intersect(f, candidates, with_meshes, scratch.rays[j].first, scratch.rays[j].second, kInf,
+                &scratch.ray_hits[j]);
+      t_max = std::max(t_max, scratch.ray_hits[j].t);
+    }
+    pixelBackscatter(f, u, v, t_max, &scratch.crossings);
+    total->setZero();
+    laser->setZero();
+    for (size_t j = 0; j < m; ++j) {
+      const Hit& h = scratch.ray_hits[j];
+      Rgb l = backscatterElectrons(f, scratch.crossings, h, optic);
+      if (lit) l += surfaceLaserElectrons(f, scratch.rays[j].first, scratch.rays[j].second, h, optic);
+      *total += ambientElectrons(f, h, optic) + l;
+      *laser += l;
+    }
+    *total /= static_cast<double>(m);
+    *laser /= static_cast<double>(m);
   }
 
   void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out,
@@ -938,55 +999,39 @@ struct Renderer::Impl {
           // n x n stratified samples, each at its own x and y offset (n-rooks within the
           // strata): an edge along a pixel axis is then resolved to 1/n^2 of a pixel, not 1/n.
           const int samples = std::max(nt, lit ? n : 1);
-          total.setZero();
-          laser.setZero();
+          scratch.rays.clear();
           for (int sy = 0; sy < samples; ++sy) {
             for (int sx = 0; sx < samples; ++sx) {
               Point3 o;
               Vector3 d;
-              Hit h;
               subpixelRay(u + (sx + (sy + 0.5) / samples) / samples - 0.5,
                           v + (sy + (sx + 0.5) / samples) / samples - 0.5, &o, &d);
-              intersect(f, candidates, with_meshes, o, d, kInf, &h);
-              Rgb l = backscatterElectrons(f, pixel, o, d, h, optic);
-              if (lit) l += surfaceLaserElectrons(f, o, d, h, optic);
-              total += ambientElectrons(f, h, optic) + l;
-              laser += l;
+              scratch.rays.emplace_back(o, d);
             }
           }
-          total /= samples * samples;
-          laser /= samples * samples;
+          shadeSamples(f, candidates, with_meshes, u, v, lit, optic, scratch, &total, &laser);
         } else if (!lit) {
+          pixelBackscatter(f, u, v, hits[i].t, &scratch.crossings);
+          laser = backscatterElectrons(f, scratch.crossings, hits[i], optic);
+          total = ambientElectrons(f, hits[i], optic) + laser;
+        } else if (n <= 1) {
           const Point3 o = origin(u, v);
           const Vector3 d = direction(u, v);
-          laser = backscatterElectrons(f, pixel, o, d, hits[i], optic);
+          pixelBackscatter(f, u, v, hits[i].t, &scratch.crossings);
+          laser = surfaceLaserElectrons(f, o, d, hits[i], optic) +
+                  backscatterElectrons(f, scratch.crossings, hits[i], optic);
           total = ambientElectrons(f, hits[i], optic) + laser;
         } else {
-          const int samples = n > 1 ? n : 1;
-          total.setZero();
-          laser.setZero();
-          for (int sy = 0; sy < samples; ++sy) {
-            for (int sx = 0; sx < samples; ++sx) {
+          scratch.rays.clear();
+          for (int sy = 0; sy < n; ++sy) {
+            for (int sx = 0; sx < n; ++sx) {
               Point3 o;
               Vector3 d;
-              Hit h;
-              if (samples == 1) {
-                o = origin(u, v);
-                d = direction(u, v);
-                h = hits[i];
-              } else {
-                subpixelRay(u + (sx + 0.5) / samples - 0.5, v + (sy + 0.5) / samples - 0.5, &o,
-                            &d);
-                intersect(f, candidates, with_meshes, o, d, kInf, &h);
-              }
-              const Rgb l = surfaceLaserElectrons(f, o, d, h, optic) +
-                            backscatterElectrons(f, pixel, o, d, h, optic);
-              total += ambientElectrons(f, h, optic) + l;
-              laser += l;
+              subpixelRay(u + (sx + 0.5) / n - 0.5, v + (sy + 0.5) / n - 0.5, &o, &d);
+              scratch.rays.emplace_back(o, d);
             }
           }
-          total /= samples * samples;
-          laser /= samples * samples;
+          shadeSamples(f, candidates, with_meshes, u, v, true, optic, scratch, &total, &laser);
         }
         out_row[u] = cv::Vec3f(total[0], total[1], total[2]);
         if (laser_row) laser_row[u] = cv::Vec3f(laser[0], laser[1], laser[2]);
