@@ -55,8 +55,9 @@ bool fitsColor(const ObservedLine& line, int color) {
 }
 
 // The fractional sheet at which the line's ray meets range r (between the two sheets whose
-// ranges bracket it; the ranges run monotonically over the sheets that meet it in front), NaN
-// when r lies beyond all of them.
+// ranges bracket it; the ranges run monotonically over the sheets that meet it in front). Up to
+// one sheet beyond the first or the last it is extrapolated (a surface's range followed to the
+// pattern's last line falls a little either side of it); NaN farther out.
 double sheetAtRange(const std::vector<float>& ranges, double r) {
   constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
   int lo = 0, hi = static_cast<int>(ranges.size()) - 1;
@@ -64,7 +65,15 @@ double sheetAtRange(const std::vector<float>& ranges, double r) {
   while (hi >= lo && std::isnan(ranges[static_cast<size_t>(hi)])) --hi;
   if (hi <= lo || std::isnan(r)) return kNan;
   const double first = ranges[static_cast<size_t>(lo)], last = ranges[static_cast<size_t>(hi)];
-  if (r < std::min(first, last) || r > std::max(first, last)) return kNan;
+  if (r < std::min(first, last) || r > std::max(first, last)) {
+    const double second = ranges[static_cast<size_t>(lo + 1)];
+    const double before = ranges[static_cast<size_t>(hi - 1)];
+    const bool below_first = (r - first) * (last - first) < 0;
+    const double out = below_first ? lo + (r - first) / (second - first)
+                                   : hi + (r - last) / (last - before);
+    if (std::isnan(out) || out < lo - 1.0 || out > hi + 1.0) return kNan;
+    return out;
+  }
   const bool rising = last > first;
   while (hi - lo > 1) {  // r lies between the ranges of sheets lo and hi
     const int mid = (lo + hi) / 2;
@@ -110,11 +119,23 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
   const int near = geometry ? std::max(1, o.max_continuous_skip + 1) : 0;
   // cost[i][s + 1]: the best alignment of the first i lines whose last matched sheet is s
   // (s = -1: none yet). Leading and trailing sheets are free to be unseen. range[i][s + 1]: the
-  // range of that alignment's last matched line.
+  // range of that alignment's last matched line, column[i][s + 1] its column and slope[i][s + 1]
+  // how its range changed from the match before it on the same surface (per px; 0 after an
+  // edge or without the columns).
   std::vector<std::vector<double>> cost(m + 1, std::vector<double>(sheets + 1, kInf));
   std::vector<std::vector<int>> from(m + 1, std::vector<int>(sheets + 1, -2));
   std::vector<std::vector<double>> range(m + 1, std::vector<double>(sheets + 1, kNoRange));
+  std::vector<std::vector<double>> column(m + 1, std::vector<double>(sheets + 1, kNoRange));
+  std::vector<std::vector<double>> slope(m + 1, std::vector<double>(sheets + 1, 0.0));
   cost[0][0] = 0.0;
+  // Cost of a match e sheets from where the last range puts it (and whether that is across an
+  // edge).
+  auto offPlace = [&](double e) {
+    return e <= o.continuity_tolerance_sheets
+               ? 0.0
+               : std::min(o.depth_edge_cost,
+                          o.depth_edge_cost_per_sheet * (e - o.continuity_tolerance_sheets));
+  };
   std::vector<double> at(sheets);  // per line: where each state's last range puts it, in sheets
   for (int i = 0; i < m; ++i) {
     const ObservedLine& line = lines[which[i]];
@@ -124,13 +145,19 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
         cost[i + 1][s] = cost[i][s] + o.extra_line_cost;
         from[i + 1][s] = s;
         range[i + 1][s] = range[i][s];
+        column[i + 1][s] = column[i][s];
+        slope[i + 1][s] = slope[i][s];
       }
     }
-    // Where each state's last range puts this line, in sheets (with the geometry).
+    // Where each state's last range, followed along its slope to this line's column, puts this
+    // line, in sheets (with the geometry).
     std::fill(at.begin(), at.end(), std::numeric_limits<double>::quiet_NaN());
     if (geometry) {
       for (int s = 0; s < sheets; ++s) {
-        if (cost[i][s + 1] < kInf) at[s] = sheetAtRange(line.sheet_range_m, range[i][s + 1]);
+        if (!(cost[i][s + 1] < kInf)) continue;
+        const double du = line.u - column[i][s + 1];
+        const double r = range[i][s + 1] + (std::isnan(du) ? 0.0 : slope[i][s + 1] * du);
+        at[s] = sheetAtRange(line.sheet_range_m, r);
       }
     }
     // Matched to sheet t after the last matched s. Far back (s < t - near, and every s without
@@ -160,10 +187,7 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
         if (!(cost[i][s + 1] < kInf)) continue;
         double step = skip_cost * (t - s - 1);
         if (geometry) {
-          const double e = std::isnan(at[s]) ? kInf : std::abs(t - at[s]);
-          step += e <= o.continuity_tolerance_sheets
-                      ? 0.0
-                      : std::min(o.depth_edge_cost, e - o.continuity_tolerance_sheets);
+          step += offPlace(std::isnan(at[s]) ? kInf : std::abs(t - at[s]));
         }
         if (cost[i][s + 1] + step < prior) {
           prior = cost[i][s + 1] + step;
@@ -178,8 +202,17 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
       if (prior + color_cost < cost[i + 1][t + 1]) {
         cost[i + 1][t + 1] = prior + color_cost;
         from[i + 1][t + 1] = -3 - prior_state;  // matched; came from state prior_state
-        range[i + 1][t + 1] =
+        const double r =
             geometry ? static_cast<double>(line.sheet_range_m[static_cast<size_t>(t)]) : kNoRange;
+        range[i + 1][t + 1] = r;
+        column[i + 1][t + 1] = line.u;
+        // On the same surface as the last match (a sheet's place from it): the slope from it.
+        const int ps = prior_state - 1;
+        const double du = line.u - column[i][prior_state];
+        const bool same_surface = geometry && ps >= 0 && ps >= t - near && !std::isnan(at[ps]) &&
+                                  std::abs(t - at[ps]) <= o.continuity_tolerance_sheets;
+        slope[i + 1][t + 1] =
+            same_surface && std::abs(du) >= 1.0 ? (r - range[i][prior_state]) / du : 0.0;
       }
     }
   }
@@ -421,6 +454,7 @@ std::vector<DecodedPiece> decodeFrameLines(const ColorCode& code,
       ObservedLine o{lines[c.line].color, lines[c.line].confidence};
       o.alt_color = lines[c.line].alt_color;
       o.strength = lines[c.line].points[c.centre].point.strength;
+      o.u = c.u;
       if (o.confidence < options.min_color_confidence) o.color = o.alt_color = -1;
       if (band_projector && band_projector->camera) {
         const LinePoint& p = lines[c.line].points[c.centre].point;

@@ -163,6 +163,86 @@ TEST(CodedDecoding, ALineOfTwoPossibleColoursIsDecodedOnlyWhereOnePlaceFits) {
   EXPECT_EQ(decodeDp(code, run(9, 13, 11)), (std::vector<int>{9, 10, 11, 12, 13}));
 }
 
+// One image row over a scene of planes, with the projector's geometry: the camera at the origin
+// looking along z, sheet k through the projector at x = baseline with slope tan_k = t0 + k dt in
+// x/z. A surface's inverse depth is linear in the ray's x = (u - c)/f on a plane: 1/z = a + g x.
+struct RowScene {
+  double f = 1700, c = 960, baseline = 1.0, t0 = -0.3, dt = 0.00606;
+  double tanOf(int k) const { return t0 + k * dt; }
+  // Where each sheet's plane meets the ray of column u: its depth (NaN behind the camera).
+  std::vector<float> ranges(const ColorCode& code, double u) const {
+    std::vector<float> r(static_cast<size_t>(code.size()));
+    for (int k = 0; k < code.size(); ++k) {
+      const double z = baseline / ((u - c) / f - tanOf(k));
+      r[static_cast<size_t>(k)] = z > 0 ? static_cast<float>(z) : NAN;
+    }
+    return r;
+  }
+  // The column where sheet k meets the plane 1/z = a + g x.
+  double columnOn(int k, double a, double g) const {
+    return c + f * (tanOf(k) + baseline * a) / (1 - baseline * g);
+  }
+};
+
+ObservedLine rowLine(const ColorCode& code, const RowScene& scene, int sheet, double u) {
+  ObservedLine line{code.code[sheet], 0.9};
+  line.u = u;
+  line.sheet_range_m = scene.ranges(code, u);
+  return line;
+}
+
+// A block 20 mm before a board at 1.08 m shifts its lines by 2.8 sheets: they fall near the
+// board's places about three sheets on, where those sheets' planes put them on the board. Taken
+// so, with the board's run through them, the block's points would lie on the board (the white
+// block of the paper's scene at 7.3 degrees: 0.66 % of its points). A cost that grows slowly off
+// a sheet's place lets a path through a miscoloured line do that; the default's does not, and
+// the block's five lines are decoded as their own sheets.
+TEST(CodedDecoding, ABlocksLinesNearTheBoardsPlacesAreNotTakenForTheBoard) {
+  const ColorCode code = paperColorCode();
+  RowScene scene;
+  scene.baseline = 0.96;
+  const double board = 1 / 1.08, block = 1 / 1.06;
+  std::vector<std::pair<double, int>> seen;  // column, sheet
+  const double u1 = scene.columnOn(36, block, 0) - 3, u2 = scene.columnOn(40, block, 0) + 3;
+  for (int k = 0; k < code.size(); ++k) {
+    // A sheet lights the block where it meets it, else the board, which the block hides where
+    // it stands before it.
+    const double on_board = scene.columnOn(k, board, 0), on_block = scene.columnOn(k, block, 0);
+    if (on_block >= u1 && on_block <= u2) {
+      seen.emplace_back(on_block, k);
+    } else if (on_board < u1 || on_board > u2) {
+      seen.emplace_back(on_board, k);
+    }
+  }
+  std::sort(seen.begin(), seen.end());
+  std::vector<ObservedLine> lines;
+  std::vector<int> truth;
+  for (const auto& [u, k] : seen) {
+    lines.push_back(rowLine(code, scene, k, u));
+    truth.push_back(k);
+  }
+  auto wrongOnes = [&](const std::vector<int>& sheet, int* decoded_block) {
+    int wrong = 0;
+    *decoded_block = 0;
+    for (size_t i = 0; i < sheet.size(); ++i) {
+      if (sheet[i] >= 0 && sheet[i] != truth[i]) ++wrong;
+      if (truth[i] >= 36 && truth[i] <= 40 && sheet[i] == truth[i]) ++*decoded_block;
+    }
+    return wrong;
+  };
+  DpDecoderOptions ramp;  // a shallow cost for a match off its place: the board's run wins
+  ramp.depth_edge_cost_per_sheet = 1.0;
+  int block_shallow = 0, block_default = 0;
+  const int wrong_shallow = wrongOnes(decodeDp(code, lines, ramp), &block_shallow);
+  const int wrong_default = wrongOnes(decodeDp(code, lines), &block_default);
+  std::printf("%zu lines, 5 on the block: %d wrong with a shallow cost off the places, %d with "
+              "the default; the block's own decoded %d and %d\n", lines.size(), wrong_shallow,
+              wrong_default, block_shallow, block_default);
+  EXPECT_GT(wrong_shallow, 0);  // the case is the hard one
+  EXPECT_EQ(wrong_default, 0);
+  EXPECT_EQ(block_default, 5);
+}
+
 TEST(CodedDecoding, WrongDecodeRatesSideBySide) {
   const ColorCode code = paperColorCode();
   std::printf("%-34s %12s %12s %12s %12s\n", "column noise", "paper wrong", "paper found",

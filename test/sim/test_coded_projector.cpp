@@ -445,12 +445,14 @@ TEST(CodedProjector, BlocksStandingOffTheBoardKeepTheirSheets) {
 // block scored per centre against the sheet that lit what the camera saw, and measured from the
 // points: under 0.5 % of its centres on a wrong sheet, length within 5 mm, width and depth within
 // 2 mm. Not met yet, and so not asserted (issue 16 stays open for them): on the dark board the
-// pale block 15 mm wide shows 3 sheets, which no run of the pattern's colours places for sure
-// (it is left undecoded, no centre wrong), and the bright block's depth cannot be measured (the
-// board's lines beside it are too sparse); the dark block's width on the white board comes out
-// 12.0 mm of 15 (its edge lines are too faint to be found). Before the decoder took the sheets'
-// ranges and a line's second colour, the bright block on the dark board had 67.9 % of its
-// centres on a wrong sheet (magenta read as blue at 1.45 m fitted another place of the pattern).
+// pale block 15 mm wide comes out 68 mm long of 100 (in many rows it shows 3 sheets, which no
+// run of the pattern's colours places for sure: left undecoded, no centre wrong; its width and
+// depth are met), and the bright block's depth cannot be measured (the board's lines beside it
+// are too sparse); the dark block's width on the white board comes out 12.0 mm of 15 (its edge
+// lines are too faint to be found). Before the decoder took the sheets' ranges and a line's
+// second colour, the bright block on the dark board had 67.9 % of its centres on a wrong sheet
+// (magenta read as blue at 1.45 m fitted another place of the pattern); before a match off its
+// place cost three times as fast, none of the pale block's centres was decoded.
 TEST(CodedProjector, OwnBlocksOnWhiteAndDarkBoards) {
   const RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
   const CodedLineExtractorOptions options =
@@ -474,13 +476,11 @@ TEST(CodedProjector, OwnBlocksOnWhiteAndDarkBoards) {
                   s.wrongPercent(), m.length_m * 1e3, o.size[2] * 1e3, m.width_m * 1e3,
                   o.size[1] * 1e3, m.has_depth ? m.depth_m * 1e3 : NAN, o.size[0] * 1e3);
       const std::string what = file + " " + o.name;
-      if (o.name == "pale_block") {  // not met yet (above): none decoded, and none wrong
-        EXPECT_EQ(s.wrong, 0u) << what;
-        continue;
-      }
       EXPECT_GT(s.right, 500u) << what;
       EXPECT_LT(s.wrongPercent(), 0.5) << what;
-      EXPECT_NEAR(m.length_m, o.size[2], 0.005) << what;
+      if (o.name != "pale_block") {  // not met yet (above)
+        EXPECT_NEAR(m.length_m, o.size[2], 0.005) << what;
+      }
       if (o.name != "dark_block") {
         EXPECT_NEAR(m.width_m, o.size[1], 0.002) << what;
       }

@@ -48,6 +48,10 @@ struct ObservedLine {
   // neighbouring lines on one surface lie at about one range, which puts the next line's sheet
   // where the gap between them says, however many sheets between them are not seen.
   std::vector<float> sheet_range_m = {};
+  // The column where the row crosses it, px (NaN: not known). Along one surface the range
+  // changes smoothly with it: on a sloped face the last two lines' ranges say where the next
+  // lies, not the last one's alone.
+  double u = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct PaperDecoderOptions {
@@ -80,6 +84,11 @@ struct DpDecoderOptions {
   // skipped between two matched lines then cost only this each, since the range says how many
   // lie between them (those of a colour the surface does not return are not seen) ...
   double depth_edge_cost = 1.0;
+  // (A match off its predicted place by e sheets beyond the tolerance costs this times that,
+  // up to depth_edge_cost: the prediction follows a sloped face, so a line a fraction of a
+  // sheet off it lies on another surface, as a block's lines that nearly fall on the board's
+  // places under another sheet's plane.)
+  double depth_edge_cost_per_sheet = 3.0;
   double unseen_sheet_cost = 0.05;
   // Skips of more sheets than this are taken as across an edge (bounds the work).
   int max_continuous_skip = 16;
