@@ -1,7 +1,5 @@
 #include "scanner/ros/stage_ready.h"
 
-#include <algorithm>
-
 #include <std_msgs/String.h>
 
 #include "scanner/ros/topics.h"
@@ -51,8 +49,6 @@ StageReadyWait::StageReadyWait(ros::NodeHandle nh, std::vector<std::string> stag
         }));
   }
 }
-
-bool StageReadyWait::ready() const { return missing().empty(); }
 
 std::vector<std::string> StageReadyWait::missing() const {
   std::lock_guard<std::mutex> lock(mutex_);

@@ -6,6 +6,7 @@
 // that the recording has: the live cloud would lack what a replay of its bag gives.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <mutex>
 #include <set>
@@ -29,8 +30,6 @@ class StageReadyAnnouncer {
   StageReadyAnnouncer(const StageReadyAnnouncer&) = delete;
   StageReadyAnnouncer& operator=(const StageReadyAnnouncer&) = delete;
 
-  bool announced() const { return announced_; }
-
  private:
   void onTimer(const ros::WallTimerEvent&);
 
@@ -40,7 +39,7 @@ class StageReadyAnnouncer {
   const double wait_note_s_;
   ros::Publisher pub_;
   ros::WallTimer timer_;
-  bool announced_ = false;  // note: written and read on the timer's thread only (and after it)
+  bool announced_ = false;  // note: the timer's callback only
   bool noted_ = false;
 };
 
@@ -52,8 +51,7 @@ class StageReadyWait {
   StageReadyWait(const StageReadyWait&) = delete;
   StageReadyWait& operator=(const StageReadyWait&) = delete;
 
-  bool ready() const;
-  // The stages not heard yet, in the order given.
+  // The stages not heard yet, in the order given (none: ready).
   std::vector<std::string> missing() const;
 
  private:
