@@ -128,8 +128,8 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
   std::vector<std::vector<double>> column(m + 1, std::vector<double>(sheets + 1, kNoRange));
   std::vector<std::vector<double>> slope(m + 1, std::vector<double>(sheets + 1, 0.0));
   cost[0][0] = 0.0;
-  // Cost of a match e sheets from where the last range puts it (and whether that is across an
-  // edge).
+  // Cost of a match e sheets from where the last range puts it: none within the tolerance, then
+  // growing with e up to a depth edge's.
   auto offPlace = [&](double e) {
     return e <= o.continuity_tolerance_sheets
                ? 0.0

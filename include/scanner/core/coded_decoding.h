@@ -84,10 +84,10 @@ struct DpDecoderOptions {
   // skipped between two matched lines then cost only this each, since the range says how many
   // lie between them (those of a colour the surface does not return are not seen) ...
   double depth_edge_cost = 1.0;
-  // (A match off its predicted place by e sheets beyond the tolerance costs this times that,
-  // up to depth_edge_cost: the prediction follows a sloped face, so a line a fraction of a
-  // sheet off it lies on another surface, as a block's lines that nearly fall on the board's
-  // places under another sheet's plane.)
+  // A match e sheets off its predicted place, beyond the tolerance, costs this per sheet of e,
+  // up to depth_edge_cost. The prediction follows a sloped face, so even a fraction of a sheet
+  // off it is another surface: a block's lines that nearly fall on the board's places a few
+  // sheets on must not be taken for the board's.
   double depth_edge_cost_per_sheet = 3.0;
   double unseen_sheet_cost = 0.05;
   // Skips of more sheets than this are taken as across an edge (bounds the work).
