@@ -106,7 +106,8 @@ bool placedUniquely(const ColorCode& code, const std::vector<ObservedLine>& line
 
 // One monotone alignment of the lines `which` (in order) to the sheets; sheet per entry or -1.
 std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine>& lines,
-                           const std::vector<int>& which, const DpDecoderOptions& o) {
+                           const std::vector<int>& which, const DpDecoderOptions& o,
+                           bool first_pass) {
   const int m = static_cast<int>(which.size());
   const int sheets = code.size();
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -235,6 +236,10 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
     return sheet[i] >= 0 && fitsColor(lines[which[i]], code.code[sheet[i]]);
   };
   std::vector<int> kept(m, -1);
+  // A shorter run only in the first pass: the lines a pass left over have lost their
+  // neighbours, and three of them (a block's last two and the side face beyond) fit the
+  // pattern's colours somewhere far off.
+  const int min_run = geometry && first_pass ? o.min_run_with_ranges : o.min_run;
   int run_start = 0;
   for (int i = 0; i <= m; ++i) {
     bool continues = i < m && matched(i) && i > run_start && sheet[i - 1] >= 0 &&
@@ -258,7 +263,7 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
                       : std::abs(sheet[i] - at) <= o.continuity_tolerance_sheets;
     }
     if (!continues) {
-      if (i - run_start >= o.min_run && placedUniquely(code, lines, which, sheet, run_start, i)) {
+      if (i - run_start >= min_run && placedUniquely(code, lines, which, sheet, run_start, i)) {
         for (int j = run_start; j < i; ++j) kept[j] = sheet[j];
       }
       run_start = i;
@@ -293,9 +298,10 @@ std::vector<int> decodeDp(const ColorCode& code, const std::vector<ObservedLine>
   std::vector<int> out(lines.size(), -1);
   std::vector<int> left(lines.size());
   for (size_t i = 0; i < lines.size(); ++i) left[i] = static_cast<int>(i);
-  for (int pass = 0; pass < options.passes && left.size() >= static_cast<size_t>(options.min_run);
+  const int min_run = std::min(options.min_run, options.min_run_with_ranges);
+  for (int pass = 0; pass < options.passes && left.size() >= static_cast<size_t>(min_run);
        ++pass) {
-    const std::vector<int> sheet = alignOnce(code, lines, left, options);
+    const std::vector<int> sheet = alignOnce(code, lines, left, options, pass == 0);
     std::vector<int> next;
     for (size_t j = 0; j < left.size(); ++j) {
       if (sheet[j] >= 0) {

@@ -191,6 +191,48 @@ ObservedLine rowLine(const ColorCode& code, const RowScene& scene, int sheet, do
   return line;
 }
 
+// One row over a block standing before a board (both facing the camera, at depths board_z and
+// block_z): the lines of the sheets first..last on the block, the board's lines beside it (the
+// block hides the board where it stands before it), in column order, each with its true sheet.
+struct BlockRow {
+  std::vector<ObservedLine> lines;
+  std::vector<int> truth;
+  // Of a decode: the lines given a wrong sheet, and the block's lines given their own.
+  int wrong(const std::vector<int>& sheet) const {
+    int n = 0;
+    for (size_t i = 0; i < sheet.size(); ++i) n += sheet[i] >= 0 && sheet[i] != truth[i];
+    return n;
+  }
+  int blockRight(const std::vector<int>& sheet, int first, int last) const {
+    int n = 0;
+    for (size_t i = 0; i < sheet.size(); ++i) {
+      n += truth[i] >= first && truth[i] <= last && sheet[i] == truth[i];
+    }
+    return n;
+  }
+};
+BlockRow blockRow(const ColorCode& code, const RowScene& scene, double board_z, double block_z,
+                  int first, int last) {
+  const double board = 1 / board_z, block = 1 / block_z;
+  std::vector<std::pair<double, int>> seen;  // column, sheet
+  const double u1 = scene.columnOn(first, block, 0) - 3, u2 = scene.columnOn(last, block, 0) + 3;
+  for (int k = 0; k < code.size(); ++k) {
+    const double on_board = scene.columnOn(k, board, 0), on_block = scene.columnOn(k, block, 0);
+    if (on_block >= u1 && on_block <= u2) {
+      seen.emplace_back(on_block, k);
+    } else if (on_board < u1 || on_board > u2) {
+      seen.emplace_back(on_board, k);
+    }
+  }
+  std::sort(seen.begin(), seen.end());
+  BlockRow row;
+  for (const auto& [u, k] : seen) {
+    row.lines.push_back(rowLine(code, scene, k, u));
+    row.truth.push_back(k);
+  }
+  return row;
+}
+
 // A block 20 mm before a board at 1.08 m shifts its lines by 2.8 sheets: they fall near the
 // board's places about three sheets on, where those sheets' planes put them on the board. Taken
 // so, with the board's run through them, the block's points would lie on the board (the white
@@ -201,46 +243,54 @@ TEST(CodedDecoding, ABlocksLinesNearTheBoardsPlacesAreNotTakenForTheBoard) {
   const ColorCode code = paperColorCode();
   RowScene scene;
   scene.baseline = 0.96;
-  const double board = 1 / 1.08, block = 1 / 1.06;
-  std::vector<std::pair<double, int>> seen;  // column, sheet
-  const double u1 = scene.columnOn(36, block, 0) - 3, u2 = scene.columnOn(40, block, 0) + 3;
-  for (int k = 0; k < code.size(); ++k) {
-    // A sheet lights the block where it meets it, else the board, which the block hides where
-    // it stands before it.
-    const double on_board = scene.columnOn(k, board, 0), on_block = scene.columnOn(k, block, 0);
-    if (on_block >= u1 && on_block <= u2) {
-      seen.emplace_back(on_block, k);
-    } else if (on_board < u1 || on_board > u2) {
-      seen.emplace_back(on_board, k);
-    }
-  }
-  std::sort(seen.begin(), seen.end());
-  std::vector<ObservedLine> lines;
-  std::vector<int> truth;
-  for (const auto& [u, k] : seen) {
-    lines.push_back(rowLine(code, scene, k, u));
-    truth.push_back(k);
-  }
-  auto wrongOnes = [&](const std::vector<int>& sheet, int* decoded_block) {
-    int wrong = 0;
-    *decoded_block = 0;
-    for (size_t i = 0; i < sheet.size(); ++i) {
-      if (sheet[i] >= 0 && sheet[i] != truth[i]) ++wrong;
-      if (truth[i] >= 36 && truth[i] <= 40 && sheet[i] == truth[i]) ++*decoded_block;
-    }
-    return wrong;
-  };
+  const BlockRow row = blockRow(code, scene, 1.08, 1.06, 36, 40);
   DpDecoderOptions ramp;  // a shallow cost for a match off its place: the board's run wins
   ramp.depth_edge_cost_per_sheet = 1.0;
-  int block_shallow = 0, block_default = 0;
-  const int wrong_shallow = wrongOnes(decodeDp(code, lines, ramp), &block_shallow);
-  const int wrong_default = wrongOnes(decodeDp(code, lines), &block_default);
+  const std::vector<int> shallow = decodeDp(code, row.lines, ramp), dp = decodeDp(code, row.lines);
   std::printf("%zu lines, 5 on the block: %d wrong with a shallow cost off the places, %d with "
-              "the default; the block's own decoded %d and %d\n", lines.size(), wrong_shallow,
-              wrong_default, block_shallow, block_default);
-  EXPECT_GT(wrong_shallow, 0);  // the case is the hard one
-  EXPECT_EQ(wrong_default, 0);
-  EXPECT_EQ(block_default, 5);
+              "the default; the block's own decoded %d and %d\n", row.lines.size(),
+              row.wrong(shallow), row.wrong(dp), row.blockRight(shallow, 36, 40),
+              row.blockRight(dp, 36, 40));
+  EXPECT_GT(row.wrong(shallow), 0);  // the case is the hard one
+  EXPECT_EQ(row.wrong(dp), 0);
+  EXPECT_EQ(row.blockRight(dp, 36, 40), 5);
+}
+
+// A block 15 mm wide standing 40 mm off a board 1.45 m away shows three sheets across its face
+// (the pale block of OwnBlocksOnWhiteAndDarkBoards). Runs of four lines leave them undecoded;
+// with the sheets' ranges a run of three, each line where the last one's range puts the next
+// sheet, decodes them, and none of the row wrong. The lines a first pass leaves over are
+// decoded in runs of four only: without their neighbours three fit the pattern far off.
+TEST(CodedDecoding, ANarrowFaceShowingThreeSheetsIsDecoded) {
+  const ColorCode code = paperColorCode();
+  RowScene scene;  // the coded rig's: the projector 0.5 m beside the camera, sheets 0.2 deg apart
+  scene.baseline = 0.5;
+  scene.dt = 0.00349;
+  scene.t0 = -0.5 / 1.45 - 27 * scene.dt;  // the pattern's middle on the image's at 1.45 m
+  // The block's lines 2.6 sheets from the board's places, as the pale block's are.
+  const BlockRow row = blockRow(code, scene, 1.45, 1 / (1 / 1.45 + 2.6 * scene.dt / 0.5), 36, 38);
+  DpDecoderOptions fours;
+  fours.min_run_with_ranges = 4;
+  const std::vector<int> four = decodeDp(code, row.lines, fours), dp = decodeDp(code, row.lines);
+  std::printf("%zu lines, 3 on the block: runs of 4 decode %d of them (%d wrong), runs of 3 %d "
+              "(%d wrong)\n", row.lines.size(), row.blockRight(four, 36, 38), row.wrong(four),
+              row.blockRight(dp, 36, 38), row.wrong(dp));
+  EXPECT_EQ(row.blockRight(four, 36, 38), 0);
+  EXPECT_EQ(row.wrong(four), 0);
+  EXPECT_EQ(row.blockRight(dp, 36, 38), 3);
+  EXPECT_EQ(row.wrong(dp), 0);
+  // The block's three lines alone: decoded with their ranges, not without (a run of three
+  // colours alone fits the pattern wrongly too often).
+  BlockRow alone;
+  for (size_t i = 0; i < row.lines.size(); ++i) {
+    if (row.truth[i] < 36 || row.truth[i] > 38) continue;
+    alone.lines.push_back(row.lines[i]);
+    alone.truth.push_back(row.truth[i]);
+  }
+  ASSERT_EQ(alone.lines.size(), 3u);
+  EXPECT_EQ(alone.blockRight(decodeDp(code, alone.lines), 36, 38), 3);
+  for (ObservedLine& l : alone.lines) l.sheet_range_m.clear();
+  EXPECT_EQ(alone.blockRight(decodeDp(code, alone.lines), 36, 38), 0);
 }
 
 TEST(CodedDecoding, WrongDecodeRatesSideBySide) {

@@ -17,9 +17,19 @@
 
 namespace scanner {
 
+// Steger's detector as the coded extraction runs it: ridges half as strong as the cross-line
+// extractor's least. Far off, on a dark board, a sheet's line is 12 grey levels over its
+// background, its ridge 1.7 (/px^2) after the high-pass; a block's line beside a board 8 times
+// as bright keeps less than that once the board's light is blurred into its background.
+inline StegerOptions codedStegerOptions() {
+  StegerOptions o;
+  o.min_strength = 1.0;
+  return o;
+}
+
 struct CodedExtractionOptions {
   double high_pass_sigma_px = 5.0;   // the blur subtracted from each channel
-  StegerOptions steger;              // on the brightest high-passed channel
+  StegerOptions steger = codedStegerOptions();  // on the brightest high-passed channel
   double min_signal = 6.0;           // 8-bit grey levels of that channel for a line pixel
   double min_saturation = 0.25;      // HSV saturation below which a centre has no colour
   double max_hue_distance_deg = 30.0;  // from the nearest expected hue; farther: no colour
