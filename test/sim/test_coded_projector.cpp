@@ -98,6 +98,9 @@ struct CodedRun {
   DecoderScore paper_rows, dp_rows;      // per row crossing
   DecoderScore paper_centres, dp_centres;  // per centre, each piece of a line taking its rows'
   std::map<std::string, DecoderScore> dp_by_object;  // per centre, by the surface it lies on
+  // The extractor's points, by the surface their camera saw: on it or not; and the same centres
+  // triangulated two sheets off.
+  std::map<std::string, DecoderScore> points_by_sight, shifted_by_sight;
   std::map<std::string, BlockMeasurement> blocks;
 };
 
@@ -241,17 +244,48 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
   EXPECT_THROW(extractor.extract(mono, "mono8"), std::invalid_argument);
   const Triangulator triangulator(calibration, TriangulationOptions());
   const Rigid3 base_T_camera = renderer.baseTCamera(kViewRad);
-  std::vector<Point3> points;
+  // Each decoded centre's point, and the same centre triangulated with the sheet two on (a
+  // decode two sheets off), each with its pixel's ray.
+  std::vector<Point3> points, points_camera, shifted_camera;  // in scanner_base, camera_optical
+  std::vector<Ray> point_rays, shifted_rays;
   for (size_t i = 0; i < detections.lines.size(); ++i) {
-    if (detections.line_laser_ids[i] < 0) continue;
-    std::vector<LineCentre> centres;
+    const int id = detections.line_laser_ids[i];
+    if (id < 0) continue;
     for (const LinePoint& p : detections.lines[i].points) {
-      centres.push_back(LineCentre{p.u, p.v, p.strength, p.width});
+      const std::vector<LineCentre> centre = {LineCentre{p.u, p.v, p.strength, p.width}};
+      const Ray ray = renderer.camera().pixelToRay(Pixel(p.u, p.v));
+      std::vector<ScanPoint> out;
+      triangulator.triangulate(id, centre, 0.0, &out);
+      for (const ScanPoint& s : out) {
+        points_camera.emplace_back(s.x, s.y, s.z);
+        points.push_back(base_T_camera * points_camera.back());
+        point_rays.push_back(ray);
+      }
+      out.clear();
+      if (id + 2 < code.size()) triangulator.triangulate(id + 2, centre, 0.0, &out);
+      for (const ScanPoint& s : out) {
+        shifted_camera.emplace_back(s.x, s.y, s.z);
+        shifted_rays.push_back(ray);
+      }
     }
-    std::vector<ScanPoint> out;
-    triangulator.triangulate(detections.line_laser_ids[i], centres, 0.0, &out);
-    for (const ScanPoint& s : out) points.push_back(base_T_camera * Point3(s.x, s.y, s.z));
   }
+  // Scored as scan_eval scores a cloud: a point farther than 3 mm from the plane of the surface
+  // its pixel's ray met first is not on what its camera saw. (The traced sheets above take the
+  // nearest sheet's trace, which on a side face seen edge-on, where three sheets' traces lie
+  // within a pixel, may be a sheet the block hardly returns.)
+  auto bySight = [&](const std::vector<Point3>& at, const std::vector<Ray>& rays) {
+    std::map<std::string, DecoderScore> by;
+    const std::vector<std::optional<SurfaceHit>> hit = renderer.surfaceHits(kViewRad, rays);
+    for (size_t j = 0; j < at.size(); ++j) {
+      if (!hit[j]) continue;
+      DecoderScore& score = by[scene.objects[static_cast<size_t>(hit[j]->object)].name];
+      (std::abs(hit[j]->normal.dot(at[j] - rays[j].at(hit[j]->t))) <= 0.003 ? score.right
+                                                                            : score.wrong)++;
+    }
+    return by;
+  };
+  run.points_by_sight = bySight(points_camera, point_rays);
+  run.shifted_by_sight = bySight(shifted_camera, shifted_rays);
   auto object = [&](const std::string& name) {
     for (const SceneObject& o : scene.objects) {
       if (o.name == name) return o;
@@ -280,14 +314,25 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
               100.0 * run.paper_centres.right / std::max<size_t>(1, run.centres_on_sheet),
               run.dp_centres.wrongPercent(),
               100.0 * run.dp_centres.right / std::max<size_t>(1, run.centres_on_sheet));
-  std::printf("  %-13s %7s %10s %10s %10s %17s\n", "block", "points", "length", "width", "depth",
-              "centres decoded");
+  std::printf("  %-13s %7s %10s %10s %10s %24s %25s\n", "block", "points", "length", "width",
+              "depth", "centres decoded, wrong", "points on a wrong surface");
   for (const auto& [name, m] : run.blocks) {
     const DecoderScore& d = run.dp_by_object[name];
-    std::printf("  %-13s %7zu %7.1f mm %7.1f mm %7.1f mm %7zu, %5.2f %% wrong\n", name.c_str(),
-                m.points, m.length_m * 1e3, m.width_m * 1e3, m.has_depth ? m.depth_m * 1e3 : NAN,
-                d.right + d.wrong, d.wrongPercent());
+    const DecoderScore& seen = run.points_by_sight[name];
+    std::printf("  %-13s %7zu %7.1f mm %7.1f mm %7.1f mm %14zu, %5.2f %% %16zu, %5.2f %%\n",
+                name.c_str(), m.points, m.length_m * 1e3, m.width_m * 1e3,
+                m.has_depth ? m.depth_m * 1e3 : NAN, d.right + d.wrong, d.wrongPercent(),
+                seen.wrong, seen.wrongPercent());
   }
+  DecoderScore shifted;
+  for (const auto& [name, m] : run.blocks) {
+    shifted.right += run.shifted_by_sight[name].right;
+    shifted.wrong += run.shifted_by_sight[name].wrong;
+  }
+  std::printf("  the blocks' centres triangulated two sheets off: %.1f %% on a wrong surface\n",
+              shifted.wrongPercent());
+  // The score can fail: a decode two sheets off puts a block's points 10 to 20 mm out.
+  EXPECT_GT(shifted.wrongPercent(), 90.0);
   return run;
 }
 
@@ -301,6 +346,7 @@ TEST(CodedProjector, WhiteBlockOnAWhiteBoard) {
   EXPECT_GT(run.dp_rows.right, run.crossings * 98 / 100);
   EXPECT_GT(run.dp_rows.right, run.paper_rows.right + run.crossings / 50);
   EXPECT_LT(run.dp_by_object.at("white_block").wrongPercent(), 0.5);
+  EXPECT_LT(run.points_by_sight.at("white_block").wrongPercent(), 0.5);
   // The paper's figure to beat: errors below 1.4 % of the range (14 mm at 1 m).
   const BlockMeasurement& m = run.blocks.at("white_block");
   EXPECT_GT(m.points, 1000u);
@@ -326,6 +372,14 @@ TEST(CodedProjector, ColourBlocksOnAGreyBoard) {
   // A block shows the sheets of its own colour (and of colours sharing its channel), and is
   // measured within the paper's 1.4 % of the range; the black one gives far fewer points (the
   // paper: 9; here its 3 % albedo still returns the brightest sheets).
+  // Every coloured block's points lie on the block its camera saw. (Scored by the traced sheets
+  // the green block has about 1 % wrong: on its side face, seen edge-on, sheets 25 to 27 lie
+  // within a pixel and merge into one green line; the nearest trace is blue 26, which the block
+  // hardly returns, and the line decoded as 25 gives points 0.2 to 0.3 mm from the face, where
+  // 26 would put them 8 mm off it.)
+  for (const char* name : {"red_block", "green_block", "blue_block", "yellow_block"}) {
+    EXPECT_LT(run.points_by_sight.at(name).wrongPercent(), 0.5) << name;
+  }
   for (const char* name : {"red_block", "green_block", "blue_block"}) {
     const BlockMeasurement& m = run.blocks.at(name);
     EXPECT_GT(m.points, 800u) << name;
