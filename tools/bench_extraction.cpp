@@ -3,7 +3,8 @@
 // baseline: a plain full-frame Steger (conversion and every filter over the whole image); and the
 // coded projector's extraction (coloured lines, decoding, pieces) of a frame with all 54 sheets
 // over the paper's white block (sim_rig_coded.yaml, coded_white_block.yaml, the decoder options
-// of coded_decoder_sim.yaml).
+// of coded_decoder_sim.yaml), and the same with Steger's ridges no fainter than the cross-line
+// extractor's least.
 //   bench_extraction [--scene FILE] [--rig FILE] [--angle-deg A] [--runs N] [--no-baseline]
 //                    [--coded-runs N] [--no-coded]
 #include <algorithm>
@@ -76,8 +77,8 @@ int main(int argc, char** argv) {
     if (baseline.empty()) baseline.push_back(0.0);
     const double median = quantile(times, 0.5), base = quantile(baseline, 0.5);
     // The coded projector's frame, in the same process.
-    std::vector<double> coded_times;
-    size_t coded_points = 0, coded_decoded = 0;
+    std::vector<double> coded_times, coded_strong_times;
+    size_t coded_points = 0, coded_decoded = 0, coded_strong_points = 0;
     if (with_coded) {
       const std::string config = std::string(SCANNER_SOURCE_DIR) + "/config";
       const sim::Scene coded_scene = sim::loadScene(config + "/scenes/coded_white_block.yaml");
@@ -87,11 +88,17 @@ int main(int argc, char** argv) {
       coded_frame.joint_angle_rad = degToRad(6.0);  // the block in the middle of the pattern
       for (const sim::SimLaser& l : coded_rig.lasers) coded_frame.lasers_on.push_back(l.laser.id);
       const cv::Mat coded_image = coded_renderer.render(coded_frame, sim::PixelFormat::kBgr8, 11);
-      const CodedLineExtractor coded(
-          codedProjectorOf(sim::trueCalibration(coded_rig, coded_scene.medium)),
-          loadCodedLineExtractorOptions(config + "/coded_decoder_sim.yaml"));
+      const CodedLineExtractorOptions options =
+          loadCodedLineExtractorOptions(config + "/coded_decoder_sim.yaml");
+      const CodedProjector projector =
+          codedProjectorOf(sim::trueCalibration(coded_rig, coded_scene.medium));
+      // Beside it, the same frame with Steger's ridges no fainter than the cross-line's least
+      // (the coded extraction's before it took ridges half as strong).
+      CodedLineExtractorOptions strong = options;
+      strong.extraction.steger.min_strength = StegerOptions().min_strength;
+      const CodedLineExtractor coded(projector, options), coded_strong(projector, strong);
       for (int i = 0; i < coded_runs; ++i) {
-        const auto a = Clock::now();
+        auto a = Clock::now();
         const LineDetections d = coded.extract(coded_image, "bgr8");
         coded_times.push_back(ms(a, Clock::now()));
         coded_points = d.points();
@@ -99,9 +106,14 @@ int main(int argc, char** argv) {
         for (size_t k = 0; k < d.lines.size(); ++k) {
           if (d.line_laser_ids[k] >= 0) coded_decoded += d.lines[k].points.size();
         }
+        a = Clock::now();
+        coded_strong_points = coded_strong.extract(coded_image, "bgr8").points();
+        coded_strong_times.push_back(ms(a, Clock::now()));
       }
     }
+    const double coded_min_strength = CodedExtractionOptions().steger.min_strength;
     if (coded_times.empty()) coded_times.push_back(0.0);
+    if (coded_strong_times.empty()) coded_strong_times.push_back(0.0);
     std::cout << "{\"benchmark\": \"line_extraction\", \"image\": \"1920x1200 bgr8, one laser line "
                  "(simulator)\", \"threads\": 1, \"runs\": " << runs
               << ", \"median_ms\": " << median << ", \"p99_ms\": " << quantile(times, 0.99)
@@ -114,7 +126,10 @@ int main(int argc, char** argv) {
               << ", \"coded_median_ms\": " << quantile(coded_times, 0.5)
               << ", \"coded_p99_ms\": " << quantile(coded_times, 0.99)
               << ", \"coded_points\": " << coded_points
-              << ", \"coded_decoded_points\": " << coded_decoded << "}\n";
+              << ", \"coded_decoded_points\": " << coded_decoded
+              << ", \"coded_min_strength\": " << coded_min_strength
+              << ", \"coded_strength_2_median_ms\": " << quantile(coded_strong_times, 0.5)
+              << ", \"coded_strength_2_points\": " << coded_strong_points << "}\n";
   } catch (const std::exception& e) {
     std::cerr << "bench_extraction: " << e.what() << "\n";
     return 1;

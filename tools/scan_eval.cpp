@@ -35,7 +35,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml]\n"
     "                 [--frames FILE | --nearest] [--no-coverage] [--json] [--outlier-mm MM]\n"
-    "                 [--wrong-surface-mm MM] [--coverage-step-deg DEG]\n"
+    "                 [--wrong-surface-mm MM] [--footprint-px PX] [--coverage-step-deg DEG]\n"
     "                 [--coverage-radius-mm MM] [--blocks BOARD]\n"
     "  --cloud FILE             the scanned cloud, PLY in scanner_base metres\n"
     "  --scene FILE             the scene it was scanned from (config/scenes/*.yaml)\n"
@@ -50,6 +50,9 @@ constexpr const char* kUsage =
     "  --outlier-mm MM          points farther than this from their surface are outliers (10)\n"
     "  --wrong-surface-mm MM    a point farther than this from what its camera saw, and within\n"
     "                           it of another surface, is on a wrong surface (3)\n"
+    "  --footprint-px PX        what a pixel saw lies within this of its centre: a point off\n"
+    "                           its own ray's surface is scored against the rays this far to\n"
+    "                           either side (an occluding edge within the pixel; 0.5; 0: off)\n"
     "  --coverage-step-deg DEG  joint angle step of the visibility ray casting (2)\n"
     "  --coverage-radius-mm MM  a visible sample is covered by a point of its object within\n"
     "                           this distance (20)\n"
@@ -74,7 +77,7 @@ struct Arguments {
 Arguments parseArguments(int argc, char** argv) {
   const scanner::tools::ToolArgs args(
       argc, argv, kUsage, {"no-coverage", "json", "nearest"},
-      {"cloud", "scene", "rig", "frames", "blocks", "outlier-mm", "wrong-surface-mm",
+      {"cloud", "scene", "rig", "frames", "blocks", "outlier-mm", "wrong-surface-mm", "footprint-px",
        "coverage-step-deg", "coverage-radius-mm"});
   Arguments a;
   a.cloud = args.get("cloud");
@@ -93,6 +96,7 @@ Arguments parseArguments(int argc, char** argv) {
   a.options.outlier_mm = args.number("outlier-mm", a.options.outlier_mm);
   a.options.wrong_surface_mm =
       args.number("wrong-surface-mm", std::min(a.options.wrong_surface_mm, a.options.outlier_mm));
+  a.options.footprint_px = args.number("footprint-px", a.options.footprint_px);
   a.options.coverage_step_deg = args.number("coverage-step-deg", a.options.coverage_step_deg);
   a.options.coverage_radius_mm = args.number("coverage-radius-mm", a.options.coverage_radius_mm);
   try {

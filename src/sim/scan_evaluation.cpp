@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <iomanip>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -448,6 +449,8 @@ void validate(const EvaluationOptions& o) {
   require(o.outlier_mm > 0, "outlier_mm must be positive (mm), e.g. 10");
   require(o.wrong_surface_mm > 0 && o.wrong_surface_mm <= o.outlier_mm,
           "wrong_surface_mm must be positive and at most outlier_mm (mm), e.g. 3");
+  require(o.footprint_px >= 0 && o.footprint_px <= 2,
+          "footprint_px must lie in [0, 2] (pixels), e.g. 0.5");
   require(o.coverage_step_deg > 0 && o.coverage_step_deg <= 360,
           "coverage_step_deg must lie in (0, 360], e.g. 2");
   require(o.coverage_pixel_step >= 1, "coverage_pixel_step must be at least 1 pixel, e.g. 16");
@@ -586,8 +589,10 @@ void scoreByNearest(const std::vector<ScanPoint>& cloud, const SceneDistance& di
 // Each point against what its camera saw: traced by its time field to its frame, through the
 // camera at that frame's joint angle to its pixel, and along that pixel's ray to the first surface
 // (object k, hit H, normal n). Its distance is |n.(p - H)|. Farther than wrong_surface_mm from
-// there and within it of any true surface: kWrongSurface (*seen_on: k); beyond outlier_mm:
-// kOutlier; no surface on the ray or no pixel: kUnseen.
+// there, it is scored against the nearest of the surfaces the rays footprint_px to either side
+// of its pixel met (an occluding edge within the pixel). Still farther than wrong_surface_mm, and
+// within it of any true surface: kWrongSurface (*seen_on: k); beyond outlier_mm: kOutlier; no
+// surface on the ray or no pixel: kUnseen.
 void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<ScanPoint>& cloud,
                   const std::vector<PlacedFrame>& frames, const SceneDistance& distance,
                   const EvaluationOptions& options, std::vector<int>* verdicts,
@@ -635,6 +640,7 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
       std::vector<Ray> rays;
       std::vector<size_t> traced;
       std::vector<Point3> at;  // the points in camera_optical
+      std::vector<Pixel> pixels;
       for (const size_t i : members[k]) {
         const Point3 p = camera_T_base * Point3(cloud[i].x, cloud[i].y, cloud[i].z);
         const std::optional<Pixel> pixel = camera.project(p);
@@ -645,15 +651,49 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
         rays.push_back(camera.pixelToRay(*pixel));
         traced.push_back(i);
         at.push_back(p);
+        pixels.push_back(*pixel);
       }
-      const std::vector<std::optional<SurfaceHit>> hits = renderer.surfaceHits(angle, rays);
+      std::vector<std::optional<SurfaceHit>> hits = renderer.surfaceHits(angle, rays);
+      auto offOf = [&](const std::optional<SurfaceHit>& hit, const Ray& ray, const Point3& p) {
+        return std::abs(hit->normal.dot(p - ray.at(hit->t)));
+      };
+      // The points off their ray's surface, against the rays at the edges of their pixel.
+      if (options.footprint_px > 0) {
+        const double h = options.footprint_px;
+        const Eigen::Vector2d sides[4] = {{h, 0}, {-h, 0}, {0, h}, {0, -h}};
+        std::vector<size_t> off_surface;
+        std::vector<Ray> side_rays;
+        for (size_t j = 0; j < traced.size(); ++j) {
+          if (hits[j] && offOf(hits[j], rays[j], at[j]) <= wrong_m) continue;
+          off_surface.push_back(j);
+          for (const Eigen::Vector2d& d : sides) {
+            side_rays.push_back(camera.pixelToRay(Pixel(pixels[j].x() + d.x(), pixels[j].y() + d.y())));
+          }
+        }
+        const std::vector<std::optional<SurfaceHit>> side_hits =
+            renderer.surfaceHits(angle, side_rays);
+        for (size_t q = 0; q < off_surface.size(); ++q) {
+          const size_t j = off_surface[q];
+          double best = hits[j] ? offOf(hits[j], rays[j], at[j])
+                                : std::numeric_limits<double>::infinity();
+          for (size_t k = 4 * q; k < 4 * q + 4; ++k) {
+            if (!side_hits[k]) continue;
+            const double side_off = offOf(side_hits[k], side_rays[k], at[j]);
+            if (side_off < best) {
+              best = side_off;
+              hits[j] = side_hits[k];
+              rays[j] = side_rays[k];
+            }
+          }
+        }
+      }
       for (size_t j = 0; j < traced.size(); ++j) {
         const size_t i = traced[j];
         if (!hits[j]) {
           (*verdicts)[i] = kUnseen;
           continue;
         }
-        const double off = std::abs(hits[j]->normal.dot(at[j] - rays[j].at(hits[j]->t)));
+        const double off = offOf(hits[j], rays[j], at[j]);
         (*point_distance)[i] = static_cast<float>(off);
         if (off > wrong_m &&
             distance.nearest(Point3(cloud[i].x, cloud[i].y, cloud[i].z)).distance_m <= wrong_m) {
@@ -816,6 +856,7 @@ std::string toJson(const ScanEvaluation& e) {
       << (e.scored_by_sight ? "\"sight\"" : "\"nearest surface\"")
       << ", \"outlier_mm\": " << jsonNumber(o.outlier_mm)
       << ", \"wrong_surface_mm\": " << jsonNumber(o.wrong_surface_mm)
+      << ", \"footprint_px\": " << jsonNumber(o.footprint_px)
       << ", \"coverage\": " << (e.has_coverage ? "true" : "false")
       << ", \"coverage_step_deg\": " << jsonNumber(o.coverage_step_deg)
       << ", \"coverage_pixel_step\": " << o.coverage_pixel_step
@@ -920,7 +961,9 @@ std::string toTable(const ScanEvaluation& e) {
         << " mm from the surface their camera saw, on a wrong surface, or unseen): " << e.outliers
         << " (" << fixed(e.outlier_percent, 3) << " %); on a wrong surface (over "
         << fixed(e.options.wrong_surface_mm, 1) << " mm from what their camera saw, within it of "
-        << "another surface) " << e.wrong_surface << ", unseen " << e.unseen << "\n";
+        << "another surface) " << e.wrong_surface << ", unseen " << e.unseen
+        << "; a pixel saw what lies within " << fixed(e.options.footprint_px, 2)
+        << " px of its centre\n";
   } else {
     out << "Outliers (farther than " << fixed(e.options.outlier_mm, 1)
         << " mm from every surface): " << e.outliers << " (" << fixed(e.outlier_percent, 3)

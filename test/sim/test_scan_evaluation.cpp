@@ -548,6 +548,8 @@ TEST_F(ScanEvaluationTank, APointOnAHiddenSurfaceFailsBySightAndFoolsTheNearestS
   const ScanEvaluation nearest = evaluateScan(*scene_, nullptr, scan.cloud, options);
   EXPECT_FALSE(nearest.scored_by_sight);
   EXPECT_EQ(nearest.outliers, 0u);  // fooled: every moved point lies on a true surface
+  // The centre's ray alone (every moved point's pixel sees the block)...
+  options.footprint_px = 0.0;
   const ScanEvaluation sight = evaluateScan(*scene_, &rig, scan.cloud, options, &scan.frames);
   EXPECT_EQ(sight.wrong_surface, moved);
   EXPECT_EQ(sight.outliers, moved);
@@ -563,9 +565,80 @@ TEST_F(ScanEvaluationTank, APointOnAHiddenSurfaceFailsBySightAndFoolsTheNearestS
   const std::string json = toJson(sight);
   EXPECT_NE(json.find("\"scored_by\": \"sight\""), std::string::npos);
   EXPECT_NE(json.find("\"wrong_surface\": " + std::to_string(moved)), std::string::npos);
+  // ... and with the pixel's footprint (the default), only a point whose pixel lies within half
+  // a pixel of the block's edge, where the pixel also saw the surface behind, is not wrong.
+  options.footprint_px = EvaluationOptions().footprint_px;
+  const ScanEvaluation footprint = evaluateScan(*scene_, &rig, scan.cloud, options, &scan.frames);
+  EXPECT_LE(footprint.wrong_surface, moved);
+  EXPECT_GE(footprint.wrong_surface, moved - moved / 100);
   std::cout << moved << " of " << candidates << " red_block points moved onto the hidden surface "
             << "behind it: nearest-surface outliers " << nearest.outliers << ", by sight "
-            << sight.wrong_surface << " on a wrong surface; " << nudged << " nudged 2 mm\n";
+            << sight.wrong_surface << " on a wrong surface (" << footprint.wrong_surface
+            << " with the pixel's footprint); " << nudged << " nudged 2 mm\n";
+}
+
+// At an occluding edge a pixel sees both surfaces: a line on the surface behind, half hidden,
+// has its centre a fraction of a pixel on the near side of the edge (the coded projector's board
+// lines beside a block: 0.6 px in a live frame). A point on the surface behind, at a pixel 0.3 px
+// inside the red block's edge, is on what that pixel saw within its half-pixel footprint, and on
+// a wrong surface by the centre's ray alone; 3 px inside it is wrong either way.
+TEST_F(ScanEvaluationTank, APointAtAnOccludingEdgeIsScoredOnWhatItsPixelSaw) {
+  const RigConfig rig = loadRig(kRigPath);
+  const Renderer renderer(*scene_, rig);
+  const CameraModel& camera = renderer.camera();
+  const int red = objectNamed(*scene_, "red_block");
+  // A frame and a row where the block's edge lies, found along the row to 0.01 px.
+  SeenScan scan = seenScan(*scene_, rig, 24, 24);
+  size_t at = scan.cloud.size();
+  for (size_t i = 0; i < scan.cloud.size() && at == scan.cloud.size(); ++i) {
+    if (scan.seen[i] == red) at = i;
+  }
+  ASSERT_LT(at, scan.cloud.size());
+  const PlacedFrame& f = scan.frames[scan.frame_of[at]];
+  const std::optional<Pixel> start = camera.project(f.base_T_camera.inverse() *
+                                                    Point3(scan.cloud[at].x, scan.cloud[at].y,
+                                                           scan.cloud[at].z));
+  ASSERT_TRUE(start);
+  auto seenAt = [&](double u) {
+    const auto hit = renderer.surfaceHits(f.joint_angle_rad, {camera.pixelToRay(Pixel(u, start->y()))})[0];
+    return hit ? hit->object : -1;
+  };
+  double edge = start->x();  // the last u on the block, going right
+  while (seenAt(edge + 1.0) == red) edge += 1.0;
+  for (double step = 0.5; step >= 0.01; step /= 2) {
+    if (seenAt(edge + step) == red) edge += step;
+  }
+  const int behind = seenAt(edge + 0.02);
+  ASSERT_NE(behind, red);
+  ASSERT_GE(behind, 0);
+  // A point on the surface behind, on the ray of the pixel `inside` px within the edge.
+  auto pointBehind = [&](double inside) {
+    const Ray ray = camera.pixelToRay(Pixel(edge - inside, start->y()));
+    double t = 0;
+    std::optional<SurfaceHit> hit;
+    for (int hop = 0; hop < 8; ++hop) {
+      hit = renderer.surfaceHits(f.joint_angle_rad, {Ray{ray.at(t), ray.direction}})[0];
+      if (!hit) break;
+      t += hit->t;
+      if (hit->object == behind) break;
+      t += 1e-4;
+    }
+    EXPECT_TRUE(hit && hit->object == behind);
+    ScanPoint p = scanPoint(f.base_T_camera * ray.at(t));
+    p.time = f.time_s;
+    return p;
+  };
+  const std::vector<ScanPoint> cloud = {pointBehind(0.3), pointBehind(3.0)};
+  const std::vector<PlacedFrame> frames = {f};
+  EvaluationOptions options;
+  options.coverage = false;
+  const ScanEvaluation footprint = evaluateScan(*scene_, &rig, cloud, options, &frames);
+  EXPECT_EQ(footprint.verdicts[0], behind);
+  EXPECT_EQ(footprint.verdicts[1], kWrongSurface);
+  options.footprint_px = 0.0;
+  const ScanEvaluation centre = evaluateScan(*scene_, &rig, cloud, options, &frames);
+  EXPECT_EQ(centre.verdicts[0], kWrongSurface);
+  EXPECT_EQ(centre.verdicts[1], kWrongSurface);
 }
 
 TEST_F(ScanEvaluationTank, ScoringBySightRefusesAnotherCloudsFramesAndCountsTheUnseen) {
@@ -658,6 +731,9 @@ TEST(ScanEvaluation, RejectsBadOptions) {
   EXPECT_THROW(validate(o), std::invalid_argument);
   o = EvaluationOptions();
   o.bin_labels.pop_back();
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o = EvaluationOptions();
+  o.footprint_px = -0.5;
   EXPECT_THROW(validate(o), std::invalid_argument);
   o = EvaluationOptions();
   o.coverage_step_deg = -1.0;

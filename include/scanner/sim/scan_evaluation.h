@@ -64,6 +64,12 @@ struct EvaluationOptions {
   // first (along that surface's normal at the hit), and within it of some true surface, lies on
   // a surface the camera did not see there.
   double wrong_surface_mm = 3.0;
+  // What a pixel saw is what lies within this of its centre (px): at an occluding edge a line's
+  // centre falls a fraction of a pixel to either side of the edge (the board's line beside a
+  // block, half hidden by it), and the surface beyond the edge is as much what its pixel saw.
+  // A point off the surface its own ray met is scored against the rays this far to either side
+  // in u and in v, and the nearest of their surfaces. 0: the centre's ray alone.
+  double footprint_px = 0.5;
   bool coverage = true;              // with a rig, measure the coverage (it casts many rays)
   // Coverage (needs a rig): camera rays every coverage_pixel_step px at joint angles every
   // coverage_step_deg over a full turn; a visible sample is covered when a point of the same
