@@ -16,7 +16,7 @@
             the coded projector's 5)"/>
   <arg name="sigma_px" default=""
        doc="Steger's Gaussian scale, px: about max(1, the line profile's sigma) (1.5)"/>
-  <arg name="min_strength" default="" doc="least ridge strength, 8-bit grey levels / px^2 (2)"/>
+  <arg name="min_strength" default="" doc="least ridge strength, 8-bit grey levels / px^2 (2; the coded projector's 1)"/>
   <arg name="min_points" default="" doc="shorter polylines are dropped (10)"/>
   <arg name="max_latency_s" default=""
        doc="longest image stamp minus exposure start (exposure + readout) for pairing triggers
