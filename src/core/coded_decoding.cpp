@@ -298,9 +298,10 @@ std::vector<int> decodeDp(const ColorCode& code, const std::vector<ObservedLine>
   std::vector<int> out(lines.size(), -1);
   std::vector<int> left(lines.size());
   for (size_t i = 0; i < lines.size(); ++i) left[i] = static_cast<int>(i);
-  const int min_run = std::min(options.min_run, options.min_run_with_ranges);
-  for (int pass = 0; pass < options.passes && left.size() >= static_cast<size_t>(min_run);
-       ++pass) {
+  for (int pass = 0; pass < options.passes; ++pass) {
+    const int min_run =
+        pass == 0 ? std::min(options.min_run, options.min_run_with_ranges) : options.min_run;
+    if (left.size() < static_cast<size_t>(min_run)) break;
     const std::vector<int> sheet = alignOnce(code, lines, left, options, pass == 0);
     std::vector<int> next;
     for (size_t j = 0; j < left.size(); ++j) {

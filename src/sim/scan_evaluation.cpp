@@ -589,10 +589,11 @@ void scoreByNearest(const std::vector<ScanPoint>& cloud, const SceneDistance& di
 // Each point against what its camera saw: traced by its time field to its frame, through the
 // camera at that frame's joint angle to its pixel, and along that pixel's ray to the first surface
 // (object k, hit H, normal n). Its distance is |n.(p - H)|. Farther than wrong_surface_mm from
-// there, it is scored against the nearest of the surfaces the rays footprint_px to either side
-// of its pixel met (an occluding edge within the pixel). Still farther than wrong_surface_mm, and
-// within it of any true surface: kWrongSurface (*seen_on: k); beyond outlier_mm: kOutlier; no
-// surface on the ray or no pixel: kUnseen.
+// there, it is on what its pixel saw when it lies within wrong_surface_mm of where a ray
+// footprint_px to either side of its pixel met a surface (an occluding edge within the pixel).
+// Still farther than wrong_surface_mm, and within it of any true surface: kWrongSurface
+// (*seen_on: k, what the centre's ray met); beyond outlier_mm: kOutlier; no surface on the
+// centre's ray or no pixel: kUnseen.
 void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<ScanPoint>& cloud,
                   const std::vector<PlacedFrame>& frames, const SceneDistance& distance,
                   const EvaluationOptions& options, std::vector<int>* verdicts,
@@ -653,18 +654,25 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
         at.push_back(p);
         pixels.push_back(*pixel);
       }
-      std::vector<std::optional<SurfaceHit>> hits = renderer.surfaceHits(angle, rays);
-      auto offOf = [&](const std::optional<SurfaceHit>& hit, const Ray& ray, const Point3& p) {
-        return std::abs(hit->normal.dot(p - ray.at(hit->t)));
-      };
-      // The points off their ray's surface, against the rays at the edges of their pixel.
+      const std::vector<std::optional<SurfaceHit>> hits = renderer.surfaceHits(angle, rays);
+      // Each point's distance from its ray's surface, along the surface's normal at the hit.
+      std::vector<double> off(traced.size(), std::numeric_limits<double>::infinity());
+      std::vector<int> on(traced.size(), -1);  // the object it is scored on
+      for (size_t j = 0; j < traced.size(); ++j) {
+        if (!hits[j]) continue;
+        off[j] = std::abs(hits[j]->normal.dot(at[j] - rays[j].at(hits[j]->t)));
+        on[j] = hits[j]->object;
+      }
+      // A point off its ray's surface is on what its pixel saw when it lies within
+      // wrong_surface_mm of where a ray at the edge of its pixel met a surface (the straight
+      // distance: along a face seen edge-on every point is near the face's plane).
       if (options.footprint_px > 0) {
         const double h = options.footprint_px;
         const Eigen::Vector2d sides[4] = {{h, 0}, {-h, 0}, {0, h}, {0, -h}};
         std::vector<size_t> off_surface;
         std::vector<Ray> side_rays;
         for (size_t j = 0; j < traced.size(); ++j) {
-          if (hits[j] && offOf(hits[j], rays[j], at[j]) <= wrong_m) continue;
+          if (!hits[j] || off[j] <= wrong_m) continue;
           off_surface.push_back(j);
           for (const Eigen::Vector2d& d : sides) {
             side_rays.push_back(camera.pixelToRay(Pixel(pixels[j].x() + d.x(), pixels[j].y() + d.y())));
@@ -674,15 +682,12 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
             renderer.surfaceHits(angle, side_rays);
         for (size_t q = 0; q < off_surface.size(); ++q) {
           const size_t j = off_surface[q];
-          double best = hits[j] ? offOf(hits[j], rays[j], at[j])
-                                : std::numeric_limits<double>::infinity();
-          for (size_t k = 4 * q; k < 4 * q + 4; ++k) {
-            if (!side_hits[k]) continue;
-            const double side_off = offOf(side_hits[k], side_rays[k], at[j]);
-            if (side_off < best) {
-              best = side_off;
-              hits[j] = side_hits[k];
-              rays[j] = side_rays[k];
+          for (size_t s = 4 * q; s < 4 * q + 4; ++s) {
+            if (!side_hits[s]) continue;
+            const double near = (at[j] - side_rays[s].at(side_hits[s]->t)).norm();
+            if (near <= wrong_m && near < off[j]) {
+              off[j] = near;
+              on[j] = side_hits[s]->object;
             }
           }
         }
@@ -693,14 +698,13 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
           (*verdicts)[i] = kUnseen;
           continue;
         }
-        const double off = offOf(hits[j], rays[j], at[j]);
-        (*point_distance)[i] = static_cast<float>(off);
-        if (off > wrong_m &&
+        (*point_distance)[i] = static_cast<float>(off[j]);
+        if (off[j] > wrong_m &&
             distance.nearest(Point3(cloud[i].x, cloud[i].y, cloud[i].z)).distance_m <= wrong_m) {
           (*verdicts)[i] = kWrongSurface;
           (*seen_on)[i] = hits[j]->object;
         } else {
-          (*verdicts)[i] = off <= outlier_m ? hits[j]->object : kOutlier;
+          (*verdicts)[i] = off[j] <= outlier_m ? on[j] : kOutlier;
         }
       }
     }

@@ -269,8 +269,9 @@ CodedRun runCoded(const std::string& scene_file, const std::vector<std::string>&
       }
     }
   }
-  // Scored as scan_eval scores a cloud: a point farther than 3 mm from the plane of the surface
-  // its pixel's ray met first is not on what its camera saw. (The traced sheets above take the
+  // Scored as scan_eval scores a cloud by the centre's ray alone (--footprint-px 0): a point
+  // farther than 3 mm from the plane of the surface its pixel's ray met first is not on what its
+  // camera saw. (The traced sheets above take the
   // nearest sheet's trace, which on a side face seen edge-on, where three sheets' traces lie
   // within a pixel, may be a sheet the block hardly returns.)
   auto bySight = [&](const std::vector<Point3>& at, const std::vector<Ray>& rays) {

@@ -587,7 +587,7 @@ TEST_F(ScanEvaluationTank, APointAtAnOccludingEdgeIsScoredOnWhatItsPixelSaw) {
   const Renderer renderer(*scene_, rig);
   const CameraModel& camera = renderer.camera();
   const int red = objectNamed(*scene_, "red_block");
-  // A frame and a row where the block's edge lies, found along the row to 0.01 px.
+  // A frame and a row where the block's edge lies, found along the row to 1/64 px.
   SeenScan scan = seenScan(*scene_, rig, 24, 24);
   size_t at = scan.cloud.size();
   for (size_t i = 0; i < scan.cloud.size() && at == scan.cloud.size(); ++i) {

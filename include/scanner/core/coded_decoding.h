@@ -73,8 +73,9 @@ struct DpDecoderOptions {
   // consecutive sheets with their right colours (fewer cannot tell the sheet: windows of 3; one
   // more halves the wrong decodes on noisy columns for 3 % fewer lines found).
   int min_run = 4;
-  // With the sheets' ranges, a run of this many suffices: each of its lines lies where the last
-  // one's range puts a sheet, so an extra line of another surface seldom joins it, and a block
+  // With the sheets' ranges, in the first pass, a run of this many suffices (a later pass, over
+  // the lines the first left without their neighbours, keeps min_run): each of its lines lies
+  // where the last one's range puts a sheet, so an extra line of another surface seldom joins it, and a block
   // 15 mm wide at 1.5 m shows only 3 sheets across its face (issue 16: with 4, a pale block
   // 100 mm long came out 68 mm, its rows of 3 left undecoded; with 3, 98 mm and none wrong).
   int min_run_with_ranges = 3;

@@ -67,8 +67,10 @@ struct EvaluationOptions {
   // What a pixel saw is what lies within this of its centre (px): at an occluding edge a line's
   // centre falls a fraction of a pixel to either side of the edge (the board's line beside a
   // block, half hidden by it), and the surface beyond the edge is as much what its pixel saw.
-  // A point off the surface its own ray met is scored against the rays this far to either side
-  // in u and in v, and the nearest of their surfaces. 0: the centre's ray alone.
+  // A point off the surface its own ray met is on what its pixel saw when it lies within
+  // wrong_surface_mm of where a ray this far to either side, in u or in v, met a surface (the
+  // straight distance). A point whose own ray met nothing stays unseen. 0: the centre's ray
+  // alone.
   double footprint_px = 0.5;
   bool coverage = true;              // with a rig, measure the coverage (it casts many rays)
   // Coverage (needs a rig): camera rays every coverage_pixel_step px at joint angles every
