@@ -528,7 +528,7 @@ struct Renderer::Impl {
   struct Frame {
     std::vector<Prim> prims;
     std::vector<int> mesh_prims;
-    Rigid3 base_T_camera;
+    Rigid3 base_T_camera;  // the camera in the scene's frame (scanner_base for a static scan)
     std::vector<FrameLaser> lasers;
     double ambient_scale;  // electrons of a white surface under ambient 1.0, before optics
   };
@@ -543,8 +543,12 @@ struct Renderer::Impl {
                                     ", which is not a target of the scene");
       }
     }
-    f.base_T_camera = rotationAboutZ(spec.joint_angle_rad) * rig.rotor_T_camera;
+    // The camera in the scene's frame (base_T_camera names it: for a static scan the scene is
+    // in scanner_base); a presented target's pose is relative to the scanner's base.
+    const Rigid3 scanner_base_T_camera = rotationAboutZ(spec.joint_angle_rad) * rig.rotor_T_camera;
+    f.base_T_camera = spec.scene_T_base * scanner_base_T_camera;
     const Rigid3 camera_T_base = f.base_T_camera.inverse();
+    const Rigid3 camera_T_scanner_base = scanner_base_T_camera.inverse();
     const Eigen::Matrix3d& r = camera_T_base.linear();
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       const SceneObject& o = scene.objects[i];
@@ -553,7 +557,8 @@ struct Renderer::Impl {
         Rigid3 camera_T_file_base = camera_T_base;
         for (const auto& [index, base_T_target] : spec.target_poses) {
           if (index == static_cast<int>(i)) {
-            camera_T_file_base = camera_T_base * base_T_target * o.texture->baseTTarget().inverse();
+            camera_T_file_base =
+                camera_T_scanner_base * base_T_target * o.texture->baseTTarget().inverse();
           }
         }
         // One finite plane per printed quad.

@@ -31,6 +31,10 @@ struct FrameSpec {
   std::vector<int> lasers_on;     // ids of the lasers that emit
   std::vector<double> power_percent;  // per entry of lasers_on; empty: all at 100 %
   double exposure_us = -1.0;      // <= 0: the rig's exposure
+  // Where the scanner's base stands in the scene's frame (a vehicle carrying it: odom_T_
+  // scanner_base at the exposure). Identity: the scene is given in scanner_base, as for a static
+  // scan.
+  Rigid3 scene_T_base = Rigid3::Identity();
   // Targets moved for this frame (a board presented by hand): a `target` object's index in the
   // scene and the pose of its target frame in scanner_base, in place of the scene file's. Any
   // other index makes the render throw std::invalid_argument.
