@@ -12,7 +12,9 @@
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/rig.h"
+#include "scanner/sim/navigation_model.h"
 #include "scanner/sim/scene.h"
+#include "scanner/sim/trajectory.h"
 #include "scanner/core/coded_decoding.h"
 #include "scanner/core/coded_extraction.h"
 #include "scanner/core/color_code.h"
@@ -42,6 +44,11 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
       EXPECT_NO_THROW(loadCodedLineExtractorOptions(path));
     } else if (root["segmentation"] || root["steger"]) {
       EXPECT_NO_THROW(loadLineExtractorOptions(path));
+    } else if (root["type"] && (root["type"].as<std::string>() == "linear" ||
+                                root["type"].as<std::string>() == "waypoints")) {
+      EXPECT_NO_THROW(loadTrajectory(path));
+    } else if (root["velocity_scale_error"] || root["heading_bias_deg"]) {
+      EXPECT_NO_THROW(loadNavigationErrors(path));
     } else {
       ADD_FAILURE() << "a config file of no known kind: add its loader to this test";
     }
