@@ -11,7 +11,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 find_package(catkin REQUIRED COMPONENTS
   roscpp nodelet pluginlib std_msgs sensor_msgs rosgraph_msgs image_transport cv_bridge
   message_generation dynamic_reconfigure tf2 tf2_ros tf2_eigen geometry_msgs rosbag std_srvs
-  diagnostic_updater)
+  diagnostic_updater nav_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)

@@ -35,6 +35,7 @@
   <depend>rosbag</depend>
   <depend>std_srvs</depend>
   <depend>diagnostic_updater</depend>
+  <depend>nav_msgs</depend>
   <depend>libceres-dev</depend>
   <depend>libapriltag-dev</depend>
   <depend>libpcl-all-dev</depend>

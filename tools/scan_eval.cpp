@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -36,7 +37,7 @@ constexpr const char* kUsage =
     "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml]\n"
     "                 [--frames FILE | --nearest] [--no-coverage] [--json] [--outlier-mm MM]\n"
     "                 [--wrong-surface-mm MM] [--footprint-px PX] [--coverage-step-deg DEG]\n"
-    "                 [--coverage-radius-mm MM] [--blocks BOARD]\n"
+    "                 [--coverage-radius-mm MM] [--blocks BOARD] [--true-path FILE [--path FILE]]\n"
     "  --cloud FILE             the scanned cloud, PLY in scanner_base metres\n"
     "  --scene FILE             the scene it was scanned from (config/scenes/*.yaml)\n"
     "  --rig FILE               the rig the scan used: its camera and joint (default\n"
@@ -56,6 +57,12 @@ constexpr const char* kUsage =
     "  --coverage-step-deg DEG  joint angle step of the visibility ray casting (2)\n"
     "  --coverage-radius-mm MM  a visible sample is covered by a point of its object within\n"
     "                           this distance (20)\n"
+    "  --true-path FILE         a mobile scan: where the scanner's base truly stood at each\n"
+    "                           frame (the simulator's truth_dir/base_truth.csv); each point's\n"
+    "                           pixel is found from where it was placed, its ray traced from\n"
+    "                           there, so the navigation's error counts (no coverage)\n"
+    "  --path FILE              the poses the cloud was placed with (default: FILE.trajectory.csv\n"
+    "                           beside the cloud)\n"
     "  --blocks BOARD           also measure each box named *_block standing on the object\n"
     "                           BOARD: points, length, width, depth (the coded-projector\n"
     "                           paper's table)\n";
@@ -71,6 +78,7 @@ struct Arguments {
   bool json = false, nearest = false;
   std::string frames;        // --frames, or the cloud's when it has one
   std::string blocks_board;  // --blocks
+  std::string true_path, path;  // --true-path, --path
   scanner::sim::EvaluationOptions options;
 };
 
@@ -78,7 +86,7 @@ Arguments parseArguments(int argc, char** argv) {
   const scanner::tools::ToolArgs args(
       argc, argv, kUsage, {"no-coverage", "json", "nearest"},
       {"cloud", "scene", "rig", "frames", "blocks", "outlier-mm", "wrong-surface-mm", "footprint-px",
-       "coverage-step-deg", "coverage-radius-mm"});
+       "coverage-step-deg", "coverage-radius-mm", "true-path", "path"});
   Arguments a;
   a.cloud = args.get("cloud");
   a.scene = args.get("scene");
@@ -93,6 +101,15 @@ Arguments parseArguments(int argc, char** argv) {
     a.frames = scanner::framesPathFor(a.cloud);
   }
   a.blocks_board = args.get("blocks", a.blocks_board);
+  a.true_path = args.get("true-path", a.true_path);
+  a.path = args.get("path", a.path);
+  if (!a.true_path.empty()) {
+    if (a.nearest) args.fail("--true-path scores by sight: it excludes --nearest");
+    if (a.path.empty()) a.path = scanner::trajectoryPathFor(a.cloud);
+    a.options.coverage = false;
+  } else if (!a.path.empty()) {
+    args.fail("--path is the placed poses of a mobile scan: give --true-path with it");
+  }
   a.options.outlier_mm = args.number("outlier-mm", a.options.outlier_mm);
   a.options.wrong_surface_mm =
       args.number("wrong-surface-mm", std::min(a.options.wrong_surface_mm, a.options.outlier_mm));
@@ -117,6 +134,7 @@ int main(int argc, char** argv) {
   sim::Scene scene;
   sim::RigConfig rig;
   std::vector<PlacedFrame> frames;
+  std::optional<sim::MovingBase> moving;
   const bool need_rig = args.options.coverage || !args.frames.empty();
   try {
     if (!std::filesystem::is_regular_file(args.cloud)) {
@@ -152,6 +170,22 @@ int main(int argc, char** argv) {
         throw InputError(std::string(e.what()) + " (--frames; or --nearest to score without)");
       }
     }
+    if (!args.true_path.empty()) {
+      if (args.frames.empty()) {
+        throw InputError("--true-path needs the cloud's frames file (FILE.frames.csv, or --frames)");
+      }
+      moving.emplace();
+      try {
+        moving->placed = loadPoses(args.path);
+      } catch (const std::runtime_error& e) {
+        throw InputError(std::string(e.what()) + " (--path: the trajectory saved beside the cloud)");
+      }
+      try {
+        moving->truth = loadPoses(args.true_path);
+      } catch (const std::runtime_error& e) {
+        throw InputError(std::string(e.what()) + " (--true-path)");
+      }
+    }
   } catch (const InputError& e) {
     std::cerr << "scan_eval: " << e.what() << "\n";
     return 2;
@@ -162,7 +196,8 @@ int main(int argc, char** argv) {
     sim::ScanEvaluation evaluation;
     try {
       evaluation = sim::evaluateScan(scene, need_rig ? &rig : nullptr, cloud, args.options,
-                                     args.frames.empty() ? nullptr : &frames);
+                                     args.frames.empty() ? nullptr : &frames,
+                                     moving ? &*moving : nullptr);
     } catch (const std::invalid_argument& e) {
       throw InputError(e.what());
     }
@@ -173,6 +208,7 @@ int main(int argc, char** argv) {
     } else {
       std::cout << "Cloud " << args.cloud << " against scene " << args.scene;
       if (!args.frames.empty()) std::cout << ", its frames " << args.frames;
+      if (moving) std::cout << ", placed by " << args.path << ", truly at " << args.true_path;
       std::cout << "\n\n"
                 << sim::toTable(evaluation);
     }

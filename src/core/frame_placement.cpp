@@ -10,10 +10,11 @@ constexpr size_t kRecentFrames = 256;  // the duplicate check looks this far bac
 }
 
 FramePlacer::FramePlacer(const AccumulatorSettings& settings, double encoder_offset_rad,
-                         PoseLookup pose)
+                         PoseLookup pose, WorldLookup world)
     : settings_(settings),
       encoder_offset_rad_(encoder_offset_rad),
       pose_(std::move(pose)),
+      world_(std::move(world)),
       track_(settings.encoder),
       accumulator_(settings.accumulator) {}
 
@@ -73,10 +74,31 @@ std::optional<FramePlacement> FramePlacer::decideFront(double now_s, bool final)
     ++counters_.no_pose;
     return FramePlacement{FrameOutcome::kNoPose, f.time_s};
   }
+  Rigid3 world_T_base = Rigid3::Identity();
+  if (world_) {
+    const WorldPose w = world_(f.time_s);
+    switch (w.status) {
+      case WorldPose::Status::kOk:
+        world_T_base = w.world_T_base;
+        break;
+      case WorldPose::Status::kWait:
+        if (!expired) return std::nullopt;
+        ++counters_.navigation_late;
+        return FramePlacement{FrameOutcome::kNavigationLate, f.time_s};
+      case WorldPose::Status::kBefore:
+        ++counters_.before_navigation;
+        return FramePlacement{FrameOutcome::kBeforeNavigation, f.time_s};
+      case WorldPose::Status::kFault:
+        ++counters_.navigation_fault;
+        return FramePlacement{FrameOutcome::kNavigationFault, f.time_s};
+    }
+  }
   if (f.time_s < newest_placed_s_) ++counters_.out_of_order;
   newest_placed_s_ = std::max(newest_placed_s_, f.time_s);
   const double joint = q.angle_rad - encoder_offset_rad_;
-  accumulator_.addFrame(f.points, rotationAboutZ(joint) * *rotor_T_frame, joint, q.travel_rad);
+  accumulator_.addFrame(f.points, world_T_base * rotationAboutZ(joint) * *rotor_T_frame, joint,
+                        q.travel_rad);
+  if (world_) path_.push_back({f.time_s, world_T_base});
   recent_.push_back(f.time_s);
   if (recent_.size() > kRecentFrames) recent_.pop_front();
   return FramePlacement{FrameOutcome::kPlaced, f.time_s};

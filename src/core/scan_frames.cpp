@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 
@@ -40,56 +41,120 @@ void saveFrames(const std::string& path, const std::vector<PlacedFrame>& frames,
   if (!out) throw std::runtime_error("could not write the frames file '" + path + "' (disk full?)");
 }
 
-std::vector<PlacedFrame> loadFrames(const std::string& path) {
+namespace {
+
+// The numeric rows of a CSV file with comment lines and the given header, each checked to have
+// `count` finite fields; `row` gets each with a function making an error that names the line.
+using RowError = std::function<std::runtime_error(const std::string&)>;
+void readRows(const std::string& path, const std::string& what, const std::string& missing_hint,
+              const char* header_text, int count,
+              const std::function<void(const double*, const RowError&)>& row) {
   std::ifstream in(path);
-  if (!in) {
-    throw std::runtime_error("cannot read the frames file '" + path +
-                             "'; the accumulator saves it beside the cloud (NAME.frames.csv)");
-  }
-  std::vector<PlacedFrame> frames;
+  if (!in) throw std::runtime_error("cannot read the " + what + " '" + path + "'" + missing_hint);
   std::string line;
   int number = 0;
   bool header = false;
+  std::vector<double> v(static_cast<size_t>(count));
   while (std::getline(in, line)) {
     ++number;
     if (line.empty() || line[0] == '#') continue;
-    const auto fail = [&](const std::string& what) {
-      return std::runtime_error("frames file '" + path + "' line " + std::to_string(number) +
-                                ": " + what);
+    const RowError fail = [&](const std::string& problem) {
+      return std::runtime_error(what + " '" + path + "' line " + std::to_string(number) + ": " +
+                                problem);
     };
     if (!header) {
-      if (line != kHeader) throw fail(std::string("the header must be '") + kHeader + "'");
+      if (line != header_text) throw fail(std::string("the header must be '") + header_text + "'");
       header = true;
       continue;
     }
-    double v[10];
     std::istringstream fields(line);
     std::string field;
     int n = 0;
     while (std::getline(fields, field, ',')) {
-      if (n == 10) throw fail("more than 10 fields");
+      if (n == count) throw fail("more than " + std::to_string(count) + " fields");
       char* end = nullptr;
-      v[n] = std::strtod(field.c_str(), &end);
-      if (field.empty() || *end != '\0' || !std::isfinite(v[n])) {
+      v[static_cast<size_t>(n)] = std::strtod(field.c_str(), &end);
+      if (field.empty() || *end != '\0' || !std::isfinite(v[static_cast<size_t>(n)])) {
         throw fail("field " + std::to_string(n + 1) + " ('" + field + "') is not a finite number");
       }
       ++n;
     }
-    if (n != 10) throw fail("10 fields expected, " + std::to_string(n) + " found");
-    if (v[2] < 0 || v[2] != std::floor(v[2])) throw fail("points must be a whole number >= 0");
-    const Eigen::Quaterniond q(v[9], v[6], v[7], v[8]);
-    if (std::abs(q.norm() - 1.0) > 1e-6) throw fail("the quaternion is not of unit length");
-    PlacedFrame f;
-    f.time_s = v[0];
-    f.joint_angle_rad = v[1];
-    f.points = static_cast<uint32_t>(v[2]);
-    f.base_T_camera = Rigid3::Identity();
-    f.base_T_camera.linear() = q.toRotationMatrix();
-    f.base_T_camera.translation() = Eigen::Vector3d(v[3], v[4], v[5]);
-    frames.push_back(f);
+    if (n != count) {
+      throw fail(std::to_string(count) + " fields expected, " + std::to_string(n) + " found");
+    }
+    row(v.data(), fail);
   }
-  if (!header) throw std::runtime_error("frames file '" + path + "' has no header line");
+  if (!header) throw std::runtime_error(what + " '" + path + "' has no header line");
+}
+
+// A pose from x y z qx qy qz qw.
+Rigid3 poseFromFields(const double* v, const RowError& fail) {
+  const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
+  if (std::abs(q.norm() - 1.0) > 1e-6) throw fail("the quaternion is not of unit length");
+  Rigid3 pose = Rigid3::Identity();
+  pose.linear() = q.toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  return pose;
+}
+
+constexpr const char* kPoseHeader = "time_s,x,y,z,qx,qy,qz,qw";
+
+}  // namespace
+
+std::vector<PlacedFrame> loadFrames(const std::string& path) {
+  std::vector<PlacedFrame> frames;
+  readRows(path, "frames file",
+           "; the accumulator saves it beside the cloud (NAME.frames.csv)", kHeader, 10,
+           [&](const double* v, const RowError& fail) {
+             if (v[2] < 0 || v[2] != std::floor(v[2])) {
+               throw fail("points must be a whole number >= 0");
+             }
+             PlacedFrame f;
+             f.time_s = v[0];
+             f.joint_angle_rad = v[1];
+             f.points = static_cast<uint32_t>(v[2]);
+             f.base_T_camera = poseFromFields(v + 3, fail);
+             frames.push_back(f);
+           });
   return frames;
+}
+
+std::string trajectoryPathFor(const std::string& cloud_path) {
+  std::filesystem::path p(cloud_path);
+  p.replace_extension(".trajectory.csv");
+  return p.string();
+}
+
+void savePoses(const std::string& path, const std::vector<PathPose>& poses,
+               const std::string& comment) {
+  std::ofstream out(path, std::ios::trunc);
+  if (!out) throw std::runtime_error("cannot write the trajectory file '" + path + "'");
+  out << "# " << comment << "\n" << kPoseHeader << "\n";
+  for (const PathPose& p : poses) out << poseFileRow(p);
+  out.flush();
+  if (!out) {
+    throw std::runtime_error("could not write the trajectory file '" + path + "' (disk full?)");
+  }
+}
+
+const char* poseFileHeader() { return kPoseHeader; }
+
+std::string poseFileRow(const PathPose& pose) {
+  const Eigen::Vector3d t = pose.world_T_base.translation();
+  const Eigen::Quaterniond q(pose.world_T_base.linear());
+  char row[400];
+  std::snprintf(row, sizeof(row), "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                pose.time_s, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+  return row;
+}
+
+std::vector<PathPose> loadPoses(const std::string& path) {
+  std::vector<PathPose> poses;
+  readRows(path, "trajectory file", "", kPoseHeader, 8,
+           [&](const double* v, const RowError& fail) {
+             poses.push_back({v[0], poseFromFields(v + 1, fail)});
+           });
+  return poses;
 }
 
 }  // namespace scanner

@@ -8,10 +8,13 @@
 #include <sstream>
 
 #include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Path.h>
 #include <std_msgs/String.h>
 
 #include "scanner/ScanProgress.h"
 #include "scanner/core/files.h"
+#include "scanner/core/scan_frames.h"
+#include "scanner/core/vehicle_mount.h"
 #include "scanner/ros/recorded_scan.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
@@ -35,8 +38,20 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   o.publish_tf = p.optional<bool>("publish_tf", o.publish_tf);
   o.idle_timeout_s = p.inRange("idle_timeout_s", o.idle_timeout_s, 0.0, 1e6);
   o.queue_size = p.integer("queue_size", o.queue_size, 1, 10000);
+  o.world_frame = p.optional<std::string>("world_frame", o.world_frame);
+  o.vehicle_frame = p.optional<std::string>("vehicle_frame", o.vehicle_frame);
+  o.mount_path = p.optional<std::string>("mount", o.mount_path);
+  o.nav_max_gap_s = p.inRange("nav_max_gap_s", o.nav_max_gap_s, 1e-3, 60.0);
+  o.nav_max_speed_m_s = p.inRange("nav_max_speed_m_s", o.nav_max_speed_m_s, 1e-3, 1000.0);
   p.rejectUnknown();
-  for (const std::string* frame : {&o.base_frame, &o.rotor_frame}) {
+  if (o.world_frame.empty() && !o.mount_path.empty()) {
+    throw std::invalid_argument("parameter 'mount' is set without 'world_frame'; a mount "
+                                "places the scanner on a moving vehicle: set world_frame (odom)");
+  }
+  if (!o.mount_path.empty()) o.vehicle_T_base = loadMount(o.mount_path);
+  std::vector<const std::string*> frames = {&o.base_frame, &o.rotor_frame};
+  if (!o.world_frame.empty()) frames.insert(frames.end(), {&o.world_frame, &o.vehicle_frame});
+  for (const std::string* frame : frames) {
     if (frame->empty() || frame->front() == '/') {
       throw std::invalid_argument("frame ids must be non-empty and not start with '/': '" +
                                   *frame + "'");
@@ -53,7 +68,11 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
     : options_(options),
       nh_(nh),
       placer_(options.settings.settings, options.calibration.encoder_offset_rad,
-              [this](const std::string& frame_id) { return poseOf(frame_id); }) {
+              [this](const std::string& frame_id) { return poseOf(frame_id); },
+              options.world_frame.empty()
+                  ? FramePlacer::WorldLookup()
+                  : [this](double time_s) { return worldPoseAt(time_s); }),
+      navigation_(NavigationWatchOptions{options.nav_max_gap_s, options.nav_max_speed_m_s}) {
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "none");
   // One progress message per frame placed.
   progress_diag_ = &diagnostics_->addStream(topics::kScanProgress, 0.5, 1e9, 2.0);
@@ -84,14 +103,33 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
     stat.add("out of order (placed)", f.out_of_order);
     stat.add("after the end (ignored)", f.after_end);
     stat.add("joint_states without the joint", c.joint_missing);
+    if (!options_.world_frame.empty()) {
+      stat.add("frames before the navigation (left out)", f.before_navigation);
+      stat.add("dropped: navigation late or stopped", f.navigation_late);
+      stat.add("dropped: navigation gap, jump or backwards", f.navigation_fault);
+      stat.add("navigation samples", c.navigation.samples);
+      stat.add("navigation gaps", c.navigation.gaps);
+      stat.add("navigation jumps", c.navigation.jumps);
+      stat.add("navigation samples backwards in time", c.navigation.backwards);
+    }
   });
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh_);
   if (options_.publish_tf) {
     tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
     static_broadcaster_ = std::make_unique<tf2_ros::StaticTransformBroadcaster>();
-    static_broadcaster_->sendTransform(toTransformMsg(options_.calibration.rotor_T_camera,
-                                                      options_.rotor_frame, topics::kCameraFrame,
-                                                      ros::Time(0)));
+    std::vector<geometry_msgs::TransformStamped> statics = {
+        toTransformMsg(options_.calibration.rotor_T_camera, options_.rotor_frame,
+                       topics::kCameraFrame, ros::Time(0))};
+    if (!options_.mount_path.empty()) {
+      statics.push_back(toTransformMsg(options_.vehicle_T_base, options_.vehicle_frame,
+                                       options_.base_frame, ros::Time(0)));
+    }
+    static_broadcaster_->sendTransform(statics);
+  }
+  if (!options_.world_frame.empty()) {
+    path_pub_ = nh_.advertise<nav_msgs::Path>(topics::kScanPath, 1, /*latch=*/true);
+    nav_sub_ = nh_.subscribe(topics::kNavOdometry, 500, &AccumulatorNode::onNavigation, this,
+                             ros::TransportHints().tcpNoDelay());
   }
   cloud_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(topics::kCloud, 1, /*latch=*/true);
   // What this scan was assembled with, latched, so that a bag of the raw topics can be
@@ -129,7 +167,14 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
   what << (options_.output.empty() ? ", not saved automatically" : ", saves to " + options_.output);
   ROS_INFO_STREAM("accumulator: " << points_sub_.getTopic() << " + " << joint_sub_.getTopic()
                                   << " -> " << cloud_pub_.getTopic() << " in "
-                                  << options_.base_frame << "; " << what.str());
+                                  << cloudFrame() << "; " << what.str());
+  if (!options_.world_frame.empty()) {
+    ROS_INFO_STREAM("accumulator: mobile: each frame placed with tf " << options_.world_frame
+                    << " <- " << options_.base_frame << " at its moment, the navigation watched on "
+                    << nav_sub_.getTopic()
+                    << (options_.mount_path.empty() ? std::string()
+                                                    : "; the mount from " + options_.mount_path));
+  }
   ROS_INFO_STREAM("accumulator: settings " << describeSettings(options_.settings));
 }
 
@@ -160,14 +205,74 @@ AccumulatorNode::~AccumulatorNode() {
   }
   logWarnAlways("accumulator: stopped before the scan was complete; saving what it has: " +
                 summary);
-  save(options_.output, snapshot, frames);
+  std::vector<PathPose> path;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    path = placer_.path();
+  }
+  save(options_.output, snapshot, frames, path);
 }
 
 AccumulatorNode::Counters AccumulatorNode::counters() const {
   std::lock_guard<std::mutex> lock(mutex_);
   Counters c = counters_;
   c.placement = placer_.counters();
+  c.navigation = navigation_.counters();
   return c;
+}
+
+void AccumulatorNode::onNavigation(const nav_msgs::Odometry::ConstPtr& msg) {
+  const auto& p = msg->pose.pose.position;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double stamp = msg->header.stamp.toSec();
+  const NavigationWatch::Sample s = navigation_.add(stamp, Point3(p.x, p.y, p.z));
+  uint64_t held = 0;
+  if (s != NavigationWatch::Sample::kOk && s != NavigationWatch::Sample::kDuplicate &&
+      warn_nav_sample_.due(&held)) {
+    // The fault just recorded covers the stretch before this sample.
+    const double probe = s == NavigationWatch::Sample::kBackwards
+                             ? stamp
+                             : 0.5 * (stamp + navigation_.newestStamp() - 1e-9);
+    std::string what = navigation_.faultAt(probe);
+    if (what.empty()) what = "a faulty navigation sample at " + std::to_string(stamp) + " s";
+    ROS_WARN_STREAM("accumulator: " << what << " on " << nav_sub_.getTopic()
+                    << "; the frames taken in that stretch are left out" << heldBack(held));
+  }
+  processPending(ros::WallTime::now());
+}
+
+WorldPose AccumulatorNode::worldPoseAt(double time_s) {
+  WorldPose w;
+  switch (navigation_.at(time_s)) {
+    case NavigationWatch::Query::kWait:
+      w.status = WorldPose::Status::kWait;
+      navigation_error_ = navigation_.empty()
+                              ? "no navigation has come on " + nav_sub_.getTopic()
+                              : "the newest navigation sample is at " +
+                                    std::to_string(navigation_.newestStamp()) + " s";
+      return w;
+    case NavigationWatch::Query::kBefore:
+      w.status = WorldPose::Status::kBefore;
+      return w;
+    case NavigationWatch::Query::kFault:
+      w.status = WorldPose::Status::kFault;
+      navigation_error_ = navigation_.faultAt(time_s);
+      return w;
+    case NavigationWatch::Query::kOk:
+      break;
+  }
+  try {
+    w.world_T_base = toRigid3(
+        tf_buffer_.lookupTransform(options_.world_frame, options_.base_frame, ros::Time(time_s)));
+  } catch (const tf2::ExtrapolationException& e) {
+    // The odometry has come, its tf not yet: it is on its way.
+    w.status = WorldPose::Status::kWait;
+    navigation_error_ = e.what();
+  } catch (const tf2::TransformException& e) {
+    w.status = WorldPose::Status::kWait;
+    navigation_error_ = e.what();
+  }
+  return w;
 }
 
 AccumulationProgress AccumulatorNode::progress() const {
@@ -309,6 +414,28 @@ void AccumulatorNode::processPending(const ros::WallTime& now) {
                           << "a robot_state_publisher must" << heldBack(held));
         }
         break;
+      case FrameOutcome::kBeforeNavigation:
+        if (placer_.counters().before_navigation == 1) {
+          ROS_INFO_STREAM("accumulator: the frame(s) taken before the first navigation sample ("
+                          << std::fixed << std::setprecision(3) << navigation_.firstStamp()
+                          << " s) on " << nav_sub_.getTopic()
+                          << " are left out: the navigation started after the camera");
+        }
+        break;
+      case FrameOutcome::kNavigationLate:
+      case FrameOutcome::kNavigationFault:
+        if (warn_nav_.due(&held)) {
+          ROS_WARN_STREAM("accumulator: dropped a frame at "
+                          << std::fixed << std::setprecision(3) << f.time_s << " s: "
+                          << (f.outcome == FrameOutcome::kNavigationLate
+                                  ? "no pose of " + options_.base_frame + " in " +
+                                        options_.world_frame + " within max_wait_s (" +
+                                        navigation_error_ +
+                                        "); the navigation is late or has stopped"
+                                  : "the navigation has " + navigation_error_)
+                          << heldBack(held));
+        }
+        break;
       case FrameOutcome::kDuplicate:
       case FrameOutcome::kAfterEnd:
         break;
@@ -327,7 +454,7 @@ void AccumulatorNode::publishProgressLocked(const ros::Time& stamp) {
   const AccumulationProgress a = placer_.progress();
   auto msg = boost::make_shared<scanner::ScanProgress>();
   msg->header.stamp = stamp;
-  msg->header.frame_id = options_.base_frame;
+  msg->header.frame_id = cloudFrame();
   msg->fraction = a.fraction;
   msg->turned_rad = a.turned_rad;
   msg->points = a.points;
@@ -390,8 +517,14 @@ std::string AccumulatorNode::summaryLocked() const {
   if (p.dropped_frames > 0) {
     s << " [dropped: " << f.encoder_stalled << " encoder stalled, " << f.encoder_gap
       << " encoder gap, " << f.too_old << " too old, " << f.no_pose << " no tf, "
-      << f.duplicates << " duplicate, " << counters_.bad_clouds << " bad]";
+      << f.duplicates << " duplicate, " << counters_.bad_clouds << " bad";
+    if (!options_.world_frame.empty()) {
+      s << ", " << f.navigation_late << " navigation late, " << f.navigation_fault
+        << " navigation fault";
+    }
+    s << "]";
   }
+  if (f.before_navigation > 0) s << " (" << f.before_navigation << " before the navigation)";
   if (have_first_frame_) {
     s << std::fixed << std::setprecision(1) << " in "
       << (last_frame_wall_ - first_frame_wall_).toSec()
@@ -459,11 +592,17 @@ void AccumulatorNode::workerLoop() {
     }
     BlockCloud::Snapshot snapshot;
     std::vector<PlacedFrame> frames;  // for a save: the frames of that snapshot
+    std::vector<PathPose> path;       // mobile: the base's poses of those frames
     ros::Time stamp;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       snapshot = placer_.accumulator().snapshot();
       if (job.kind != Job::kPublish) frames = placer_.accumulator().frames();
+      if (!options_.world_frame.empty() && (job.kind != Job::kPublish ||
+                                            placer_.path().size() != published_path_)) {
+        path = placer_.path();
+        if (job.kind == Job::kPublish) published_path_ = path.size();
+      }
       stamp = ros::Time(std::max(0.0, last_frame_s_));
       if (job.kind == Job::kPublish) {
         publish_queued_ = false;
@@ -472,6 +611,7 @@ void AccumulatorNode::workerLoop() {
     }
     if (job.kind == Job::kPublish) {
       publishCloud(snapshot, stamp);
+      if (!path.empty()) publishPath(path);
       continue;
     }
     SaveCloud::Response reply;
@@ -480,7 +620,7 @@ void AccumulatorNode::workerLoop() {
       reply.message = "no output path: the cloud is not saved (set the 'output' parameter)";
       ROS_WARN_STREAM("accumulator: " << reply.message);
     } else {
-      reply = save(job.path, snapshot, frames);
+      reply = save(job.path, snapshot, frames, path);
     }
     if (reply.success && job.path == options_.output) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -490,6 +630,7 @@ void AccumulatorNode::workerLoop() {
     if (job.reply) job.reply->set_value(reply);
     if (job.final) {
       publishCloud(snapshot, stamp);
+      if (!path.empty()) publishPath(path);
       bool announce;
       std::string summary;
       bool complete;
@@ -505,9 +646,29 @@ void AccumulatorNode::workerLoop() {
   }
 }
 
+void AccumulatorNode::publishPath(const std::vector<PathPose>& path) {
+  auto msg = boost::make_shared<nav_msgs::Path>();
+  msg->header.frame_id = options_.world_frame;
+  msg->header.stamp = ros::Time(path.back().time_s);
+  msg->poses.reserve(path.size());
+  for (const PathPose& p : path) {
+    const geometry_msgs::TransformStamped t =
+        toTransformMsg(p.world_T_base, options_.world_frame, options_.base_frame,
+                       ros::Time(p.time_s));
+    geometry_msgs::PoseStamped pose;
+    pose.header = t.header;
+    pose.pose.position.x = t.transform.translation.x;
+    pose.pose.position.y = t.transform.translation.y;
+    pose.pose.position.z = t.transform.translation.z;
+    pose.pose.orientation = t.transform.rotation;
+    msg->poses.push_back(pose);
+  }
+  path_pub_.publish(msg);
+}
+
 void AccumulatorNode::publishCloud(const BlockCloud::Snapshot& snapshot, const ros::Time& stamp) {
   std_msgs::Header header;
-  header.frame_id = options_.base_frame;
+  header.frame_id = cloudFrame();
   header.stamp = stamp;
   const size_t max = static_cast<size_t>(options_.publish_max_points);
   const size_t stride = snapshot.size > max ? (snapshot.size + max - 1) / max : 1;
@@ -517,15 +678,24 @@ void AccumulatorNode::publishCloud(const BlockCloud::Snapshot& snapshot, const r
 
 SaveCloud::Response AccumulatorNode::save(const std::string& path,
                                           const BlockCloud::Snapshot& snapshot,
-                                          const std::vector<PlacedFrame>& frames) {
+                                          const std::vector<PlacedFrame>& frames,
+                                          const std::vector<PathPose>& trajectory) {
   SaveCloud::Response reply;
   const auto t0 = std::chrono::steady_clock::now();
   try {
     size_t saved = 0;
     std::ostringstream m;
     m << saveScanCloud(path, snapshot.flatten(), frames, options_.settings.settings.outliers,
-                       options_.save_pcd, &saved)
-      << " in " << std::fixed << std::setprecision(2)
+                       options_.save_pcd, &saved);
+    if (!options_.world_frame.empty()) {
+      const std::string file = trajectoryPathFor(path);
+      savePoses(file, trajectory,
+                "scanner trajectory of " + std::filesystem::path(path).filename().string() +
+                    ": the pose of " + options_.base_frame + " in " + options_.world_frame +
+                    " at each frame in the cloud, as the navigation placed it");
+      m << ", the trajectory (" << trajectory.size() << " poses) to " << file;
+    }
+    m << " in " << std::fixed << std::setprecision(2)
       << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s";
     reply.success = true;
     reply.points = saved;

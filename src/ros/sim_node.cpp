@@ -8,6 +8,7 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <opencv2/imgcodecs.hpp>
+#include <nav_msgs/Odometry.h>
 #include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/JointState.h>
@@ -15,10 +16,13 @@
 #include "scanner/FrameTruth.h"
 #include "scanner/LaserState.h"
 #include "scanner/core/geometry.h"
+#include "scanner/core/scan_frames.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
+#include "scanner/sim/navigation_model.h"
 #include "scanner/sim/renderer.h"
+#include "scanner/sim/trajectory.h"
 #include "scanner/sim/sim_device.h"
 #include <std_msgs/UInt8MultiArray.h>
 
@@ -88,8 +92,43 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   o.link_jitter_s = p.inRange("link_jitter_s", o.link_jitter_s, 0.0, 0.5);
   o.min_frame_wall_s = p.inRange("min_frame_wall_s", o.min_frame_wall_s, 0.0, 600.0);
   o.exit_when_done = p.optional<bool>(kExitWhenDoneParam, o.exit_when_done);
-  if (o.camera_frame.empty() || o.camera_frame[0] == '/') {
-    throw std::invalid_argument("parameter 'camera_frame' must be a frame id without a leading /");
+  o.trajectory_path = p.optional<std::string>("trajectory", o.trajectory_path);
+  o.navigation_path = p.optional<std::string>("navigation", o.navigation_path);
+  o.odom_frame = p.optional<std::string>("odom_frame", o.odom_frame);
+  o.vehicle_frame = p.optional<std::string>("vehicle_frame", o.vehicle_frame);
+  o.sweep_deg = p.inRange("sweep_deg", o.sweep_deg, 0.0, 360.0);
+  o.wait_for_stages = p.optional<std::vector<std::string>>("wait_for_stages", o.wait_for_stages);
+  if (!o.wait_for_stages.empty() && o.trigger_mode != "internal") {
+    throw std::invalid_argument("parameter 'wait_for_stages' is for trigger_mode internal; in "
+                                "firmware mode trigger_sync waits for the stages");
+  }
+  for (const auto& [name, frame] : {std::pair<const char*, const std::string*>{"camera_frame",
+                                                                                &o.camera_frame},
+                                    {"odom_frame", &o.odom_frame},
+                                    {"vehicle_frame", &o.vehicle_frame}}) {
+    if (frame->empty() || (*frame)[0] == '/') {
+      throw std::invalid_argument("parameter '" + std::string(name) +
+                                  "' must be a frame id without a leading /");
+    }
+  }
+  if (!o.trajectory_path.empty()) {
+    if (o.trigger_mode != "internal") {
+      throw std::invalid_argument("parameter 'trajectory' is set with trigger_mode '" +
+                                  o.trigger_mode + "'; a moving base is simulated with "
+                                  "trigger_mode internal");
+    }
+    if (o.revolutions != 0.0) {
+      throw std::invalid_argument("parameters 'trajectory' and 'revolutions' " +
+                                  std::to_string(o.revolutions) + " are both set; a mobile scan "
+                                  "lasts as long as its trajectory: set revolutions 0");
+    }
+  } else if (!o.navigation_path.empty()) {
+    throw std::invalid_argument("parameter 'navigation' is set without 'trajectory'; the "
+                                "navigation reports a moving base: give its trajectory file");
+  }
+  if (o.sweep_deg > 0 && o.speed_deg_s == 0.0) {
+    throw std::invalid_argument("parameter 'sweep_deg' is set with speed_deg_s 0; give the "
+                                "sweep's speed");
   }
   p.rejectUnknown();
   return o;
@@ -107,6 +146,15 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
   t_end_ = options_.revolutions > 0
                ? start + options_.revolutions * 360.0 / std::abs(options_.speed_deg_s)
                : std::numeric_limits<double>::infinity();
+  if (!options_.trajectory_path.empty()) {
+    trajectory_ = std::make_unique<sim::Trajectory>(sim::loadTrajectory(options_.trajectory_path));
+    const sim::NavigationErrors errors = options_.navigation_path.empty()
+                                             ? sim::NavigationErrors{}
+                                             : sim::loadNavigationErrors(options_.navigation_path);
+    navigation_ = sim::navigationSamples(*trajectory_, errors);
+    navigation_latency_s_ = errors.latency_s;
+    t_end_ = start + trajectory_->durationS();
+  }
 
   if (!options_.truth_dir.empty()) {
     makeDirectory(options_.truth_dir);
@@ -116,8 +164,30 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
       throw std::invalid_argument("cannot write " + options_.truth_dir + "/frames.csv");
     }
     truth_csv_ << "sequence,exposure_start_s,exposure_s,joint_angle_rad,encoder_angle_rad,"
-                  "lasers_on\n";
+                  "lasers_on,x,y,z,qx,qy,qz,qw\n";
     truth_csv_ << std::setprecision(12);
+    if (trajectory_) {
+      vehicle_truth_csv_.open(options_.truth_dir + "/vehicle_truth.csv");
+      if (!vehicle_truth_csv_) {
+        throw std::invalid_argument("cannot write " + options_.truth_dir + "/vehicle_truth.csv");
+      }
+      vehicle_truth_csv_ << "# the vehicle's true pose (odom_T_vehicle) at each navigation sample\n"
+                         << poseFileHeader() << "\n";
+      base_truth_csv_.open(options_.truth_dir + "/base_truth.csv");
+      if (!base_truth_csv_) {
+        throw std::invalid_argument("cannot write " + options_.truth_dir + "/base_truth.csv");
+      }
+      base_truth_csv_ << "# the scanner base's true pose (odom_T_scanner_base) at the middle of "
+                         "each frame's exposure\n"
+                      << poseFileHeader() << "\n";
+      std::ofstream mount(options_.truth_dir + "/mount_truth.yaml");
+      const Rigid3 m = trajectory_->trueMount();
+      const Eigen::Quaterniond q(m.linear());
+      mount << std::setprecision(12) << "# vehicle_T_scanner_base as the scanner truly stands\n"
+            << "translation_m: [" << m.translation().x() << ", " << m.translation().y() << ", "
+            << m.translation().z() << "]\nquaternion_xyzw: [" << q.x() << ", " << q.y() << ", "
+            << q.z() << ", " << q.w() << "]\n";
+    }
   }
   makeDirectory(options_.frames_dir);
 
@@ -130,6 +200,15 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
   laser_pub_ = nh_.advertise<LaserState>(topics::kLaserState, 10);
   truth_pub_ = nh_.advertise<FrameTruth>(topics::kFrameTruth, 10);
   clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  if (trajectory_) {
+    nav_pub_ = nh_.advertise<nav_msgs::Odometry>(topics::kNavOdometry, 200);
+    nav_truth_pub_ = nh_.advertise<nav_msgs::Odometry>(topics::kNavTruth, 200);
+    tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+    // The scan ends with the trajectory: this stage announces it, once the chain has had the
+    // last frames, and holds its process until then.
+    ProcessStop::hold(this);
+    end_watch_ = std::make_unique<ScanEndWatch>(nh_, "scanner_sim");
+  }
   if (options_.trigger_mode == "external") {
     trigger_sub_ = nh_.subscribe(topics::kTriggerEvents, 100, &SimNode::onTrigger, this);
   } else if (options_.trigger_mode == "firmware") {
@@ -146,10 +225,26 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
   } else {
     trigger_pub_ = nh_.advertise<TriggerEvent>(topics::kTriggerEvents, 100);
   }
-  ROS_INFO_STREAM("scanner_sim: " << options_.scene_path << " with " << options_.rig_path << ", "
-                                  << options_.trigger_mode << " trigger, "
-                                  << options_.revolutions << " revolution(s) at "
-                                  << options_.speed_deg_s << " deg/s");
+  if (trajectory_) {
+    ROS_INFO_STREAM("scanner_sim: " << options_.scene_path << " with " << options_.rig_path
+                                    << ", the base moving along " << options_.trajectory_path
+                                    << " for " << trajectory_->durationS() << " s, navigation "
+                                    << (options_.navigation_path.empty() ? "without errors"
+                                                                         : options_.navigation_path)
+                                    << "; joint at " << options_.start_angle_deg << " deg"
+                                    << (options_.sweep_deg > 0 ? " sweeping " +
+                                                                     std::to_string(options_.sweep_deg) +
+                                                                     " deg"
+                                                               : std::string()));
+  } else {
+    ROS_INFO_STREAM("scanner_sim: " << options_.scene_path << " with " << options_.rig_path << ", "
+                                    << options_.trigger_mode << " trigger, "
+                                    << options_.revolutions << " revolution(s) at "
+                                    << options_.speed_deg_s << " deg/s");
+  }
+  if (!options_.wait_for_stages.empty()) {
+    stages_ = std::make_unique<StageReadyWait>(nh_, options_.wait_for_stages);
+  }
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "simulator");
   // Frames are stamped when they arrive, as a camera driver stamps them; rendering is slower than
   // the simulated frame rate on a small machine, so only a stall is worth a warning.
@@ -164,6 +259,7 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
 }
 
 SimNode::~SimNode() {
+  if (trajectory_ && vehicle_truth_csv_.is_open()) vehicle_truth_csv_.flush();
   leave_timer_.stop();
   end_watch_.reset();
   ProcessStop::drop(this);
@@ -185,7 +281,66 @@ SimNode::~SimNode() {
 double SimNode::jointAngleAt(double t) const {
   const double start = kStartTime_s + options_.start_delay_s;
   const double moving = std::clamp(t, start, t_end_) - start;
+  if (options_.sweep_deg > 0) {
+    // A triangle wave: out to start + sweep_deg and back, at speed_deg_s.
+    const double travelled = std::abs(options_.speed_deg_s) * moving;
+    const double phase = std::fmod(travelled, 2.0 * options_.sweep_deg);
+    const double from_start = phase <= options_.sweep_deg ? phase : 2.0 * options_.sweep_deg - phase;
+    return degToRad(options_.start_angle_deg +
+                    (options_.speed_deg_s < 0 ? -from_start : from_start));
+  }
   return degToRad(options_.start_angle_deg + options_.speed_deg_s * moving);
+}
+
+void SimNode::publishNavigation(double t) {
+  const double start = kStartTime_s + options_.start_delay_s;
+  auto toOdometry = [this](double stamp, const Rigid3& odom_T_vehicle, const Vector3& velocity) {
+    nav_msgs::Odometry odom;
+    odom.header.stamp = ros::Time(stamp);
+    odom.header.frame_id = options_.odom_frame;
+    odom.child_frame_id = options_.vehicle_frame;
+    const geometry_msgs::TransformStamped tf =
+        toTransformMsg(odom_T_vehicle, options_.odom_frame, options_.vehicle_frame, ros::Time(stamp));
+    odom.pose.pose.position.x = tf.transform.translation.x;
+    odom.pose.pose.position.y = tf.transform.translation.y;
+    odom.pose.pose.position.z = tf.transform.translation.z;
+    odom.pose.pose.orientation = tf.transform.rotation;
+    // REP 105: the twist in the child frame.
+    const Vector3 v = odom_T_vehicle.linear().transpose() * velocity;
+    odom.twist.twist.linear.x = v.x();
+    odom.twist.twist.linear.y = v.y();
+    odom.twist.twist.linear.z = v.z();
+    return std::make_pair(odom, tf);
+  };
+  // The truth at its own time; the estimate once its latency has passed.
+  while (next_truth_ < navigation_.size() && start + navigation_[next_truth_].t_s <= t) {
+    const double ts = navigation_[next_truth_].t_s;
+    const Rigid3 truth = trajectory_->odomTVehicle(ts);
+    const double dt = 1e-3;
+    const Vector3 velocity =
+        (trajectory_->odomTVehicle(ts + dt).translation() - truth.translation()) / dt;
+    nav_truth_pub_.publish(toOdometry(start + ts, truth, velocity).first);
+    if (vehicle_truth_csv_.is_open()) vehicle_truth_csv_ << poseFileRow({start + ts, truth});
+    ++next_truth_;
+  }
+  while (next_navigation_ < navigation_.size() &&
+         start + navigation_[next_navigation_].t_s + navigation_latency_s_ <= t) {
+    const sim::NavigationSample& n = navigation_[next_navigation_];
+    const auto [odom, tf] = toOdometry(start + n.t_s, n.odom_T_vehicle, n.velocity_m_s);
+    nav_pub_.publish(odom);
+    tf_broadcaster_->sendTransform(tf);
+    ++next_navigation_;
+  }
+}
+
+void SimNode::finishMobile() {
+  if (vehicle_truth_csv_.is_open()) vehicle_truth_csv_.flush();
+  std::ostringstream why;
+  why << "the trajectory ended after " << trajectory_->durationS() << " s; " << frames_.load()
+      << " frames rendered";
+  ROS_INFO_STREAM("scanner_sim: " << why.str());
+  end_watch_->announce(true, why.str());
+  ProcessStop::letGo(this);
 }
 
 void SimNode::onTrigger(const TriggerEvent::ConstPtr& trigger) {
@@ -277,6 +432,10 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
   frame.power_percent = power_percent;
   frame.exposure_us = exposure_s * 1e6;
   frame.cancel = &give_up_frames_;
+  if (trajectory_) {
+    frame.scene_T_base =
+        trajectory_->odomTScannerBase(mid - (kStartTime_s + options_.start_delay_s));
+  }
   const auto started = std::chrono::steady_clock::now();
   const cv::Mat image =
       renderer_->render(frame, format_, static_cast<uint64_t>(options_.seed) * 7919u + sequence,
@@ -328,7 +487,14 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
     truth_csv_ << sequence << "," << exposure_start << "," << exposure_s << ","
                << frame.joint_angle_rad << "," << truth.encoder_angle_rad << ",";
     for (size_t i = 0; i < lasers.size(); ++i) truth_csv_ << (i ? ";" : "") << lasers[i];
-    truth_csv_ << "\n";
+    const Eigen::Quaterniond q(frame.scene_T_base.linear());
+    const Vector3& p = frame.scene_T_base.translation();
+    truth_csv_ << "," << p.x() << "," << p.y() << "," << p.z() << "," << q.x() << "," << q.y()
+               << "," << q.z() << "," << q.w() << "\n";
+    if (base_truth_csv_.is_open()) {
+      base_truth_csv_ << poseFileRow({mid, frame.scene_T_base});
+      base_truth_csv_.flush();
+    }
     truth_csv_.flush();  // an interrupted run keeps every frame it rendered
   }
   if (!options_.frames_dir.empty()) {
@@ -338,6 +504,7 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
     if (!cv::imwrite(name.str(), image)) ROS_WARN_STREAM("scanner_sim: cannot write " << name.str());
   }
   ++frames_;
+  last_render_wall_ = std::chrono::steady_clock::now();
 }
 
 void SimNode::loop() {
@@ -355,6 +522,21 @@ void SimNode::loop() {
   uint64_t next_frame = 0;
   auto wall_ref = WallClock::now();
   double sim_ref = t;
+  bool waited_logged = false;
+  while (ros::ok() && !stop_ && stages_ && !stages_->missing().empty()) {
+    // Time stands still until the chain is connected.
+    rosgraph_msgs::Clock clock;
+    clock.clock = ros::Time(t);
+    clock_pub_.publish(clock);
+    if (!waited_logged && WallClock::now() - wall_ref > std::chrono::seconds(10)) {
+      waited_logged = true;
+      std::string missing;
+      for (const std::string& m : stages_->missing()) missing += (missing.empty() ? "" : ", ") + m;
+      ROS_INFO_STREAM("scanner_sim: waiting for the stages " << missing << " to be connected");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  wall_ref = WallClock::now();
   while (ros::ok() && !stop_) {
     t += options_.clock_step_s;
     rosgraph_msgs::Clock clock;
@@ -364,12 +546,15 @@ void SimNode::loop() {
       publishEncoder(next_encoder);
       next_encoder += encoder_period;
     }
+    if (trajectory_) publishNavigation(t);
 
     if (device_) {
       stepDevice(t);
     } else if (options_.trigger_mode == "internal") {
       const double start = first_frame + next_frame * frame_period;
-      if (start <= t_end_ && start + exposure_s + options_.image_latency_s <= t) {
+      // A mobile scan's last frame ends with the trajectory, which the navigation covers.
+      const double last_start = trajectory_ ? t_end_ - exposure_s : t_end_;
+      if (start <= last_start && start + exposure_s + options_.image_latency_s <= t) {
         // The cross-line schedule: one laser per frame, in turn (none for calibration images).
         const std::vector<int> lasers =
             options_.lasers ? std::vector<int>{laser_ids[next_frame % laser_ids.size()]}
@@ -399,7 +584,14 @@ void SimNode::loop() {
       }
     }
 
-    if (!device_ && !done_ && t > t_end_ + 0.5) {
+    if (trajectory_ && !done_ && t > t_end_ + 0.5 && next_navigation_ == navigation_.size() &&
+        WallClock::now() - last_render_wall_ > std::chrono::seconds(2)) {
+      // The chain has had two seconds of wall time for the last frames, and the navigation
+      // has all come.
+      done_ = true;
+      finishMobile();
+      if (options_.shutdown_when_done) ros::requestShutdown();
+    } else if (!trajectory_ && !device_ && !done_ && t > t_end_ + 0.5) {
       done_ = true;
       ROS_INFO_STREAM("scanner_sim: joint finished " << options_.revolutions
                                                      << " revolution(s); rendered " << frames_

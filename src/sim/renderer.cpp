@@ -1077,6 +1077,11 @@ std::vector<std::optional<SurfaceHit>> Renderer::surfaceHits(double joint_angle_
                                                              const std::vector<Ray>& rays) const {
   FrameSpec spec;
   spec.joint_angle_rad = joint_angle_rad;
+  return surfaceHits(spec, rays);
+}
+
+std::vector<std::optional<SurfaceHit>> Renderer::surfaceHits(const FrameSpec& spec,
+                                                             const std::vector<Ray>& rays) const {
   const Impl::Frame f = impl_->prepare(spec);
   std::vector<std::optional<SurfaceHit>> hits;
   hits.reserve(rays.size());

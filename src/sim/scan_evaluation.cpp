@@ -597,7 +597,35 @@ void scoreByNearest(const std::vector<ScanPoint>& cloud, const SceneDistance& di
 void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<ScanPoint>& cloud,
                   const std::vector<PlacedFrame>& frames, const SceneDistance& distance,
                   const EvaluationOptions& options, std::vector<int>* verdicts,
-                  std::vector<float>* point_distance, std::vector<int>* seen_on) {
+                  std::vector<float>* point_distance, std::vector<int>* seen_on,
+                  const MovingBase* moving, std::vector<float>* point_range) {
+  // Each frame's base: where it was placed, and where it truly was (static: the scene's origin).
+  std::vector<Rigid3> placed_base(frames.size(), Rigid3::Identity());
+  std::vector<Rigid3> true_base(frames.size(), Rigid3::Identity());
+  if (moving) {
+    const auto poseAt = [](const std::vector<PathPose>& path, double t, const char* which) {
+      const auto it = std::lower_bound(path.begin(), path.end(), t - 1e-4,
+                                       [](const PathPose& p, double v) { return p.time_s < v; });
+      if (it == path.end() || std::abs(it->time_s - t) > 1e-4) {
+        std::ostringstream m;
+        m << std::setprecision(17) << "evaluateScan: the " << which << " path has no pose at "
+          << t << " s, a frame of the cloud; give the files of this scan";
+        throw std::invalid_argument(m.str());
+      }
+      return it->world_T_base;
+    };
+    for (const std::vector<PathPose>* path : {&moving->placed, &moving->truth}) {
+      if (!std::is_sorted(path->begin(), path->end(), [](const PathPose& a, const PathPose& b) {
+            return a.time_s < b.time_s;
+          })) {
+        throw std::invalid_argument("evaluateScan: a path's poses are not in time order");
+      }
+    }
+    for (size_t k = 0; k < frames.size(); ++k) {
+      placed_base[k] = poseAt(moving->placed, frames[k].time_s, "placed (the cloud's trajectory)");
+      true_base[k] = poseAt(moving->truth, frames[k].time_s, "true (base_truth.csv)");
+    }
+  }
   std::vector<size_t> by_time(frames.size());
   for (size_t k = 0; k < frames.size(); ++k) by_time[k] = k;
   std::sort(by_time.begin(), by_time.end(),
@@ -637,7 +665,14 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
     for (int k = range.start; k < range.end; ++k) {
       if (members[k].empty()) continue;
       const double angle = frames[k].joint_angle_rad;
-      const Rigid3 camera_T_base = renderer.baseTCamera(angle).inverse();
+      // The pixel from where the point was placed; its ray, and the point, where the camera was.
+      const Rigid3 camera_T_base = (placed_base[k] * renderer.baseTCamera(angle)).inverse();
+      const Rigid3 true_camera_T_placed =
+          (true_base[k] * renderer.baseTCamera(angle)).inverse() * placed_base[k] *
+          renderer.baseTCamera(angle);
+      FrameSpec spec;
+      spec.joint_angle_rad = angle;
+      spec.scene_T_base = true_base[k];
       std::vector<Ray> rays;
       std::vector<size_t> traced;
       std::vector<Point3> at;  // the points in camera_optical
@@ -651,10 +686,15 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
         }
         rays.push_back(camera.pixelToRay(*pixel));
         traced.push_back(i);
-        at.push_back(p);
+        at.push_back(true_camera_T_placed * p);
+        if (moving) {
+          // Its horizontal range from where the base truly stood.
+          const Point3 in_base = renderer.baseTCamera(angle) * at.back();
+          (*point_range)[i] = static_cast<float>(std::hypot(in_base.x(), in_base.y()));
+        }
         pixels.push_back(*pixel);
       }
-      const std::vector<std::optional<SurfaceHit>> hits = renderer.surfaceHits(angle, rays);
+      const std::vector<std::optional<SurfaceHit>> hits = renderer.surfaceHits(spec, rays);
       // Each point's distance from its ray's surface, along the surface's normal at the hit.
       std::vector<double> off(traced.size(), std::numeric_limits<double>::infinity());
       std::vector<int> on(traced.size(), -1);  // the object it is scored on
@@ -679,7 +719,7 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
           }
         }
         const std::vector<std::optional<SurfaceHit>> side_hits =
-            renderer.surfaceHits(angle, side_rays);
+            renderer.surfaceHits(spec, side_rays);
         for (size_t q = 0; q < off_surface.size(); ++q) {
           const size_t j = off_surface[q];
           for (size_t s = 4 * q; s < 4 * q + 4; ++s) {
@@ -716,7 +756,7 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
 ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
                             const std::vector<ScanPoint>& cloud,
                             const EvaluationOptions& options,
-                            const std::vector<PlacedFrame>* frames) {
+                            const std::vector<PlacedFrame>* frames, const MovingBase* moving) {
   validate(options);
   if (scene.objects.size() >= (size_t(1) << (64 - 3 * kCellBits))) {
     throw std::invalid_argument("evaluateScan: the scene has more than 1023 objects");
@@ -735,9 +775,19 @@ ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
   assignment.assign(cloud.size(), kOutlier);
   std::vector<float> point_distance(cloud.size(), 0.0f);
   std::vector<int> seen_on(cloud.size(), -1);
+  // Each point's horizontal range from the joint's axis (moving: from where it stood then).
+  std::vector<float> point_range(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    point_range[i] = static_cast<float>(std::hypot(cloud[i].x, cloud[i].y));
+  }
+  if (moving && !frames) {
+    throw std::invalid_argument("evaluateScan: a moving base's scan is scored by sight: give its "
+                                "frames file too");
+  }
+  if (moving) e.has_coverage = false;  // the coverage is a static scan's full turn
   if (frames) {
     scoreBySight(scene, *rig, cloud, *frames, distance, options, &assignment, &point_distance,
-                 &seen_on);
+                 &seen_on, moving, &point_range);
   } else {
     scoreByNearest(cloud, distance, options, &assignment, &point_distance);
   }
@@ -774,7 +824,7 @@ ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
     const int a = assignment[i];
     if (a < 0) continue;
     distances[a].push_back(point_distance[i]);
-    ranges[a].push_back(std::hypot(cloud[i].x, cloud[i].y));
+    ranges[a].push_back(point_range[i]);
     all.push_back(point_distance[i]);
   }
   e.inliers = distanceStats(&all);
@@ -980,7 +1030,7 @@ std::string toTable(const ScanEvaluation& e) {
         << fixed(e.options.coverage_step_deg, 2) << " deg; covered within "
         << fixed(e.options.coverage_radius_mm, 1) << " mm of a point of the object\n";
   } else {
-    out << "Coverage: not computed (no rig)\n";
+    out << "Coverage: not computed (no rig, --no-coverage, or a mobile scan)\n";
   }
   return out.str();
 }

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "scanner/core/geometry.h"
+#include "scanner/core/vehicle_mount.h"
 #include "scanner/core/yaml_strict.h"
 
 namespace scanner {
@@ -168,9 +169,7 @@ Trajectory parseTrajectory(const std::string& yaml_text, const std::string& sour
   tr.yaw_wobble_deg = parseWobble(root, "yaw_wobble_deg");
   if (root.defined("mount")) {
     StrictMap m = root.map("mount");
-    tr.nominal_mount = rigidFromRpyDeg(m.vector3("translation_m", Vector3::Zero()),
-                                       m.vector3("rpy_deg", Vector3::Zero()));
-    m.finish();
+    tr.nominal_mount = readMount(m);
   }
   tr.boresight_error_rpy_deg = root.vector3("boresight_error_deg", Vector3::Zero());
   root.finish();

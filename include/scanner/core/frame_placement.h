@@ -38,6 +38,10 @@ enum class FrameOutcome {
   kNoPose,          // dropped: its frame's pose did not come within max_wait_s
   kDuplicate,       // dropped: stamped like a frame already taken
   kAfterEnd,        // ignored: the scan was complete or ended
+  // Mobile mapping, where the base stood comes from the navigation:
+  kBeforeNavigation,  // taken before the navigation's first sample: left out
+  kNavigationLate,    // dropped: no navigation after its moment within max_wait_s (stopped?)
+  kNavigationFault,   // dropped: its moment falls in a gap, a jump or a backwards stretch
 };
 
 // What became of one frame, for the owner's log and progress.
@@ -51,10 +55,21 @@ struct FramePlacementCounters {
   uint64_t before_encoder = 0, encoder_stalled = 0, encoder_gap = 0, too_old = 0, no_pose = 0,
            duplicates = 0, after_end = 0;
   uint64_t out_of_order = 0;  // placed, but stamped before a frame placed earlier
+  uint64_t before_navigation = 0, navigation_late = 0, navigation_fault = 0;  // mobile
   uint64_t dropped() const {
-    return encoder_stalled + encoder_gap + too_old + no_pose + duplicates;
+    return encoder_stalled + encoder_gap + too_old + no_pose + duplicates + navigation_late +
+           navigation_fault;
   }
 };
+
+// Mobile mapping: where the scanner's base stood at a moment (world_T_base, the world being
+// the navigation's frame, e.g. odom), or why it is not known.
+struct WorldPose {
+  enum class Status { kOk, kWait, kBefore, kFault };
+  Status status = Status::kOk;
+  Rigid3 world_T_base = Rigid3::Identity();
+};
+
 
 class FramePlacer {
  public:
@@ -62,8 +77,13 @@ class FramePlacer {
   // it is not known (yet).
   using PoseLookup = std::function<std::optional<Rigid3>(const std::string& frame_id)>;
 
+  using WorldLookup = std::function<WorldPose(double time_s)>;
+
   // Throws std::invalid_argument for impossible settings (EncoderTrack, ScanAccumulator).
-  FramePlacer(const AccumulatorSettings& settings, double encoder_offset_rad, PoseLookup pose);
+  // world: empty for a static scan (points in scanner_base); for a moving one the base's pose at
+  // each frame's moment, and the points go into the world's frame.
+  FramePlacer(const AccumulatorSettings& settings, double encoder_offset_rad, PoseLookup pose,
+              WorldLookup world = {});
 
   // An encoder reading (radians, any range) published at stamp_s; false when the track drops it
   // (a duplicate or out of order).
@@ -86,6 +106,8 @@ class FramePlacer {
   AccumulationProgress progress() const;
   const FramePlacementCounters& counters() const { return counters_; }
   const EncoderTrack& track() const { return track_; }
+  // Mobile: the base's pose of every placed frame, in the order they were placed.
+  const std::vector<PathPose>& path() const { return path_; }
   size_t waiting() const { return waiting_.size(); }
   bool ended() const { return ended_ || accumulator_.progress().complete; }
 
@@ -102,6 +124,8 @@ class FramePlacer {
   const AccumulatorSettings settings_;
   const double encoder_offset_rad_;
   const PoseLookup pose_;
+  const WorldLookup world_;
+  std::vector<PathPose> path_;
   EncoderTrack track_;
   ScanAccumulator accumulator_;
   std::deque<Waiting> waiting_;

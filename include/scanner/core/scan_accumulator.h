@@ -57,6 +57,13 @@ struct PlacedFrame {
   uint32_t points = 0;
 };
 
+// Mobile mapping: where the scanner's base stood at a moment (world_T_base), one per placed
+// frame; the trajectory a mobile scan saves beside its cloud (scan_frames.h).
+struct PathPose {
+  double time_s = 0.0;
+  Rigid3 world_T_base = Rigid3::Identity();
+};
+
 class ScanAccumulator {
  public:
   // Throws std::invalid_argument for a negative voxel or revolutions.

@@ -28,4 +28,16 @@ void saveFrames(const std::string& path, const std::vector<PlacedFrame>& frames,
 // wrong with it.
 std::vector<PlacedFrame> loadFrames(const std::string& path);
 
+// A mobile scan's trajectory file beside its cloud: NAME.trajectory.csv, CSV with a comment line,
+// the header `time_s,x,y,z,qx,qy,qz,qw` and one pose per row (world_T_base; the simulator's
+// vehicle_truth.csv has the same layout, odom_T_vehicle).
+std::string trajectoryPathFor(const std::string& cloud_path);
+// Throw std::runtime_error naming the file (and for loadPoses the line and what is wrong).
+void savePoses(const std::string& path, const std::vector<PathPose>& poses,
+               const std::string& comment);
+std::vector<PathPose> loadPoses(const std::string& path);
+// The file's header line and one row (with its newline), for a writer that streams.
+const char* poseFileHeader();
+std::string poseFileRow(const PathPose& pose);
+
 }  // namespace scanner

@@ -35,6 +35,7 @@
 #include <thread>
 
 #include <ros/ros.h>
+#include <nav_msgs/Odometry.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_ros/buffer.h>
@@ -46,6 +47,7 @@
 #include "scanner/core/calibration.h"
 #include "scanner/core/cloud_filters.h"
 #include "scanner/core/frame_placement.h"
+#include "scanner/core/navigation_watch.h"
 #include "scanner/core/stage_settings.h"
 #include "scanner/ros/scan_end.h"
 #include "scanner/ros/node_diagnostics.h"
@@ -75,6 +77,17 @@ struct AccumulatorNodeOptions {
   // is gone (a bag played to its end), wall seconds count.
   double idle_timeout_s = 0.0;
   int queue_size = 32;
+  // Mobile mapping (docs/design.md, "Mobile mapping"): "" is a static scan. Else each frame is
+  // placed in this frame (odom) with tf world_frame <- base_frame at its moment, which the
+  // navigation (odom -> vehicle) and the mount (vehicle -> base_frame) make; the navigation's
+  // stream on nav/odometry is watched for gaps, jumps and time running backwards
+  // (core/navigation_watch.h). The cloud, scan_cloud and scan_path are then in world_frame.
+  std::string world_frame;
+  std::string vehicle_frame = "vehicle";
+  std::string mount_path;  // "": vehicle -> base_frame comes from tf; else published from it
+  Rigid3 vehicle_T_base = Rigid3::Identity();  // loaded from mount_path
+  double nav_max_gap_s = 0.25;
+  double nav_max_speed_m_s = 5.0;
 };
 
 // Reads and validates the private parameters (the names above, and the settings' keys) and loads
@@ -94,6 +107,7 @@ class AccumulatorNode {
   struct Counters {
     FramePlacementCounters placement;
     uint64_t bad_clouds = 0;     // not a scanner cloud (layout)
+    NavigationWatch::Counters navigation;  // mobile: the navigation's samples
     uint64_t joint_missing = 0;  // joint_states without our joint
     uint64_t saves = 0;
     uint64_t dropped() const { return placement.dropped() + bad_clouds; }
@@ -118,6 +132,9 @@ class AccumulatorNode {
   void processPending(const ros::WallTime& now);
   // Under mutex_: rotor_T_frame from tf (the tf error kept for the log).
   std::optional<Rigid3> poseOf(const std::string& frame_id);
+  // Under mutex_, mobile: world_T_base at a frame's moment, from the navigation's watch and tf.
+  WorldPose worldPoseAt(double time_s);
+  void onNavigation(const nav_msgs::Odometry::ConstPtr& msg);
   // Under mutex_: publishes scan_progress.
   void publishProgressLocked(const ros::Time& stamp);
   // Under mutex_: the scan is complete, idle or ended by another node: queue the final save,
@@ -129,16 +146,23 @@ class AccumulatorNode {
   void enqueue(Job job);
   void workerLoop();
   // Writes the snapshot and the frames that made it; returns the reply (also logged).
+  // Mobile: and the trajectory beside it.
   SaveCloud::Response save(const std::string& path, const BlockCloud::Snapshot& snapshot,
-                           const std::vector<PlacedFrame>& frames);
+                           const std::vector<PlacedFrame>& frames,
+                           const std::vector<PathPose>& trajectory);
   void publishCloud(const BlockCloud::Snapshot& snapshot, const ros::Time& stamp);
+  void publishPath(const std::vector<PathPose>& path);
+  // The cloud's frame: world_frame for a mobile scan, else base_frame.
+  const std::string& cloudFrame() const {
+    return options_.world_frame.empty() ? options_.base_frame : options_.world_frame;
+  }
   std::string summaryLocked() const;
   double revolutions() const { return options_.settings.settings.accumulator.revolutions; }
 
   const AccumulatorNodeOptions options_;
   ros::NodeHandle nh_;
-  ros::Subscriber points_sub_, joint_sub_;
-  ros::Publisher cloud_pub_, progress_pub_, calibration_pub_, settings_pub_;
+  ros::Subscriber points_sub_, joint_sub_, nav_sub_;
+  ros::Publisher cloud_pub_, progress_pub_, calibration_pub_, settings_pub_, path_pub_;
   ros::ServiceServer save_srv_;
   ros::WallTimer timer_;
   tf2_ros::Buffer tf_buffer_;
@@ -148,6 +172,9 @@ class AccumulatorNode {
 
   mutable std::mutex mutex_;  // guards everything down to the worker's
   FramePlacer placer_;
+  NavigationWatch navigation_;
+  std::string navigation_error_;  // the last world pose lookup's, for the log
+  size_t published_path_ = 0;     // poses in the last scan_path
   Counters counters_;
   std::string tf_error_;         // the last lookup's
   bool finished_ = false;
@@ -172,7 +199,7 @@ class AccumulatorNode {
   std::thread worker_;
 
   WarnThrottle warn_stall_{5.0}, warn_gap_{5.0}, warn_tf_{5.0}, warn_bad_{5.0}, warn_dup_{5.0},
-      warn_joint_{10.0}, warn_old_{5.0};
+      warn_joint_{10.0}, warn_old_{5.0}, warn_nav_{5.0}, warn_nav_sample_{5.0};
 
   std::unique_ptr<ScanEndWatch> end_watch_;
 

@@ -14,17 +14,23 @@
 #include <string>
 #include <thread>
 
+#include <chrono>
+
 #include <image_transport/image_transport.h>
+#include <tf2_ros/transform_broadcaster.h>
 #include <ros/ros.h>
 
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/calibration.h"
 #include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/scan_end.h"
+#include "scanner/ros/stage_ready.h"
 
 namespace scanner {
 
 namespace sim {
+struct Trajectory;
+struct NavigationSample;
 class Renderer;
 class SimDevice;
 struct SimExposure;
@@ -66,6 +72,21 @@ struct SimNodeOptions {
   // The process stops at the scan's end (scan_end.h): then the frame being rendered is given up
   // and no more are, so that the firmware answers the device nodes leaving it at once.
   bool exit_when_done = false;
+  // Mobile mapping (docs/design.md, "Mobile mapping"): "" is a static scan. Else the scanner's
+  // base moves along this trajectory file from the first frame on (the scan lasts as long as
+  // the trajectory; revolutions must be 0), and a navigation stream reports the vehicle's pose
+  // with the errors of navigation_path ("": none) on nav/odometry and tf odom_frame ->
+  // vehicle_frame; the truth goes to nav/truth. Internal trigger only.
+  std::string trajectory_path;
+  std::string navigation_path;
+  std::string odom_frame = "odom";
+  std::string vehicle_frame = "vehicle";
+  // > 0: the joint swings back and forth over this many degrees from start_angle_deg at
+  // speed_deg_s (a mobile scan's sweep) instead of turning on.
+  double sweep_deg = 0.0;
+  // Internal trigger: simulated time starts only once these stages have announced that their
+  // inputs are connected (stage_ready.h), so that the chain has every frame, the first too.
+  std::vector<std::string> wait_for_stages;
 };
 
 // Reads and validates the private parameters; throws std::invalid_argument naming the parameter.
@@ -91,6 +112,8 @@ class SimNode {
   void renderAndPublish(uint64_t sequence, double exposure_start, double exposure_s,
                         const std::vector<int>& lasers,
                         const std::vector<double>& power_percent = {});
+  void publishNavigation(double t);  // mobile: the samples due at t, the truth's at once
+  void finishMobile();               // mobile: the trajectory ended; announces the scan's end
   void startDevice();
   void stepDevice(double t);  // firmware mode: one clock step of the device and its links
   // Firmware mode, after the scan's end: lets the process stop once no device node is linked.
@@ -125,7 +148,18 @@ class SimNode {
   std::mutex trigger_mutex_;
   std::deque<TriggerEvent::ConstPtr> triggers_;
 
-  double t_end_ = 0.0;  // simulated time at which the joint stops
+  double t_end_ = 0.0;  // simulated time at which the joint stops (mobile: the trajectory ends)
+
+  // Mobile mapping. note: the clock thread alone uses them after construction.
+  std::unique_ptr<StageReadyWait> stages_;
+  std::unique_ptr<sim::Trajectory> trajectory_;
+  std::vector<sim::NavigationSample> navigation_;
+  double navigation_latency_s_ = 0.0;
+  size_t next_navigation_ = 0, next_truth_ = 0;
+  ros::Publisher nav_pub_, nav_truth_pub_;
+  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  std::ofstream vehicle_truth_csv_, base_truth_csv_;
+  std::chrono::steady_clock::time_point last_render_wall_;
   std::atomic<uint64_t> frames_{0};  // rendered (the clock thread counts, diagnostics read)
   std::atomic<bool> done_{false};
   std::atomic<bool> stop_{false};

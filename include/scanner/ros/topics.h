@@ -12,6 +12,10 @@ constexpr char kJointStates[] = "joint_states";        // sensor_msgs/JointState
 constexpr char kTriggerEvents[] = "trigger_events";    // scanner/TriggerEvent
 constexpr char kLaserState[] = "laser_state";          // scanner/LaserState
 constexpr char kFrameTruth[] = "sim/frame_truth";      // scanner/FrameTruth
+// Mobile mapping: the vehicle's navigation (a DVL/INS; also tf odom -> vehicle), and in the
+// simulator the true pose at the same times.
+constexpr char kNavOdometry[] = "nav/odometry";        // nav_msgs/Odometry, odom -> vehicle
+constexpr char kNavTruth[] = "nav/truth";              // nav_msgs/Odometry, sim only
 constexpr char kLaserLines[] = "laser_lines";          // scanner/LaserLine, one per frame
 // sensor_msgs/Image bgr8: the frame with the detected lines drawn, computed only when subscribed
 constexpr char kLineExtractorDebugImage[] = "line_extractor/debug_image";
@@ -19,6 +23,7 @@ constexpr char kLineExtractorDebugImage[] = "line_extractor/debug_image";
 constexpr char kFramePoints[] = "frame_points";      // sensor_msgs/PointCloud2, camera_optical, one per frame
 constexpr char kCloud[] = "scan_cloud";              // sensor_msgs/PointCloud2, scanner_base, latched
 constexpr char kScanProgress[] = "scan_progress";    // scanner/ScanProgress
+constexpr char kScanPath[] = "scan_path";            // nav_msgs/Path, mobile: the base's poses used
 constexpr char kSaveCloud[] = "save_cloud";          // service scanner/SaveCloud
 constexpr char kCalibration[] = "calibration";       // std_msgs/String, latched: the YAML in use
 // The settings of each stage (core/stage_settings.h), std_msgs/String YAML, latched.

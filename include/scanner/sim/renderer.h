@@ -92,6 +92,9 @@ class Renderer {
   // The same rays' first surfaces whole: which object each meets, where and facing how.
   std::vector<std::optional<SurfaceHit>> surfaceHits(double joint_angle_rad,
                                                      const std::vector<Ray>& rays_camera) const;
+  // As above with the scanner's base where the frame puts it (a moving base: scene_T_base).
+  std::vector<std::optional<SurfaceHit>> surfaceHits(const FrameSpec& frame,
+                                                     const std::vector<Ray>& rays_camera) const;
 
   // Where the projector's sheet `laser_id` meets the scene at this joint angle, traced from the
   // projector's side: `samples` rays spread over the fan, each to its first surface, in
