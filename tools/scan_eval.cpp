@@ -25,6 +25,7 @@
 
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/scan_frames.h"
+#include "scanner/core/trajectory_optimization.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
@@ -37,7 +38,8 @@ constexpr const char* kUsage =
     "usage: scan_eval --cloud FILE.ply --scene SCENE.yaml [--rig RIG.yaml]\n"
     "                 [--frames FILE | --nearest] [--no-coverage] [--json] [--outlier-mm MM]\n"
     "                 [--wrong-surface-mm MM] [--footprint-px PX] [--coverage-step-deg DEG]\n"
-    "                 [--coverage-radius-mm MM] [--blocks BOARD] [--true-path FILE [--path FILE]]\n"
+    "                 [--coverage-radius-mm MM] [--blocks BOARD]\n"
+    "                 [--true-path FILE [--path FILE] [--align]]\n"
     "  --cloud FILE             the scanned cloud, PLY in scanner_base metres\n"
     "  --scene FILE             the scene it was scanned from (config/scenes/*.yaml)\n"
     "  --rig FILE               the rig the scan used: its camera and joint (default\n"
@@ -63,6 +65,9 @@ constexpr const char* kUsage =
     "                           there, so the navigation's error counts (no coverage)\n"
     "  --path FILE              the poses the cloud was placed with (default: FILE.trajectory.csv\n"
     "                           beside the cloud)\n"
+    "  --align                  with --true-path: first move the cloud by the rigid transform\n"
+    "                           that fits its path best onto the true one (what the overlap\n"
+    "                           cannot see taken out: the scan's shape is scored)\n"
     "  --blocks BOARD           also measure each box named *_block standing on the object\n"
     "                           BOARD: points, length, width, depth (the coded-projector\n"
     "                           paper's table)\n";
@@ -75,7 +80,7 @@ struct InputError : std::runtime_error {
 struct Arguments {
   std::string cloud, scene;
   std::string rig = std::string(SCANNER_SOURCE_DIR) + "/config/sim_rig.yaml";
-  bool json = false, nearest = false;
+  bool json = false, nearest = false, align = false;
   std::string frames;        // --frames, or the cloud's when it has one
   std::string blocks_board;  // --blocks
   std::string true_path, path;  // --true-path, --path
@@ -84,7 +89,7 @@ struct Arguments {
 
 Arguments parseArguments(int argc, char** argv) {
   const scanner::tools::ToolArgs args(
-      argc, argv, kUsage, {"no-coverage", "json", "nearest"},
+      argc, argv, kUsage, {"no-coverage", "json", "nearest", "align"},
       {"cloud", "scene", "rig", "frames", "blocks", "outlier-mm", "wrong-surface-mm", "footprint-px",
        "coverage-step-deg", "coverage-radius-mm", "true-path", "path"});
   Arguments a;
@@ -103,6 +108,8 @@ Arguments parseArguments(int argc, char** argv) {
   a.blocks_board = args.get("blocks", a.blocks_board);
   a.true_path = args.get("true-path", a.true_path);
   a.path = args.get("path", a.path);
+  a.align = args.has("align");
+  if (a.align && !args.has("true-path")) args.fail("--align needs --true-path");
   if (!a.true_path.empty()) {
     if (a.nearest) args.fail("--true-path scores by sight: it excludes --nearest");
     if (a.path.empty()) a.path = scanner::trajectoryPathFor(a.cloud);
@@ -185,6 +192,22 @@ int main(int argc, char** argv) {
       } catch (const std::runtime_error& e) {
         throw InputError(std::string(e.what()) + " (--true-path)");
       }
+      if (args.align) {
+        Rigid3 fit;
+        try {
+          fit = alignPath(moving->placed, moving->truth);
+        } catch (const std::invalid_argument& e) {
+          throw InputError(std::string(e.what()) + " (--true-path: not this scan's truth?)");
+        }
+        for (PathPose& p : moving->placed) p.world_T_base = fit * p.world_T_base;
+        for (PlacedFrame& f : frames) f.base_T_camera = fit * f.base_T_camera;
+        for (ScanPoint& p : cloud) {
+          const Point3 q = fit * Point3(p.x, p.y, p.z);
+          p.x = static_cast<float>(q.x());
+          p.y = static_cast<float>(q.y());
+          p.z = static_cast<float>(q.z());
+        }
+      }
     }
   } catch (const InputError& e) {
     std::cerr << "scan_eval: " << e.what() << "\n";
@@ -209,6 +232,7 @@ int main(int argc, char** argv) {
       std::cout << "Cloud " << args.cloud << " against scene " << args.scene;
       if (!args.frames.empty()) std::cout << ", its frames " << args.frames;
       if (moving) std::cout << ", placed by " << args.path << ", truly at " << args.true_path;
+      if (args.align) std::cout << " (rigidly aligned onto it first)";
       std::cout << "\n\n"
                 << sim::toTable(evaluation);
     }

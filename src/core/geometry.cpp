@@ -1,5 +1,6 @@
 #include "scanner/core/geometry.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace scanner {
@@ -48,6 +49,13 @@ Rigid3 rigidFromRpyDeg(const Vector3& translation_m, const Vector3& rpy_deg) {
                    .toRotationMatrix();
   t.translation() = translation_m;
   return t;
+}
+
+Vector3 rpyDegOf(const Eigen::Matrix3d& r) {
+  const double pitch = std::asin(std::clamp(-r(2, 0), -1.0, 1.0));
+  const double roll = std::atan2(r(2, 1), r(2, 2));
+  const double yaw = std::atan2(r(1, 0), r(0, 0));
+  return Vector3(roll, pitch, yaw) * 180.0 / kPi;
 }
 
 Rigid3 rotationAboutZ(double angle_rad) {

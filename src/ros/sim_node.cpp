@@ -181,12 +181,13 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
                          "each frame's exposure\n"
                       << poseFileHeader() << "\n";
       std::ofstream mount(options_.truth_dir + "/mount_truth.yaml");
+      // A mount file (core/vehicle_mount.h), as the pipeline's is.
       const Rigid3 m = trajectory_->trueMount();
-      const Eigen::Quaterniond q(m.linear());
-      mount << std::setprecision(12) << "# vehicle_T_scanner_base as the scanner truly stands\n"
+      const Vector3 rpy = rpyDegOf(m.linear());
+      mount << std::setprecision(15) << "# vehicle_T_scanner_base as the scanner truly stands\n"
             << "translation_m: [" << m.translation().x() << ", " << m.translation().y() << ", "
-            << m.translation().z() << "]\nquaternion_xyzw: [" << q.x() << ", " << q.y() << ", "
-            << q.z() << ", " << q.w() << "]\n";
+            << m.translation().z() << "]\nrpy_deg: [" << rpy.x() << ", " << rpy.y() << ", "
+            << rpy.z() << "]\n";
     }
   }
   makeDirectory(options_.frames_dir);

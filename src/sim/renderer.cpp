@@ -1091,13 +1091,18 @@ std::vector<std::optional<SurfaceHit>> Renderer::surfaceHits(const FrameSpec& sp
 
 std::vector<Point3> Renderer::laserLineOnScene(double joint_angle_rad, int laser_id,
                                                int samples) const {
+  FrameSpec spec;
+  spec.joint_angle_rad = joint_angle_rad;
+  return laserLineOnScene(spec, laser_id, samples);
+}
+
+std::vector<Point3> Renderer::laserLineOnScene(const FrameSpec& spec, int laser_id,
+                                               int samples) const {
   const auto it = std::find_if(impl_->rig.lasers.begin(), impl_->rig.lasers.end(),
                                [&](const SimLaser& l) { return l.laser.id == laser_id; });
   if (it == impl_->rig.lasers.end()) {
     throw std::invalid_argument("Renderer: no laser with id " + std::to_string(laser_id));
   }
-  FrameSpec spec;
-  spec.joint_angle_rad = joint_angle_rad;
   const Impl::Frame f = impl_->prepare(spec);  // once for every ray of the fan
   const Vector3 along = it->laser.plane.normal.cross(it->central_direction).normalized();
   std::vector<Point3> points;

@@ -38,6 +38,8 @@ std::optional<Vector3> refract(const Vector3& incident, const Vector3& normal, d
 // Rigid transform from a translation (metres) and roll, pitch, yaw (degrees, applied as
 // R = Rz(yaw) * Ry(pitch) * Rx(roll), the URDF / REP 103 convention).
 Rigid3 rigidFromRpyDeg(const Vector3& translation_m, const Vector3& rpy_deg);
+// The roll, pitch and yaw (degrees, Rz * Ry * Rx) of a rotation; pitch within +-90.
+Vector3 rpyDegOf(const Eigen::Matrix3d& rotation);
 
 // Rotation by angle_rad about the z axis: scanner_base_T_scanner_rotor for a joint angle.
 Rigid3 rotationAboutZ(double angle_rad);

@@ -101,6 +101,8 @@ class Renderer {
   // camera_optical. Points the camera cannot see are included; project() and compare with a
   // camera ray to test that. An independent check of where a frame's line must appear.
   std::vector<Point3> laserLineOnScene(double joint_angle_rad, int laser_id, int samples) const;
+  // As above with the scanner's base where the frame puts it (a moving base).
+  std::vector<Point3> laserLineOnScene(const FrameSpec& frame, int laser_id, int samples) const;
 
  private:
   struct Impl;

@@ -1,0 +1,141 @@
+// Corrects a mobile scan's path from the overlap of its own lines (core/trajectory_optimization.h,
+// docs/design.md, "Mobile mapping"):
+//   rosrun scanner optimize_trajectory --cloud SCAN.ply --output CORRECTED.ply
+//          [--mount FILE] [--report FILE.json] [--knot-spacing-s 0.2] [--stretch-m 1]
+//          [--fixed-mount] [--true-path BASE_TRUTH.csv] [--true-mount MOUNT_TRUTH.yaml]
+// The cloud's frames file and trajectory (SCAN.frames.csv, SCAN.trajectory.csv, which the
+// accumulator saves beside it) give each point's frame and where it was placed; the mount file
+// is the one the scan was placed with. Writes the corrected cloud with its frames and trajectory
+// beside it, prints the estimates (the navigation's heading bias and velocity scale error, the
+// mount's correction) with their uncertainties, and per stretch of path the overlap used and the
+// uncertainty left, marking what the overlap does not observe. With the simulator's truth
+// (--true-path, --true-mount) it prints the path's and the mount's errors before and after.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "scanner/core/cloud_filters.h"
+#include "scanner/core/files.h"
+#include "scanner/core/geometry.h"
+#include "scanner/core/scan_cloud.h"
+#include "scanner/core/scan_frames.h"
+#include "scanner/core/trajectory_optimization.h"
+#include "scanner/core/vehicle_mount.h"
+#include "scanner/core/yaml_strict.h"
+#include "tool_args.h"
+
+namespace {
+
+const char* const kUsage =
+    "usage: optimize_trajectory --cloud SCAN.ply --output CORRECTED.ply [--mount FILE]\n"
+    "                           [--report FILE.json] [--knot-spacing-s S] [--stretch-m M]\n"
+    "                           [--fixed-mount] [--true-path FILE] [--true-mount FILE]\n"
+    "  --cloud FILE          a mobile scan's cloud (its .frames.csv and .trajectory.csv beside)\n"
+    "  --output FILE         the corrected cloud (PLY; PCD, frames and trajectory beside it)\n"
+    "  --mount FILE          the mount the scan was placed with (default:\n"
+    "                        config/mounts/towing_carriage.yaml)\n"
+    "  --report FILE         also the report as JSON\n"
+    "  --knot-spacing-s S    the path's knots, seconds apart (0.2)\n"
+    "  --stretch-m M         the report's stretches of path, metres (1)\n"
+    "  --fixed-mount         keep the mount's angles as given\n"
+    "  --true-path FILE      the simulator's truth_dir/base_truth.csv: print the path's errors\n"
+    "  --true-mount FILE     the simulator's truth_dir/mount_truth.yaml: print the mount's\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace scanner;
+  const tools::ToolArgs args(argc, argv, kUsage, {"fixed-mount"},
+                             {"cloud", "output", "mount", "report", "knot-spacing-s", "stretch-m",
+                              "true-path", "true-mount"});
+  const std::string cloud_path = args.get("cloud");
+  const std::string output = args.get("output");
+  const std::string mount_path = args.get(
+      "mount", std::string(SCANNER_SOURCE_DIR) + "/config/mounts/towing_carriage.yaml");
+  TrajectoryOptimizationOptions options;
+  options.knot_spacing_s = args.number("knot-spacing-s", options.knot_spacing_s, 0.01, 10.0);
+  options.min_separation_s = std::max(options.min_separation_s, 2.5 * options.knot_spacing_s);
+  options.stretch_m = args.number("stretch-m", options.stretch_m, 0.01, 1e6);
+  options.estimate_mount = !args.has("fixed-mount");
+
+  MobileScan scan;
+  std::vector<PathPose> true_path;
+  std::optional<Rigid3> true_mount;
+  try {
+    if (!std::filesystem::is_regular_file(cloud_path)) {
+      throw std::runtime_error("no cloud file '" + cloud_path +
+                               "'; give the PLY mobile_scan.launch saved with --cloud");
+    }
+    scan.points = loadPly(cloud_path);
+    scan.frames = loadFrames(framesPathFor(cloud_path));
+    try {
+      scan.path = loadPoses(trajectoryPathFor(cloud_path));
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(std::string(e.what()) +
+                               "; a mobile scan saves its trajectory beside the cloud (is this "
+                               "a static scan?)");
+    }
+    scan.vehicle_T_base = loadMount(mount_path);
+    if (args.has("true-path")) true_path = loadPoses(args.get("true-path"));
+    if (args.has("true-mount")) true_mount = loadMount(args.get("true-mount"));
+    prepareOutputFile(output, "the corrected cloud");
+  } catch (const std::exception& e) {
+    std::cerr << "optimize_trajectory: " << e.what() << "\n";
+    return 2;
+  }
+
+  try {
+    const auto started = std::chrono::steady_clock::now();
+    const TrajectoryOptimizationResult result = optimizeTrajectory(scan, options);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    std::cout << "optimize_trajectory: " << scan.points.size() << " points in "
+              << scan.frames.size() << " frames, " << result.knots << " knots; solved in "
+              << seconds << " s\n\n"
+              << toText(result);
+    if (!true_path.empty()) {
+      std::printf("\npath against the truth (%zu poses)       position RMS / max mm   attitude RMS"
+                  " / max deg\n", result.path.size());
+      for (const bool aligned : {false, true}) {
+        const PathError before = pathError(scan.path, true_path, aligned);
+        const PathError after = pathError(result.path, true_path, aligned);
+        const char* how = aligned ? "rigidly aligned" : "as it stands";
+        std::printf("  before, %-16s %18.2f / %7.2f   %10.4f / %7.4f\n"
+                    "  after,  %-16s %18.2f / %7.2f   %10.4f / %7.4f\n",
+                    how, 1e3 * before.position_rms_m, 1e3 * before.position_max_m,
+                    before.attitude_rms_deg, before.attitude_max_deg, how,
+                    1e3 * after.position_rms_m, 1e3 * after.position_max_m,
+                    after.attitude_rms_deg, after.attitude_max_deg);
+      }
+    }
+    if (true_mount) {
+      const Vector3 told = rpyDegOf(scan.vehicle_T_base.linear().transpose() * true_mount->linear());
+      const Vector3 left = rpyDegOf(result.vehicle_T_base.linear().transpose() * true_mount->linear());
+      std::printf("mount against the truth (roll, pitch, yaw error, deg): before %.3f %.3f %.3f, "
+                  "after %.3f %.3f %.3f\n",
+                  told.x(), told.y(), told.z(), left.x(), left.y(), left.z());
+    }
+    size_t saved = 0;
+    const std::string message =
+        saveScanCloud(output, result.points, result.frames, {}, true, &saved);
+    savePoses(trajectoryPathFor(output), result.path,
+              "scanner trajectory corrected by optimize_trajectory from " +
+                  std::filesystem::path(cloud_path).filename().string());
+    std::cout << "\n" << message << "; the trajectory to " << trajectoryPathFor(output) << "\n";
+    if (args.has("report")) {
+      std::FILE* f = std::fopen(args.get("report").c_str(), "w");
+      if (!f) throw std::runtime_error("cannot write the report '" + args.get("report") + "'");
+      const std::string json = toJson(result);
+      std::fwrite(json.data(), 1, json.size(), f);
+      std::fclose(f);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "optimize_trajectory: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
