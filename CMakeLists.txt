@@ -237,6 +237,10 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_rotate_scan_coded PRIVATE
     SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>")
 
+  # A mobile scan through the nodes, its navigation faulty on purpose (about 1.5 min).
+  add_rostest_gtest(test_mobile_scan test/ros/mobile_scan.test test/ros/test_mobile_scan.cpp)
+  target_link_libraries(test_mobile_scan scanner_ros)
+
   add_rostest_gtest(test_accumulator test/ros/accumulator.test test/ros/test_accumulator.cpp)
   target_link_libraries(test_accumulator scanner_ros)
 

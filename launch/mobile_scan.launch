@@ -51,6 +51,8 @@
   <arg name="idle_timeout_s" default="30"
        doc="the scan ends after this long without a frame (simulated seconds)"/>
   <arg name="min_signal" default="25.0" doc="line extractor: least laser signal"/>
+  <arg name="max_wait_s" default="2.0"
+       doc="wall seconds a frame waits for the encoder and the navigation after it"/>
 
   <param name="/use_sim_time" value="$(arg sim)"/>
 
@@ -102,6 +104,7 @@
     <param name="encoder_latency_s" value="$(eval 0.002 if sim else 0.0)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="idle_timeout_s" value="$(arg idle_timeout_s)"/>
+    <param name="max_wait_s" value="$(arg max_wait_s)"/>
   </node>
 
   <node if="$(eval record != '')" pkg="scanner" type="scan_recorder" name="recorder"

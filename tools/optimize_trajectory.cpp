@@ -112,6 +112,32 @@ int main(int argc, char** argv) {
                     after.attitude_rms_deg, after.attitude_max_deg);
       }
     }
+    if (!true_path.empty() && !result.path.empty()) {
+      // Per stretch, after the one rigid fit of the whole path: how far the shape drifts where.
+      const Rigid3 fit_before = alignPath(scan.path, true_path);
+      const Rigid3 fit_after = alignPath(result.path, true_path);
+      std::printf("per stretch, rigidly aligned as a whole: position RMS mm before -> after, "
+                  "attitude RMS deg before -> after\n");
+      const double t0 = result.path.front().time_s;
+      for (const StretchReport& s : result.stretches) {
+        std::vector<PathPose> before, after;
+        for (size_t k = 0; k < result.path.size(); ++k) {
+          const double t = result.path[k].time_s - t0;
+          if (t < s.from_s - 1e-9 || t > s.to_s + 1e-9) continue;
+          after.push_back({result.path[k].time_s, fit_after * result.path[k].world_T_base});
+        }
+        for (const PathPose& p : scan.path) {
+          const double t = p.time_s - t0;
+          if (t >= s.from_s - 1e-9 && t <= s.to_s + 1e-9) {
+            before.push_back({p.time_s, fit_before * p.world_T_base});
+          }
+        }
+        const PathError b = pathError(before, true_path), a = pathError(after, true_path);
+        std::printf("  %5.1f-%-5.1f m  %8.2f -> %6.2f   %7.4f -> %6.4f\n", s.from_m, s.to_m,
+                    1e3 * b.position_rms_m, 1e3 * a.position_rms_m, b.attitude_rms_deg,
+                    a.attitude_rms_deg);
+      }
+    }
     if (true_mount) {
       const Vector3 told = rpyDegOf(scan.vehicle_T_base.linear().transpose() * true_mount->linear());
       const Vector3 left = rpyDegOf(result.vehicle_T_base.linear().transpose() * true_mount->linear());

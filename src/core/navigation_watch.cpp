@@ -38,6 +38,7 @@ NavigationWatch::Sample NavigationWatch::add(double stamp_s, const Point3& posit
     what << "a sample stamped " << stamp_s << " s, " << newest_s - stamp_s
          << " s before the newest (the navigation ran backwards in time)";
     faults_.push_back({from, after == samples_.end() ? newest_s : after->first, what.str()});
+    last_fault_ = what.str();
     return Sample::kBackwards;
   }
   const double dt = stamp_s - newest_s;
@@ -47,12 +48,14 @@ NavigationWatch::Sample NavigationWatch::add(double stamp_s, const Point3& posit
     ++counters_.gaps;
     what << "a gap of " << dt << " s in the navigation (from " << newest_s << " s)";
     faults_.push_back({newest_s, stamp_s, what.str()});
+    last_fault_ = what.str();
     result = Sample::kGap;
   } else if (step > options_.max_speed_m_s * dt) {
     ++counters_.jumps;
     what << "a jump of " << step << " m in " << dt << " s in the navigation (at " << stamp_s
          << " s)";
     faults_.push_back({newest_s, stamp_s, what.str()});
+    last_fault_ = what.str();
     result = Sample::kJump;
   }
   samples_.emplace_back(stamp_s, position);

@@ -229,12 +229,7 @@ void AccumulatorNode::onNavigation(const nav_msgs::Odometry::ConstPtr& msg) {
   uint64_t held = 0;
   if (s != NavigationWatch::Sample::kOk && s != NavigationWatch::Sample::kDuplicate &&
       warn_nav_sample_.due(&held)) {
-    // The fault just recorded covers the stretch before this sample.
-    const double probe = s == NavigationWatch::Sample::kBackwards
-                             ? stamp
-                             : 0.5 * (stamp + navigation_.newestStamp() - 1e-9);
-    std::string what = navigation_.faultAt(probe);
-    if (what.empty()) what = "a faulty navigation sample at " + std::to_string(stamp) + " s";
+    const std::string& what = navigation_.lastFault();
     ROS_WARN_STREAM("accumulator: " << what << " on " << nav_sub_.getTopic()
                     << "; the frames taken in that stretch are left out" << heldBack(held));
   }
@@ -468,6 +463,9 @@ void AccumulatorNode::publishProgressLocked(const ros::Time& stamp) {
 void AccumulatorNode::finishLocked(const std::string& why, bool announce) {
   if (finished_) return;
   finished_ = true;
+  // The frames still waiting are decided on what has come (a frame whose navigation never came
+  // is counted late), so that the summary counts every frame.
+  if (!options_.world_frame.empty()) placer_.process(ros::WallTime::now().toSec(), true);
   placer_.end();
   announce_end_ = announce;
   ROS_INFO_STREAM("accumulator: scan " << why << ": " << summaryLocked());

@@ -153,6 +153,7 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
                                              : sim::loadNavigationErrors(options_.navigation_path);
     navigation_ = sim::navigationSamples(*trajectory_, errors);
     navigation_latency_s_ = errors.latency_s;
+    navigation_faults_ = errors.faults;
     t_end_ = start + trajectory_->durationS();
   }
 
@@ -326,11 +327,19 @@ void SimNode::publishNavigation(double t) {
   }
   while (next_navigation_ < navigation_.size() &&
          start + navigation_[next_navigation_].t_s + navigation_latency_s_ <= t) {
-    const sim::NavigationSample& n = navigation_[next_navigation_];
-    const auto [odom, tf] = toOdometry(start + n.t_s, n.odom_T_vehicle, n.velocity_m_s);
+    const sim::NavigationSample& n = navigation_[next_navigation_++];
+    const auto& faults = navigation_faults_;
+    if (!faults.published(n.t_s)) continue;
+    Rigid3 pose = n.odom_T_vehicle;
+    if (faults.jump_at_s >= 0 && n.t_s >= faults.jump_at_s) pose.translation() += faults.jump_m;
+    double stamp = start + n.t_s;
+    if (faults.backwards_at_s >= 0 && n.t_s >= faults.backwards_at_s && !stepped_back_) {
+      stamp -= faults.backwards_by_s;  // one sample from a clock that stepped back
+      stepped_back_ = true;
+    }
+    const auto [odom, tf] = toOdometry(stamp, pose, n.velocity_m_s);
     nav_pub_.publish(odom);
     tf_broadcaster_->sendTransform(tf);
-    ++next_navigation_;
   }
 }
 

@@ -21,8 +21,42 @@ NavigationErrors parseNavigationErrors(const std::string& yaml_text, const std::
       root.nonNegative("position_walk_m_per_sqrt_s", e.position_walk_m_per_sqrt_s);
   e.latency_s = root.inRange("latency_s", 0.0, 10.0, e.latency_s);
   e.seed = static_cast<uint64_t>(root.integerInRange("seed", 0, 1 << 30, static_cast<int>(e.seed)));
+  if (root.defined("faults")) {
+    StrictMap f = root.map("faults");
+    NavigationErrors::Faults& x = e.faults;
+    x.start_s = f.nonNegative("start_s", x.start_s);
+    x.stop_s = f.nonNegative("stop_s", x.stop_s);
+    if (f.has("dropout_s")) {
+      const std::vector<double> d = f.numbers("dropout_s", 2);
+      if (!(d[0] >= 0 && d[1] > d[0])) {
+        throw ConfigError(source + ": faults.dropout_s: give [from, to] with 0 <= from < to");
+      }
+      x.dropout_from_s = d[0];
+      x.dropout_to_s = d[1];
+    }
+    if (f.has("jump")) {
+      StrictMap j = f.map("jump");
+      x.jump_at_s = j.nonNegative("at_s", 0.0);
+      x.jump_m = j.vector3("offset_m");
+      j.finish();
+    }
+    if (f.has("backwards")) {
+      StrictMap b = f.map("backwards");
+      x.backwards_at_s = b.nonNegative("at_s", 0.0);
+      x.backwards_by_s = b.positive("by_s", x.backwards_by_s);
+      b.finish();
+    }
+    f.finish();
+  }
   root.finish();
   return e;
+}
+
+bool NavigationErrors::Faults::published(double t_s) const {
+  if (start_s >= 0 && t_s < start_s) return false;
+  if (stop_s >= 0 && t_s > stop_s) return false;
+  if (dropout_from_s >= 0 && t_s > dropout_from_s && t_s < dropout_to_s) return false;
+  return true;
 }
 
 NavigationErrors loadNavigationErrors(const std::string& path) {

@@ -63,7 +63,7 @@ TEST(NavigationWatch, GapsJumpsAndTimeRunningBackwardsMakeTheirStretchFaulty) {
   EXPECT_EQ(watch.at(4.705), NavigationWatch::Query::kFault);
   EXPECT_EQ(watch.at(4.715), NavigationWatch::Query::kFault);
   EXPECT_EQ(watch.at(4.65), NavigationWatch::Query::kOk);
-  EXPECT_NE(watch.faultAt(4.71).find("ran backwards in time"), std::string::npos);
+  EXPECT_NE(watch.lastFault().find("ran backwards in time"), std::string::npos) << watch.lastFault();
   // A repeated stamp is ignored and is no fault.
   EXPECT_EQ(watch.add(watch.newestStamp(), Point3(1.5, 0, 0)), NavigationWatch::Sample::kDuplicate);
   EXPECT_EQ(watch.counters().gaps, 1u);

@@ -10,6 +10,7 @@
 #include "scanner/core/calibration_target.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/line_extraction_config.h"
+#include "scanner/core/vehicle_mount.h"
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/rig.h"
 #include "scanner/sim/navigation_model.h"
@@ -49,6 +50,8 @@ TEST(ConfigFiles, EveryShippedYamlLoads) {
       EXPECT_NO_THROW(loadTrajectory(path));
     } else if (root["velocity_scale_error"] || root["heading_bias_deg"]) {
       EXPECT_NO_THROW(loadNavigationErrors(path));
+    } else if (root["translation_m"] || root["rpy_deg"]) {  // a vehicle mount
+      EXPECT_NO_THROW(loadMount(path));
     } else {
       ADD_FAILURE() << "a config file of no known kind: add its loader to this test";
     }

@@ -54,6 +54,8 @@ class NavigationWatch {
   // The fault that makes at(time_s) kFault, described ("a gap of 0.8 s", "a jump of 1.2 m at
   // 60 m/s", "a sample stamped 0.3 s before the newest"); empty when there is none.
   std::string faultAt(double time_s) const;
+  // The last fault recorded, described as faultAt does; empty before any.
+  const std::string& lastFault() const { return last_fault_; }
 
  private:
   struct Fault {
@@ -66,6 +68,7 @@ class NavigationWatch {
   std::deque<std::pair<double, Point3>> samples_;  // accepted, in time order
   std::deque<Fault> faults_;
   double first_s_ = 0.0;
+  std::string last_fault_;
   Counters counters_;
 };
 

@@ -25,6 +25,7 @@
 #include "scanner/ros/node_diagnostics.h"
 #include "scanner/ros/scan_end.h"
 #include "scanner/ros/stage_ready.h"
+#include "scanner/sim/navigation_model.h"
 
 namespace scanner {
 
@@ -155,6 +156,8 @@ class SimNode {
   std::unique_ptr<sim::Trajectory> trajectory_;
   std::vector<sim::NavigationSample> navigation_;
   double navigation_latency_s_ = 0.0;
+  sim::NavigationErrors::Faults navigation_faults_;
+  bool stepped_back_ = false;  // the backwards fault's sample has gone
   size_t next_navigation_ = 0, next_truth_ = 0;
   ros::Publisher nav_pub_, nav_truth_pub_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;

@@ -23,6 +23,19 @@ struct NavigationErrors {
   double position_walk_m_per_sqrt_s = 0.0;   // random walk of the position, each axis
   double latency_s = 0.0;                // a sample arrives this long after its time
   uint64_t seed = 1;                     // of the random walks
+  // Faults of the stream, for the pipeline's handling of bad navigation (`faults:` in the file;
+  // times from the trajectory's start; a negative time: none).
+  struct Faults {
+    double start_s = -1.0;              // nothing is published before (starts after the camera)
+    double stop_s = -1.0;               // nothing is published after (stops)
+    double dropout_from_s = -1.0, dropout_to_s = -1.0;  // nothing in between (a gap)
+    double jump_at_s = -1.0;            // from here on the position is off by jump_m
+    Vector3 jump_m = Vector3::Zero();
+    double backwards_at_s = -1.0;       // the sample here is stamped backwards_by_s earlier
+    double backwards_by_s = 0.3;
+    // Whether the sample of time t is published, and the stamp and position it carries.
+    bool published(double t_s) const;
+  } faults;
 };
 
 // Strict: an unknown key, a negative spread or a rate out of (0, 1000] Hz throws ConfigError.
