@@ -1,5 +1,6 @@
 #include "scanner/core/scan_frames.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -138,6 +139,13 @@ void savePoses(const std::string& path, const std::vector<PathPose>& poses,
 }
 
 const char* poseFileHeader() { return kPoseHeader; }
+
+const PathPose* poseAtTime(const std::vector<PathPose>& path, double t) {
+  const auto it = std::lower_bound(path.begin(), path.end(), t - kPathTimeTolerance_s,
+                                   [](const PathPose& p, double v) { return p.time_s < v; });
+  if (it == path.end() || std::abs(it->time_s - t) > kPathTimeTolerance_s) return nullptr;
+  return &*it;
+}
 
 std::string poseFileRow(const PathPose& pose) {
   const Eigen::Vector3d t = pose.world_T_base.translation();

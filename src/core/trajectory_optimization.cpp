@@ -18,13 +18,13 @@
 #include <opencv2/core/utility.hpp>
 
 #include "scanner/core/geometry.h"
+#include "scanner/core/scan_frames.h"
 
 namespace scanner {
 namespace {
 
 constexpr double kDeg = kPi / 180.0;
 constexpr double kSameTime_s = 1e-6;  // a point's time is its frame's, to the digit
-constexpr double kPathTime_s = 1e-4;  // a trajectory file's times, to its precision
 constexpr int kGlobal = 2;            // heading bias (rad), velocity scale error
 constexpr int kKnot = 6;              // rho (rad, vehicle frame), w (m, world frame)
 
@@ -273,9 +273,8 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
   std::vector<Frame> frames(placed_frames.size());
   for (size_t k = 0; k < frames.size(); ++k) {
     const double t = placed_frames[k].time_s;
-    const auto it = std::lower_bound(path.begin(), path.end(), t - kPathTime_s,
-                                     [](const PathPose& p, double v) { return p.time_s < v; });
-    if (it == path.end() || std::abs(it->time_s - t) > kPathTime_s) {
+    const PathPose* it = poseAtTime(path, t);
+    if (!it) {
       std::ostringstream m;
       m << std::setprecision(17) << "trajectory optimisation: the trajectory has no pose at "
         << t << " s, a frame of the scan; give the trajectory file saved beside the cloud";
@@ -625,14 +624,13 @@ std::vector<Rigid3> matchTruth(const std::vector<PathPose>& path,
   std::vector<Rigid3> out;
   out.reserve(path.size());
   for (const PathPose& p : path) {
-    const auto it = std::lower_bound(sorted.begin(), sorted.end(), p.time_s - kPathTime_s,
-                                     [](const PathPose& q, double v) { return q.time_s < v; });
-    if (it == sorted.end() || std::abs(it->time_s - p.time_s) > kPathTime_s) {
+    const PathPose* match = poseAtTime(sorted, p.time_s);
+    if (!match) {
       std::ostringstream m;
       m << std::setprecision(17) << "pathError: the true path has no pose at " << p.time_s << " s";
       throw std::invalid_argument(m.str());
     }
-    out.push_back(it->world_T_base);
+    out.push_back(match->world_T_base);
   }
   return out;
 }

@@ -261,7 +261,6 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
 }
 
 SimNode::~SimNode() {
-  if (trajectory_ && vehicle_truth_csv_.is_open()) vehicle_truth_csv_.flush();
   leave_timer_.stop();
   end_watch_.reset();
   ProcessStop::drop(this);

@@ -1,5 +1,7 @@
 #include "scanner/sim/scan_evaluation.h"
 
+#include "scanner/core/scan_frames.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -604,15 +606,14 @@ void scoreBySight(const Scene& scene, const RigConfig& rig, const std::vector<Sc
   std::vector<Rigid3> true_base(frames.size(), Rigid3::Identity());
   if (moving) {
     const auto poseAt = [](const std::vector<PathPose>& path, double t, const char* which) {
-      const auto it = std::lower_bound(path.begin(), path.end(), t - 1e-4,
-                                       [](const PathPose& p, double v) { return p.time_s < v; });
-      if (it == path.end() || std::abs(it->time_s - t) > 1e-4) {
+      const PathPose* pose = poseAtTime(path, t);
+      if (!pose) {
         std::ostringstream m;
         m << std::setprecision(17) << "evaluateScan: the " << which << " path has no pose at "
           << t << " s, a frame of the cloud; give the files of this scan";
         throw std::invalid_argument(m.str());
       }
-      return it->world_T_base;
+      return pose->world_T_base;
     };
     for (const std::vector<PathPose>* path : {&moving->placed, &moving->truth}) {
       if (!std::is_sorted(path->begin(), path->end(), [](const PathPose& a, const PathPose& b) {

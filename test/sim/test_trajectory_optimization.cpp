@@ -46,7 +46,6 @@ struct Fixture {
   MobileScan scan;
   std::vector<PathPose> true_path;
   TrajectoryOptimizationResult result;
-  std::vector<ScanPoint> true_points;  // where each point truly is
 };
 
 // A 3 m tow past the pipe's end, the crate and into the opening of the wall.
@@ -99,7 +98,6 @@ const Fixture& fixture() {
         const Point3 measured =
             candidates[i] + Vector3(noise(random), noise(random), noise(random));
         const Point3 world = frame.base_T_camera * measured;
-        const Point3 true_world = spec.scene_T_base * base_T_camera * candidates[i];
         ScanPoint p;
         p.x = static_cast<float>(world.x());
         p.y = static_cast<float>(world.y());
@@ -107,10 +105,6 @@ const Fixture& fixture() {
         p.laser_id = laser;
         p.time = t;
         f->scan.points.push_back(p);
-        p.x = static_cast<float>(true_world.x());
-        p.y = static_cast<float>(true_world.y());
-        p.z = static_cast<float>(true_world.z());
-        f->true_points.push_back(p);
         ++frame.points;
       }
       f->scan.frames.push_back(frame);

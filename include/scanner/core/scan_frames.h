@@ -36,6 +36,10 @@ std::string trajectoryPathFor(const std::string& cloud_path);
 void savePoses(const std::string& path, const std::vector<PathPose>& poses,
                const std::string& comment);
 std::vector<PathPose> loadPoses(const std::string& path);
+// The pose of a path (sorted by time) at time_s, within 0.1 ms (a trajectory file's times and a
+// frame's agree to that); null when it has none.
+constexpr double kPathTimeTolerance_s = 1e-4;
+const PathPose* poseAtTime(const std::vector<PathPose>& sorted_path, double time_s);
 // The file's header line and one row (with its newline), for a writer that streams.
 const char* poseFileHeader();
 std::string poseFileRow(const PathPose& pose);

@@ -169,7 +169,17 @@ std::vector<std::vector<Point3>> visibleSurface(const Scene& scene, const RigCon
                                                 const SceneDistance& distance,
                                                 const EvaluationOptions& options);
 
-struct MovingBase;
+// A mobile scan (docs/design.md, "Mobile mapping"): the cloud is in the scene's frame (odom), and
+// its frames were placed where the navigation put the scanner's base. Scoring by sight then
+// takes each point's pixel from where it was placed (placed: the cloud's trajectory file) and
+// traces that pixel's ray from where the base truly stood (truth: the simulator's
+// base_truth.csv), so a point is scored by the surface its camera truly saw, and the
+// navigation's error is part of its own. Each frame's pose in each is the one of its time
+// (within 0.1 ms).
+struct MovingBase {
+  std::vector<PathPose> placed;  // world_T_base the cloud was made with
+  std::vector<PathPose> truth;   // world_T_base as it truly was
+};
 
 // Evaluates a cloud (scanner_base) against the scene. rig may be null: no coverage and no
 // scoring by sight. frames (the cloud's frames file, loadFrames) may be null: each point is then
@@ -182,19 +192,7 @@ struct MovingBase;
 ScanEvaluation evaluateScan(const Scene& scene, const RigConfig* rig,
                             const std::vector<ScanPoint>& cloud, const EvaluationOptions& options,
                             const std::vector<PlacedFrame>* frames = nullptr,
-                            const struct MovingBase* moving = nullptr);
-
-// A mobile scan (docs/design.md, "Mobile mapping"): the cloud is in the scene's frame (odom), and
-// its frames were placed where the navigation put the scanner's base. Scoring by sight then
-// takes each point's pixel from where it was placed (placed: the cloud's trajectory file) and
-// traces that pixel's ray from where the base truly stood (truth: the simulator's
-// base_truth.csv), so a point is scored by the surface its camera truly saw, and the
-// navigation's error is part of its own. Each frame's pose in each is the one of its time
-// (within 0.1 ms).
-struct MovingBase {
-  std::vector<PathPose> placed;  // world_T_base the cloud was made with
-  std::vector<PathPose> truth;   // world_T_base as it truly was
-};
+                            const MovingBase* moving = nullptr);
 
 // A JSON document: parameters, totals, outliers, objects, bins. NaN becomes null.
 std::string toJson(const ScanEvaluation& evaluation);
