@@ -9,8 +9,10 @@ namespace {
 
 enum class Level { kInfo, kWarn, kError };
 
+// roscpp's shutdown() shuts rosconsole down first and clears ros::ok() only later: in between
+// (a Ctrl-C racing a nodelet's unload) ROS_WARN prints nothing, so the line goes to stderr.
 void logAlways(Level level, const std::string& text) {
-  if (ros::ok()) {
+  if (ros::ok() && !ros::isShuttingDown()) {
     switch (level) {
       case Level::kInfo: ROS_INFO_STREAM(text); break;
       case Level::kWarn: ROS_WARN_STREAM(text); break;
