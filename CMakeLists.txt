@@ -103,15 +103,16 @@ set_target_properties(accumulator_node PROPERTIES OUTPUT_NAME accumulator)
 set_target_properties(calibration_collector_node PROPERTIES OUTPUT_NAME calibration_collector)
 
 # Tools that read or write bags: the ROS layer's conversions, no master.
-foreach(tool reconstruct_bag images_to_bag)
+foreach(tool reconstruct_bag images_to_bag optimize_trajectory)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_ros)
 endforeach()
+target_compile_definitions(optimize_trajectory PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
     in_water_pinhole bench_pipeline reconstruct_turntable
-    scan_eval optimize_trajectory calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
+    scan_eval calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
     render_calibration_views)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
@@ -240,6 +241,10 @@ if(CATKIN_ENABLE_TESTING)
   # A mobile scan through the nodes, its navigation faulty on purpose (about 1.5 min).
   add_rostest_gtest(test_mobile_scan test/ros/mobile_scan.test test/ros/test_mobile_scan.cpp)
   target_link_libraries(test_mobile_scan scanner_ros)
+  add_dependencies(test_mobile_scan reconstruct_bag optimize_trajectory)
+  target_compile_definitions(test_mobile_scan PRIVATE
+    SCANNER_RECONSTRUCT_BAG="$<TARGET_FILE:reconstruct_bag>"
+    SCANNER_OPTIMIZE_TRAJECTORY="$<TARGET_FILE:optimize_trajectory>")
 
   add_rostest_gtest(test_accumulator test/ros/accumulator.test test/ros/test_accumulator.cpp)
   target_link_libraries(test_accumulator scanner_ros)

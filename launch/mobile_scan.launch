@@ -110,7 +110,9 @@
   <node if="$(eval record != '')" pkg="scanner" type="scan_recorder" name="recorder"
         output="screen" clear_params="true">
     <param name="output" value="$(arg record)"/>
-    <param name="exit_when_done" value="$(arg exit_when_done)"/>
+    <!-- The bag is closed at the scan's end, whether or not the rest stays up: what comes after
+         is not the scan. -->
+    <param name="exit_when_done" value="true"/>
     <rosparam param="topics">[/camera/image_raw, /camera/camera_info, /trigger_events,
       /joint_states, /laser_state, /nav/odometry, /nav/truth, /tf, /tf_static, /calibration,
       /line_extractor_settings, /triangulator_settings, /scan_settings, /scan_end,

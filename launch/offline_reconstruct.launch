@@ -6,6 +6,10 @@
        roslaunch scanner offline_reconstruct.launch bag:=BAG output:=FILE.ply [calibration:=FILE]
                  [line_extractor:="{min_signal: 10}"] [triangulator:="{max_range_m: 4}"]
                  [accumulator:="{voxel_m: 0.002}"]
+     A mobile scan's bag (mobile_scan.launch record:=BAG) is placed as it was: in the world frame
+     its settings recorded, from its navigation (/nav/odometry, put into tf by the accumulator:
+     the recorded /tf also holds what the accumulator publishes) and the mount it recorded
+     (mount:=FILE instead); the trajectory is saved beside the cloud.
      The same cloud, faster, in one process: rosrun scanner reconstruct_bag BAG -o FILE.ply -->
 <launch>
   <arg name="bag" doc="the bag to replay"/>
@@ -18,6 +22,8 @@
        doc="settings over the line extractor's recorded ones, a YAML map of its parameters"/>
   <arg name="triangulator" default="{}" doc="likewise for the triangulator"/>
   <arg name="accumulator" default="{}" doc="likewise for the accumulator"/>
+  <arg name="mount" default=""
+       doc="a mobile scan's mount file (vehicle -> scanner_base); empty: the one the bag recorded"/>
   <arg name="rate" default="1" doc="playback speed; 1 replays in the scan's own time"/>
   <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
 
@@ -54,6 +60,8 @@
     <!-- Once the bag has played to its end, the clock has no source: 3 s of the wall clock
          without a frame end the scan. -->
     <param name="idle_timeout_s" value="3"/>
+    <param name="odometry_tf" value="true"/>
+    <param if="$(eval mount != '')" name="mount" value="$(arg mount)"/>
     <rosparam subst_value="true">$(arg accumulator)</rosparam>
   </node>
   <!-- The recorded /calibration, settings and end are not replayed: the nodes publish their own.
@@ -61,5 +69,5 @@
   <node pkg="rosbag" type="play" name="player" output="screen" clear_params="true"
         args="--clock --quiet --delay=3 --rate=$(arg rate) $(arg bag)
               --topics /camera/image_raw /camera/camera_info /trigger_events /joint_states
-              /laser_state"/>
+              /laser_state /nav/odometry"/>
 </launch>

@@ -1,11 +1,12 @@
 // Corrects a mobile scan's path from the overlap of its own lines (core/trajectory_optimization.h,
 // docs/design.md, "Mobile mapping"):
-//   rosrun scanner optimize_trajectory --cloud SCAN.ply --output CORRECTED.ply
+//   rosrun scanner optimize_trajectory (--cloud SCAN.ply | --bag SCAN.bag) --output CORRECTED.ply
 //          [--mount FILE] [--report FILE.json] [--knot-spacing-s 0.2] [--stretch-m 1]
 //          [--fixed-mount] [--true-path BASE_TRUTH.csv] [--true-mount MOUNT_TRUTH.yaml]
 // The cloud's frames file and trajectory (SCAN.frames.csv, SCAN.trajectory.csv, which the
 // accumulator saves beside it) give each point's frame and where it was placed; the mount file
-// is the one the scan was placed with. Writes the corrected cloud with its frames and trajectory
+// is the one the scan was placed with. A bag (mobile_scan.launch record:=BAG) is rebuilt first,
+// as reconstruct_bag does, with the mount it recorded. Writes the corrected cloud with its frames and trajectory
 // beside it, prints the estimates (the navigation's heading bias and velocity scale error, the
 // mount's correction) with their uncertainties, and per stretch of path the overlap used and the
 // uncertainty left, marking what the overlap does not observe. With the simulator's truth
@@ -26,18 +27,22 @@
 #include "scanner/core/trajectory_optimization.h"
 #include "scanner/core/vehicle_mount.h"
 #include "scanner/core/yaml_strict.h"
+#include "scanner/ros/bag_reconstruction.h"
 #include "tool_args.h"
 
 namespace {
 
 const char* const kUsage =
-    "usage: optimize_trajectory --cloud SCAN.ply --output CORRECTED.ply [--mount FILE]\n"
+    "usage: optimize_trajectory (--cloud SCAN.ply | --bag SCAN.bag) --output CORRECTED.ply\n"
+    "                           [--mount FILE]\n"
     "                           [--report FILE.json] [--knot-spacing-s S] [--stretch-m M]\n"
     "                           [--fixed-mount] [--true-path FILE] [--true-mount FILE]\n"
     "  --cloud FILE          a mobile scan's cloud (its .frames.csv and .trajectory.csv beside)\n"
+    "  --bag FILE            or its bag: rebuilt first (reconstruct_bag), from the navigation\n"
+    "                        and the mount it recorded\n"
     "  --output FILE         the corrected cloud (PLY; PCD, frames and trajectory beside it)\n"
-    "  --mount FILE          the mount the scan was placed with (default:\n"
-    "                        config/mounts/towing_carriage.yaml)\n"
+    "  --mount FILE          the mount the scan was placed with (default: a bag's recorded\n"
+    "                        one, else config/mounts/towing_carriage.yaml)\n"
     "  --report FILE         also the report as JSON\n"
     "  --knot-spacing-s S    the path's knots, seconds apart (0.2)\n"
     "  --stretch-m M         the report's stretches of path, metres (1)\n"
@@ -50,12 +55,13 @@ const char* const kUsage =
 int main(int argc, char** argv) {
   using namespace scanner;
   const tools::ToolArgs args(argc, argv, kUsage, {"fixed-mount"},
-                             {"cloud", "output", "mount", "report", "knot-spacing-s", "stretch-m",
+                             {"cloud", "bag", "output", "mount", "report", "knot-spacing-s", "stretch-m",
                               "true-path", "true-mount"});
-  const std::string cloud_path = args.get("cloud");
+  if (args.has("cloud") == args.has("bag")) args.fail("give the scan's --cloud or its --bag");
+  const std::string cloud_path = args.get(args.has("cloud") ? "cloud" : "bag");
   const std::string output = args.get("output");
-  const std::string mount_path = args.get(
-      "mount", std::string(SCANNER_SOURCE_DIR) + "/config/mounts/towing_carriage.yaml");
+  const std::string default_mount =
+      std::string(SCANNER_SOURCE_DIR) + "/config/mounts/towing_carriage.yaml";
   TrajectoryOptimizationOptions options;
   options.knot_spacing_s = args.number("knot-spacing-s", options.knot_spacing_s, 0.01, 10.0);
   options.min_separation_s = std::max(options.min_separation_s, 2.5 * options.knot_spacing_s);
@@ -67,19 +73,38 @@ int main(int argc, char** argv) {
   std::optional<Rigid3> true_mount;
   try {
     if (!std::filesystem::is_regular_file(cloud_path)) {
-      throw std::runtime_error("no cloud file '" + cloud_path +
-                               "'; give the PLY mobile_scan.launch saved with --cloud");
+      throw std::runtime_error("no " + std::string(args.has("cloud") ? "cloud" : "bag") +
+                               " file '" + cloud_path + "'; give the PLY mobile_scan.launch "
+                               "saved with --cloud, or its bag (record:=BAG) with --bag");
     }
-    scan.points = loadPly(cloud_path);
-    scan.frames = loadFrames(framesPathFor(cloud_path));
-    try {
-      scan.path = loadPoses(trajectoryPathFor(cloud_path));
-    } catch (const std::runtime_error& e) {
-      throw std::runtime_error(std::string(e.what()) +
-                               "; a mobile scan saves its trajectory beside the cloud (is this "
-                               "a static scan?)");
+    if (args.has("bag")) {
+      BagReconstructionOptions rebuild;
+      rebuild.bag_path = cloud_path;
+      rebuild.mount_path = args.get("mount", "");
+      BagReconstructionResult r = reconstructBag(rebuild);
+      if (!r.mobile) {
+        throw std::runtime_error("bag '" + cloud_path + "' is of a static scan (its frames are "
+                                 "placed in scanner_base): there is no path to correct");
+      }
+      if (!r.problem.empty()) std::cerr << "optimize_trajectory: " << r.problem << "\n";
+      std::printf("optimize_trajectory: rebuilt %zu points in %zu frames from %s, the mount %s\n",
+                  r.points.size(), r.placed.size(), cloud_path.c_str(), r.mount_origin.c_str());
+      scan.points = std::move(r.points);
+      scan.frames = std::move(r.placed);
+      scan.path = std::move(r.path);
+      scan.vehicle_T_base = r.vehicle_T_base;
+    } else {
+      scan.points = loadPly(cloud_path);
+      scan.frames = loadFrames(framesPathFor(cloud_path));
+      try {
+        scan.path = loadPoses(trajectoryPathFor(cloud_path));
+      } catch (const std::runtime_error& e) {
+        throw std::runtime_error(std::string(e.what()) +
+                                 "; a mobile scan saves its trajectory beside the cloud (is this "
+                                 "a static scan?)");
+      }
+      scan.vehicle_T_base = loadMount(args.get("mount", default_mount));
     }
-    scan.vehicle_T_base = loadMount(mount_path);
     if (args.has("true-path")) true_path = loadPoses(args.get("true-path"));
     if (args.has("true-mount")) true_mount = loadMount(args.get("true-mount"));
     prepareOutputFile(output, "the corrected cloud");

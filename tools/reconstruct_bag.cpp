@@ -22,7 +22,7 @@ namespace {
 const char* kUsage =
     "usage: reconstruct_bag BAG -o FILE.ply [--calibration FILE] [--threads N]\n"
     "         [--set STAGE.KEY=VALUE ...] [--settings STAGE=FILE.yaml ...]\n"
-    "         [--revolutions R] [--coded-config FILE]\n"
+    "         [--revolutions R] [--coded-config FILE] [--mount FILE]\n"
     "  Rebuilds the cloud of a scan from its bag: FILE.ply and FILE.pcd. Each stage starts from\n"
     "  the settings the scan recorded (the defaults for a bag recorded before they were), and\n"
     "  any of them may be overridden; what differs from the recording is printed.\n"
@@ -32,6 +32,9 @@ const char* kUsage =
     "  --revolutions R: the same as --set accumulator.revolutions=R.\n"
     "  --coded-config FILE: a coded decoder's options (config/coded_decoder_sim.yaml) over the\n"
     "  line extractor's.\n"
+    "  A mobile scan's bag (mobile_scan.launch record:=BAG) is placed in the world frame from\n"
+    "  the navigation it recorded (/nav/odometry) and its mount (/tf_static; --mount FILE\n"
+    "  instead); the trajectory is written beside the cloud (FILE.trajectory.csv).\n"
     "  Exit status 0: done; 1: the bag was damaged or did not match the calibration (what came\n"
     "  before is written); 2: nothing could be reconstructed.\n";
 
@@ -56,13 +59,14 @@ int main(int argc, char** argv) {
   ros::Time::init();
   const tools::ToolArgs args(argc, argv, kUsage, {},
                              {"output", "calibration", "threads", "revolutions", "coded-config",
-                              "set", "settings"},
+                              "set", "settings", "mount"},
                              {{"-o", "output"}});
   if (args.positional().size() != 1) args.fail("give one bag");
   BagReconstructionOptions options;
   options.bag_path = args.positional()[0];
   const std::string output = args.get("output");
   options.calibration_path = args.get("calibration", "");
+  options.mount_path = args.get("mount", "");
   options.threads = args.integer("threads", options.threads, 1, 64);
   try {
     if (args.has("coded-config")) {
@@ -119,8 +123,27 @@ int main(int argc, char** argv) {
   printStage("triangulator", describeSettings(r.triangulator));
   printStage("accumulator", describeSettings(r.accumulator));
   for (const std::string& note : r.notes) std::printf("reconstruct_bag: note: %s\n", note.c_str());
+  if (r.mobile) {
+    std::printf("reconstruct_bag: mobile, in %s: the mount %s; %lu navigation samples (%lu gaps, "
+                "%lu jumps, %lu backwards in time); frames %lu before the navigation, %lu late, "
+                "%lu in a navigation fault\n",
+                r.accumulator.settings.world_frame.c_str(), r.mount_origin.c_str(),
+                static_cast<unsigned long>(r.navigation_samples),
+                static_cast<unsigned long>(r.navigation.gaps),
+                static_cast<unsigned long>(r.navigation.jumps),
+                static_cast<unsigned long>(r.navigation.backwards),
+                static_cast<unsigned long>(r.before_navigation),
+                static_cast<unsigned long>(r.navigation_late),
+                static_cast<unsigned long>(r.navigation_fault));
+  }
   try {
     saveScanCloud(output, r.points, r.placed, r.accumulator.settings.outliers, true);
+    if (r.mobile) {
+      savePoses(trajectoryPathFor(output), r.path,
+                "scanner trajectory of " + output + ": the pose of scanner_base in " +
+                    r.accumulator.settings.world_frame + " at each frame, rebuilt from " +
+                    options.bag_path);
+    }
   } catch (const std::exception& e) {
     std::cerr << "reconstruct_bag: " << e.what() << "\n";
     return 2;
@@ -132,7 +155,9 @@ int main(int argc, char** argv) {
               static_cast<unsigned long>(r.standstill),
               static_cast<unsigned long>(r.before_encoder), static_cast<unsigned long>(r.dropped),
               static_cast<unsigned long>(r.images),
-              r.complete ? "the requested revolutions complete" : "the scan is incomplete",
+              r.mobile     ? "a mobile scan"
+              : r.complete ? "the requested revolutions complete"
+                           : "the scan is incomplete",
               output.c_str(), framesPathFor(output).c_str());
   std::printf("reconstruct_bag: %.2f s for a scan of %.2f s: %.1f times faster than real time "
               "(%d threads; waiting for the bag %.2f s, processing %.2f s)\n",

@@ -180,6 +180,10 @@ std::string toYaml(const AccumulatorSettings& s) {
   w.number("outlier_stddev_mul", s.outliers.stddev_mul);
   w.text("joint_name", s.joint_name);
   w.number("max_wait_s", s.max_wait_s);
+  w.text("world_frame", s.world_frame);
+  w.text("vehicle_frame", s.vehicle_frame);
+  w.number("nav_max_gap_s", s.navigation.max_gap_s);
+  w.number("nav_max_speed_m_s", s.navigation.max_speed_m_s);
   return w.str();
 }
 
@@ -303,8 +307,21 @@ AccumulatorSettings readAccumulatorSettings(const std::string& yaml, const std::
   s.outliers.stddev_mul = m.inRange("outlier_stddev_mul", 0.01, 100.0, s.outliers.stddev_mul);
   s.joint_name = m.text("joint_name", s.joint_name);
   s.max_wait_s = m.inRange("max_wait_s", 0.01, 600.0, s.max_wait_s);
+  s.world_frame = m.text("world_frame", s.world_frame);
+  s.vehicle_frame = m.text("vehicle_frame", s.vehicle_frame);
+  s.navigation.max_gap_s = m.inRange("nav_max_gap_s", 1e-3, 60.0, s.navigation.max_gap_s);
+  s.navigation.max_speed_m_s =
+      m.inRange("nav_max_speed_m_s", 1e-3, 1000.0, s.navigation.max_speed_m_s);
   m.finish();
   if (s.joint_name.empty()) throw ConfigError(source + ": joint_name is empty");
+  for (const std::string* frame : {&s.world_frame, &s.vehicle_frame}) {
+    if (!frame->empty() && frame->front() == '/') {
+      throw ConfigError(source + ": frame ids do not start with '/': '" + *frame + "'");
+    }
+  }
+  if (!s.world_frame.empty() && s.vehicle_frame.empty()) {
+    throw ConfigError(source + ": vehicle_frame is empty; name the frame the mount hangs from");
+  }
   if (s.encoder.smoothing_window_s > s.encoder.history_s / 2) {
     throw ConfigError(source + ": encoder_smoothing_s is longer than half the encoder history (" +
                       std::to_string(s.encoder.history_s) + " s)");

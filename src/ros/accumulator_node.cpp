@@ -15,6 +15,7 @@
 #include "scanner/core/files.h"
 #include "scanner/core/scan_frames.h"
 #include "scanner/core/vehicle_mount.h"
+#include "scanner/ros/world_pose.h"
 #include "scanner/ros/recorded_scan.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
@@ -38,17 +39,24 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
   o.publish_tf = p.optional<bool>("publish_tf", o.publish_tf);
   o.idle_timeout_s = p.inRange("idle_timeout_s", o.idle_timeout_s, 0.0, 1e6);
   o.queue_size = p.integer("queue_size", o.queue_size, 1, 10000);
-  o.world_frame = p.optional<std::string>("world_frame", o.world_frame);
-  o.vehicle_frame = p.optional<std::string>("vehicle_frame", o.vehicle_frame);
   o.mount_path = p.optional<std::string>("mount", o.mount_path);
-  o.nav_max_gap_s = p.inRange("nav_max_gap_s", o.nav_max_gap_s, 1e-3, 60.0);
-  o.nav_max_speed_m_s = p.inRange("nav_max_speed_m_s", o.nav_max_speed_m_s, 1e-3, 1000.0);
+  o.odometry_tf = p.optional<bool>("odometry_tf", o.odometry_tf);
+  const std::string settings_bag = bagOfSource(p.optional<std::string>("settings", ""));
   p.rejectUnknown();
+  o.world_frame = o.settings.settings.world_frame;
+  o.vehicle_frame = o.settings.settings.vehicle_frame;
+  o.navigation = o.settings.settings.navigation;
   if (o.world_frame.empty() && !o.mount_path.empty()) {
     throw std::invalid_argument("parameter 'mount' is set without 'world_frame'; a mount "
                                 "places the scanner on a moving vehicle: set world_frame (odom)");
   }
-  if (!o.mount_path.empty()) o.vehicle_T_base = loadMount(o.mount_path);
+  // A replay of a mobile scan takes the mount the scan recorded.
+  if (!o.world_frame.empty() && o.mount_path.empty() && !settings_bag.empty()) {
+    o.mount_path = "bag:" + settings_bag;
+  }
+  if (!o.mount_path.empty()) {
+    o.vehicle_T_base = loadMountSource(o.mount_path, o.vehicle_frame, o.base_frame);
+  }
   std::vector<const std::string*> frames = {&o.base_frame, &o.rotor_frame};
   if (!o.world_frame.empty()) frames.insert(frames.end(), {&o.world_frame, &o.vehicle_frame});
   for (const std::string* frame : frames) {
@@ -72,7 +80,7 @@ AccumulatorNode::AccumulatorNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
               options.world_frame.empty()
                   ? FramePlacer::WorldLookup()
                   : [this](double time_s) { return worldPoseAt(time_s); }),
-      navigation_(NavigationWatchOptions{options.nav_max_gap_s, options.nav_max_speed_m_s}) {
+      navigation_(options.navigation) {
   diagnostics_ = std::make_unique<NodeDiagnostics>(nh, private_nh, "none");
   // One progress message per frame placed.
   progress_diag_ = &diagnostics_->addStream(topics::kScanProgress, 0.5, 1e9, 2.0);
@@ -222,10 +230,9 @@ AccumulatorNode::Counters AccumulatorNode::counters() const {
 }
 
 void AccumulatorNode::onNavigation(const nav_msgs::Odometry::ConstPtr& msg) {
-  const auto& p = msg->pose.pose.position;
   std::lock_guard<std::mutex> lock(mutex_);
-  const double stamp = msg->header.stamp.toSec();
-  const NavigationWatch::Sample s = navigation_.add(stamp, Point3(p.x, p.y, p.z));
+  const NavigationWatch::Sample s =
+      addOdometry(*msg, &navigation_, options_.odometry_tf ? &tf_buffer_ : nullptr);
   uint64_t held = 0;
   if (s != NavigationWatch::Sample::kOk && s != NavigationWatch::Sample::kDuplicate &&
       warn_nav_sample_.due(&held)) {
@@ -237,37 +244,8 @@ void AccumulatorNode::onNavigation(const nav_msgs::Odometry::ConstPtr& msg) {
 }
 
 WorldPose AccumulatorNode::worldPoseAt(double time_s) {
-  WorldPose w;
-  switch (navigation_.at(time_s)) {
-    case NavigationWatch::Query::kWait:
-      w.status = WorldPose::Status::kWait;
-      navigation_error_ = navigation_.empty()
-                              ? "no navigation has come on " + nav_sub_.getTopic()
-                              : "the newest navigation sample is at " +
-                                    std::to_string(navigation_.newestStamp()) + " s";
-      return w;
-    case NavigationWatch::Query::kBefore:
-      w.status = WorldPose::Status::kBefore;
-      return w;
-    case NavigationWatch::Query::kFault:
-      w.status = WorldPose::Status::kFault;
-      navigation_error_ = navigation_.faultAt(time_s);
-      return w;
-    case NavigationWatch::Query::kOk:
-      break;
-  }
-  try {
-    w.world_T_base = toRigid3(
-        tf_buffer_.lookupTransform(options_.world_frame, options_.base_frame, ros::Time(time_s)));
-  } catch (const tf2::ExtrapolationException& e) {
-    // The odometry has come, its tf not yet: it is on its way.
-    w.status = WorldPose::Status::kWait;
-    navigation_error_ = e.what();
-  } catch (const tf2::TransformException& e) {
-    w.status = WorldPose::Status::kWait;
-    navigation_error_ = e.what();
-  }
-  return w;
+  return lookupWorldPose(navigation_, tf_buffer_, options_.world_frame, options_.base_frame, time_s,
+                         nav_sub_.getTopic(), &navigation_error_);
 }
 
 AccumulationProgress AccumulatorNode::progress() const {

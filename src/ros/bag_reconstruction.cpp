@@ -11,8 +11,10 @@
 #include <thread>
 
 #include <boost/make_shared.hpp>
+#include <nav_msgs/Odometry.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
+#include <tf2/buffer_core.h>
 
 #include "scanner/TriggerEvent.h"
 #include "scanner/core/bag_file.h"
@@ -21,11 +23,16 @@
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/recorded_scan.h"
 #include "scanner/ros/topics.h"
+#include "scanner/ros/world_pose.h"
 
 namespace scanner {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+// A mobile scan's frame is placed once the navigation is this far past it (see the lookup), at
+// most half of the time a frame may wait.
+constexpr double kHindsight_s = 1.0;
+
 double secondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
@@ -35,10 +42,11 @@ std::string rooted(const char* name) { return std::string("/") + name; }
 
 // What the stream hands on: one of the messages the reconstruction reads.
 struct Message {
-  enum Kind { kImage, kTrigger, kJoint, kSettings } kind;
+  enum Kind { kImage, kTrigger, kJoint, kOdometry, kSettings } kind;
   sensor_msgs::ImageConstPtr image;
   TriggerEvent::ConstPtr trigger;
   sensor_msgs::JointStateConstPtr joint;
+  nav_msgs::OdometryConstPtr odometry;
   std::string text;  // kSettings
 };
 
@@ -74,6 +82,9 @@ std::shared_ptr<void> decodeMessage(const BagConnection& c, const uint8_t* data,
   } else if (c.topic == rooted(topics::kJointStates)) {
     m->kind = Message::kJoint;
     m->joint = deserialise<sensor_msgs::JointState>(data, size);
+  } else if (c.topic == rooted(topics::kNavOdometry)) {
+    m->kind = Message::kOdometry;
+    m->odometry = deserialise<nav_msgs::Odometry>(data, size);
   } else if (settings_topics.count(c.topic)) {
     m->kind = Message::kSettings;
     m->text = stringMessage(std::vector<uint8_t>(data, data + size));
@@ -129,9 +140,11 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   const std::string image_topic = rooted(topics::kImage),
                     trigger_topic = rooted(topics::kTriggerEvents),
                     joint_topic = rooted(topics::kJointStates);
+  const std::string odometry_topic = rooted(topics::kNavOdometry);
   // A complete bag says what it holds; one cut off is read for whatever it has.
+  std::optional<std::set<std::string>> indexed;
   if (const auto connections = indexedBagConnections(path)) {
-    std::set<std::string> present;
+    std::set<std::string>& present = indexed.emplace();
     for (const BagConnection& c : *connections) present.insert(c.topic);
     std::string missing;
     for (const std::string& t : {image_topic, trigger_topic, joint_topic}) {
@@ -160,6 +173,45 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   const Calibration& cal = result.calibration;
   const AccumulatorSettings& accumulation = result.accumulator.settings;
 
+  // A moving base: the frames placed in world_frame from the navigation the bag recorded (its
+  // poses into tf2, as the accumulator does with odometry_tf) and the mount.
+  const std::string& world_frame = accumulation.world_frame;
+  result.mobile = !world_frame.empty();
+  tf2::BufferCore tf;
+  NavigationWatch navigation(accumulation.navigation);
+  std::string navigation_error;
+  bool draining = false;  // the bag has ended: the frames still waiting are decided
+  if (!result.mobile && !options.mount_path.empty()) {
+    throw BagFileError("a mount (" + options.mount_path + ") is for a mobile scan, but bag '" +
+                       path + "' is of a static one (its accumulator placed the frames in " +
+                       topics::kBaseFrame + "); leave the mount out, or place the frames on a " +
+                       "moving base with --set accumulator.world_frame=odom");
+  }
+  if (result.mobile) {
+    if (indexed && !indexed->count(odometry_topic)) {
+      throw BagFileError("bag '" + path + "' is of a mobile scan (its accumulator placed the "
+                         "frames in " + world_frame + ") but holds no " + odometry_topic +
+                         ": without the navigation no frame has a pose; record it too "
+                         "(mobile_scan.launch record:=FILE records it)");
+    }
+    if (!options.mount_path.empty()) {
+      result.vehicle_T_base = loadMountSource(options.mount_path, accumulation.vehicle_frame,
+                                              topics::kBaseFrame);
+      result.mount_origin = options.mount_path;
+    } else if (const auto mount =
+                   recordedMount(path, accumulation.vehicle_frame, topics::kBaseFrame)) {
+      result.vehicle_T_base = *mount;
+      result.mount_origin = "recorded in " + path + " (/tf_static)";
+    } else {
+      throw BagFileError("bag '" + path + "' holds no mount " + accumulation.vehicle_frame +
+                         " -> " + topics::kBaseFrame + " in /tf_static; give the mount file "
+                         "(--mount FILE, config/mounts/)");
+    }
+    tf.setTransform(toTransformMsg(result.vehicle_T_base, accumulation.vehicle_frame,
+                                   topics::kBaseFrame, ros::Time(0)),
+                    "mount", /*is_static=*/true);
+  }
+
   // The pieces the nodes run, composed as the nodes compose them.
   const std::unique_ptr<const FrameLineExtractor> extractor =
       makeFrameLineExtractor(cal, result.line_extractor.settings);
@@ -169,8 +221,23 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   // The rotor-to-camera mount as the accumulator node has it: through tf's message.
   const Rigid3 rotor_T_camera =
       toRigid3(toTransformMsg(cal.rotor_T_camera, "rotor", "camera", ros::Time(0)));
-  FramePlacer placer(accumulation, cal.encoder_offset_rad,
-                     [&](const std::string&) { return std::optional<Rigid3>(rotor_T_camera); });
+  FramePlacer placer(
+      accumulation, cal.encoder_offset_rad,
+      [&](const std::string&) { return std::optional<Rigid3>(rotor_T_camera); },
+      result.mobile ? FramePlacer::WorldLookup([&](double time_s) {
+        // With hindsight: a frame waits until the navigation has run kHindsight_s past it (or
+        // the bag has ended), so that a sample stamped back into its stretch soon after, which
+        // a live scan may learn of only once it has placed the frame, leaves it out here; what
+        // is placed then does not depend on how the frames are batched.
+        if (!draining && !navigation.empty() &&
+            navigation.newestStamp() <
+                time_s + std::min(kHindsight_s, 0.5 * accumulation.max_wait_s)) {
+          return WorldPose{WorldPose::Status::kWait, Rigid3::Identity()};
+        }
+        return lookupWorldPose(navigation, tf, world_frame, topics::kBaseFrame, time_s,
+                               odometry_topic, &navigation_error);
+      })
+                    : FramePlacer::WorldLookup());
 
   std::deque<std::shared_ptr<Frame>> ready;  // paired, in frame order, waiting for extraction
   bool stop = false, have_first = false;
@@ -261,6 +328,11 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
                               m.joint->position[static_cast<size_t>(it - m.joint->name.begin())]);
       ++result.encoder_samples;
       account(placer.process(now_s));
+    } else if (m.kind == Message::kOdometry) {
+      if (!result.mobile) continue;
+      ++result.navigation_samples;
+      addOdometry(*m.odometry, &navigation, &tf);
+      account(placer.process(now_s));
     } else if (m.kind == Message::kTrigger) {
       ++result.triggers;
       takeDecided(pairing.addTrigger(m.trigger, m.trigger->header.stamp.toSec(),
@@ -282,10 +354,15 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   result.read_s = waited_s;
   if (!stop) takeDecided(pairing.flush());
   processReady(true);
+  draining = true;
   account(placer.process(now_s, /*final=*/true));
   const std::string damage = stream.problem();
   if (!damage.empty() && result.problem.empty()) {
     result.problem = damage + "; the cloud holds the frames before it";
+  }
+  if (result.mobile && result.navigation_samples == 0 && result.problem.empty()) {
+    result.problem = "the bag has no navigation on " + odometry_topic + ": no frame could be "
+                     "placed in " + world_frame;
   }
   if (result.encoder_samples == 0 && result.problem.empty()) {
     result.problem = "the bag has no joint states for joint '" + joint_name +
@@ -298,6 +375,11 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   result.standstill = p.repeated_frames;
   result.dropped = c.dropped();
   result.before_encoder = c.before_encoder;
+  result.before_navigation = c.before_navigation;
+  result.navigation_late = c.navigation_late;
+  result.navigation_fault = c.navigation_fault;
+  result.navigation = navigation.counters();
+  result.path = placer.path();
   result.complete = p.complete;
   result.points = placer.accumulator().snapshot().flatten();
   result.placed = placer.accumulator().frames();

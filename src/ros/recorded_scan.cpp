@@ -1,9 +1,14 @@
 #include "scanner/ros/recorded_scan.h"
 
+#include <algorithm>
 #include <map>
 #include <set>
 
+#include <tf2_msgs/TFMessage.h>
+
 #include "scanner/core/bag_file.h"
+#include "scanner/core/vehicle_mount.h"
+#include "scanner/ros/conversions.h"
 #include "scanner/ros/topics.h"
 
 namespace scanner {
@@ -59,6 +64,53 @@ Calibration loadCalibrationSource(const std::string& source) {
                        "accumulator running); give the calibration file instead");
   }
   return parseCalibration(stringMessage(*message), bag + " (" + topic + ")");
+}
+
+std::optional<Rigid3> recordedMount(const std::string& bag_path, const std::string& vehicle_frame,
+                                    const std::string& base_frame) {
+  const std::string topic = "/tf_static";
+  if (const auto connections = indexedBagConnections(bag_path)) {
+    if (std::none_of(connections->begin(), connections->end(),
+                     [&](const BagConnection& c) { return c.topic == topic; })) {
+      return std::nullopt;
+    }
+  }
+  BagStreamOptions options;
+  options.decode_threads = 1;
+  options.max_chunks_ahead = 2;
+  BagMessageStream stream(
+      bag_path,
+      [&](const BagConnection& c, double, const uint8_t* data,
+          uint32_t size) -> std::shared_ptr<void> {
+        static const auto other = std::make_shared<int>(0);  // its time ends the search
+        if (c.topic != topic) return other;
+        auto m = std::make_shared<tf2_msgs::TFMessage>();
+        ros::serialization::IStream in(const_cast<uint8_t*>(data), size);
+        ros::serialization::deserialize(in, *m);
+        return m;
+      },
+      options);
+  BagMessageStream::Item item;
+  double first_s = -1.0;
+  while (stream.next(&item)) {
+    if (first_s < 0) first_s = item.time_s;
+    if (item.time_s > first_s + 30.0) break;
+    if (item.connection->topic != topic) continue;
+    for (const auto& t : std::static_pointer_cast<tf2_msgs::TFMessage>(item.value)->transforms) {
+      if (t.header.frame_id == vehicle_frame && t.child_frame_id == base_frame) return toRigid3(t);
+    }
+  }
+  return std::nullopt;
+}
+
+Rigid3 loadMountSource(const std::string& source, const std::string& vehicle_frame,
+                       const std::string& base_frame) {
+  const std::string bag = bagOfSource(source);
+  if (bag.empty()) return loadMount(source);
+  if (const auto mount = recordedMount(bag, vehicle_frame, base_frame)) return *mount;
+  throw BagFileError("bag '" + bag + "' holds no mount " + vehicle_frame + " -> " + base_frame +
+                     " in /tf_static (the accumulator publishes it when given its mount file); "
+                     "give the mount file (config/mounts/)");
 }
 
 const std::optional<SettingsLayer>& RecordedScan::stage(const std::string& topic) const {

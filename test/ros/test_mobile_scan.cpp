@@ -14,6 +14,8 @@
 
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
 
 #include "scanner/ScanEnd.h"
 #include "scanner/core/geometry.h"
@@ -24,7 +26,9 @@
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
+#include "../support/bags.h"
 #include "../support/diagnostics.h"
+#include "../support/processes.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
@@ -179,6 +183,165 @@ TEST(MobileScan, FaultyNavigationIsCountedAndEveryOtherFrameIsPlacedWhereItWas) 
   for (const ScanPoint& p : cloud) (p.laser_id == 0 ? laser0 : laser1)++;
   EXPECT_GT(laser0, 0.3 * cloud.size());
   EXPECT_GT(laser1, 0.3 * cloud.size());
+}
+
+// The worst difference, in metres and degrees, between two paths of the same frames.
+std::pair<double, double> pathDifference(const std::vector<PathPose>& a,
+                                         const std::vector<PathPose>& b) {
+  double m = 0.0, deg = 0.0;
+  for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) {
+    if (std::abs(a[k].time_s - b[k].time_s) > 1e-6) return {1e9, 1e9};
+    m = std::max(m, (a[k].world_T_base.translation() - b[k].world_T_base.translation()).norm());
+    deg = std::max(deg, radToDeg(Eigen::AngleAxisd(a[k].world_T_base.linear().transpose() *
+                                                   b[k].world_T_base.linear()).angle()));
+  }
+  return {m, deg};
+}
+
+// The same scan from its bag (mobile_scan.launch record:=BAG): reconstruct_bag places the frames
+// from the navigation and the mount the bag recorded, counting the same frames out for the same
+// causes, at the same poses, into the same cloud; offline_reconstruct.launch's replay too. A bag
+// without the navigation is refused, naming it.
+TEST(MobileScan, TheBagRebuildsTheSameScanAndABagWithoutNavigationIsNamed) {
+  ros::NodeHandle pnh("~");
+  std::string dir;
+  ASSERT_TRUE(pnh.getParam("dir", dir));
+  const std::string bag = dir + "/mobile.bag", cloud_path = dir + "/mobile.ply";
+  // The recorder closes the bag at the scan's end, after a moment for the last messages.
+  ASSERT_TRUE(test_support::spinUntil([&] { return fs::exists(bag); }, 60.0)) << "no " << bag;
+  const std::vector<PathPose> live_path = loadPoses(trajectoryPathFor(cloud_path));
+  const std::vector<PlacedFrame> live_frames = loadFrames(framesPathFor(cloud_path));
+
+  std::string out;
+  const std::string rebuilt = dir + "/rebuilt.ply";
+  ASSERT_EQ(test_support::run(std::string(SCANNER_RECONSTRUCT_BAG) + " " + bag + " -o " + rebuilt,
+                              &out),
+            0)
+      << out;
+  std::printf("%s", out.c_str());
+  EXPECT_NE(out.find("mobile, in odom: the mount recorded in"), std::string::npos) << out;
+  // With hindsight: the frame the live scan placed before the sample stamped back into its
+  // stretch came is left out too.
+  EXPECT_NE(out.find("frames 10 before the navigation, 15 late, 12 in a navigation fault"),
+            std::string::npos)
+      << out;
+  const std::vector<PathPose> path = loadPoses(trajectoryPathFor(rebuilt));
+  ASSERT_EQ(path.size() + 1, live_path.size());
+  // The sample stamped back in the bag: its stamp, and the newest before it.
+  std::pair<double, double> back{-1.0, -1.0};
+  {
+    rosbag::Bag b(bag);
+    double newest = -1.0;
+    for (const rosbag::MessageInstance& m :
+         rosbag::View(b, rosbag::TopicQuery(std::string("/") + topics::kNavOdometry))) {
+      const double t = m.instantiate<nav_msgs::Odometry>()->header.stamp.toSec();
+      if (t < newest) back = {t, newest};
+      newest = std::max(newest, t);
+    }
+  }
+  ASSERT_GT(back.first, 0.0) << "no sample stamped back in " << bag;
+  std::vector<PathPose> live_kept;  // the live path without the frame left out
+  for (const PathPose& p : live_path) {
+    if (std::any_of(path.begin(), path.end(),
+                    [&](const PathPose& q) { return std::abs(q.time_s - p.time_s) < 1e-6; })) {
+      live_kept.push_back(p);
+    } else {
+      std::printf("left out with hindsight: the frame at %.3f s, the sample stamped back to "
+                  "%.3f s after one of %.3f s\n", p.time_s, back.first, back.second);
+      EXPECT_GT(p.time_s, back.first);
+      EXPECT_LT(p.time_s, back.second + 0.05);
+    }
+  }
+  ASSERT_EQ(live_kept.size(), path.size());
+  const auto [m, deg] = pathDifference(path, live_kept);
+  std::printf("reconstruct_bag against the live scan: %zu poses, worst %.3g m, %.3g deg\n",
+              path.size(), m, deg);
+  EXPECT_LT(m, 1e-6);
+  EXPECT_LT(deg, 1e-5);
+  // The cloud: the live one's points but for that frame's.
+  const std::vector<ScanPoint> live_cloud = loadPly(cloud_path), rebuilt_cloud = loadPly(rebuilt);
+  size_t kept = 0;
+  for (const ScanPoint& p : live_cloud) {
+    if (std::any_of(path.begin(), path.end(),
+                    [&](const PathPose& q) { return std::abs(q.time_s - p.time) < 1e-6; })) {
+      ++kept;
+    }
+  }
+  EXPECT_EQ(rebuilt_cloud.size(), kept);
+  EXPECT_LT(rebuilt_cloud.size(), live_cloud.size());
+
+  // A mount given instead of the recorded one moves every frame by it.
+  const std::string tilted = dir + "/tilted_mount.yaml";
+  {
+    std::FILE* f = std::fopen(tilted.c_str(), "w");
+    ASSERT_TRUE(f);
+    std::fprintf(f, "translation_m: [0.0, 0.0, -0.3]\nrpy_deg: [0.0, 20.0, 0.0]\n");
+    std::fclose(f);
+  }
+  ASSERT_EQ(test_support::run(std::string(SCANNER_RECONSTRUCT_BAG) + " " + bag + " -o " + dir +
+                                  "/tilted.ply --mount " + tilted, &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("the mount " + tilted), std::string::npos) << out;
+  EXPECT_GT(pathDifference(loadPoses(trajectoryPathFor(dir + "/tilted.ply")), live_path).second,
+            10.0);
+
+  // optimize_trajectory from the bag: rebuilt with the recorded mount, every frame's pose
+  // corrected.
+  ASSERT_EQ(test_support::run(std::string(SCANNER_OPTIMIZE_TRAJECTORY) + " --bag " + bag +
+                                  " --output " + dir + "/corrected.ply", &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("rebuilt " + std::to_string(loadPly(rebuilt).size()) +
+                     " points in 113 frames from " + bag + ", the mount recorded in"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(loadPoses(trajectoryPathFor(dir + "/corrected.ply")).size(), path.size()) << out;
+  EXPECT_EQ(test_support::run(std::string(SCANNER_OPTIMIZE_TRAJECTORY) + " --bag " + dir +
+                                  "/missing.bag --output " + dir + "/x.ply", &out),
+            2);
+  EXPECT_NE(out.find("no bag file"), std::string::npos) << out;
+
+  // Without the navigation: refused, naming the topic and how to record it; nothing written.
+  const std::string blind = dir + "/no_navigation.bag";
+  test_support::copyBagWithout(bag, blind, {"/nav/odometry"});
+  EXPECT_EQ(test_support::run(std::string(SCANNER_RECONSTRUCT_BAG) + " " + blind + " -o " + dir +
+                                  "/blind.ply", &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("holds no /nav/odometry"), std::string::npos) << out;
+  EXPECT_NE(out.find("record:=FILE records it"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir + "/blind.ply"));
+
+  // The replay through the nodes, on a master of its own (this one's nodes are still up).
+  const std::string port = std::to_string(test_support::freePort());
+  const test_support::TimedRun replay = test_support::runTimed(
+      "ROS_MASTER_URI=http://localhost:" + port + " timeout 200 stdbuf -oL -eL roslaunch -p " +
+      port + " scanner offline_reconstruct.launch bag:=" + bag + " output:=" + dir +
+      "/replay.ply");
+  EXPECT_EQ(replay.status, 0) << replay.tail();
+  for (const char* bad : {"[ERROR]", "[FATAL]", "escalating", "has died"}) {
+    EXPECT_EQ(replay.timeOf(bad), -1.0) << bad << "\n" << replay.tail();
+  }
+  ASSERT_TRUE(fs::exists(trajectoryPathFor(dir + "/replay.ply"))) << replay.tail();
+  const std::vector<PathPose> replayed = loadPoses(trajectoryPathFor(dir + "/replay.ply"));
+  std::printf("offline_reconstruct.launch: %zu poses of the live scan's %zu\n", replayed.size(),
+              live_path.size());
+  // The replay places frames as they come, like the live scan: the frame left out with
+  // hindsight above is placed when its lines reach the accumulator before that sample does.
+  EXPECT_GE(replayed.size() + 1, live_path.size()) << replay.tail();
+  EXPECT_LE(replayed.size(), live_path.size()) << replay.tail();
+  size_t matched = 0;
+  for (const PathPose& p : replayed) {
+    for (const PathPose& q : live_path) {
+      if (std::abs(q.time_s - p.time_s) > 1e-6) continue;
+      const auto [pm, pdeg] = pathDifference({p}, {q});
+      EXPECT_LT(pm, 1e-6) << "at " << p.time_s;
+      EXPECT_LT(pdeg, 1e-5) << "at " << p.time_s;
+      ++matched;
+    }
+  }
+  EXPECT_EQ(matched, replayed.size());
   fs::remove_all(dir);
 }
 

@@ -28,11 +28,13 @@
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/stage_settings.h"
 #include "scanner/ros/recorded_scan.h"
+#include "../support/bags.h"
 #include "../support/processes.h"
 
 namespace scanner {
 namespace {
 
+using test_support::copyBagWithout;
 using test_support::fileBytes;
 using test_support::run;
 using test_support::TimedRun;
@@ -40,17 +42,6 @@ using test_support::TimedRun;
 bool exists(const std::string& path) {
   struct stat st;
   return stat(path.c_str(), &st) == 0;
-}
-
-// A copy of a bag without some of its topics.
-void copyBagWithout(const std::string& from, const std::string& to,
-                    const std::set<std::string>& left_out) {
-  rosbag::Bag in(from), out(to, rosbag::bagmode::Write);
-  for (const rosbag::MessageInstance& m : rosbag::View(in)) {
-    if (!left_out.count(m.getTopic())) {
-      out.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
-    }
-  }
 }
 
 // What must never appear when a launch ends normally: roslaunch's escalation and crash reports,

@@ -22,6 +22,7 @@
 #include "scanner/core/encoder_track.h"
 #include "scanner/core/frame_pairing.h"
 #include "scanner/core/line_extraction.h"
+#include "scanner/core/navigation_watch.h"
 #include "scanner/core/scan_accumulator.h"
 #include "scanner/core/triangulation.h"
 
@@ -47,6 +48,12 @@ struct AccumulatorSettings {
   OutlierFilterOptions outliers;    // outlier_mean_k, outlier_stddev_mul (applied on save)
   std::string joint_name = "scanner_joint";
   double max_wait_s = 2.0;          // a frame waits this long for encoder samples
+  // A moving base (mobile mapping): each frame placed in world_frame through tf at its moment,
+  // the navigation watched (nav_max_gap_s, nav_max_speed_m_s); "" places frames in scanner_base
+  // (a static scan).
+  std::string world_frame;
+  std::string vehicle_frame = "vehicle";  // the mount's parent: vehicle -> scanner_base
+  NavigationWatchOptions navigation;
 };
 AccumulatorSettings defaultAccumulatorSettings();
 

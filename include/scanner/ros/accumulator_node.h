@@ -77,17 +77,23 @@ struct AccumulatorNodeOptions {
   // is gone (a bag played to its end), wall seconds count.
   double idle_timeout_s = 0.0;
   int queue_size = 32;
-  // Mobile mapping (docs/design.md, "Mobile mapping"): "" is a static scan. Else each frame is
-  // placed in this frame (odom) with tf world_frame <- base_frame at its moment, which the
-  // navigation (odom -> vehicle) and the mount (vehicle -> base_frame) make; the navigation's
-  // stream on nav/odometry is watched for gaps, jumps and time running backwards
-  // (core/navigation_watch.h). The cloud, scan_cloud and scan_path are then in world_frame.
+  // Mobile mapping (docs/design.md, "Mobile mapping"), from the settings' world_frame,
+  // vehicle_frame, nav_max_gap_s and nav_max_speed_m_s (recorded with the scan): "" is a static
+  // scan. Else each frame is placed in this frame (odom) with tf world_frame <- base_frame at its
+  // moment, which the navigation (odom -> vehicle) and the mount (vehicle -> base_frame) make;
+  // the navigation's stream on nav/odometry is watched for gaps, jumps and time running
+  // backwards (core/navigation_watch.h). The cloud, scan_cloud and scan_path are then in
+  // world_frame.
   std::string world_frame;
   std::string vehicle_frame = "vehicle";
-  std::string mount_path;  // "": vehicle -> base_frame comes from tf; else published from it
+  // "": vehicle -> base_frame comes from tf; a file: published from it; bag:FILE, or nothing
+  // with `settings: bag:FILE`: the one that bag's /tf_static recorded.
+  std::string mount_path;
   Rigid3 vehicle_T_base = Rigid3::Identity();  // loaded from mount_path
-  double nav_max_gap_s = 0.25;
-  double nav_max_speed_m_s = 5.0;
+  NavigationWatchOptions navigation;
+  // The navigation's poses on nav/odometry put into tf as world_frame -> vehicle_frame (a replay
+  // of a bag, whose /tf also holds what this node publishes; a navigation without tf).
+  bool odometry_tf = false;
 };
 
 // Reads and validates the private parameters (the names above, and the settings' keys) and loads

@@ -26,11 +26,25 @@ struct BagReconstructionOptions {
   // Layers over each stage's recorded settings (a file, --set); a key the stage lacks is an error.
   std::vector<SettingsLayer> line_extractor, triangulator, accumulator;
   int threads = 2;               // line extraction threads
+  // A mobile scan's mount (vehicle -> scanner_base), a file or bag:FILE; "": the one the bag
+  // recorded in /tf_static.
+  std::string mount_path;
 };
 
 struct BagReconstructionResult {
-  std::vector<ScanPoint> points;  // scanner_base
+  std::vector<ScanPoint> points;  // scanner_base (a mobile scan: world_frame)
   std::vector<PlacedFrame> placed;  // the frames that made them (ScanAccumulator::frames)
+  // A mobile scan (the recorded settings' world_frame): points and frames in world_frame, each
+  // placed frame's base pose, the mount used, and the navigation's count.
+  bool mobile = false;
+  std::vector<PathPose> path;
+  Rigid3 vehicle_T_base = Rigid3::Identity();
+  std::string mount_origin;
+  uint64_t navigation_samples = 0;
+  uint64_t before_navigation = 0;  // frames before the first navigation sample: left out
+  uint64_t navigation_late = 0;    // no navigation after them (it stopped): dropped
+  uint64_t navigation_fault = 0;   // in a gap, jump or backwards stretch: dropped
+  NavigationWatch::Counters navigation;
   Calibration calibration;
   std::string calibration_origin;  // "recorded in BAG" or the file given
   ResolvedSettings<LineExtractionSettings> line_extractor;

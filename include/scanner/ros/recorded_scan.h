@@ -29,6 +29,17 @@ RecordedScan readRecordedScan(const std::string& bag_path);
 // Throws ConfigError or BagFileError naming the file and what is wrong.
 Calibration loadCalibrationSource(const std::string& source);
 
+// The mount a mobile scan recorded: vehicle_frame -> base_frame in the bag's /tf_static (the
+// accumulator publishes it from its mount file), looked for in the bag's first 30 s, where the
+// recorder receives the latched transforms; empty when it is not there.
+std::optional<Rigid3> recordedMount(const std::string& bag_path, const std::string& vehicle_frame,
+                                    const std::string& base_frame);
+
+// A mount (vehicle -> base_frame) from a file (core/vehicle_mount.h), or with "bag:PATH" the one
+// recorded in a bag (recordedMount). Throws ConfigError or BagFileError naming what is missing.
+Rigid3 loadMountSource(const std::string& source, const std::string& vehicle_frame,
+                       const std::string& base_frame);
+
 // The bag a "bag:PATH" source names, or "" for any other source (a file).
 std::string bagOfSource(const std::string& source);
 
