@@ -37,6 +37,9 @@
        doc="PWM power per output"/>
   <arg name="exposure_us" default="400" doc="exposure (the trigger pulse's width), us"/>
   <arg name="scene" default="$(find scanner)/config/scenes/tank_clear.yaml" doc="sim: scene YAML"/>
+  <arg name="base_pose" default=""
+       doc="sim: the scanner's base in the scene, a mount file or its YAML text
+            ({translation_m: [x, y, z], rpy_deg: [r, p, y]}); empty: the scene's origin"/>
   <arg name="rig"
        default="$(eval find('scanner') + ('/config/sim_rig_coded.yaml' if coded else '/config/sim_rig.yaml'))"
        doc="sim: rig YAML"/>
@@ -108,6 +111,7 @@
     <param name="encoding" value="$(arg encoding)"/>
     <param name="trigger_mode" value="firmware"/>
     <param name="min_frame_wall_s" value="$(arg sim_min_frame_wall_s)"/>
+    <param name="base_pose" value="$(arg base_pose)"/>
   </node>
 
   <include file="$(find scanner)/launch/scanner_devices.launch">

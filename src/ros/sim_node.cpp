@@ -17,6 +17,7 @@
 #include "scanner/LaserState.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_frames.h"
+#include "scanner/core/vehicle_mount.h"
 #include "scanner/ros/conversions.h"
 #include "scanner/ros/params.h"
 #include "scanner/ros/topics.h"
@@ -94,6 +95,7 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
   o.exit_when_done = p.optional<bool>(kExitWhenDoneParam, o.exit_when_done);
   o.trajectory_path = p.optional<std::string>("trajectory", o.trajectory_path);
   o.navigation_path = p.optional<std::string>("navigation", o.navigation_path);
+  o.base_pose = p.optional<std::string>("base_pose", o.base_pose);
   o.odom_frame = p.optional<std::string>("odom_frame", o.odom_frame);
   o.vehicle_frame = p.optional<std::string>("vehicle_frame", o.vehicle_frame);
   o.sweep_deg = p.inRange("sweep_deg", o.sweep_deg, 0.0, 360.0);
@@ -110,6 +112,15 @@ SimNodeOptions readSimNodeOptions(const ros::NodeHandle& private_nh) {
       throw std::invalid_argument("parameter '" + std::string(name) +
                                   "' must be a frame id without a leading /");
     }
+  }
+  if (!o.base_pose.empty()) {
+    if (!o.trajectory_path.empty()) {
+      throw std::invalid_argument("parameters 'base_pose' and 'trajectory' are both set; a "
+                                  "mobile scan's base moves along its trajectory: leave "
+                                  "base_pose out");
+    }
+    o.scene_T_base = o.base_pose.front() == '{' ? parseMount(o.base_pose, "parameter base_pose")
+                                                : loadMount(o.base_pose);
   }
   if (!o.trajectory_path.empty()) {
     if (o.trigger_mode != "internal") {
@@ -441,10 +452,9 @@ void SimNode::renderAndPublish(uint64_t sequence, double exposure_start, double 
   frame.power_percent = power_percent;
   frame.exposure_us = exposure_s * 1e6;
   frame.cancel = &give_up_frames_;
-  if (trajectory_) {
-    frame.scene_T_base =
-        trajectory_->odomTScannerBase(mid - (kStartTime_s + options_.start_delay_s));
-  }
+  frame.scene_T_base = trajectory_ ? trajectory_->odomTScannerBase(
+                                         mid - (kStartTime_s + options_.start_delay_s))
+                                   : options_.scene_T_base;
   const auto started = std::chrono::steady_clock::now();
   const cv::Mat image =
       renderer_->render(frame, format_, static_cast<uint64_t>(options_.seed) * 7919u + sequence,

@@ -80,6 +80,11 @@ struct SimNodeOptions {
   // vehicle_frame; the truth goes to nav/truth. Internal trigger only.
   std::string trajectory_path;
   std::string navigation_path;
+  // A static scan from another place: the scanner's base in the scene, a mount file's format
+  // (translation_m, rpy_deg), as a file or as the YAML text itself ("{translation_m: [4, 0, 0],
+  // rpy_deg: [0, 0, 0]}"); "": the scene's origin. Not with a trajectory.
+  std::string base_pose;
+  Rigid3 scene_T_base = Rigid3::Identity();  // read from it
   std::string odom_frame = "odom";
   std::string vehicle_frame = "vehicle";
   // > 0: the joint swings back and forth over this many degrees from start_angle_deg at
