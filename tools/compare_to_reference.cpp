@@ -31,13 +31,16 @@ namespace {
 
 const char* const kUsage =
     "usage: compare_to_reference --cloud SCAN.ply --reference REF.ply [--reference REF2.ply ...]\n"
-    "                            [--reference-pose POSE.yaml ...] [--align none|icp]\n"
+    "                            [--reference-pose POSE.yaml ...] [--pose POSE.yaml]\n"
+    "                            [--align none|icp]\n"
     "                            [--output MAP.ply] [--range M] [--json] [--report FILE]\n"
     "  --cloud FILE            the scan (PLY)\n"
     "  --reference FILE        a reference cloud of the same scene (PLY); several merge\n"
     "  --reference-pose FILE   each reference's pose in the scan's frame, in order (a mount\n"
     "                          file: translation_m, rpy_deg); its origin is where it was seen\n"
     "                          from, which signs the distances (default: identity)\n"
+    "  --pose FILE             the scan's pose in the references' frame (a mount file; default:\n"
+    "                          identity: the scan is in their frame already)\n"
     "  --align none|icp        first move the scan onto the reference by Generalized-ICP (icp,\n"
     "                          the default), reported as a pose; none: compare as it stands\n"
     "  --output FILE           the distance map: the scored points with a float `distance`\n"
@@ -110,7 +113,7 @@ std::string statisticsText(const std::string& what, const scanner::ComparisonSta
 int main(int argc, char** argv) {
   using namespace scanner;
   const tools::ToolArgs args(argc, argv, kUsage, {"json"},
-                             {"cloud", "reference", "reference-pose", "align", "output", "range",
+                             {"cloud", "reference", "reference-pose", "pose", "align", "output", "range",
                               "max-gap-m", "max-distance-m", "report"});
   const std::string cloud_path = args.get("cloud");
   const std::vector<std::string> refs = args.all("reference");
@@ -135,12 +138,13 @@ int main(int argc, char** argv) {
     if (std::filesystem::is_regular_file(trajectoryPathFor(cloud_path))) {
       path = loadPoses(trajectoryPathFor(cloud_path));
     }
+    const Rigid3 pose = args.has("pose") ? loadMount(args.get("pose")) : Rigid3::Identity();
     scan.reserve(cloud.size());
     origins.reserve(cloud.size());
     for (const ScanPoint& p : cloud) {
-      scan.emplace_back(p.x, p.y, p.z);
+      scan.push_back(pose * Point3(p.x, p.y, p.z));
       const PathPose* at = path.empty() ? nullptr : poseAtTime(path, p.time);
-      origins.push_back(at ? Point3(at->world_T_base.translation()) : Point3::Zero());
+      origins.push_back(pose * (at ? Point3(at->world_T_base.translation()) : Point3::Zero()));
     }
     for (size_t r = 0; r < refs.size(); ++r) {
       const Rigid3 pose = poses.empty() ? Rigid3::Identity() : loadMount(poses[r]);

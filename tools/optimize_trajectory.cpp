@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -45,6 +46,8 @@ const char* const kUsage =
     "                        one, else config/mounts/towing_carriage.yaml)\n"
     "  --report FILE         also the report as JSON\n"
     "  --knot-spacing-s S    the path's knots, seconds apart (0.2)\n"
+    "  --radii-mm R,R,...    the pairs' search radius in each round of association\n"
+    "                        (50,30,20,15,15,15,15,15,15,15,12,12)\n"
     "  --stretch-m M         the report's stretches of path, metres (1)\n"
     "  --fixed-mount         keep the mount's angles as given\n"
     "  --true-path FILE      the simulator's truth_dir/base_truth.csv: print the path's errors\n"
@@ -55,7 +58,7 @@ const char* const kUsage =
 int main(int argc, char** argv) {
   using namespace scanner;
   const tools::ToolArgs args(argc, argv, kUsage, {"fixed-mount"},
-                             {"cloud", "bag", "output", "mount", "report", "knot-spacing-s", "stretch-m",
+                             {"cloud", "bag", "output", "mount", "report", "knot-spacing-s", "radii-mm", "stretch-m",
                               "true-path", "true-mount"});
   if (args.has("cloud") == args.has("bag")) args.fail("give the scan's --cloud or its --bag");
   const std::string cloud_path = args.get(args.has("cloud") ? "cloud" : "bag");
@@ -66,6 +69,19 @@ int main(int argc, char** argv) {
   options.knot_spacing_s = args.number("knot-spacing-s", options.knot_spacing_s, 0.01, 10.0);
   options.min_separation_s = std::max(options.min_separation_s, 2.5 * options.knot_spacing_s);
   options.stretch_m = args.number("stretch-m", options.stretch_m, 0.01, 1e6);
+  if (args.has("radii-mm")) {
+    options.radius_schedule_m.clear();
+    std::stringstream list(args.get("radii-mm"));
+    for (std::string item; std::getline(list, item, ',');) {
+      char* end = nullptr;
+      const double mm = std::strtod(item.c_str(), &end);
+      if (item.empty() || *end != '\0' || !(mm > 0.1) || mm > 1000) {
+        args.fail("--radii-mm takes radii in millimetres, 0.1 to 1000, separated by commas, "
+                  "not '" + args.get("radii-mm") + "'");
+      }
+      options.radius_schedule_m.push_back(1e-3 * mm);
+    }
+  }
   options.estimate_mount = !args.has("fixed-mount");
 
   MobileScan scan;

@@ -99,33 +99,47 @@ CloudComparison compareToReference(const std::vector<Point3>& scan, const Refere
   tree.setInputCloud(toPcl(reference.points, 0));
   CloudComparison out;
   out.distance_m.assign(scan.size(), std::numeric_limits<float>::quiet_NaN());
-  const int k = o.neighbours;
+  // A scan's points lie along its lines, far denser along them than across: the nearest
+  // neighbours may all be on one line, which fixes no plane. Then more are taken.
+  const int k_max = 16 * o.neighbours;
+  std::vector<int> index;
+  std::vector<float> d2;
   for (size_t i = 0; i < scan.size(); ++i) {
-    std::vector<int> index(static_cast<size_t>(k));
-    std::vector<float> d2(static_cast<size_t>(k));
     const Point3& p = scan[i];
     const pcl::PointXYZ q(static_cast<float>(p.x()), static_cast<float>(p.y()),
                           static_cast<float>(p.z()));
-    if (tree.nearestKSearch(q, k, index, d2) < k ||
-        d2[0] > static_cast<float>(o.max_distance_m * o.max_distance_m)) {
+    bool fitted = false, covered = true;
+    Point3 mean = Point3::Zero();
+    Vector3 normal = Vector3::UnitZ();
+    for (int k = o.neighbours; k <= k_max && !fitted; k *= 4) {
+      if (tree.nearestKSearch(q, k, index, d2) < k ||
+          d2[0] > static_cast<float>(o.max_distance_m * o.max_distance_m)) {
+        covered = false;
+        break;
+      }
+      mean = Point3::Zero();
+      for (const int j : index) mean += reference.points[static_cast<size_t>(j)];
+      mean /= k;
+      Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+      for (const int j : index) {
+        const Vector3 e = reference.points[static_cast<size_t>(j)] - mean;
+        scatter += e * e.transpose();
+      }
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+      const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+      if (lambda(1) < o.min_spread * lambda(2)) continue;  // along one line: take more
+      if (!(lambda(0) <= o.max_flatness * lambda(1))) break;  // not flat: an edge
+      normal = eig.eigenvectors().col(0);
+      fitted = true;
+    }
+    if (!covered) {
       ++out.not_covered;
       continue;
     }
-    Point3 mean = Point3::Zero();
-    for (const int j : index) mean += reference.points[static_cast<size_t>(j)];
-    mean /= k;
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (const int j : index) {
-      const Vector3 e = reference.points[static_cast<size_t>(j)] - mean;
-      scatter += e * e.transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-    const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
-    if (!(lambda(0) <= o.max_flatness * lambda(1))) {
+    if (!fitted) {
       ++out.at_edges;
       continue;
     }
-    Vector3 normal = eig.eigenvectors().col(0);
     if (!views.empty()) {
       const Point3& view = views.size() == 1 ? views[0] : views[static_cast<size_t>(index[0])];
       if (normal.dot(view - mean) < 0) normal = -normal;

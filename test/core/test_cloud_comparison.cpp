@@ -41,6 +41,20 @@ TEST(CloudComparison, DistancesAreToTheLocalSurfaceSignedTowardsWhereItWasSeenFr
   EXPECT_NEAR(compareToReference(scan, reference).distance_m[0], -0.003, 1e-6);
 }
 
+TEST(CloudComparison, AReferenceMadeOfLinesStillGivesItsPlane) {
+  // As a scan's: lines of points 0.5 mm apart, the lines 15 mm apart, so that a point's nearest
+  // neighbours are all on one line.
+  std::vector<Point3> points;
+  for (int line = 0; line < 40; ++line) {
+    for (int i = 0; i < 1200; ++i) points.emplace_back(0.0005 * i, 0.015 * line, 0.0);
+  }
+  const CloudComparison c = compareToReference({{0.3, 0.3075, 0.004}, {0.2, 0.30, -0.001}},
+                                               ReferenceCloud{points, {Point3(0, 0, 1)}});
+  EXPECT_EQ(c.at_edges, 0u);
+  EXPECT_NEAR(c.distance_m[0], 0.004, 1e-6);
+  EXPECT_NEAR(c.distance_m[1], -0.001, 1e-6);
+}
+
 TEST(CloudComparison, AWrongPointFailsTheFigureAndPointsWithoutAReferenceAreNotScored) {
   const ReferenceCloud reference{floorGrid(), {Point3(0.5, 0.5, 1.0)}};
   std::vector<Point3> scan;

@@ -16,13 +16,15 @@
 namespace scanner {
 
 struct CloudComparisonOptions {
-  int neighbours = 12;            // reference points a local plane is fitted to
+  int neighbours = 12;            // reference points a local plane is fitted to (at least)
   double max_gap_m = 0.02;        // a scan point whose foot on the reference's local plane is
                                   // farther than this from the nearest reference point has no
                                   // reference there (not covered): not scored
   double max_distance_m = 0.2;    // nor one farther than this from every reference point
   double max_flatness = 0.1;      // smallest / middle eigenvalue of the neighbours' scatter: a
                                   // reference not flat at that scale (an edge) is not scored
+  double min_spread = 0.05;       // middle / largest: below, the neighbours lie along one line
+                                  // (a scan's line): four times as many are taken, up to 16 x
 };
 
 struct ComparisonStatistics {
@@ -37,7 +39,7 @@ struct CloudComparison {
   // its viewpoints are given, else along a normal pointing up or towards +x); NaN when not scored.
   std::vector<float> distance_m;
   size_t not_covered = 0;  // no reference there (max_gap_m, max_distance_m)
-  size_t at_edges = 0;     // the reference is not flat there
+  size_t at_edges = 0;     // the reference is not flat there, or only one line of it
   ComparisonStatistics all;
 };
 

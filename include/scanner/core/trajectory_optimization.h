@@ -60,7 +60,10 @@ struct TrajectoryOptimizationOptions {
   double point_sigma_m = 0.001;     // a point's noise along the surface's normal
   double robust_sigmas = 3.0;       // the Cauchy loss's scale, in point_sigma_m
   double min_separation_s = 0.5;    // a point meets surfaces measured this much earlier or later
-  std::vector<double> radius_schedule_m = {0.05, 0.03, 0.02, 0.015, 0.015};
+  // Each re-association moves the estimates on: on the 8 m reference tow the shape's error went
+  // from 9.1 mm after five rounds to 3.6 mm after twelve (README, "Mobile mapping").
+  std::vector<double> radius_schedule_m = {0.05,  0.03,  0.02,  0.015, 0.015, 0.015,
+                                           0.015, 0.015, 0.015, 0.015, 0.012, 0.012};
   int query_stride = 25;            // every n-th point of a frame is matched
   int target_stride = 3;            // every n-th point makes the surfaces
   int min_neighbours = 8;
