@@ -20,7 +20,10 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "scanner/core/cloud_comparison.h"
+#include "scanner/core/cloud_render.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/scan_frames.h"
@@ -46,6 +49,9 @@ const char* const kUsage =
     "  --output FILE           the distance map: the scored points with a float `distance`\n"
     "                          (m) and a colour, blue below, red above, clipped at --range\n"
     "  --range M               the colour map's clip (0.01 m)\n"
+    "  --picture FILE.png      the distance map as a picture: the points seen along\n"
+    "                          -(right x up), unscored ones grey, 2000 px wide\n"
+    "  --view-right x|y|z      the picture's right (x), --view-up x|y|z its up (z)\n"
     "  --max-gap-m M           a point whose foot on the reference's surface is farther than\n"
     "                          this from the nearest reference point is not scored (no\n"
     "                          reference there; 0.02)\n"
@@ -58,6 +64,52 @@ std::vector<scanner::ScanPoint> loadCloud(const std::string& path) {
     throw std::runtime_error("no cloud file '" + path + "'");
   }
   return scanner::loadPly(path);
+}
+
+// The diverging colour of a distance, RGB: blue (-range) through white (0) to red (+range).
+std::array<unsigned char, 3> distanceColour(float distance, double range) {
+  const double u = std::max(-1.0, std::min(1.0, distance / range));
+  const auto fade = static_cast<unsigned char>(255.0 * (1.0 - std::abs(u)));
+  return {u > 0 ? static_cast<unsigned char>(255) : fade, fade,
+          u < 0 ? static_cast<unsigned char>(255) : fade};
+}
+
+scanner::Vector3 axisNamed(const scanner::tools::ToolArgs& args, const std::string& key,
+                           const std::string& fallback) {
+  const std::string name = args.get(key, fallback);
+  if (name == "x") return scanner::Vector3::UnitX();
+  if (name == "y") return scanner::Vector3::UnitY();
+  if (name == "z") return scanner::Vector3::UnitZ();
+  args.fail("--" + key + " takes x, y or z, not " + name);
+}
+
+// The map as a picture a person looks at (core/cloud_render.h): 2000 px across its width.
+void writePicture(const scanner::tools::ToolArgs& args, const std::vector<scanner::Point3>& points,
+                  const std::vector<float>& distance, double range) {
+  scanner::OrthoViewOptions view;
+  view.right = axisNamed(args, "view-right", "x");
+  view.up = axisNamed(args, "view-up", "z");
+  if (std::abs(view.right.dot(view.up)) > 0.5) args.fail("--view-right and --view-up are the same");
+  double lo = 1e300, hi = -1e300, lo_up = 1e300, hi_up = -1e300;
+  std::vector<scanner::ScanPoint> cloud(points.size());
+  std::vector<cv::Vec3b> colours(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    lo = std::min(lo, points[i].dot(view.right));
+    hi = std::max(hi, points[i].dot(view.right));
+    lo_up = std::min(lo_up, points[i].dot(view.up));
+    hi_up = std::max(hi_up, points[i].dot(view.up));
+    cloud[i].x = static_cast<float>(points[i].x());
+    cloud[i].y = static_cast<float>(points[i].y());
+    cloud[i].z = static_cast<float>(points[i].z());
+    const auto rgb = std::isfinite(distance[i]) ? distanceColour(distance[i], range)
+                                                : std::array<unsigned char, 3>{160, 160, 160};
+    colours[i] = cv::Vec3b(rgb[2], rgb[1], rgb[0]);
+  }
+  view.px_per_m = 2000.0 / std::max(1e-3, std::max(hi - lo, hi_up - lo_up));
+  view.point_radius_px = 0;
+  if (!cv::imwrite(args.get("picture"), scanner::renderOrthographic(cloud, colours, view))) {
+    throw std::runtime_error("cannot write the picture '" + args.get("picture") + "'");
+  }
 }
 
 // Binary PLY: x y z distance (float), red green blue (uchar).
@@ -77,12 +129,8 @@ void writeDistanceMap(const std::string& path, const std::vector<scanner::Point3
     const float xyzd[4] = {static_cast<float>(points[i].x()), static_cast<float>(points[i].y()),
                            static_cast<float>(points[i].z()), distance[i]};
     out.write(reinterpret_cast<const char*>(xyzd), sizeof(xyzd));
-    // Diverging: blue (-range) through white (0) to red (+range).
-    const double u = std::max(-1.0, std::min(1.0, distance[i] / range));
-    const auto fade = static_cast<unsigned char>(255.0 * (1.0 - std::abs(u)));
-    const unsigned char rgb[3] = {u > 0 ? static_cast<unsigned char>(255) : fade, fade,
-                                  u < 0 ? static_cast<unsigned char>(255) : fade};
-    out.write(reinterpret_cast<const char*>(rgb), sizeof(rgb));
+    const std::array<unsigned char, 3> rgb = distanceColour(distance[i], range);
+    out.write(reinterpret_cast<const char*>(rgb.data()), 3);
   }
   if (!out) throw std::runtime_error("could not write the distance map '" + path + "'");
 }
@@ -114,7 +162,8 @@ int main(int argc, char** argv) {
   using namespace scanner;
   const tools::ToolArgs args(argc, argv, kUsage, {"json"},
                              {"cloud", "reference", "reference-pose", "pose", "align", "output", "range",
-                              "max-gap-m", "max-distance-m", "report"});
+                              "max-gap-m", "max-distance-m", "report", "picture", "view-right",
+                              "view-up"});
   const std::string cloud_path = args.get("cloud");
   const std::vector<std::string> refs = args.all("reference");
   const std::vector<std::string> poses = args.all("reference-pose");
@@ -212,6 +261,10 @@ int main(int argc, char** argv) {
     if (args.has("output")) {
       writeDistanceMap(args.get("output"), scan, c.distance_m, range);
       text << "the distance map: " << args.get("output") << "\n";
+    }
+    if (args.has("picture")) {
+      writePicture(args, scan, c.distance_m, range);
+      text << "the picture: " << args.get("picture") << "\n";
     }
     if (args.has("report")) {
       std::ofstream report(args.get("report"));
