@@ -1,0 +1,101 @@
+// compare_to_reference end to end: the built binary (SCANNER_COMPARE_TO_REFERENCE) on PLY files,
+// the reference placed by its pose, the figures as JSON, the distance map, and bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "scanner/core/scan_cloud.h"
+
+namespace scanner {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CompareToReferenceTool : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("compare_to_reference_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // The reference: a 1 m square of the floor in its own frame, 1 m below where it was seen;
+    // its pose puts it 2 m along x. The scan: the same floor in the scan's frame, 2 mm above it,
+    // but one point in ten 8 mm above.
+    std::vector<ScanPoint> reference, scan;
+    for (int i = 0; i < 100; ++i) {
+      for (int j = 0; j < 100; ++j) {
+        ScanPoint p;
+        p.x = 0.01f * static_cast<float>(i);
+        p.y = 0.01f * static_cast<float>(j);
+        p.z = -1.0f;
+        reference.push_back(p);
+        p.x += 2.005f;
+        p.y += 0.005f;
+        p.z = -1.0f + ((i * 100 + j) % 10 == 0 ? 0.008f : 0.002f);
+        if (i > 5 && i < 95 && j > 5 && j < 95) scan.push_back(p);
+      }
+    }
+    savePly(path("reference.ply"), reference);
+    savePly(path("scan.ply"), scan);
+    std::ofstream(path("pose.yaml")) << "translation_m: [2.0, 0.0, 0.0]\nrpy_deg: [0.0, 0.0, 0.0]\n";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  int run(const std::string& args, std::string* out) const {
+    const std::string file = path("out.txt");
+    const int raw = std::system((std::string(SCANNER_COMPARE_TO_REFERENCE) + " " + args + " >" +
+                                 file + " 2>&1").c_str());
+    std::stringstream ss;
+    ss << std::ifstream(file).rdbuf();
+    *out = ss.str();
+    return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  }
+  fs::path dir_;
+};
+
+TEST_F(CompareToReferenceTool, TheFiguresCountTheWrongPointsAndTheMapIsWritten) {
+  std::string out;
+  ASSERT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("reference.ply") +
+                    " --reference-pose " + path("pose.yaml") + " --align none --json --output " +
+                    path("map.ply"), &out),
+            0)
+      << out;
+  // 7,921 points: one in ten 8 mm off fails the 5 mm figure, all pass 1 cm.
+  EXPECT_NE(out.find("\"points\": 7921"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"below_5mm\": 0.899"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"below_1cm\": 1.00000"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"median_abs_mm\": 2.0000"), std::string::npos) << out;
+  std::ifstream map(path("map.ply"), std::ios::binary);
+  std::string header((std::istreambuf_iterator<char>(map)), {});
+  EXPECT_NE(header.find("element vertex 7921"), std::string::npos);
+  EXPECT_NE(header.find("property float distance"), std::string::npos);
+  // Without the reference's pose the floors lie 2 m apart: nothing is scored.
+  ASSERT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("reference.ply") +
+                    " --align none --json", &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"all\": {\"points\": 0"), std::string::npos) << out;
+}
+
+TEST_F(CompareToReferenceTool, BadInputIsNamed) {
+  std::string out;
+  EXPECT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("missing.ply"), &out), 2);
+  EXPECT_NE(out.find("no cloud file '" + path("missing.ply") + "'"), std::string::npos) << out;
+  EXPECT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("reference.ply") +
+                    " --reference " + path("reference.ply") + " --reference-pose " +
+                    path("pose.yaml"), &out),
+            2);
+  EXPECT_NE(out.find("one --reference-pose per --reference"), std::string::npos) << out;
+  EXPECT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("reference.ply") +
+                    " --align best", &out),
+            2);
+  EXPECT_NE(out.find("--align takes none or icp"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace scanner
