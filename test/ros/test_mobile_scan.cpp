@@ -287,9 +287,9 @@ TEST(MobileScan, TheBagRebuildsTheSameScanAndABagWithoutNavigationIsNamed) {
             10.0);
 
   // optimize_trajectory from the bag: rebuilt with the recorded mount, every frame's pose
-  // corrected.
+  // corrected (one round of association: the optimisation itself is test_sim's).
   ASSERT_EQ(test_support::run(std::string(SCANNER_OPTIMIZE_TRAJECTORY) + " --bag " + bag +
-                                  " --output " + dir + "/corrected.ply", &out),
+                                  " --radii-mm 30 --output " + dir + "/corrected.ply", &out),
             0)
       << out;
   EXPECT_NE(out.find("rebuilt " + std::to_string(loadPly(rebuilt).size()) +
