@@ -2,13 +2,16 @@
 // signed distance to the reference's local surface, a map of them (PLY with a `distance` property
 // and a diverging colour), and the statistics a surveyor quotes, overall and by range.
 //   rosrun scanner compare_to_reference --cloud SCAN.ply --reference REF.ply [--reference ...]
-//          [--reference-pose POSE.yaml ...] [--align none|icp] [--output MAP.ply] [--range M]
-//          [--json] [--report FILE]
-// Each reference is a PLY; its pose (the mount file's format, core/vehicle_mount.h: the
-// reference's frame in the scan's) places it, its origin being where the reference was seen from.
+//          [--reference-pose POSE.yaml ...] [--pose POSE.yaml] [--align icp|none]
+//          [--output MAP.ply] [--picture MAP.png [--view-right x --view-up z]] [--range M]
+//          [--max-gap-m M] [--max-distance-m M] [--json] [--report FILE]
+// Each reference is a PLY; its pose (the mount file's format, core/vehicle_mount.h) places it in
+// the frame the comparison is made in, its origin being where the reference was seen from; the
+// scan's own --pose places the scan there (default: the scan is in that frame already).
 // A mobile scan's trajectory beside the cloud (SCAN.trajectory.csv) gives each point's range from
 // where its base stood; otherwise the range is from the scan's origin. Exit status 0: compared;
 // 2: bad options or input.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -39,11 +42,11 @@ const char* const kUsage =
     "                            [--output MAP.ply] [--range M] [--json] [--report FILE]\n"
     "  --cloud FILE            the scan (PLY)\n"
     "  --reference FILE        a reference cloud of the same scene (PLY); several merge\n"
-    "  --reference-pose FILE   each reference's pose in the scan's frame, in order (a mount\n"
-    "                          file: translation_m, rpy_deg); its origin is where it was seen\n"
-    "                          from, which signs the distances (default: identity)\n"
-    "  --pose FILE             the scan's pose in the references' frame (a mount file; default:\n"
-    "                          identity: the scan is in their frame already)\n"
+    "  --reference-pose FILE   each reference's pose in the comparison's frame, in order (a\n"
+    "                          mount file: translation_m, rpy_deg); its origin is where it was\n"
+    "                          seen from, which signs the distances (default: identity)\n"
+    "  --pose FILE             the scan's pose in the comparison's frame (a mount file;\n"
+    "                          default: identity: the scan is in that frame already)\n"
     "  --align none|icp        first move the scan onto the reference by Generalized-ICP (icp,\n"
     "                          the default), reported as a pose; none: compare as it stands\n"
     "  --output FILE           the distance map: the scored points with a float `distance`\n"
@@ -59,9 +62,9 @@ const char* const kUsage =
     "  --json                  the figures as JSON on stdout\n"
     "  --report FILE           the figures as text in FILE too\n";
 
-std::vector<scanner::ScanPoint> loadCloud(const std::string& path) {
+std::vector<scanner::ScanPoint> loadCloud(const std::string& path, const char* what) {
   if (!std::filesystem::is_regular_file(path)) {
-    throw std::runtime_error("no cloud file '" + path + "'");
+    throw std::runtime_error(std::string("no ") + what + " file '" + path + "'");
   }
   return scanner::loadPly(path);
 }
@@ -180,12 +183,16 @@ int main(int argc, char** argv) {
   if (align != "none" && align != "icp") args.fail("--align takes none or icp, not " + align);
 
   std::vector<Point3> scan, origins;  // each scan point, where its scanner stood
+  size_t without_pose = 0;
   ReferenceCloud reference;
   try {
-    const std::vector<ScanPoint> cloud = loadCloud(cloud_path);
+    const std::vector<ScanPoint> cloud = loadCloud(cloud_path, "cloud");
     std::vector<PathPose> path;
     if (std::filesystem::is_regular_file(trajectoryPathFor(cloud_path))) {
       path = loadPoses(trajectoryPathFor(cloud_path));
+      // In placement order, which a frame out of order breaks; the lookup wants time order.
+      std::sort(path.begin(), path.end(),
+                [](const PathPose& a, const PathPose& b) { return a.time_s < b.time_s; });
     }
     const Rigid3 pose = args.has("pose") ? loadMount(args.get("pose")) : Rigid3::Identity();
     scan.reserve(cloud.size());
@@ -193,11 +200,18 @@ int main(int argc, char** argv) {
     for (const ScanPoint& p : cloud) {
       scan.push_back(pose * Point3(p.x, p.y, p.z));
       const PathPose* at = path.empty() ? nullptr : poseAtTime(path, p.time);
+      if (!path.empty() && !at) ++without_pose;
       origins.push_back(pose * (at ? Point3(at->world_T_base.translation()) : Point3::Zero()));
+    }
+    if (without_pose > 0) {
+      throw std::runtime_error(std::to_string(without_pose) + " points of '" + cloud_path +
+                               "' have no pose in its trajectory " +
+                               trajectoryPathFor(cloud_path) +
+                               ": the cloud and its trajectory are not of the same scan");
     }
     for (size_t r = 0; r < refs.size(); ++r) {
       const Rigid3 pose = poses.empty() ? Rigid3::Identity() : loadMount(poses[r]);
-      for (const ScanPoint& p : loadCloud(refs[r])) {
+      for (const ScanPoint& p : loadCloud(refs[r], "reference")) {
         reference.points.push_back(pose * Point3(p.x, p.y, p.z));
         reference.viewpoints.push_back(pose.translation());
       }
@@ -211,27 +225,33 @@ int main(int argc, char** argv) {
 
   std::ostringstream text;
   std::string pose_json = "null";
-  if (align == "icp") {
-    const IcpResult icp = alignToReference(scan, reference.points);
-    for (Point3& p : scan) p = icp.reference_T_scan * p;
-    for (Point3& o : origins) o = icp.reference_T_scan * o;
-    const Vector3 rpy = rpyDegOf(icp.reference_T_scan.linear());
-    const Vector3 t = icp.reference_T_scan.translation();
-    char buf[512];
-    std::snprintf(buf, sizeof(buf),
-                  "ICP (Generalized-ICP) %s: the scan moved by translation [%.5f, %.5f, %.5f] m, "
-                  "rpy [%.4f, %.4f, %.4f] deg; pairs' RMS %.3f mm\n",
-                  icp.converged ? "converged" : "did NOT converge", t.x(), t.y(), t.z(), rpy.x(),
-                  rpy.y(), rpy.z(), icp.fitness_mm);
-    text << buf;
-    std::snprintf(buf, sizeof(buf),
-                  "{\"converged\": %s, \"translation_m\": [%.6f, %.6f, %.6f], "
-                  "\"rpy_deg\": [%.5f, %.5f, %.5f], \"pairs_rms_mm\": %.4f}",
-                  icp.converged ? "true" : "false", t.x(), t.y(), t.z(), rpy.x(), rpy.y(),
-                  rpy.z(), icp.fitness_mm);
-    pose_json = buf;
+  CloudComparison c;
+  try {
+    if (align == "icp") {
+      const IcpResult icp = alignToReference(scan, reference.points);
+      for (Point3& p : scan) p = icp.reference_T_scan * p;
+      for (Point3& o : origins) o = icp.reference_T_scan * o;
+      const Vector3 rpy = rpyDegOf(icp.reference_T_scan.linear());
+      const Vector3 t = icp.reference_T_scan.translation();
+      char buf[512];
+      std::snprintf(buf, sizeof(buf),
+                    "ICP (Generalized-ICP) %s: the scan moved by translation [%.5f, %.5f, %.5f] m, "
+                    "rpy [%.4f, %.4f, %.4f] deg; pairs' RMS %.3f mm\n",
+                    icp.converged ? "converged" : "did NOT converge", t.x(), t.y(), t.z(), rpy.x(),
+                    rpy.y(), rpy.z(), icp.fitness_mm);
+      text << buf;
+      std::snprintf(buf, sizeof(buf),
+                    "{\"converged\": %s, \"translation_m\": [%.6f, %.6f, %.6f], "
+                    "\"rpy_deg\": [%.5f, %.5f, %.5f], \"pairs_rms_mm\": %.4f}",
+                    icp.converged ? "true" : "false", t.x(), t.y(), t.z(), rpy.x(), rpy.y(),
+                    rpy.z(), icp.fitness_mm);
+      pose_json = buf;
+    }
+    c = compareToReference(scan, reference, options);
+  } catch (const std::exception& e) {
+    std::cerr << "compare_to_reference: " << e.what() << "\n";
+    return 2;
   }
-  const CloudComparison c = compareToReference(scan, reference, options);
 
   // By range from where each point's scanner stood: 1 m bins.
   constexpr int kBins = 5;  // [0,1) ... [3,4), 4 and beyond

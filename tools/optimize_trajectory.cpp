@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
     for (std::string item; std::getline(list, item, ',');) {
       char* end = nullptr;
       const double mm = std::strtod(item.c_str(), &end);
-      if (item.empty() || *end != '\0' || !(mm > 0.1) || mm > 1000) {
+      if (item.empty() || *end != '\0' || !(mm >= 0.1) || mm > 1000) {
         args.fail("--radii-mm takes radii in millimetres, 0.1 to 1000, separated by commas, "
                   "not '" + args.get("radii-mm") + "'");
       }
@@ -102,7 +102,10 @@ int main(int argc, char** argv) {
         throw std::runtime_error("bag '" + cloud_path + "' is of a static scan (its frames are "
                                  "placed in scanner_base): there is no path to correct");
       }
-      if (!r.problem.empty()) std::cerr << "optimize_trajectory: " << r.problem << "\n";
+      if (!r.problem.empty()) {
+        if (r.placed.empty()) throw std::runtime_error(r.problem);
+        std::cerr << "optimize_trajectory: " << r.problem << "\n";
+      }
       std::printf("optimize_trajectory: rebuilt %zu points in %zu frames from %s, the mount %s\n",
                   r.points.size(), r.placed.size(), cloud_path.c_str(), r.mount_origin.c_str());
       scan.points = std::move(r.points);

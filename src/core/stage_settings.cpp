@@ -314,9 +314,12 @@ AccumulatorSettings readAccumulatorSettings(const std::string& yaml, const std::
       m.inRange("nav_max_speed_m_s", 1e-3, 1000.0, s.navigation.max_speed_m_s);
   m.finish();
   if (s.joint_name.empty()) throw ConfigError(source + ": joint_name is empty");
-  for (const std::string* frame : {&s.world_frame, &s.vehicle_frame}) {
+  for (const auto& [key, frame] : {std::pair<const char*, const std::string*>{"world_frame",
+                                                                              &s.world_frame},
+                                    {"vehicle_frame", &s.vehicle_frame}}) {
     if (!frame->empty() && frame->front() == '/') {
-      throw ConfigError(source + ": frame ids do not start with '/': '" + *frame + "'");
+      throw ConfigError(source + ": " + key + " '" + *frame + "' starts with '/'; tf2's frame "
+                        "ids have none: write " + frame->substr(1));
     }
   }
   if (!s.world_frame.empty() && s.vehicle_frame.empty()) {

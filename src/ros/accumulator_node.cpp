@@ -231,6 +231,11 @@ AccumulatorNode::Counters AccumulatorNode::counters() const {
 
 void AccumulatorNode::onNavigation(const nav_msgs::Odometry::ConstPtr& msg) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (navigation_.counters().samples == 0) {
+    const std::string frames =
+        odometryFramesProblem(*msg, options_.world_frame, options_.vehicle_frame);
+    if (!frames.empty()) ROS_WARN_STREAM("accumulator: " << frames);
+  }
   const NavigationWatch::Sample s =
       addOdometry(*msg, &navigation_, options_.odometry_tf ? &tf_buffer_ : nullptr);
   uint64_t held = 0;

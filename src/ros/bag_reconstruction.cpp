@@ -181,6 +181,12 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   NavigationWatch navigation(accumulation.navigation);
   std::string navigation_error;
   bool draining = false;  // the bag has ended: the frames still waiting are decided
+  if (!result.mobile && indexed && indexed->count(odometry_topic)) {
+    result.notes.push_back(
+        "bag '" + path + "' holds " + odometry_topic + " but its settings place the frames in " +
+        topics::kBaseFrame + " (a static scan): a mobile scan recorded before the settings "
+        "recorded world_frame is rebuilt as one with --set accumulator.world_frame=odom");
+  }
   if (!result.mobile && !options.mount_path.empty()) {
     throw BagFileError("a mount (" + options.mount_path + ") is for a mobile scan, but bag '" +
                        path + "' is of a static one (its accumulator placed the frames in " +
@@ -194,19 +200,13 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
                          ": without the navigation no frame has a pose; record it too "
                          "(mobile_scan.launch record:=FILE records it)");
     }
-    if (!options.mount_path.empty()) {
-      result.vehicle_T_base = loadMountSource(options.mount_path, accumulation.vehicle_frame,
-                                              topics::kBaseFrame);
-      result.mount_origin = options.mount_path;
-    } else if (const auto mount =
-                   recordedMount(path, accumulation.vehicle_frame, topics::kBaseFrame)) {
-      result.vehicle_T_base = *mount;
-      result.mount_origin = "recorded in " + path + " (/tf_static)";
-    } else {
-      throw BagFileError("bag '" + path + "' holds no mount " + accumulation.vehicle_frame +
-                         " -> " + topics::kBaseFrame + " in /tf_static; give the mount file "
-                         "(--mount FILE, config/mounts/)");
-    }
+    // The given mount, or the one the bag recorded (its error says to give one).
+    const std::string mount_source = options.mount_path.empty() ? "bag:" + path
+                                                                : options.mount_path;
+    result.vehicle_T_base =
+        loadMountSource(mount_source, accumulation.vehicle_frame, topics::kBaseFrame);
+    result.mount_origin = options.mount_path.empty() ? "recorded in " + path + " (/tf_static)"
+                                                     : options.mount_path;
     tf.setTransform(toTransformMsg(result.vehicle_T_base, accumulation.vehicle_frame,
                                    topics::kBaseFrame, ros::Time(0)),
                     "mount", /*is_static=*/true);
@@ -227,8 +227,9 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
       result.mobile ? FramePlacer::WorldLookup([&](double time_s) {
         // With hindsight: a frame waits until the navigation has run kHindsight_s past it (or
         // the bag has ended), so that a sample stamped back into its stretch soon after, which
-        // a live scan may learn of only once it has placed the frame, leaves it out here; what
-        // is placed then does not depend on how the frames are batched.
+        // a live scan may learn of only once it has placed the frame, leaves it out here, and
+        // how the frames are batched does not decide it (a sample stamped back by more than
+        // that still may).
         if (!draining && !navigation.empty() &&
             navigation.newestStamp() <
                 time_s + std::min(kHindsight_s, 0.5 * accumulation.max_wait_s)) {
@@ -330,6 +331,11 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
       account(placer.process(now_s));
     } else if (m.kind == Message::kOdometry) {
       if (!result.mobile) continue;
+      if (result.navigation_samples == 0) {
+        const std::string frames = odometryFramesProblem(*m.odometry, world_frame,
+                                                         accumulation.vehicle_frame);
+        if (!frames.empty()) result.notes.push_back(frames);
+      }
       ++result.navigation_samples;
       addOdometry(*m.odometry, &navigation, &tf);
       account(placer.process(now_s));
@@ -363,6 +369,10 @@ BagReconstructionResult reconstructBag(const BagReconstructionOptions& options,
   if (result.mobile && result.navigation_samples == 0 && result.problem.empty()) {
     result.problem = "the bag has no navigation on " + odometry_topic + ": no frame could be "
                      "placed in " + world_frame;
+  }
+  if (result.mobile && placer.path().empty() && result.problem.empty()) {
+    result.problem = "no frame could be placed in " + world_frame + " from the navigation" +
+                     (navigation_error.empty() ? std::string() : " (" + navigation_error + ")");
   }
   if (result.encoder_samples == 0 && result.problem.empty()) {
     result.problem = "the bag has no joint states for joint '" + joint_name +

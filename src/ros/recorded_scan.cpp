@@ -110,7 +110,9 @@ Rigid3 loadMountSource(const std::string& source, const std::string& vehicle_fra
   if (const auto mount = recordedMount(bag, vehicle_frame, base_frame)) return *mount;
   throw BagFileError("bag '" + bag + "' holds no mount " + vehicle_frame + " -> " + base_frame +
                      " in /tf_static (the accumulator publishes it when given its mount file); "
-                     "give the mount file (config/mounts/)");
+                     "give the mount file (config/mounts/): reconstruct_bag --mount FILE, "
+                     "offline_reconstruct.launch mount:=FILE, or the accumulator's parameter "
+                     "mount");
 }
 
 const std::optional<SettingsLayer>& RecordedScan::stage(const std::string& topic) const {

@@ -57,4 +57,14 @@ NavigationWatch::Sample addOdometry(const nav_msgs::Odometry& odometry,
   return s;
 }
 
+std::string odometryFramesProblem(const nav_msgs::Odometry& odometry,
+                                  const std::string& world_frame,
+                                  const std::string& vehicle_frame) {
+  if (odometry.header.frame_id == world_frame && odometry.child_frame_id == vehicle_frame) return "";
+  return "the navigation's odometry is of " + odometry.header.frame_id + " -> " +
+         odometry.child_frame_id + ", but the frames are placed in " + world_frame + " from " +
+         vehicle_frame + ": set the accumulator's world_frame and vehicle_frame to the "
+         "navigation's frames";
+}
+
 }  // namespace scanner

@@ -65,11 +65,10 @@ TEST_F(CompareToReferenceTool, TheFiguresCountTheWrongPointsAndTheMapIsWritten) 
                     path("map.ply"), &out),
             0)
       << out;
-  // 7,921 points: one in ten 8 mm off fails the 5 mm figure, all pass 1 cm.
-  EXPECT_NE(out.find("\"points\": 7921"), std::string::npos) << out;
-  EXPECT_NE(out.find("\"below_5mm\": 0.899"), std::string::npos) << out;
-  EXPECT_NE(out.find("\"below_1cm\": 1.00000"), std::string::npos) << out;
-  EXPECT_NE(out.find("\"median_abs_mm\": 2.0000"), std::string::npos) << out;
+  // 7,921 points scored, 801 of them (one in ten) 8 mm off: they fail the 5 mm figure
+  // (7,120 / 7,921 = 0.89888), all pass 1 cm.
+  EXPECT_NE(out.find("\"all\": {\"points\": 7921, \"mean_mm\": 2.60"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"below_5mm\": 0.89888, \"below_1cm\": 1.00000"), std::string::npos) << out;
   std::ifstream map(path("map.ply"), std::ios::binary);
   std::string header((std::istreambuf_iterator<char>(map)), {});
   EXPECT_NE(header.find("element vertex 7921"), std::string::npos);
@@ -85,7 +84,7 @@ TEST_F(CompareToReferenceTool, TheFiguresCountTheWrongPointsAndTheMapIsWritten) 
 TEST_F(CompareToReferenceTool, BadInputIsNamed) {
   std::string out;
   EXPECT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("missing.ply"), &out), 2);
-  EXPECT_NE(out.find("no cloud file '" + path("missing.ply") + "'"), std::string::npos) << out;
+  EXPECT_NE(out.find("no reference file '" + path("missing.ply") + "'"), std::string::npos) << out;
   EXPECT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("reference.ply") +
                     " --reference " + path("reference.ply") + " --reference-pose " +
                     path("pose.yaml"), &out),

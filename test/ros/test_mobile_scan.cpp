@@ -189,7 +189,8 @@ TEST(MobileScan, FaultyNavigationIsCountedAndEveryOtherFrameIsPlacedWhereItWas) 
 std::pair<double, double> pathDifference(const std::vector<PathPose>& a,
                                          const std::vector<PathPose>& b) {
   double m = 0.0, deg = 0.0;
-  for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) {
+  if (a.size() != b.size()) return {1e9, 1e9};
+  for (size_t k = 0; k < a.size(); ++k) {
     if (std::abs(a[k].time_s - b[k].time_s) > 1e-6) return {1e9, 1e9};
     m = std::max(m, (a[k].world_T_base.translation() - b[k].world_T_base.translation()).norm());
     deg = std::max(deg, radToDeg(Eigen::AngleAxisd(a[k].world_T_base.linear().transpose() *
@@ -283,8 +284,11 @@ TEST(MobileScan, TheBagRebuildsTheSameScanAndABagWithoutNavigationIsNamed) {
             0)
       << out;
   EXPECT_NE(out.find("the mount " + tilted), std::string::npos) << out;
-  EXPECT_GT(pathDifference(loadPoses(trajectoryPathFor(dir + "/tilted.ply")), live_path).second,
-            10.0);
+  const auto [tilted_m, tilted_deg] =
+      pathDifference(loadPoses(trajectoryPathFor(dir + "/tilted.ply")), path);
+  EXPECT_GT(tilted_deg, 19.9);  // the same frames, each turned by the mount's 20 degrees
+  EXPECT_LT(tilted_deg, 20.1);
+  EXPECT_LT(tilted_m, 1e-6);    // about scanner_base's origin, which the mount leaves in place
 
   // optimize_trajectory from the bag: rebuilt with the recorded mount, every frame's pose
   // corrected (one round of association: the optimisation itself is test_sim's).

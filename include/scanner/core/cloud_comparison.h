@@ -59,7 +59,7 @@ ComparisonStatistics comparisonStatistics(const std::vector<float>& distance_m);
 struct IcpOptions {
   double max_correspondence_m = 0.05;
   int max_iterations = 60;
-  size_t max_points = 60000;  // of the scan and of the reference, evenly subsampled
+  size_t max_points = 60000;  // of the scan and of the reference, chosen at random (fixed seed)
 };
 
 struct IcpResult {

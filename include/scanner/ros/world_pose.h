@@ -33,4 +33,10 @@ WorldPose lookupWorldPose(const NavigationWatch& navigation, const tf2::BufferCo
 NavigationWatch::Sample addOdometry(const nav_msgs::Odometry_<std::allocator<void>>& odometry,
                                     NavigationWatch* navigation, tf2::BufferCore* tf);
 
+// "" when the odometry describes world_frame -> vehicle_frame; else what it describes instead and
+// how to fix it (a navigation in another frame: every tf lookup would fail).
+std::string odometryFramesProblem(const nav_msgs::Odometry_<std::allocator<void>>& odometry,
+                                  const std::string& world_frame,
+                                  const std::string& vehicle_frame);
+
 }  // namespace scanner
