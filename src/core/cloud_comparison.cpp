@@ -7,11 +7,12 @@
 #include <random>
 #include <stdexcept>
 
-#include <Eigen/Eigenvalues>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
+
+#include "scanner/core/local_plane.h"
 
 namespace scanner {
 namespace {
@@ -117,19 +118,12 @@ CloudComparison compareToReference(const std::vector<Point3>& scan, const Refere
         covered = false;
         break;
       }
-      mean = Point3::Zero();
-      for (const int j : index) mean += reference.points[static_cast<size_t>(j)];
-      mean /= k;
-      Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-      for (const int j : index) {
-        const Vector3 e = reference.points[static_cast<size_t>(j)] - mean;
-        scatter += e * e.transpose();
-      }
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-      const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
-      if (lambda(1) < o.min_spread * lambda(2)) continue;  // along one line: take more
-      if (!(lambda(0) <= o.max_flatness * lambda(1))) break;  // not flat: an edge
-      normal = eig.eigenvectors().col(0);
+      const LocalPlane plane =
+          fitLocalPlane(index, [&](int j) { return reference.points[static_cast<size_t>(j)]; });
+      if (!plane.spread(o.min_spread)) continue;     // along one line: take more
+      if (!plane.flat(o.max_flatness)) break;        // not flat: an edge
+      mean = plane.mean;
+      normal = plane.normal;
       fitted = true;
     }
     if (!covered) {

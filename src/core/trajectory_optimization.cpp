@@ -18,6 +18,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "scanner/core/geometry.h"
+#include "scanner/core/local_plane.h"
 #include "scanner/core/scan_frames.h"
 
 namespace scanner {
@@ -361,16 +362,10 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
           if (std::abs(frames[frame_of[j]].t - ta) >= o.min_separation_s) near.push_back(j);
         });
         if (near.size() < static_cast<size_t>(o.min_neighbours)) continue;
-        Vector3 mean = Vector3::Zero();
-        for (const uint32_t j : near) mean += where[j];
-        mean /= static_cast<double>(near.size());
-        Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-        for (const uint32_t j : near) scatter += (where[j] - mean) * (where[j] - mean).transpose();
-        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-        const Vector3 l = eig.eigenvalues();  // ascending
-        if (!(l[0] <= o.max_flatness * l[1]) || !(l[1] >= o.min_spread * l[2])) continue;
-        const Vector3 n = eig.eigenvectors().col(0);
-        if (std::abs(n.dot(where[a] - mean)) > 0.5 * radius) continue;
+        const LocalPlane plane = fitLocalPlane(near, [&](uint32_t j) { return where[j]; });
+        if (!plane.flat(o.max_flatness) || !plane.spread(o.min_spread)) continue;
+        const Vector3 n = plane.normal;
+        if (std::abs(n.dot(where[a] - plane.mean)) > 0.5 * radius) continue;
         uint32_t nearest = near.front();
         for (const uint32_t j : near) {
           if ((where[j] - where[a]).squaredNorm() < (where[nearest] - where[a]).squaredNorm()) {
