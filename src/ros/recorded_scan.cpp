@@ -12,6 +12,17 @@
 #include "scanner/ros/topics.h"
 
 namespace scanner {
+namespace {
+
+// For the few messages a scan records at its start: one decoding thread, little read ahead.
+BagStreamOptions startOfBagStream() {
+  BagStreamOptions options;
+  options.decode_threads = 1;
+  options.max_chunks_ahead = 2;
+  return options;
+}
+
+}  // namespace
 
 RecordedScan readRecordedScan(const std::string& bag_path) {
   RecordedScan r;
@@ -31,9 +42,6 @@ RecordedScan readRecordedScan(const std::string& bag_path) {
     for (const auto& w : wanted) looking.insert(w.first);
   }
   if (looking.empty()) return r;
-  BagStreamOptions options;
-  options.decode_threads = 1;
-  options.max_chunks_ahead = 2;
   BagMessageStream stream(
       bag_path,
       [&](const BagConnection& c, double, const uint8_t* data,
@@ -42,7 +50,7 @@ RecordedScan readRecordedScan(const std::string& bag_path) {
         return std::make_shared<std::string>(
             stringMessage(std::vector<uint8_t>(data, data + size)));
       },
-      options);
+      startOfBagStream());
   BagMessageStream::Item item;
   while (!looking.empty() && stream.next(&item)) {
     std::optional<SettingsLayer>* slot = wanted.at(item.connection->topic);
@@ -75,9 +83,6 @@ std::optional<Rigid3> recordedMount(const std::string& bag_path, const std::stri
       return std::nullopt;
     }
   }
-  BagStreamOptions options;
-  options.decode_threads = 1;
-  options.max_chunks_ahead = 2;
   BagMessageStream stream(
       bag_path,
       [&](const BagConnection& c, double, const uint8_t* data,
@@ -89,7 +94,7 @@ std::optional<Rigid3> recordedMount(const std::string& bag_path, const std::stri
         ros::serialization::deserialize(in, *m);
         return m;
       },
-      options);
+      startOfBagStream());
   BagMessageStream::Item item;
   double first_s = -1.0;
   while (stream.next(&item)) {
