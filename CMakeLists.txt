@@ -215,6 +215,9 @@ if(CATKIN_ENABLE_TESTING)
     if(launch_name STREQUAL "offline_reconstruct.launch")
       # Its bag and output have no defaults: the check needs values to resolve them.
       roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES bag:=/tmp/x.bag output:=/tmp/x.ply)
+    elseif(launch_name STREQUAL "mobile_scan.launch")
+      roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES)
+      roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES sim:=false)
     elseif(launch_name STREQUAL "scanner_devices.launch")
       roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES calibration:=/tmp/x.yaml)
     else()
@@ -281,6 +284,12 @@ if(CATKIN_ENABLE_TESTING)
     test/ros/test_devices_emulated.cpp)
   target_link_libraries(test_devices_emulated scanner_ros)
   add_dependencies(test_devices_emulated firmware_emulator trigger_sync laser_controller
+    joint_driver)
+  # mobile_scan.launch on the vehicle (sim:=false) against the emulated device.
+  add_rostest_gtest(test_mobile_devices test/ros/mobile_devices.test
+    test/ros/test_mobile_devices.cpp)
+  target_link_libraries(test_mobile_devices scanner_ros)
+  add_dependencies(test_mobile_devices firmware_emulator trigger_sync laser_controller
     joint_driver)
 
   # The bag reader against bags rosbag writes (no master).

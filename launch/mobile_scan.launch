@@ -15,10 +15,25 @@
      for navigation that is late, and counting the frames it cannot place. rviz shows the
      growing cloud and the path. When the trajectory ends, the cloud is saved (each point with its
      time and laser id), with the trajectory beside it (NAME.trajectory.csv) and the frames file,
-     and everything stops. Ctrl-C saves what the scan has. -->
+     and everything stops. Ctrl-C saves what the scan has.
+
+     On the vehicle (sim:=false) the microcontroller drives the camera's trigger, the lasers and
+     the joint on its serial ports (scanner_devices.launch: the joint held at joint_deg, or swung
+     over sweep_deg), a camera driver publishes camera/image_raw, and the vehicle's navigation
+     (nav_msgs/Odometry, world_frame -> vehicle_frame) comes on navigation_topic. The scan ends
+     with Ctrl-C, or idle_timeout_s after the last frame, saving what it has. -->
 <launch>
   <arg name="sim" default="true" doc="true: scanner_sim stands in for the camera, the joint and
-       the navigation (only the simulator is supported yet)"/>
+       the navigation; false: the microcontroller on its serial ports, a camera driver publishing
+       camera/image_raw and the vehicle's navigation on navigation_topic"/>
+  <arg name="trigger_port" default="/dev/ttyACM0" doc="hardware: the trigger channel's port"/>
+  <arg name="laser_port" default="/dev/ttyACM1" doc="hardware: the laser channel's port"/>
+  <arg name="joint_port" default="/dev/ttyACM2" doc="hardware: the joint channel's port"/>
+  <arg name="exposure_us" default="400" doc="hardware: exposure (the trigger pulse's width), us"/>
+  <arg name="navigation_topic" default="/nav/odometry"
+       doc="hardware: the vehicle's navigation (nav_msgs/Odometry, world_frame -> vehicle_frame)"/>
+  <arg name="world_frame" default="odom" doc="the navigation's world frame"/>
+  <arg name="vehicle_frame" default="vehicle" doc="the navigation's vehicle frame (child_frame_id)"/>
   <arg name="scene" default="$(find scanner)/config/scenes/towing_tank.yaml"
        doc="sim: scene YAML, in the vehicle's world frame (odom)"/>
   <arg name="trajectory" default="$(find scanner)/config/trajectories/towing_tank_linear.yaml"
@@ -80,6 +95,21 @@
     <rosparam param="wait_for_stages">[line_extractor, triangulator, accumulator]</rosparam>
   </node>
 
+  <include unless="$(arg sim)" file="$(find scanner)/launch/scanner_devices.launch">
+    <arg name="device" value="serial"/>
+    <arg name="trigger_port" value="$(arg trigger_port)"/>
+    <arg name="laser_port" value="$(arg laser_port)"/>
+    <arg name="joint_port" value="$(arg joint_port)"/>
+    <arg name="calibration" value="$(arg calibration)"/>
+    <arg name="rate_hz" value="$(arg frame_rate_hz)"/>
+    <arg name="exposure_us" value="$(arg exposure_us)"/>
+    <arg name="hold_deg" value="$(arg joint_deg)"/>
+    <arg name="swing_deg" value="$(arg sweep_deg)"/>
+    <arg name="swing_speed_deg_s" value="$(arg sweep_speed_deg_s)"/>
+    <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+    <arg name="wait_for_stages" value="[line_extractor, triangulator, accumulator]"/>
+  </include>
+
   <include file="$(find scanner)/launch/line_extractor.launch">
     <arg name="manager" value="scanner_manager"/>
     <arg name="min_signal" value="$(arg min_signal)"/>
@@ -96,7 +126,11 @@
   <node pkg="nodelet" type="nodelet" name="accumulator" output="screen"
         args="load scanner/AccumulatorNodelet scanner_manager" clear_params="true">
     <param name="calibration" value="$(arg calibration)"/>
-    <param name="world_frame" value="odom"/>
+    <param name="world_frame" value="$(arg world_frame)"/>
+    <param name="vehicle_frame" value="$(arg vehicle_frame)"/>
+    <!-- The vehicle's poses from its odometry, put into the accumulator's own tf buffer. -->
+    <param name="odometry_tf" value="$(eval not sim)"/>
+    <remap unless="$(arg sim)" from="nav/odometry" to="$(arg navigation_topic)"/>
     <param name="mount" value="$(arg mount)"/>
     <param name="revolutions" value="0"/>
     <param name="standstill_deg" value="0"/>

@@ -29,6 +29,11 @@
   <arg name="sweep_speed_deg_s" default="0" doc="> 0: turn sweep_revolutions at this speed, then stop"/>
   <arg name="sweep_revolutions" default="1"/>
   <arg name="sweep_start_delay_s" default="1.0" doc="after the first encoder sample"/>
+  <arg name="hold_deg" default=""
+       doc="mobile mapping: hold the joint at this angle (instead of a sweep); empty: none"/>
+  <arg name="swing_deg" default="0"
+       doc="> 0: swing the joint back and forth from hold_deg over this many degrees"/>
+  <arg name="swing_speed_deg_s" default="10" doc="the swing's speed"/>
   <arg name="exit_when_done" default="false"
        doc="stop each node at the scan's end (scan_end), its device left safe first"/>
   <arg name="respawn" default="false" doc="restart a node that exits"/>
@@ -75,5 +80,8 @@
     <param name="sweep_speed_deg_s" value="$(arg sweep_speed_deg_s)"/>
     <param name="sweep_revolutions" value="$(arg sweep_revolutions)"/>
     <param name="sweep_start_delay_s" value="$(arg sweep_start_delay_s)"/>
+    <param if="$(eval hold_deg != '')" name="hold_deg" value="$(arg hold_deg)"/>
+    <param name="swing_deg" value="$(arg swing_deg)"/>
+    <param name="swing_speed_deg_s" value="$(arg swing_speed_deg_s)"/>
   </node>
 </launch>

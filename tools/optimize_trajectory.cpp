@@ -48,6 +48,13 @@ const char* const kUsage =
     "  --knot-spacing-s S    the path's knots, seconds apart (0.2)\n"
     "  --radii-mm R,R,...    the pairs' search radius in each round of association\n"
     "                        (50,30,20,15,15,15,15,15,15,15,12,12)\n"
+    "  --max-iterations N    Ceres iterations per round of association (25)\n"
+    "  the navigation's stated uncertainty, its prior:\n"
+    "  --position-walk-mm W  its position's random walk, mm per sqrt(s), each axis (1)\n"
+    "  --heading-walk-deg W  its heading's random walk, deg per sqrt(s) (0.02)\n"
+    "  --attitude-walk-deg W its roll's and pitch's, deg per sqrt(s) (0.02)\n"
+    "  --heading-bias-sigma-deg S   its heading bias's (1)\n"
+    "  --scale-sigma-percent S      its velocity scale error's (5)\n"
     "  --stretch-m M         the report's stretches of path, metres (1)\n"
     "  --fixed-mount         keep the mount's angles as given\n"
     "  --true-path FILE      the simulator's truth_dir/base_truth.csv: print the path's errors\n"
@@ -58,7 +65,9 @@ const char* const kUsage =
 int main(int argc, char** argv) {
   using namespace scanner;
   const tools::ToolArgs args(argc, argv, kUsage, {"fixed-mount"},
-                             {"cloud", "bag", "output", "mount", "report", "knot-spacing-s", "radii-mm", "stretch-m",
+                             {"cloud", "bag", "output", "mount", "report", "knot-spacing-s", "radii-mm", "max-iterations", "stretch-m",
+                              "position-walk-mm", "heading-walk-deg", "attitude-walk-deg",
+                              "heading-bias-sigma-deg", "scale-sigma-percent",
                               "true-path", "true-mount"});
   if (args.has("cloud") == args.has("bag")) args.fail("give the scan's --cloud or its --bag");
   const std::string cloud_path = args.get(args.has("cloud") ? "cloud" : "bag");
@@ -69,6 +78,20 @@ int main(int argc, char** argv) {
   options.knot_spacing_s = args.number("knot-spacing-s", options.knot_spacing_s, 0.01, 10.0);
   options.min_separation_s = std::max(options.min_separation_s, 2.5 * options.knot_spacing_s);
   options.stretch_m = args.number("stretch-m", options.stretch_m, 0.01, 1e6);
+  // The navigation's stated uncertainty (a DVL-aided INS's data sheet, or the simulator's
+  // navigation file: its walks).
+  options.position_walk_m_per_sqrt_s =
+      1e-3 * args.number("position-walk-mm", 1e3 * options.position_walk_m_per_sqrt_s, 1e-3, 1e3);
+  options.heading_walk_deg_per_sqrt_s =
+      args.number("heading-walk-deg", options.heading_walk_deg_per_sqrt_s, 1e-5, 10.0);
+  options.attitude_walk_deg_per_sqrt_s =
+      args.number("attitude-walk-deg", options.attitude_walk_deg_per_sqrt_s, 1e-5, 10.0);
+  options.heading_bias_sigma_deg =
+      args.number("heading-bias-sigma-deg", options.heading_bias_sigma_deg, 1e-4, 90.0);
+  options.scale_error_sigma =
+      1e-2 * args.number("scale-sigma-percent", 1e2 * options.scale_error_sigma, 1e-4, 50.0);
+  options.max_iterations = static_cast<int>(
+      args.number("max-iterations", options.max_iterations, 1, 10000));
   if (args.has("radii-mm")) {
     options.radius_schedule_m.clear();
     std::stringstream list(args.get("radii-mm"));

@@ -230,6 +230,7 @@ void validate(const TrajectoryOptimizationOptions& o) {
   positive(o.scale_error_sigma, "scale_error_sigma");
   positive(o.attitude_sigma_deg, "attitude_sigma_deg");
   positive(o.attitude_walk_deg_per_sqrt_s, "attitude_walk_deg_per_sqrt_s");
+  positive(o.heading_walk_deg_per_sqrt_s, "heading_walk_deg_per_sqrt_s");
   positive(o.position_sigma_m, "position_sigma_m");
   positive(o.position_walk_m_per_sqrt_s, "position_walk_m_per_sqrt_s");
   positive(o.mount_sigma_deg, "mount_sigma_deg");
@@ -339,6 +340,7 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
   const Parameters initial = x;
 
   const double walk_rot = o.attitude_walk_deg_per_sqrt_s * kDeg * std::sqrt(o.knot_spacing_s);
+  const double walk_yaw = o.heading_walk_deg_per_sqrt_s * kDeg * std::sqrt(o.knot_spacing_s);
   const double walk_pos = o.position_walk_m_per_sqrt_s * std::sqrt(o.knot_spacing_s);
   for (size_t round = 0; round < o.radius_schedule_m.size(); ++round) {
     const double radius = o.radius_schedule_m[round];
@@ -418,10 +420,10 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
               new PriorCost<kKnot>{{r0, r0, r0, p0, p0, p0}}),
           nullptr, x.knot(0)));
       for (int k = 0; k + 1 < knots; ++k) {
-        const double wr = 1.0 / walk_rot, wp = 1.0 / walk_pos;
+        const double wr = 1.0 / walk_rot, wy = 1.0 / walk_yaw, wp = 1.0 / walk_pos;
         prior_blocks.push_back(problem->AddResidualBlock(
             new ceres::AutoDiffCostFunction<WalkCost, kKnot, kKnot, kKnot>(
-                new WalkCost{{wr, wr, wr, wp, wp, wp}}),
+                new WalkCost{{wr, wr, wy, wp, wp, wp}}),
             nullptr, x.knot(k), x.knot(k + 1)));
       }
     }
@@ -435,7 +437,9 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
     std::ostringstream line;
     line << "radius " << fixed(1e3 * radius, 1) << " mm: " << pairs.size() << " pairs of "
          << queries.size() << " points, cost " << summary.initial_cost << " -> "
-         << summary.final_cost << " in " << summary.iterations.size() << " iterations; heading bias "
+         << summary.final_cost << " in " << summary.iterations.size() << " iterations ("
+         << (summary.termination_type == ceres::CONVERGENCE ? "converged" : "not converged")
+         << "); heading bias "
          << fixed(x.g[0] / kDeg, 3) << " deg, scale error " << fixed(100.0 * x.g[1], 3)
          << " %, mount correction [" << fixed(x.theta[0] / kDeg, 3) << ", "
          << fixed(x.theta[1] / kDeg, 3) << ", " << fixed(x.theta[2] / kDeg, 3) << "] deg";

@@ -42,6 +42,24 @@ JointDriverOptions readJointDriverOptions(const ros::NodeHandle& private_nh) {
     throw std::invalid_argument("a sweep turns the joint freely; it cannot be combined with "
                                 "'position_limits_deg'");
   }
+  const double hold = p.inRange("hold_deg", std::nan(""), -3600.0, 3600.0);
+  if (!std::isnan(hold)) o.hold_deg = hold;
+  o.swing_deg = p.inRange("swing_deg", o.swing_deg, 0.0, 360.0);
+  o.swing_speed_deg_s =
+      p.inRange("swing_speed_deg_s", o.swing_speed_deg_s, 0.01, o.max_speed_deg_s);
+  if (o.hold_deg && o.sweep_speed_deg_s != 0.0) {
+    throw std::invalid_argument("'hold_deg' holds the joint (or swings it, with 'swing_deg') and "
+                                "'sweep_speed_deg_s' turns it round: give one of them");
+  }
+  if (o.swing_deg > 0.0 && !o.hold_deg) {
+    throw std::invalid_argument("'swing_deg' swings the joint from 'hold_deg': give 'hold_deg' "
+                                "too");
+  }
+  if (o.hold_deg && o.position_limited &&
+      (*o.hold_deg < o.min_position_deg || *o.hold_deg + o.swing_deg > o.max_position_deg)) {
+    throw std::invalid_argument("'hold_deg' (and 'hold_deg' + 'swing_deg') must lie within "
+                                "'position_limits_deg'");
+  }
   o.min_rate_hz = p.inRange("min_rate_hz", o.min_rate_hz, 1.0, 10000.0);
   p.rejectUnknown();
   return o;
@@ -116,15 +134,22 @@ void JointDriverNode::supervise(bool fresh) {
     }
     limits_sent_ = true;
   }
-  if (start_done_) return;
+  if (start_done_ && !options_.hold_deg) return;
   std::optional<double> first;
-  double position;
+  double position, speed;
+  uint8_t flags;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     first = first_sample_s_;
     position = position_rad_;
+    speed = speed_rad_s_;
+    flags = flags_;
   }
   if (!first) return;
+  if (options_.hold_deg) {
+    hold(position, speed, flags);
+    return;
+  }
   if (options_.home_on_start) {
     JointCommand home;
     home.mode = JointCommand::HOME;
@@ -152,6 +177,52 @@ void JointDriverNode::supervise(bool fresh) {
   } else {
     start_done_ = true;
   }
+}
+
+void JointDriverNode::hold(double position, double speed, uint8_t flags) {
+  std::string error;
+  if (options_.home_on_start && !hold_homed_) {
+    if (!start_done_) {
+      JointCommand home;
+      home.mode = JointCommand::HOME;
+      if (!execute(home, &error)) ROS_WARN_STREAM("joint_driver: cannot home: " << error);
+      start_done_ = true;
+      return;
+    }
+    // Homed and at rest at the encoder's zero: then to the held angle.
+    if (!(flags & scanner_fw::kJointHomed) || (flags & scanner_fw::kJointMoving)) return;
+    hold_homed_ = true;
+  }
+  const double ends[2] = {degToRad(*options_.hold_deg),
+                          degToRad(*options_.hold_deg + options_.swing_deg)};
+  const double arrived = 1.5 * 2.0 * kPi / std::ldexp(1.0, options_.encoder_bits);
+  int next = 0;
+  if (swing_end_) {
+    const bool at_end = std::abs(position - ends[*swing_end_]) < arrived && speed == 0.0;
+    if (!at_end || options_.swing_deg <= 0.0) return;
+    next = 1 - *swing_end_;
+  }
+  JointCommand move;
+  move.mode = JointCommand::POSITION;
+  move.position_rad = ends[next];
+  // To the held angle at the joint's own limit; the swing at its speed.
+  move.max_speed_rad_s = swing_end_ ? degToRad(options_.swing_speed_deg_s) : 0.0;
+  if (!execute(move, &error)) {
+    ROS_ERROR_STREAM_THROTTLE(5.0, "joint_driver: cannot move the joint to "
+                                       << radToDeg(ends[next]) << " deg: " << error);
+    return;
+  }
+  if (!swing_end_) {
+    ROS_INFO_STREAM("joint_driver: holding the joint at "
+                    << *options_.hold_deg << " deg"
+                    << (options_.swing_deg > 0.0
+                            ? ", then swinging it " + std::to_string(options_.swing_deg) +
+                                  " deg and back at " +
+                                  std::to_string(options_.swing_speed_deg_s) + " deg/s"
+                            : std::string()));
+  }
+  swing_end_ = next;
+  start_done_ = true;
 }
 
 bool JointDriverNode::execute(const JointCommand& c, std::string* error) {

@@ -51,7 +51,8 @@ struct TrajectoryOptimizationOptions {
   double heading_bias_sigma_deg = 1.0;
   double scale_error_sigma = 0.05;
   double attitude_sigma_deg = 0.02;            // rho at the start
-  double attitude_walk_deg_per_sqrt_s = 0.02;  // rho's random walk
+  double attitude_walk_deg_per_sqrt_s = 0.02;  // rho's random walk about x and y (roll, pitch)
+  double heading_walk_deg_per_sqrt_s = 0.02;   // and about z (yaw)
   double position_sigma_m = 0.001;             // w at the start
   double position_walk_m_per_sqrt_s = 0.001;   // w's random walk
   double mount_sigma_deg = 3.0;                // the mount's angles about the nominal ones

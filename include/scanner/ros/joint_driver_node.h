@@ -1,7 +1,8 @@
 // joint_driver: the rotating joint on the microcontroller's joint channel: velocity and position
 // commands to the stepper (topics::kJointCommand), speed and acceleration limits, optional
 // position limits, homing to the encoder's zero, an optional sweep (turn N revolutions at a speed,
-// as a scan does), and sensor_msgs/JointState from every encoder sample (200 Hz from the reference
+// as a scan does) or, for mobile mapping, a held angle or a swing back and forth from it, and
+// sensor_msgs/JointState from every encoder sample (200 Hz from the reference
 // firmware), stamped with the sample's device time mapped to ROS time.
 #pragma once
 
@@ -33,6 +34,12 @@ struct JointDriverOptions {
   double sweep_revolutions = 1.0;      // 0: turn until stopped
   double sweep_extra_deg = 2.0;        // beyond the revolutions, so the last frames are complete
   double sweep_start_delay_s = 1.0;    // after the first encoder sample (ROS time)
+  // Mobile mapping: the joint held at an angle (after homing, when home_on_start), or swung
+  // back and forth between hold_deg and hold_deg + swing_deg at swing_speed_deg_s, as long as
+  // the node runs.
+  std::optional<double> hold_deg;
+  double swing_deg = 0.0;
+  double swing_speed_deg_s = 10.0;
   double min_rate_hz = 100.0;          // the encoder stream's diagnostics threshold
 };
 
@@ -54,6 +61,8 @@ class JointDriverNode {
   void onDeviceEvent(const scanner_fw::Frame& frame);
   void onCommand(const JointCommand::ConstPtr& command);
   void supervise(bool fresh);
+  // hold_deg: to the held angle, then between the swing's ends each time one is reached.
+  void hold(double position, double speed, uint8_t flags);
   bool execute(const JointCommand& command, std::string* error);
   bool onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
@@ -67,6 +76,10 @@ class JointDriverNode {
 
   std::atomic<bool> limits_sent_{false};
   std::atomic<bool> start_done_{false};  // homing / sweep issued
+  // Holding or swinging (the supervision's timer alone): the end of the swing last commanded
+  // (0: hold_deg, 1: the far one), and whether homing, when asked, is done.
+  std::optional<int> swing_end_;
+  bool hold_homed_ = false;
   // note: shared by the link thread (samples) and the spinner (commands, timers).
   std::mutex mutex_;
   std::optional<double> first_sample_s_;

@@ -1,0 +1,93 @@
+// rostest: mobile_scan.launch sim:=false against the emulated microcontroller
+// (mobile_devices.test): the joint held and swung as asked, the navigation taken from the
+// vehicle's topic.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include "scanner/core/geometry.h"
+#include "scanner/ros/topics.h"
+#include "../support/ros_spin.h"
+
+namespace scanner {
+namespace {
+
+using test_support::spinUntil;
+
+// The nodes subscribed to a topic, from the master.
+std::vector<std::string> subscribersOf(const std::string& topic) {
+  XmlRpc::XmlRpcValue request, response, payload;
+  request[0] = ros::this_node::getName();
+  std::vector<std::string> nodes;
+  if (!ros::master::execute("getSystemState", request, response, payload, false)) return nodes;
+  XmlRpc::XmlRpcValue& subscribers = payload[1];
+  for (int i = 0; i < subscribers.size(); ++i) {
+    if (static_cast<std::string>(subscribers[i][0]) != topic) continue;
+    for (int j = 0; j < subscribers[i][1].size(); ++j) {
+      nodes.push_back(static_cast<std::string>(subscribers[i][1][j]));
+    }
+  }
+  return nodes;
+}
+
+TEST(MobileDevices, TheJointIsHeldThenSwungAndTheNavigationComesFromTheVehiclesTopic) {
+  ros::NodeHandle nh;
+  std::vector<sensor_msgs::JointState> joints;
+  ros::Subscriber sub = nh.subscribe<sensor_msgs::JointState>(
+      topics::kJointStates, 5000,
+      [&](const sensor_msgs::JointState::ConstPtr& m) { joints.push_back(*m); });
+  const auto deg = [&](size_t i) { return radToDeg(joints[i].position[0]); };
+  // To the held angle (30 deg), at rest there.
+  ASSERT_TRUE(spinUntil([&] {
+    return !joints.empty() && std::abs(deg(joints.size() - 1) - 30.0) < 0.2 &&
+           joints.back().velocity[0] == 0.0;
+  }, 40.0)) << "the joint never came to rest at 30 deg; last "
+            << (joints.empty() ? std::string("no joint_states") : std::to_string(deg(joints.size() - 1)));
+  // Then out to 50 deg and back to 30, at the swing's 20 deg/s.
+  const size_t at_hold = joints.size();
+  bool out = false;
+  ASSERT_TRUE(spinUntil([&] {
+    if (!out && deg(joints.size() - 1) > 49.8) out = true;
+    return out && deg(joints.size() - 1) < 30.2;
+  }, 20.0)) << "the joint did not swing to 50 deg and back; at " << deg(joints.size() - 1);
+  double lo = 1e9, hi = -1e9;
+  for (size_t i = at_hold; i < joints.size(); ++i) {
+    lo = std::min(lo, deg(i));
+    hi = std::max(hi, deg(i));
+  }
+  EXPECT_NEAR(lo, 30.0, 0.3);
+  EXPECT_NEAR(hi, 50.0, 0.3);
+  // The speed through the middle of the swing, out.
+  size_t a = 0, b = 0;
+  for (size_t i = at_hold; i < joints.size(); ++i) {
+    if (!a && deg(i) >= 35.0) a = i;
+    if (a && !b && deg(i) >= 45.0) b = i;
+  }
+  ASSERT_TRUE(a && b);
+  const double speed = (deg(b) - deg(a)) / (joints[b].header.stamp - joints[a].header.stamp).toSec();
+  std::printf("swing: %.2f to %.2f deg, %.2f deg/s through its middle (20 asked)\n", lo, hi, speed);
+  EXPECT_NEAR(speed, 20.0, 1.0);
+
+  // The accumulator (in the nodelet manager) listens to the vehicle's navigation, not nav/odometry.
+  const std::vector<std::string> nav = subscribersOf("/vehicle/odometry");
+  EXPECT_NE(std::find(nav.begin(), nav.end(), "/scanner_manager"), nav.end())
+      << "nothing in the scanner's manager subscribes to /vehicle/odometry";
+  EXPECT_TRUE(subscribersOf("/nav/odometry").empty());
+}
+
+}  // namespace
+}  // namespace scanner
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_mobile_devices");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
