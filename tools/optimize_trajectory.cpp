@@ -57,6 +57,7 @@ const char* const kUsage =
     "  --scale-sigma-percent S      its velocity scale error's (5)\n"
     "  --stretch-m M         the report's stretches of path, metres (1)\n"
     "  --fixed-mount         keep the mount's angles as given\n"
+    "  --time-offset         estimate the time offset between camera and navigation too\n"
     "  --true-path FILE      the simulator's truth_dir/base_truth.csv: print the path's errors\n"
     "  --true-mount FILE     the simulator's truth_dir/mount_truth.yaml: print the mount's\n";
 
@@ -64,7 +65,7 @@ const char* const kUsage =
 
 int main(int argc, char** argv) {
   using namespace scanner;
-  const tools::ToolArgs args(argc, argv, kUsage, {"fixed-mount"},
+  const tools::ToolArgs args(argc, argv, kUsage, {"fixed-mount", "time-offset"},
                              {"cloud", "bag", "output", "mount", "report", "knot-spacing-s", "radii-mm", "max-iterations", "stretch-m",
                               "position-walk-mm", "heading-walk-deg", "attitude-walk-deg",
                               "heading-bias-sigma-deg", "scale-sigma-percent",
@@ -106,6 +107,7 @@ int main(int argc, char** argv) {
     }
   }
   options.estimate_mount = !args.has("fixed-mount");
+  options.estimate_time_offset = args.has("time-offset");
 
   MobileScan scan;
   std::vector<PathPose> true_path;

@@ -27,6 +27,9 @@ namespace {
 constexpr double kDeg = kPi / 180.0;
 constexpr double kSameTime_s = 1e-6;  // a point's time is its frame's, to the digit
 constexpr int kGlobal = 2;            // heading bias (rad), velocity scale error
+// The parameters in the order of the curvature's rows: kGlobal, the time offset (s), the mount's
+// rotation (3), then kKnot per knot.
+constexpr int kOffsetRow = kGlobal, kMountRow = kGlobal + 1, kKnotRow = kGlobal + 4;
 constexpr int kKnot = 6;              // rho (rad, vehicle frame), w (m, world frame)
 
 // What a frame contributes, fixed during the solve.
@@ -34,6 +37,8 @@ struct Frame {
   double t = 0.0;
   Eigen::Matrix3d nav_R = Eigen::Matrix3d::Identity();  // the navigation's vehicle attitude
   Vector3 nav_x_rel = Vector3::Zero();                   // its position less the start's
+  Vector3 nav_v = Vector3::Zero();      // its velocity (world) and angular velocity (vehicle),
+  Vector3 nav_w = Vector3::Zero();      // for the time offset between camera and navigation
   int knot = 0;                                          // the knots around t: knot, knot + 1
   double a = 0.0;                                        // and the weight of knot + 1
   Rigid3 placed_base = Rigid3::Identity();
@@ -47,7 +52,8 @@ struct Model {
 
 // A point of the scanner's base (p) where the corrected path puts it at frame f.
 template <typename T>
-void placePoint(const Model& m, const Frame& f, const T* g, const T* theta, const T* k0,
+void placePoint(const Model& m, const Frame& f, const T* g, const T* offset, const T* theta,
+                const T* k0,
                 const T* k1, const double* p, T* out) {
   const T pb[3] = {T(p[0]), T(p[1]), T(p[2])};
   T q[3], r[3];
@@ -58,14 +64,18 @@ void placePoint(const Model& m, const Frame& f, const T* g, const T* theta, cons
   }
   const T a(f.a);
   const T one_a(1.0 - f.a);
-  const T rho[3] = {one_a * k0[0] + a * k1[0], one_a * k0[1] + a * k1[1],
-                    one_a * k0[2] + a * k1[2]};
+  // The navigation at the frame's time + dt, to first order: its attitude turned on by
+  // its angular velocity, its position moved on by its velocity.
+  const T& dt = offset[0];
+  const T rho[3] = {one_a * k0[0] + a * k1[0] + T(f.nav_w[0]) * dt,
+                    one_a * k0[1] + a * k1[1] + T(f.nav_w[1]) * dt,
+                    one_a * k0[2] + a * k1[2] + T(f.nav_w[2]) * dt};
   ceres::AngleAxisRotatePoint(rho, r, q);
   const T scale = T(1.0) + g[1];
   T v[3];
   for (int i = 0; i < 3; ++i) {
     v[i] = f.nav_R(i, 0) * q[0] + f.nav_R(i, 1) * q[1] + f.nav_R(i, 2) * q[2] +
-           T(f.nav_x_rel[i]) / scale;
+           (T(f.nav_x_rel[i]) + T(f.nav_v[i]) * dt) / scale;
   }
   using std::cos;
   using std::sin;
@@ -87,11 +97,11 @@ struct PairCost {
   Vector3 pa, pb, n0;
   double inv_sigma;
   template <typename T>
-  bool operator()(const T* g, const T* theta, const T* ka0, const T* ka1, const T* kb0,
-                  const T* kb1, T* residual) const {
+  bool operator()(const T* g, const T* offset, const T* theta, const T* ka0, const T* ka1,
+                  const T* kb0, const T* kb1, T* residual) const {
     T qa[3], qb[3];
-    placePoint(*model, *fa, g, theta, ka0, ka1, pa.data(), qa);
-    placePoint(*model, *fb, g, theta, kb0, kb1, pb.data(), qb);
+    placePoint(*model, *fa, g, offset, theta, ka0, ka1, pa.data(), qa);
+    placePoint(*model, *fb, g, offset, theta, kb0, kb1, pb.data(), qb);
     using std::cos;
     using std::sin;
     const T c = cos(g[0]), s = sin(g[0]);
@@ -166,6 +176,7 @@ class Grid {
 
 struct Parameters {
   double g[kGlobal] = {0.0, 0.0};
+  double offset[1] = {0.0};
   double theta[3] = {0.0, 0.0, 0.0};
   std::vector<double> knots;  // kKnot per knot
   double* knot(int k) { return knots.data() + static_cast<size_t>(k) * kKnot; }
@@ -174,7 +185,8 @@ struct Parameters {
 
 Vector3 placed(const Model& m, const Frame& f, const Parameters& x, const Vector3& p) {
   Vector3 out;
-  placePoint(m, f, x.g, x.theta, x.knot(f.knot), x.knot(f.knot + 1), p.data(), out.data());
+  placePoint(m, f, x.g, x.offset, x.theta, x.knot(f.knot), x.knot(f.knot + 1), p.data(),
+             out.data());
   return out;
 }
 
@@ -228,6 +240,7 @@ void validate(const TrajectoryOptimizationOptions& o) {
   positive(o.knot_spacing_s, "knot_spacing_s");
   positive(o.heading_bias_sigma_deg, "heading_bias_sigma_deg");
   positive(o.scale_error_sigma, "scale_error_sigma");
+  positive(o.time_offset_sigma_s, "time_offset_sigma_s");
   positive(o.attitude_sigma_deg, "attitude_sigma_deg");
   positive(o.attitude_walk_deg_per_sqrt_s, "attitude_walk_deg_per_sqrt_s");
   positive(o.heading_walk_deg_per_sqrt_s, "heading_walk_deg_per_sqrt_s");
@@ -292,6 +305,16 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
     const double u = (t - t0) / o.knot_spacing_s;
     f.knot = std::min(static_cast<int>(std::floor(u)), knots - 2);
     f.a = u - f.knot;
+  }
+  // The navigation's velocities at each frame, from its neighbours (central differences).
+  for (size_t k = 0; k < frames.size() && frames.size() > 1; ++k) {
+    const Frame& p = frames[k == 0 ? 0 : k - 1];
+    const Frame& n = frames[k + 1 == frames.size() ? k : k + 1];
+    const double span = n.t - p.t;
+    if (!(span > 0.0)) continue;
+    frames[k].nav_v = (n.nav_x_rel - p.nav_x_rel) / span;
+    const Eigen::AngleAxisd turn(p.nav_R.transpose() * n.nav_R);
+    frames[k].nav_w = turn.axis() * turn.angle() / span;
   }
   // Each point in the base's frame, with its frame.
   std::vector<Vector3> in_base(scan.points.size());
@@ -389,19 +412,21 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
     auto problem = std::make_unique<ceres::Problem>(po);
     std::vector<ceres::ResidualBlockId> pair_blocks, prior_blocks;
     problem->AddParameterBlock(x.g, kGlobal);
+    problem->AddParameterBlock(x.offset, 1);
     problem->AddParameterBlock(x.theta, 3);
     for (int k = 0; k < knots; ++k) problem->AddParameterBlock(x.knot(k), kKnot);
     if (!o.estimate_mount) problem->SetParameterBlockConstant(x.theta);
+    if (!o.estimate_time_offset) problem->SetParameterBlockConstant(x.offset);
     for (const Pair& p : pairs) {
       const Frame& fa = frames[frame_of[p.a]];
       const Frame& fb = frames[frame_of[p.b]];
       // The normal before the heading's correction: Rz(b) n.
       const double c = std::cos(x.g[0]), sn = std::sin(x.g[0]);
       const Vector3 n0(c * p.n.x() - sn * p.n.y(), sn * p.n.x() + c * p.n.y(), p.n.z());
-      auto* cost = new ceres::AutoDiffCostFunction<PairCost, 1, kGlobal, 3, kKnot, kKnot, kKnot,
+      auto* cost = new ceres::AutoDiffCostFunction<PairCost, 1, kGlobal, 1, 3, kKnot, kKnot, kKnot,
                                                    kKnot>(
           new PairCost{&model, &fa, &fb, in_base[p.a], in_base[p.b], n0, 1.0 / o.point_sigma_m});
-      pair_blocks.push_back(problem->AddResidualBlock(cost, &loss, x.g, x.theta,
+      pair_blocks.push_back(problem->AddResidualBlock(cost, &loss, x.g, x.offset, x.theta,
                                                       x.knot(fa.knot), x.knot(fa.knot + 1),
                                                       x.knot(fb.knot), x.knot(fb.knot + 1)));
     }
@@ -410,6 +435,10 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
                                         1.0 / o.scale_error_sigma}};
       prior_blocks.push_back(problem->AddResidualBlock(
           new ceres::AutoDiffCostFunction<PriorCost<kGlobal>, kGlobal, kGlobal>(g), nullptr, x.g));
+      prior_blocks.push_back(problem->AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PriorCost<1>, 1, 1>(
+              new PriorCost<1>{{1.0 / o.time_offset_sigma_s}}),
+          nullptr, x.offset));
       const double m = 1.0 / (o.mount_sigma_deg * kDeg);
       prior_blocks.push_back(problem->AddResidualBlock(
           new ceres::AutoDiffCostFunction<PriorCost<3>, 3, 3>(new PriorCost<3>{{m, m, m}}),
@@ -441,17 +470,20 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
          << (summary.termination_type == ceres::CONVERGENCE ? "converged" : "not converged")
          << "); heading bias "
          << fixed(x.g[0] / kDeg, 3) << " deg, scale error " << fixed(100.0 * x.g[1], 3)
-         << " %, mount correction [" << fixed(x.theta[0] / kDeg, 3) << ", "
+         << " %, " << (o.estimate_time_offset ? "time offset " + fixed(1e3 * x.offset[0], 2) + " ms, " : "")
+         << "mount correction [" << fixed(x.theta[0] / kDeg, 3) << ", "
          << fixed(x.theta[1] / kDeg, 3) << ", " << fixed(x.theta[2] / kDeg, 3) << "] deg";
     result.log.push_back(line.str());
     if (round + 1 == o.radius_schedule_m.size()) {
       // The problem's curvature: the overlap's alone, and the prior's.
-      std::vector<double*> blocks = {x.g, x.theta};
+      std::vector<double*> blocks = {x.g, x.offset, x.theta};
       for (int k = 0; k < knots; ++k) blocks.push_back(x.knot(k));
-      const int size = kGlobal + 3 + knots * kKnot;
+      const int size = kKnotRow + knots * kKnot;
       const Eigen::MatrixXd h_overlap = curvature(*problem, pair_blocks, blocks, size);
       Eigen::MatrixXd h_prior = curvature(*problem, prior_blocks, blocks, size);
-      if (!o.estimate_mount) h_prior.block(kGlobal, kGlobal, 3, 3) += Eigen::Matrix3d::Identity() * 1e12;
+      // A block held constant: a prior of no uncertainty, whatever its columns hold.
+      if (!o.estimate_mount) h_prior.block(kMountRow, kMountRow, 3, 3) += Eigen::Matrix3d::Identity() * 1e12;
+      if (!o.estimate_time_offset) h_prior(kOffsetRow, kOffsetRow) += 1e12;
       const Eigen::MatrixXd prior_cov =
           h_prior.llt().solve(Eigen::MatrixXd::Identity(size, size));
       const Eigen::MatrixXd post_cov =
@@ -462,7 +494,8 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
       };
       result.heading_bias = obs(0, kDeg);
       result.scale = obs(1, 1.0);
-      for (int c = 0; c < 3; ++c) result.mount[c] = obs(kGlobal + c, kDeg);
+      result.time_offset = obs(kOffsetRow, 1.0);
+      for (int c = 0; c < 3; ++c) result.mount[c] = obs(kMountRow + c, kDeg);
       // Stretches of path.
       const double total = length.back();
       const int stretches = std::max(1, static_cast<int>(std::ceil(total / o.stretch_m - 1e-9)));
@@ -488,7 +521,7 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
         }
         for (int k = frames[first].knot; k <= frames[last].knot + 1; ++k) {
           for (int c = 0; c < 3; ++c) {
-            const int base = kGlobal + 3 + k * kKnot;
+            const int base = kKnotRow + k * kKnot;
             const Observability r = obs(base + c, kDeg), t = obs(base + 3 + c, 1.0);
             if (r.posterior_sigma >= rep.attitude[c].posterior_sigma) rep.attitude[c] = r;
             if (t.posterior_sigma >= rep.position[c].posterior_sigma) rep.position[c] = t;
@@ -516,6 +549,8 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
   }
   result.heading_bias_deg = x.g[0] / kDeg;
   result.scale_error = x.g[1];
+  result.time_offset_s = x.offset[0];
+  result.time_offset_estimated = o.estimate_time_offset;
   Rigid3 correction = Rigid3::Identity();
   Eigen::Matrix3d rotation;
   ceres::AngleAxisToRotationMatrix(x.theta, ceres::ColumnMajorAdapter3x3(rotation.data()));
@@ -555,8 +590,13 @@ std::string toText(const TrajectoryOptimizationResult& r) {
     << " mm RMS before, " << fixed(r.final_rms_mm, 2) << " mm after\n"
     << "heading bias " << fixed(r.heading_bias_deg, 3) << " deg " << obs(r.heading_bias, 3)
     << "; velocity scale error " << fixed(100.0 * r.scale_error, 3) << " % "
-    << obs(Observability{100 * r.scale.prior_sigma, 100 * r.scale.posterior_sigma}, 3) << "\n"
-    << "mount correction (roll, pitch, yaw) " << fixed(r.mount_correction_rpy_deg.x(), 3) << " "
+    << obs(Observability{100 * r.scale.prior_sigma, 100 * r.scale.posterior_sigma}, 3) << "\n";
+  if (r.time_offset_estimated) {
+    s << "time offset, camera to navigation " << fixed(1e3 * r.time_offset_s, 2) << " ms "
+      << obs(Observability{1e3 * r.time_offset.prior_sigma, 1e3 * r.time_offset.posterior_sigma}, 2)
+      << "\n";
+  }
+  s << "mount correction (roll, pitch, yaw) " << fixed(r.mount_correction_rpy_deg.x(), 3) << " "
     << obs(r.mount[0], 3) << ", " << fixed(r.mount_correction_rpy_deg.y(), 3) << " "
     << obs(r.mount[1], 3) << ", " << fixed(r.mount_correction_rpy_deg.z(), 3) << " "
     << obs(r.mount[2], 3) << " deg\n\n";
@@ -592,6 +632,9 @@ std::string toJson(const TrajectoryOptimizationResult& r) {
     << r.final_rms_mm << ",\n  \"heading_bias_deg\": " << r.heading_bias_deg
     << ",\n  \"heading_bias\": " << obs(r.heading_bias) << ",\n  \"scale_error\": "
     << r.scale_error << ",\n  \"scale\": " << obs(r.scale)
+    << ",\n  \"time_offset_estimated\": " << (r.time_offset_estimated ? "true" : "false")
+    << ",\n  \"time_offset_s\": " << r.time_offset_s << ",\n  \"time_offset\": "
+    << obs(r.time_offset)
     << ",\n  \"mount_correction_rpy_deg\": [" << r.mount_correction_rpy_deg.x() << ", "
     << r.mount_correction_rpy_deg.y() << ", " << r.mount_correction_rpy_deg.z()
     << "],\n  \"mount\": [" << obs(r.mount[0]) << ", " << obs(r.mount[1]) << ", "

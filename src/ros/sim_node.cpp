@@ -164,6 +164,7 @@ SimNode::SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const SimNodeOp
                                              : sim::loadNavigationErrors(options_.navigation_path);
     navigation_ = sim::navigationSamples(*trajectory_, errors);
     navigation_latency_s_ = errors.latency_s;
+    navigation_time_offset_s_ = errors.time_offset_s;
     navigation_faults_ = errors.faults;
     t_end_ = start + trajectory_->durationS();
   }
@@ -342,7 +343,7 @@ void SimNode::publishNavigation(double t) {
     if (!faults.published(n.t_s)) continue;
     Rigid3 pose = n.odom_T_vehicle;
     if (faults.jump_at_s >= 0 && n.t_s >= faults.jump_at_s) pose.translation() += faults.jump_m;
-    double stamp = start + n.t_s;
+    double stamp = start + n.t_s + navigation_time_offset_s_;
     if (faults.backwards_at_s >= 0 && n.t_s >= faults.backwards_at_s && !stepped_back_) {
       stamp -= faults.backwards_by_s;  // one sample from a clock that stepped back
       stepped_back_ = true;

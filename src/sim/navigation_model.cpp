@@ -20,6 +20,7 @@ NavigationErrors parseNavigationErrors(const std::string& yaml_text, const std::
   e.position_walk_m_per_sqrt_s =
       root.nonNegative("position_walk_m_per_sqrt_s", e.position_walk_m_per_sqrt_s);
   e.latency_s = root.inRange("latency_s", 0.0, 10.0, e.latency_s);
+  e.time_offset_s = root.inRange("time_offset_s", -1.0, 1.0, e.time_offset_s);
   e.seed = static_cast<uint64_t>(root.integerInRange("seed", 0, 1 << 30, static_cast<int>(e.seed)));
   if (root.defined("faults")) {
     StrictMap f = root.map("faults");

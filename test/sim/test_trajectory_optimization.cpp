@@ -48,21 +48,24 @@ struct Fixture {
   TrajectoryOptimizationResult result;
 };
 
-// A 3 m tow past the pipe's end, the crate and into the opening of the wall.
-const Fixture& fixture() {
-  static const std::unique_ptr<Fixture> f = [] {
+// A 3 m tow past the pipe's end, the crate and into the opening of the wall: its body's yaw
+// wobble, the navigation's clock ahead of the camera's by time_offset_s, and the solve's options.
+std::unique_ptr<Fixture> makeFixture(double wobble_deg, double time_offset_s,
+                                     const TrajectoryOptimizationOptions& options) {
+  {
     auto f = std::make_unique<Fixture>();
     f->scene = sim::loadScene(kConfig + "/scenes/towing_tank.yaml");
     const sim::RigConfig rig = sim::loadRig(kConfig + "/sim_rig.yaml");
     f->truth = sim::parseTrajectory(
         "type: linear\nstart: [2.5, 0, 0]\nend: [5.5, 0, 0]\nspeed_m_s: 0.1\n"
         "sway_m: {amplitude: 0.02, period_s: 12.0}\n"
-        "yaw_wobble_deg: {amplitude: 0.5, period_s: 9.0}\n"
+        "yaw_wobble_deg: {amplitude: " + std::to_string(wobble_deg) + ", period_s: 9.0}\n"
         "mount: {translation_m: [0, 0, -0.3], rpy_deg: [0, 0, 0]}\n"
         "boresight_error_deg: [1.0, 1.0, 1.0]\n",
         "test trajectory");
-    const sim::NavigationErrors errors =
+    sim::NavigationErrors errors =
         sim::loadNavigationErrors(kConfig + "/navigation/dvl_ins_issue17.yaml");
+    errors.time_offset_s = time_offset_s;
     const std::vector<sim::NavigationSample> nav = sim::navigationSamples(f->truth, errors);
     const sim::Renderer renderer(f->scene, rig);
     const CameraModel& camera = renderer.camera();
@@ -88,7 +91,8 @@ const Fixture& fixture() {
         }
       }
       const auto hits = renderer.surfaceHits(spec, rays);
-      const Rigid3 placed_base = navigationAt(nav, t) * f->truth.nominal_mount;
+      // The sample stamped t measured the vehicle at t - time_offset_s.
+      const Rigid3 placed_base = navigationAt(nav, t - time_offset_s) * f->truth.nominal_mount;
       PlacedFrame frame;
       frame.time_s = t;
       frame.joint_angle_rad = kJoint_rad;
@@ -111,10 +115,29 @@ const Fixture& fixture() {
       f->scan.path.push_back({t, placed_base});
       f->true_path.push_back({t, spec.scene_T_base});
     }
-    f->result = optimizeTrajectory(f->scan, TrajectoryOptimizationOptions{});
+    f->result = optimizeTrajectory(f->scan, options);
     for (const std::string& line : f->result.log) std::printf("  %s\n", line.c_str());
     std::printf("%s", toText(f->result).c_str());
     return f;
+  }
+}
+
+// The reference tow's half-degree wobble, the navigation on the camera's clock.
+const Fixture& fixture() {
+  static const std::unique_ptr<Fixture> f = makeFixture(0.5, 0.0, {});
+  return *f;
+}
+
+// A body that yaws 5 degrees, the navigation stamped 40 ms late; the solve told the
+// navigation's stated walks (config/navigation/dvl_ins_issue17.yaml) and asked for the offset.
+const Fixture& weavingFixture() {
+  static const std::unique_ptr<Fixture> f = [] {
+    TrajectoryOptimizationOptions o;
+    o.estimate_time_offset = true;
+    o.position_walk_m_per_sqrt_s = 0.0005;
+    o.heading_walk_deg_per_sqrt_s = 0.01;
+    o.attitude_walk_deg_per_sqrt_s = 0.005;
+    return makeFixture(5.0, 0.04, o);
   }();
   return *f;
 }
@@ -183,6 +206,26 @@ TEST(TrajectoryOptimization, TheMountIsFoundAndTheReportSaysWhatTheOverlapCannot
   size_t pairs = 0;
   for (const StretchReport& s : f.result.stretches) pairs += s.pairs;
   EXPECT_EQ(pairs, f.result.pairs);
+}
+
+// The turns of a weaving body observe what a straight tow cannot: the time offset between camera
+// and navigation (where the path turns, the pose of the wrong moment is turned wrong) and the
+// mount's roll about the path.
+TEST(TrajectoryOptimization, AWeavingTowObservesTheTimeOffsetAndTheMountsRoll) {
+  const Fixture& f = weavingFixture();
+  ASSERT_TRUE(f.result.time_offset_estimated);
+  std::printf("time offset %.2f ms +- %.2f (true 40 ms)\n", 1e3 * f.result.time_offset_s,
+              1e3 * f.result.time_offset.posterior_sigma);
+  EXPECT_NEAR(f.result.time_offset_s, 0.04, 0.01);
+  EXPECT_TRUE(f.result.time_offset.observed());
+  const Vector3 left = rpyDegOf(f.result.vehicle_T_base.linear().transpose() *
+                                f.truth.trueMount().linear());
+  std::printf("mount error after (roll, pitch, yaw): %.3f %.3f %.3f deg\n", left.x(), left.y(),
+              left.z());
+  EXPECT_LT(left.cwiseAbs().maxCoeff(), 0.1);
+  // Held, the offset is not estimated: it stays 0, and the reference tow's fixture says so.
+  EXPECT_FALSE(fixture().result.time_offset_estimated);
+  EXPECT_EQ(fixture().result.time_offset_s, 0.0);
 }
 
 }  // namespace

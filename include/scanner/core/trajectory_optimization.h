@@ -4,8 +4,9 @@
 // for with Ceres:
 //
 //   - the navigation's error model, as the simulator's and a DVL-aided INS's: a heading bias b
-//     (turning both the attitude and the dead-reckoned displacement about the start) and a
-//     velocity scale error s, one each for the scan; and, continuous in time, knots every
+//     (turning both the attitude and the dead-reckoned displacement about the start), a
+//     velocity scale error s and, when asked, a time offset dt between camera and navigation,
+//     one each for the scan; and, continuous in time, knots every
 //     knot_spacing_s of a small attitude correction rho (in the vehicle's frame) and a position
 //     correction w (in the world's), interpolated linearly between knots. The corrected vehicle:
 //       R(t) = Rz(-b) R_nav(t) Exp(rho(t)),
@@ -50,6 +51,11 @@ struct TrajectoryOptimizationOptions {
   // The navigation's stated uncertainty.
   double heading_bias_sigma_deg = 1.0;
   double scale_error_sigma = 0.05;
+  // The time offset between camera and navigation (the navigation's pose stamped t + dt is the
+  // one of the camera's t), estimated when asked: at a constant speed and heading it is a shift
+  // along the path that the overlap cannot see; turns observe it.
+  bool estimate_time_offset = false;
+  double time_offset_sigma_s = 0.05;
   double attitude_sigma_deg = 0.02;            // rho at the start
   double attitude_walk_deg_per_sqrt_s = 0.02;  // rho's random walk about x and y (roll, pitch)
   double heading_walk_deg_per_sqrt_s = 0.02;   // and about z (yaw)
@@ -102,7 +108,9 @@ struct TrajectoryOptimizationResult {
   Observability mount[3];                              // degrees
   double heading_bias_deg = 0.0;
   double scale_error = 0.0;
-  Observability heading_bias, scale;
+  bool time_offset_estimated = false;
+  double time_offset_s = 0.0;       // estimate_time_offset: the estimate; else 0
+  Observability heading_bias, scale, time_offset;
   size_t knots = 0;
   size_t pairs = 0;                 // residuals of the final association
   double initial_rms_mm = 0.0;      // of those residuals' distances, before and after

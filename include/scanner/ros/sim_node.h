@@ -161,6 +161,7 @@ class SimNode {
   std::unique_ptr<sim::Trajectory> trajectory_;
   std::vector<sim::NavigationSample> navigation_;
   double navigation_latency_s_ = 0.0;
+  double navigation_time_offset_s_ = 0.0;
   sim::NavigationErrors::Faults navigation_faults_;
   bool stepped_back_ = false;  // the backwards fault's sample has gone
   size_t next_navigation_ = 0, next_truth_ = 0;

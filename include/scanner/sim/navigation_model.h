@@ -22,6 +22,8 @@ struct NavigationErrors {
   double heading_walk_deg_per_sqrt_s = 0.0;  // random walk of the heading error
   double position_walk_m_per_sqrt_s = 0.0;   // random walk of the position, each axis
   double latency_s = 0.0;                // a sample arrives this long after its time
+  double time_offset_s = 0.0;            // and is stamped this much later than its time (the
+                                         // navigation's clock ahead of the camera's)
   uint64_t seed = 1;                     // of the random walks
   // Faults of the stream, for the pipeline's handling of bad navigation (`faults:` in the file;
   // times from the trajectory's start; a negative time: none).
