@@ -40,6 +40,7 @@
   <depend>libapriltag-dev</depend>
   <depend>libpcl-all-dev</depend>
   <exec_depend>rviz</exec_depend>
+  <exec_depend>topic_tools</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>

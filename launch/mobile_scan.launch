@@ -30,8 +30,9 @@
   <arg name="laser_port" default="/dev/ttyACM1" doc="hardware: the laser channel's port"/>
   <arg name="joint_port" default="/dev/ttyACM2" doc="hardware: the joint channel's port"/>
   <arg name="exposure_us" default="400" doc="hardware: exposure (the trigger pulse's width), us"/>
-  <arg name="navigation_topic" default="/nav/odometry"
-       doc="hardware: the vehicle's navigation (nav_msgs/Odometry, world_frame -> vehicle_frame)"/>
+  <arg name="navigation_topic" default="nav/odometry"
+       doc="hardware: the vehicle's navigation (nav_msgs/Odometry, world_frame -> vehicle_frame),
+            relayed onto nav/odometry, which the accumulator reads and a bag records"/>
   <arg name="world_frame" default="odom" doc="the navigation's world frame"/>
   <arg name="vehicle_frame" default="vehicle" doc="the navigation's vehicle frame (child_frame_id)"/>
   <arg name="scene" default="$(find scanner)/config/scenes/towing_tank.yaml"
@@ -41,8 +42,10 @@
   <arg name="navigation" default="$(find scanner)/config/navigation/dvl_ins_issue17.yaml"
        doc="sim: the navigation's errors (sim/navigation_model.h); empty: none"/>
   <arg name="rig" default="$(find scanner)/config/sim_rig.yaml" doc="sim: rig YAML"/>
-  <arg name="calibration" default="$(find scanner)/config/calibration_sim_truth.yaml"
-       doc="the calibration the pipeline uses; the default is the simulator's true one"/>
+  <arg name="calibration"
+       default="$(eval find('scanner') + '/config/calibration_sim_truth.yaml' if sim else '')"
+       doc="the calibration the pipeline uses; in the simulator its true one by default, on the
+            vehicle required (the scanner's own)"/>
   <arg name="mount" default="$(find scanner)/config/mounts/towing_carriage.yaml"
        doc="the scanner on the vehicle as the pipeline is told (vehicle -> scanner_base)"/>
   <arg name="output" default="$(env HOME)/.ros/scanner/mobile_scan.ply"
@@ -110,6 +113,12 @@
     <arg name="wait_for_stages" value="[line_extractor, triangulator, accumulator]"/>
   </include>
 
+  <!-- The vehicle's navigation onto nav/odometry: the accumulator reads it there and a bag
+       records it there, as reconstruct_bag expects. -->
+  <node if="$(eval not sim and navigation_topic.lstrip('/') != 'nav/odometry')" pkg="topic_tools"
+        type="relay" name="navigation_relay" args="$(arg navigation_topic) nav/odometry"
+        clear_params="true"/>
+
   <include file="$(find scanner)/launch/line_extractor.launch">
     <arg name="manager" value="scanner_manager"/>
     <arg name="min_signal" value="$(arg min_signal)"/>
@@ -130,7 +139,6 @@
     <param name="vehicle_frame" value="$(arg vehicle_frame)"/>
     <!-- The vehicle's poses from its odometry, put into the accumulator's own tf buffer. -->
     <param name="odometry_tf" value="$(eval not sim)"/>
-    <remap unless="$(arg sim)" from="nav/odometry" to="$(arg navigation_topic)"/>
     <param name="mount" value="$(arg mount)"/>
     <param name="revolutions" value="0"/>
     <param name="standstill_deg" value="0"/>

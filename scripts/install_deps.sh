@@ -13,7 +13,7 @@ PACKAGES=(
   libpcl-ros-dev libpcl-conversions-dev libcv-bridge-dev libimage-transport-dev
   librosbag-dev libnodelet-dev pluginlib-dev libdiagnostic-updater-dev libmessage-filters-dev
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
-  libsensor-msgs-dev libnav-msgs-dev libstd-msgs-dev libstd-srvs-dev python3-rostest python3-roslaunch rosbash rviz
+  libsensor-msgs-dev libnav-msgs-dev libstd-msgs-dev libstd-srvs-dev python3-rostest python3-roslaunch rosbash topic-tools rviz
   # the command-line tools the README and the tests use on the nodes' services and topics
   python3-rosservice python3-rostopic python3-rosparam python3-rosnode python3-std-srvs
   # libraries

@@ -253,6 +253,7 @@ YAML::Node parseYaml(const std::string& text, const std::string& source) {
 }
 
 std::string readTextFile(const std::string& path, const std::string& what) {
+  if (path.empty()) throw ConfigError("no " + what + " is given (an empty path); give its path");
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open the " + what + "; check the path");
   std::stringstream buffer;

@@ -1,6 +1,7 @@
 #include "scanner/ros/joint_driver_node.h"
 
 #include <cmath>
+#include <sstream>
 
 #include <sensor_msgs/JointState.h>
 
@@ -45,8 +46,11 @@ JointDriverOptions readJointDriverOptions(const ros::NodeHandle& private_nh) {
   const double hold = p.inRange("hold_deg", std::nan(""), -3600.0, 3600.0);
   if (!std::isnan(hold)) o.hold_deg = hold;
   o.swing_deg = p.inRange("swing_deg", o.swing_deg, 0.0, 360.0);
-  o.swing_speed_deg_s =
-      p.inRange("swing_speed_deg_s", o.swing_speed_deg_s, 0.01, o.max_speed_deg_s);
+  o.swing_speed_deg_s = p.inRange("swing_speed_deg_s", o.swing_speed_deg_s, 0.01, 360.0);
+  if (o.swing_deg > 0.0 && o.swing_speed_deg_s > o.max_speed_deg_s) {
+    throw std::invalid_argument("parameter 'swing_speed_deg_s' exceeds 'max_speed_deg_s' (" +
+                                std::to_string(o.max_speed_deg_s) + ")");
+  }
   if (o.hold_deg && o.sweep_speed_deg_s != 0.0) {
     throw std::invalid_argument("'hold_deg' holds the joint (or swings it, with 'swing_deg') and "
                                 "'sweep_speed_deg_s' turns it round: give one of them");
@@ -124,7 +128,15 @@ void JointDriverNode::onDeviceEvent(const scanner_fw::Frame& frame) {
 }
 
 void JointDriverNode::supervise(bool fresh) {
-  if (fresh) limits_sent_ = false;
+  if (fresh) {
+    limits_sent_ = false;
+    if (options_.hold_deg) {
+      // A device that came back may have restarted: home (if asked) and hold again.
+      swing_end_.reset();
+      hold_homed_ = false;
+      start_done_ = false;
+    }
+  }
   std::string error;
   if (!limits_sent_) {
     if (!jointLimits(channel_->link(), degToRad(options_.max_speed_deg_s), degToRad(options_.max_accel_deg_s2),
@@ -136,18 +148,17 @@ void JointDriverNode::supervise(bool fresh) {
   }
   if (start_done_ && !options_.hold_deg) return;
   std::optional<double> first;
-  double position, speed;
+  double position;
   uint8_t flags;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     first = first_sample_s_;
     position = position_rad_;
-    speed = speed_rad_s_;
     flags = flags_;
   }
   if (!first) return;
   if (options_.hold_deg) {
-    hold(position, speed, flags);
+    hold(position, flags);
     return;
   }
   if (options_.home_on_start) {
@@ -179,28 +190,54 @@ void JointDriverNode::supervise(bool fresh) {
   }
 }
 
-void JointDriverNode::hold(double position, double speed, uint8_t flags) {
+void JointDriverNode::hold(double position, uint8_t flags) {
+  if (operator_took_over_) return;
   std::string error;
   if (options_.home_on_start && !hold_homed_) {
     if (!start_done_) {
       JointCommand home;
       home.mode = JointCommand::HOME;
-      if (!execute(home, &error)) ROS_WARN_STREAM("joint_driver: cannot home: " << error);
+      if (!execute(home, &error)) {
+        ROS_WARN_STREAM_THROTTLE(5.0, "joint_driver: cannot home (trying again): " << error);
+        return;
+      }
       start_done_ = true;
       return;
     }
     // Homed and at rest at the encoder's zero: then to the held angle.
-    if (!(flags & scanner_fw::kJointHomed) || (flags & scanner_fw::kJointMoving)) return;
+    if (!(flags & scanner_fw::kJointHomed) || !(flags & scanner_fw::kJointAtTarget) ||
+        (flags & scanner_fw::kJointMoving)) {
+      return;
+    }
     hold_homed_ = true;
   }
   const double ends[2] = {degToRad(*options_.hold_deg),
                           degToRad(*options_.hold_deg + options_.swing_deg)};
-  const double arrived = 1.5 * 2.0 * kPi / std::ldexp(1.0, options_.encoder_bits);
   int next = 0;
   if (swing_end_) {
-    const bool at_end = std::abs(position - ends[*swing_end_]) < arrived && speed == 0.0;
-    if (!at_end || options_.swing_deg <= 0.0) return;
-    next = 1 - *swing_end_;
+    // Arrived: the firmware says so, and the encoder agrees (a flag of the last move, sent
+    // before this one was taken, is not this one's).
+    const bool at_rest = !(flags & scanner_fw::kJointMoving);
+    const bool near = std::abs(position - ends[*swing_end_]) < degToRad(0.5);
+    const bool arrived = at_rest && near && (flags & scanner_fw::kJointAtTarget);
+    if (!arrived) {
+      // At rest elsewhere (the link's watchdog stopped it, or the device restarted): the move
+      // again, once it has stayed so for a second.
+      const double now = ros::WallTime::now().toSec();
+      if (!at_rest || near) {
+        resting_since_s_.reset();
+        return;
+      }
+      if (!resting_since_s_) resting_since_s_ = now;
+      if (now - *resting_since_s_ < 1.0) return;
+      ROS_WARN_STREAM("joint_driver: the joint rests at " << radToDeg(position) << " deg, not at "
+                      << radToDeg(ends[*swing_end_]) << " deg where it was sent; sending it again");
+      resting_since_s_.reset();
+      next = *swing_end_;
+    } else {
+      if (options_.swing_deg <= 0.0) return;
+      next = 1 - *swing_end_;
+    }
   }
   JointCommand move;
   move.mode = JointCommand::POSITION;
@@ -213,13 +250,13 @@ void JointDriverNode::hold(double position, double speed, uint8_t flags) {
     return;
   }
   if (!swing_end_) {
-    ROS_INFO_STREAM("joint_driver: holding the joint at "
-                    << *options_.hold_deg << " deg"
-                    << (options_.swing_deg > 0.0
-                            ? ", then swinging it " + std::to_string(options_.swing_deg) +
-                                  " deg and back at " +
-                                  std::to_string(options_.swing_speed_deg_s) + " deg/s"
-                            : std::string()));
+    std::ostringstream swing;
+    if (options_.swing_deg > 0.0) {
+      swing << ", then swinging it " << options_.swing_deg << " deg and back at "
+            << options_.swing_speed_deg_s << " deg/s";
+    }
+    ROS_INFO_STREAM("joint_driver: holding the joint at " << *options_.hold_deg << " deg"
+                                                          << swing.str());
   }
   swing_end_ = next;
   start_done_ = true;
@@ -271,6 +308,7 @@ bool JointDriverNode::execute(const JointCommand& c, std::string* error) {
 
 void JointDriverNode::onCommand(const JointCommand::ConstPtr& command) {
   std::string error;
+  takeOver("a command on " + command_sub_.getTopic());
   if (!execute(*command, &error)) {
     std::lock_guard<std::mutex> lock(mutex_);
     ++refused_;
@@ -280,7 +318,14 @@ void JointDriverNode::onCommand(const JointCommand::ConstPtr& command) {
   }
 }
 
+void JointDriverNode::takeOver(const std::string& by) {
+  if (!options_.hold_deg || operator_took_over_.exchange(true)) return;
+  ROS_WARN_STREAM("joint_driver: " << by << " takes the joint over: it is no longer held at "
+                                   << *options_.hold_deg << " deg (restart the node to hold it)");
+}
+
 bool JointDriverNode::onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  takeOver("the home service");
   JointCommand home;
   home.mode = JointCommand::HOME;
   std::string error;
@@ -290,6 +335,7 @@ bool JointDriverNode::onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Res
 }
 
 bool JointDriverNode::onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  takeOver("the stop service");
   std::string error;
   res.success = jointStop(channel_->link(), &error);
   res.message = res.success ? "stopping" : error;

@@ -1,6 +1,6 @@
 // rostest: mobile_scan.launch sim:=false against the emulated microcontroller
-// (mobile_devices.test): the joint held and swung as asked, the navigation taken from the
-// vehicle's topic.
+// (mobile_devices.test): the joint held and swung as asked, then taken over by an operator's
+// command; the navigation relayed from the vehicle's topic.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,10 +8,12 @@
 #include <string>
 #include <vector>
 
+#include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include "scanner/JointCommand.h"
 #include "scanner/core/geometry.h"
 #include "scanner/ros/topics.h"
 #include "../support/ros_spin.h"
@@ -37,7 +39,7 @@ std::vector<std::string> subscribersOf(const std::string& topic) {
   return nodes;
 }
 
-TEST(MobileDevices, TheJointIsHeldThenSwungAndTheNavigationComesFromTheVehiclesTopic) {
+TEST(MobileDevices, TheJointIsHeldThenSwungAndTheNavigationIsRelayedFromTheVehiclesTopic) {
   ros::NodeHandle nh;
   std::vector<sensor_msgs::JointState> joints;
   ros::Subscriber sub = nh.subscribe<sensor_msgs::JointState>(
@@ -75,11 +77,44 @@ TEST(MobileDevices, TheJointIsHeldThenSwungAndTheNavigationComesFromTheVehiclesT
   std::printf("swing: %.2f to %.2f deg, %.2f deg/s through its middle (20 asked)\n", lo, hi, speed);
   EXPECT_NEAR(speed, 20.0, 1.0);
 
-  // The accumulator (in the nodelet manager) listens to the vehicle's navigation, not nav/odometry.
-  const std::vector<std::string> nav = subscribersOf("/vehicle/odometry");
+  // An operator's command takes the joint over: it goes where sent and the swing does not resume.
+  ros::Publisher command = nh.advertise<JointCommand>(topics::kJointCommand, 1, true);
+  JointCommand to;
+  to.mode = JointCommand::POSITION;
+  to.position_rad = degToRad(10.0);
+  command.publish(to);
+  ASSERT_TRUE(spinUntil([&] {
+    return std::abs(deg(joints.size() - 1) - 10.0) < 0.2 && joints.back().velocity[0] == 0.0;
+  }, 10.0)) << "the joint did not go to the operator's 10 deg; at " << deg(joints.size() - 1);
+  const size_t at_ten = joints.size();
+  spinUntil([] { return false; }, 3.0);
+  double farthest = 0.0;
+  for (size_t i = at_ten; i < joints.size(); ++i) farthest = std::max(farthest, std::abs(deg(i) - 10.0));
+  EXPECT_LT(farthest, 0.2) << "the swing resumed after the operator's command";
+
+  // The vehicle's navigation is relayed onto nav/odometry, which the accumulator (in the nodelet
+  // manager) reads and a bag records.
+  const std::vector<std::string> relay = subscribersOf("/vehicle/odometry");
+  EXPECT_NE(std::find(relay.begin(), relay.end(), "/navigation_relay"), relay.end());
+  const std::vector<std::string> nav = subscribersOf("/nav/odometry");
   EXPECT_NE(std::find(nav.begin(), nav.end(), "/scanner_manager"), nav.end())
-      << "nothing in the scanner's manager subscribes to /vehicle/odometry";
-  EXPECT_TRUE(subscribersOf("/nav/odometry").empty());
+      << "nothing in the scanner's manager subscribes to /nav/odometry";
+  std::vector<nav_msgs::Odometry> relayed;
+  ros::Subscriber heard = nh.subscribe<nav_msgs::Odometry>(
+      "/nav/odometry", 10, [&](const nav_msgs::Odometry::ConstPtr& m) { relayed.push_back(*m); });
+  ros::Publisher vehicle = nh.advertise<nav_msgs::Odometry>("/vehicle/odometry", 10);
+  nav_msgs::Odometry sample;
+  sample.header.frame_id = "odom";
+  sample.child_frame_id = "base_link";
+  sample.pose.pose.position.x = 1.25;
+  sample.pose.pose.orientation.w = 1.0;
+  ASSERT_TRUE(spinUntil([&] {
+    sample.header.stamp = ros::Time::now();
+    vehicle.publish(sample);
+    return !relayed.empty();
+  }, 10.0)) << "nothing came on /nav/odometry from /vehicle/odometry";
+  EXPECT_EQ(relayed.front().child_frame_id, "base_link");
+  EXPECT_DOUBLE_EQ(relayed.front().pose.pose.position.x, 1.25);
 }
 
 }  // namespace

@@ -61,8 +61,10 @@ class JointDriverNode {
   void onDeviceEvent(const scanner_fw::Frame& frame);
   void onCommand(const JointCommand::ConstPtr& command);
   void supervise(bool fresh);
-  // hold_deg: to the held angle, then between the swing's ends each time one is reached.
-  void hold(double position, double speed, uint8_t flags);
+  // hold_deg: to the held angle, then between the swing's ends each time one is reached; the
+  // move again when the joint rests elsewhere. A command or service of the operator's ends it.
+  void hold(double position, uint8_t flags);
+  void takeOver(const std::string& by);
   bool execute(const JointCommand& command, std::string* error);
   bool onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
@@ -80,6 +82,8 @@ class JointDriverNode {
   // (0: hold_deg, 1: the far one), and whether homing, when asked, is done.
   std::optional<int> swing_end_;
   bool hold_homed_ = false;
+  std::optional<double> resting_since_s_;  // wall time the joint came to rest off its target
+  std::atomic<bool> operator_took_over_{false};
   // note: shared by the link thread (samples) and the spinner (commands, timers).
   std::mutex mutex_;
   std::optional<double> first_sample_s_;
