@@ -58,6 +58,7 @@ const char* const kUsage =
     "  --stretch-m M         the report's stretches of path, metres (1)\n"
     "  --fixed-mount         keep the mount's angles as given\n"
     "  --time-offset         estimate the time offset between camera and navigation too\n"
+    "  --time-offset-sigma-ms S     its prior's (50)\n"
     "  --true-path FILE      the simulator's truth_dir/base_truth.csv: print the path's errors\n"
     "  --true-mount FILE     the simulator's truth_dir/mount_truth.yaml: print the mount's\n";
 
@@ -68,7 +69,7 @@ int main(int argc, char** argv) {
   const tools::ToolArgs args(argc, argv, kUsage, {"fixed-mount", "time-offset"},
                              {"cloud", "bag", "output", "mount", "report", "knot-spacing-s", "radii-mm", "max-iterations", "stretch-m",
                               "position-walk-mm", "heading-walk-deg", "attitude-walk-deg",
-                              "heading-bias-sigma-deg", "scale-sigma-percent",
+                              "heading-bias-sigma-deg", "scale-sigma-percent", "time-offset-sigma-ms",
                               "true-path", "true-mount"});
   if (args.has("cloud") == args.has("bag")) args.fail("give the scan's --cloud or its --bag");
   const std::string cloud_path = args.get(args.has("cloud") ? "cloud" : "bag");
@@ -108,6 +109,8 @@ int main(int argc, char** argv) {
   }
   options.estimate_mount = !args.has("fixed-mount");
   options.estimate_time_offset = args.has("time-offset");
+  options.time_offset_sigma_s =
+      1e-3 * args.number("time-offset-sigma-ms", 1e3 * options.time_offset_sigma_s, 1e-3, 1e4);
 
   MobileScan scan;
   std::vector<PathPose> true_path;

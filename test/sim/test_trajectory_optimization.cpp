@@ -52,74 +52,71 @@ struct Fixture {
 // wobble, the navigation's clock ahead of the camera's by time_offset_s, and the solve's options.
 std::unique_ptr<Fixture> makeFixture(double wobble_deg, double time_offset_s,
                                      const TrajectoryOptimizationOptions& options) {
-  {
-    auto f = std::make_unique<Fixture>();
-    f->scene = sim::loadScene(kConfig + "/scenes/towing_tank.yaml");
-    const sim::RigConfig rig = sim::loadRig(kConfig + "/sim_rig.yaml");
-    f->truth = sim::parseTrajectory(
-        "type: linear\nstart: [2.5, 0, 0]\nend: [5.5, 0, 0]\nspeed_m_s: 0.1\n"
-        "sway_m: {amplitude: 0.02, period_s: 12.0}\n"
-        "yaw_wobble_deg: {amplitude: " + std::to_string(wobble_deg) + ", period_s: 9.0}\n"
-        "mount: {translation_m: [0, 0, -0.3], rpy_deg: [0, 0, 0]}\n"
-        "boresight_error_deg: [1.0, 1.0, 1.0]\n",
-        "test trajectory");
-    sim::NavigationErrors errors =
-        sim::loadNavigationErrors(kConfig + "/navigation/dvl_ins_issue17.yaml");
-    errors.time_offset_s = time_offset_s;
-    const std::vector<sim::NavigationSample> nav = sim::navigationSamples(f->truth, errors);
-    const sim::Renderer renderer(f->scene, rig);
-    const CameraModel& camera = renderer.camera();
-    const Rigid3 base_T_camera = renderer.baseTCamera(kJoint_rad);
-    std::mt19937 random(7);
-    std::normal_distribution<double> noise(0.0, 0.0003);
-    f->scan.vehicle_T_base = f->truth.nominal_mount;
-    const int frames = static_cast<int>(f->truth.durationS() * kFrameRate_hz);
-    for (int k = 0; k < frames; ++k) {
-      const double t = k / kFrameRate_hz + 0.0002;
-      const int laser = rig.lasers[static_cast<size_t>(k % 2)].laser.id;
-      sim::FrameSpec spec;
-      spec.joint_angle_rad = kJoint_rad;
-      spec.scene_T_base = f->truth.odomTScannerBase(t);
-      const std::vector<Point3> line = renderer.laserLineOnScene(spec, laser, 400);
-      // Kept where the camera sees it: its pixel's ray meets the scene there first.
-      std::vector<Ray> rays;
-      std::vector<Point3> candidates;
-      for (const Point3& p : line) {
-        if (const auto pixel = camera.project(p)) {
-          rays.push_back(camera.pixelToRay(*pixel));
-          candidates.push_back(p);
-        }
+  auto f = std::make_unique<Fixture>();
+  f->scene = sim::loadScene(kConfig + "/scenes/towing_tank.yaml");
+  const sim::RigConfig rig = sim::loadRig(kConfig + "/sim_rig.yaml");
+  f->truth = sim::parseTrajectory(
+      "type: linear\nstart: [2.5, 0, 0]\nend: [5.5, 0, 0]\nspeed_m_s: 0.1\n"
+      "sway_m: {amplitude: 0.02, period_s: 12.0}\n"
+      "yaw_wobble_deg: {amplitude: " + std::to_string(wobble_deg) + ", period_s: 9.0}\n"
+      "mount: {translation_m: [0, 0, -0.3], rpy_deg: [0, 0, 0]}\n"
+      "boresight_error_deg: [1.0, 1.0, 1.0]\n",
+      "test trajectory");
+  sim::NavigationErrors errors =
+      sim::loadNavigationErrors(kConfig + "/navigation/dvl_ins_issue17.yaml");
+  errors.time_offset_s = time_offset_s;
+  const std::vector<sim::NavigationSample> nav = sim::navigationSamples(f->truth, errors);
+  const sim::Renderer renderer(f->scene, rig);
+  const CameraModel& camera = renderer.camera();
+  const Rigid3 base_T_camera = renderer.baseTCamera(kJoint_rad);
+  std::mt19937 random(7);
+  std::normal_distribution<double> noise(0.0, 0.0003);
+  f->scan.vehicle_T_base = f->truth.nominal_mount;
+  const int frames = static_cast<int>(f->truth.durationS() * kFrameRate_hz);
+  for (int k = 0; k < frames; ++k) {
+    const double t = k / kFrameRate_hz + 0.0002;
+    const int laser = rig.lasers[static_cast<size_t>(k % 2)].laser.id;
+    sim::FrameSpec spec;
+    spec.joint_angle_rad = kJoint_rad;
+    spec.scene_T_base = f->truth.odomTScannerBase(t);
+    const std::vector<Point3> line = renderer.laserLineOnScene(spec, laser, 400);
+    // Kept where the camera sees it: its pixel's ray meets the scene there first.
+    std::vector<Ray> rays;
+    std::vector<Point3> candidates;
+    for (const Point3& p : line) {
+      if (const auto pixel = camera.project(p)) {
+        rays.push_back(camera.pixelToRay(*pixel));
+        candidates.push_back(p);
       }
-      const auto hits = renderer.surfaceHits(spec, rays);
-      // The sample stamped t measured the vehicle at t - time_offset_s.
-      const Rigid3 placed_base = navigationAt(nav, t - time_offset_s) * f->truth.nominal_mount;
-      PlacedFrame frame;
-      frame.time_s = t;
-      frame.joint_angle_rad = kJoint_rad;
-      frame.base_T_camera = placed_base * base_T_camera;
-      for (size_t i = 0; i < candidates.size(); ++i) {
-        if (!hits[i] || (rays[i].at(hits[i]->t) - candidates[i]).norm() > 0.002) continue;
-        const Point3 measured =
-            candidates[i] + Vector3(noise(random), noise(random), noise(random));
-        const Point3 world = frame.base_T_camera * measured;
-        ScanPoint p;
-        p.x = static_cast<float>(world.x());
-        p.y = static_cast<float>(world.y());
-        p.z = static_cast<float>(world.z());
-        p.laser_id = laser;
-        p.time = t;
-        f->scan.points.push_back(p);
-        ++frame.points;
-      }
-      f->scan.frames.push_back(frame);
-      f->scan.path.push_back({t, placed_base});
-      f->true_path.push_back({t, spec.scene_T_base});
     }
-    f->result = optimizeTrajectory(f->scan, options);
-    for (const std::string& line : f->result.log) std::printf("  %s\n", line.c_str());
-    std::printf("%s", toText(f->result).c_str());
-    return f;
+    const auto hits = renderer.surfaceHits(spec, rays);
+    // The sample stamped t measured the vehicle at t - time_offset_s.
+    const Rigid3 placed_base = navigationAt(nav, t - time_offset_s) * f->truth.nominal_mount;
+    PlacedFrame frame;
+    frame.time_s = t;
+    frame.joint_angle_rad = kJoint_rad;
+    frame.base_T_camera = placed_base * base_T_camera;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      if (!hits[i] || (rays[i].at(hits[i]->t) - candidates[i]).norm() > 0.002) continue;
+      const Point3 measured =
+          candidates[i] + Vector3(noise(random), noise(random), noise(random));
+      const Point3 world = frame.base_T_camera * measured;
+      ScanPoint p;
+      p.x = static_cast<float>(world.x());
+      p.y = static_cast<float>(world.y());
+      p.z = static_cast<float>(world.z());
+      p.laser_id = laser;
+      p.time = t;
+      f->scan.points.push_back(p);
+      ++frame.points;
+    }
+    f->scan.frames.push_back(frame);
+    f->scan.path.push_back({t, placed_base});
+    f->true_path.push_back({t, spec.scene_T_base});
   }
+  f->result = optimizeTrajectory(f->scan, options);
+  std::printf("%s", toText(f->result).c_str());
+  return f;
 }
 
 // The reference tow's half-degree wobble, the navigation on the camera's clock.

@@ -17,8 +17,9 @@
 //     plane fitted to those neighbours (gated by their spread and flatness), under a Cauchy loss;
 //     correspondences are found in a grid of the points as currently placed, and found again at
 //     each radius of radius_schedule_m;
-//   - the navigation as a prior with its stated uncertainty: b, s, rho and w at the start, and
-//     the random walks of rho and w between knots; the mount's nominal angles within mount_sigma.
+//   - the navigation as a prior with its stated uncertainty: b, s, dt, rho and w at the start,
+//     and the random walks between knots of rho (roll and pitch, and heading, each its own) and
+//     of w; the mount's nominal angles within mount_sigma.
 //
 // Where the overlap does not observe a direction (a wall seen alone says nothing about motion
 // along it; a straight path at a constant attitude nothing about the mount's roll about it), the
