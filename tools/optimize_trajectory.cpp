@@ -92,8 +92,7 @@ int main(int argc, char** argv) {
       args.number("heading-bias-sigma-deg", options.heading_bias_sigma_deg, 1e-4, 90.0);
   options.scale_error_sigma =
       1e-2 * args.number("scale-sigma-percent", 1e2 * options.scale_error_sigma, 1e-4, 50.0);
-  options.max_iterations = static_cast<int>(
-      args.number("max-iterations", options.max_iterations, 1, 10000));
+  options.max_iterations = args.integer("max-iterations", options.max_iterations, 1, 10000);
   if (args.has("radii-mm")) {
     options.radius_schedule_m.clear();
     std::stringstream list(args.get("radii-mm"));

@@ -307,7 +307,7 @@ TrajectoryOptimizationResult optimizeTrajectory(const MobileScan& scan,
     f.a = u - f.knot;
   }
   // The navigation's velocities at each frame, from its neighbours (central differences).
-  for (size_t k = 0; k < frames.size() && frames.size() > 1; ++k) {
+  for (size_t k = 0; frames.size() > 1 && k < frames.size(); ++k) {
     const Frame& p = frames[k == 0 ? 0 : k - 1];
     const Frame& n = frames[k + 1 == frames.size() ? k : k + 1];
     const double span = n.t - p.t;

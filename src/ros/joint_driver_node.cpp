@@ -162,9 +162,7 @@ void JointDriverNode::supervise(bool fresh) {
     return;
   }
   if (options_.home_on_start) {
-    JointCommand home;
-    home.mode = JointCommand::HOME;
-    if (!execute(home, &error)) ROS_WARN_STREAM("joint_driver: cannot home: " << error);
+    if (!home(&error)) ROS_WARN_STREAM("joint_driver: cannot home: " << error);
     start_done_ = true;
   } else if (options_.sweep_speed_deg_s != 0.0) {
     if (ros::Time::now().toSec() < *first + options_.sweep_start_delay_s) return;
@@ -195,9 +193,7 @@ void JointDriverNode::hold(double position, uint8_t flags) {
   std::string error;
   if (options_.home_on_start && !hold_homed_) {
     if (!start_done_) {
-      JointCommand home;
-      home.mode = JointCommand::HOME;
-      if (!execute(home, &error)) {
+      if (!home(&error)) {
         ROS_WARN_STREAM_THROTTLE(5.0, "joint_driver: cannot home (trying again): " << error);
         return;
       }
@@ -260,6 +256,12 @@ void JointDriverNode::hold(double position, uint8_t flags) {
   }
   swing_end_ = next;
   start_done_ = true;
+}
+
+bool JointDriverNode::home(std::string* error) {
+  JointCommand c;
+  c.mode = JointCommand::HOME;
+  return execute(c, error);
 }
 
 bool JointDriverNode::execute(const JointCommand& c, std::string* error) {
@@ -326,10 +328,8 @@ void JointDriverNode::takeOver(const std::string& by) {
 
 bool JointDriverNode::onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   takeOver("the home service");
-  JointCommand home;
-  home.mode = JointCommand::HOME;
   std::string error;
-  res.success = execute(home, &error);
+  res.success = home(&error);
   res.message = res.success ? "homing" : error;
   return true;
 }

@@ -66,6 +66,7 @@ class JointDriverNode {
   void hold(double position, uint8_t flags);
   void takeOver(const std::string& by);
   bool execute(const JointCommand& command, std::string* error);
+  bool home(std::string* error);  // to the encoder's zero at the joint's speed limit
   bool onHome(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   void jointDiagnostics(diagnostic_updater::DiagnosticStatusWrapper& stat);
