@@ -15,6 +15,7 @@
 
 #include "scanner/JointCommand.h"
 #include "scanner/core/geometry.h"
+#include "scanner/ros/joint_driver_node.h"
 #include "scanner/ros/topics.h"
 #include "../support/ros_spin.h"
 
@@ -115,6 +116,60 @@ TEST(MobileDevices, TheJointIsHeldThenSwungAndTheNavigationIsRelayedFromTheVehic
   }, 10.0)) << "nothing came on /nav/odometry from /vehicle/odometry";
   EXPECT_EQ(relayed.front().child_frame_id, "base_link");
   EXPECT_DOUBLE_EQ(relayed.front().pose.pose.position.x, 1.25);
+}
+
+
+// The joint's hold and swing, asked for in ways it cannot do: each refused at start, the message
+// naming the parameters. The options are read from a namespace of this test's own.
+TEST(MobileDevices, AHoldOrSwingThatCannotBeDoneIsRefusedNamingItsParameters) {
+  struct Case {
+    const char* what;
+    std::vector<std::pair<std::string, XmlRpc::XmlRpcValue>> params;
+    const char* message;
+  };
+  const auto list = [](double a, double b) {
+    XmlRpc::XmlRpcValue v;
+    v[0] = a;
+    v[1] = b;
+    return v;
+  };
+  const std::vector<Case> cases = {
+      {"a hold and a sweep", {{"hold_deg", 30.0}, {"sweep_speed_deg_s", 10.0}},
+       "'sweep_speed_deg_s' turns it round: give one of them"},
+      {"a swing without a hold", {{"swing_deg", 20.0}}, "give 'hold_deg' too"},
+      {"a hold outside the limits", {{"hold_deg", 100.0}, {"position_limits_deg", list(-90, 90)}},
+       "must lie within 'position_limits_deg'"},
+      {"a swing past the limit", {{"hold_deg", 80.0}, {"swing_deg", 20.0},
+                                   {"position_limits_deg", list(-90, 90)}},
+       "must lie within 'position_limits_deg'"},
+      {"a swing faster than the joint", {{"hold_deg", 0.0}, {"swing_deg", 20.0},
+                                          {"swing_speed_deg_s", 300.0}, {"max_speed_deg_s", 60.0}},
+       "'swing_speed_deg_s' exceeds 'max_speed_deg_s'"},
+      {"a swing of a negative angle", {{"hold_deg", 0.0}, {"swing_deg", -5.0}}, "swing_deg"},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    const std::string ns = "/joint_refusals_" + std::to_string(k++);
+    ros::NodeHandle private_nh(ns);
+    for (const auto& [name, value] : c.params) private_nh.setParam(name, value);
+    try {
+      readJointDriverOptions(private_nh);
+      ADD_FAILURE() << c.what << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos)
+          << c.what << ": " << e.what();
+    }
+    for (const auto& param : c.params) private_nh.deleteParam(param.first);
+  }
+  // And a hold and swing within the limits is taken.
+  ros::NodeHandle good("/joint_refusals_good");
+  good.setParam("hold_deg", 30.0);
+  good.setParam("swing_deg", 20.0);
+  good.setParam("position_limits_deg", list(-90, 90));
+  const JointDriverOptions o = readJointDriverOptions(good);
+  ASSERT_TRUE(o.hold_deg.has_value());
+  EXPECT_DOUBLE_EQ(*o.hold_deg, 30.0);
+  EXPECT_DOUBLE_EQ(o.swing_deg, 20.0);
 }
 
 }  // namespace
