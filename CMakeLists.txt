@@ -19,8 +19,10 @@ find_package(embree 3 REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
-# PCL only where it is used (the outlier filter), privately: its headers cost minutes to compile.
-find_package(PCL REQUIRED COMPONENTS common filters kdtree search io)
+# PCL only where it is used (the outlier filter, the comparison, the scans' registration),
+# privately: its headers cost minutes to compile.
+find_package(PCL REQUIRED COMPONENTS common filters kdtree search io features registration
+  sample_consensus)
 
 add_message_files(FILES
   TriggerEvent.msg
@@ -112,7 +114,7 @@ target_compile_definitions(optimize_trajectory PRIVATE SCANNER_SOURCE_DIR="${PRO
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
     in_water_pinhole bench_pipeline reconstruct_turntable
-    scan_eval compare_to_reference calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
+    scan_eval compare_to_reference register_scans calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
     render_calibration_views)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
@@ -126,7 +128,7 @@ install(TARGETS scanner_core scanner_sim scanner_devices scanner_ros scanner_sim
   line_extractor_node triangulator_node accumulator_node scan_recorder reconstruct_bag images_to_bag
   calibration_collector_node trigger_sync laser_controller joint_driver
   render_frame sim_benchmark render_calibration_views
-  bench_extraction extract_lines scan_eval compare_to_reference optimize_trajectory
+  bench_extraction extract_lines scan_eval compare_to_reference register_scans optimize_trajectory
   calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
   reconstruct_turntable firmware_emulator
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

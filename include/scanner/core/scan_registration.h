@@ -1,0 +1,84 @@
+// Several scans of one object or site brought into one frame (rosrun scanner register_scans):
+// every overlapping pair aligned by PCL's point-to-plane ICP (coarse to fine, a median-distance
+// rejector), each pair's overlap, residual and pose covariance measured on its own
+// correspondences, then a pose graph (Ceres) over the pairs so that loops close, and the pairs
+// aligned again from the graph's poses. A scan without a starting pose is first placed by FPFH
+// features (PCL's SampleConsensusPrerejective) against the others. A scan that cannot be
+// registered (no overlap, or an overlap that fixes fewer than six directions, such as one flat
+// wall) is named with the reason and left out, never placed on a guess. PCL and Ceres stay inside
+// the .cpp files; this header carries Eigen only.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scanner/core/types.h"
+
+namespace scanner {
+
+struct RegistrationScan {
+  std::string name;             // as the reports and the poses file name it
+  std::vector<Point3> points;   // in the scan's own frame, metres
+  std::optional<Rigid3> initial;  // fixed_T_scan, roughly; absent: found from features
+};
+
+struct RegistrationOptions {
+  size_t fixed = 0;             // the scan that stays where it is
+  double spacing_m = 0.0;       // the scans' point spacing; 0: measured (median nearest neighbour)
+  double max_offset_m = 0.0;    // how far the starting poses may put a point from where it belongs;
+                                // 0: a tenth of the scans' median extent
+  double min_overlap = 0.15;    // fraction of the smaller scan near the other's surface for a pair
+  double degenerate_ratio = 1e-3;  // a pair whose information's smallest eigenvalue (rotation
+                                   // scaled by the overlap's size) is below this fraction of its
+                                   // largest fixes fewer than six directions: not used
+  size_t max_points = 20000;    // per scan in the fine alignment (chosen at random, fixed seed)
+  int rounds = 2;               // pairwise alignment, then the graph: repeated
+  // Called as the work goes: a stage's name, done, total (for a progress bar).
+  std::function<void(const std::string& stage, size_t done, size_t total)> progress;
+};
+
+struct PairRegistration {
+  size_t a = 0, b = 0;
+  Rigid3 a_T_b = Rigid3::Identity();
+  double overlap = 0.0;          // fraction of the smaller scan's points matched on the other
+  size_t correspondences = 0;
+  double rms_mm = 0.0;           // point-to-plane residuals of the matched points
+  // Of a_T_b's left perturbation in a's frame: rotation (rad) then translation (m).
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  int observed_directions = 0;   // of 6: the information's eigenvalues above degenerate_ratio
+  bool used = false;
+  std::string why_not;           // when not used
+};
+
+struct ScanRegistrationResult {
+  std::vector<Rigid3> poses;        // fixed_T_scan, per scan (the start for one not registered)
+  std::vector<bool> registered;
+  std::vector<std::string> why_not; // per scan: empty, or why it was left out
+  std::vector<PairRegistration> pairs;  // every pair tried in the last round
+  double spacing_m = 0.0;
+  std::vector<std::string> log;
+};
+
+// Throws std::invalid_argument for fewer than two scans, an empty scan, a point that is not
+// finite, or a fixed index out of range.
+ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
+                                     const RegistrationOptions& options = {});
+
+// A relative pose measured between two scans, with its information (inverse covariance, the
+// convention of PairRegistration::covariance).
+struct PoseGraphEdge {
+  size_t a = 0, b = 0;
+  Rigid3 a_T_b = Rigid3::Identity();
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Identity();
+};
+
+// The poses (fixed_T_scan) that best agree with every edge, the fixed one held (core/pose_graph.cpp).
+std::vector<Rigid3> solvePoseGraph(std::vector<Rigid3> poses, const std::vector<PoseGraphEdge>& edges,
+                                   size_t fixed);
+
+}  // namespace scanner

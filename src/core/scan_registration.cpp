@@ -1,0 +1,567 @@
+// Multi-scan registration (core/scan_registration.h): PCL for the kd-trees, normals, features and
+// the pairwise ICP; the pairs' own correspondences for their overlap, residual and covariance; the
+// pose graph (core/pose_graph.cpp) for global consistency.
+#include "scanner/core/scan_registration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <queue>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <pcl/common/common.h>
+#include <pcl/features/fpfh_omp.h>
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/registration/correspondence_rejection_median_distance.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/sample_consensus_prerejective.h>
+
+#include "scanner/core/geometry.h"
+
+namespace scanner {
+namespace {
+
+using Cloud = pcl::PointCloud<pcl::PointNormal>;
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
+
+std::string fixed(double v, int digits) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
+// One scan, prepared: its points with normals (from all its points), a sample for the fine
+// alignment and a smaller one for the coarse; its kd-tree over the fine sample.
+struct Prepared {
+  Cloud::Ptr fine, coarse;
+  pcl::KdTreeFLANN<pcl::PointNormal> tree, coarse_tree;
+  double extent_m = 0.0;
+};
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr toPcl(const std::vector<Point3>& points) {
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  cloud->reserve(points.size());
+  for (const Point3& p : points) {
+    cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                   static_cast<float>(p.z())));
+  }
+  return cloud;
+}
+
+Cloud::Ptr sample(const Cloud& cloud, size_t n, unsigned seed) {
+  auto out = pcl::make_shared<Cloud>();
+  if (cloud.size() <= n) {
+    *out = cloud;
+    return out;
+  }
+  std::vector<size_t> index(cloud.size());
+  std::iota(index.begin(), index.end(), 0);
+  std::mt19937 random(seed);
+  std::shuffle(index.begin(), index.end(), random);
+  index.resize(n);
+  std::sort(index.begin(), index.end());
+  for (const size_t i : index) out->push_back(cloud[i]);
+  return out;
+}
+
+// Median distance from a point to its nearest neighbour, over a sample of points.
+double medianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud) {
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  std::vector<double> d;
+  std::vector<int> k(2);
+  std::vector<float> k2(2);
+  const size_t step = std::max<size_t>(1, cloud->size() / 2000);
+  for (size_t i = 0; i < cloud->size(); i += step) {
+    if (tree.nearestKSearch((*cloud)[i], 2, k, k2) == 2) d.push_back(std::sqrt(k2[1]));
+  }
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned seed) {
+  const auto xyz = toPcl(points);
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setInputCloud(xyz);
+  ne.setKSearch(16);
+  ne.setViewPoint(0.0f, 0.0f, 0.0f);  // the scan's own origin: where it was seen from
+  pcl::PointCloud<pcl::Normal> normals;
+  ne.compute(normals);
+  Cloud all;
+  all.reserve(points.size());
+  for (size_t i = 0; i < xyz->size(); ++i) {
+    if (!std::isfinite(normals[i].normal_x)) continue;  // too few neighbours for a plane
+    pcl::PointNormal p;
+    p.x = (*xyz)[i].x;
+    p.y = (*xyz)[i].y;
+    p.z = (*xyz)[i].z;
+    p.normal_x = normals[i].normal_x;
+    p.normal_y = normals[i].normal_y;
+    p.normal_z = normals[i].normal_z;
+    p.curvature = normals[i].curvature;
+    all.push_back(p);
+  }
+  Prepared s;
+  s.fine = sample(all, max_points, seed);
+  s.coarse = sample(*s.fine, std::min<size_t>(4000, max_points), seed + 1);
+  if (!s.fine->empty()) {
+    s.tree.setInputCloud(s.fine);
+    s.coarse_tree.setInputCloud(s.coarse);
+  }
+  Eigen::Vector4f lo, hi;
+  pcl::getMinMax3D(*s.fine, lo, hi);
+  s.extent_m = (hi - lo).head<3>().norm();
+  return s;
+}
+
+Eigen::Matrix4f toMatrix(const Rigid3& t) { return t.matrix().cast<float>(); }
+Rigid3 toRigid(const Eigen::Matrix4f& m) {
+  Rigid3 t = Rigid3::Identity();
+  const Eigen::Matrix3d r = m.block<3, 3>(0, 0).cast<double>();
+  t.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
+  t.translation() = m.block<3, 1>(0, 3).cast<double>();
+  return t;
+}
+
+// The points of `source` that a_T_b puts within `gate` of the target's (a radius search, which
+// gives up early on a point far from everything: the nearest-neighbour search of ICP does not).
+Cloud::Ptr nearTarget(const pcl::KdTreeFLANN<pcl::PointNormal>& target, const Cloud& source,
+                      const Rigid3& a_T_b, double gate) {
+  auto out = pcl::make_shared<Cloud>();
+  std::vector<int> k;
+  std::vector<float> k2;
+  for (const auto& p : source) {
+    const Eigen::Vector3d q = a_T_b * Eigen::Vector3d(p.x, p.y, p.z);
+    pcl::PointNormal s;
+    s.x = static_cast<float>(q.x());
+    s.y = static_cast<float>(q.y());
+    s.z = static_cast<float>(q.z());
+    if (target.radiusSearch(s, gate, k, k2, 1) > 0) out->push_back(p);
+  }
+  return out;
+}
+
+// Point-to-plane ICP of b onto a from a_T_b, through the gates (metres) from widest to narrowest;
+// the samples of few points while a gate is wider than four times `fine_gate`. Each gate aligns
+// only b's points then within it of a's.
+Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector<double>& gates,
+           double fine_gate) {
+  for (size_t g = 0; g < gates.size(); ++g) {
+    const bool coarse = gates[g] > 4 * fine_gate;
+    const Cloud::Ptr source =
+        nearTarget(coarse ? a.coarse_tree : a.tree, coarse ? *b.coarse : *b.fine, a_T_b, gates[g]);
+    if (source->size() < 30) break;  // nothing left to align: the pair is judged as it stands
+    pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal, float> icp;
+    icp.setInputTarget(coarse ? a.coarse : a.fine);
+    icp.setInputSource(source);
+    icp.setMaxCorrespondenceDistance(gates[g]);
+    const bool last = g + 1 == gates.size();
+    icp.setMaximumIterations(last ? 30 : 20);
+    // Converged when a step moves the points by less than a thousandth of the finest gate.
+    const double step = 1e-3 * fine_gate;
+    icp.setTransformationEpsilon(step * step);
+    icp.setTransformationRotationEpsilon(1.0 - 0.5 * std::pow(step / std::max(a.extent_m, 1e-3), 2));
+    icp.setEuclideanFitnessEpsilon(1e-9);
+    auto median = pcl::make_shared<pcl::registration::CorrespondenceRejectorMedianDistance>();
+    median->setMedianFactor(3.0);
+    icp.addCorrespondenceRejector(median);
+    Cloud moved;
+    icp.align(moved, toMatrix(a_T_b));
+    if (icp.nr_iterations_ > 0) a_T_b = toRigid(icp.getFinalTransformation());
+  }
+  return a_T_b;
+}
+
+// The pair's own measure at a_T_b: b's fine points matched on a's surface within the gate and
+// with normals within 45 degrees; the residual, the overlap, the information and its directions.
+void measurePair(const Prepared& a, const Prepared& b, double gate, double degenerate_ratio,
+                 PairRegistration* pair) {
+  const Eigen::Matrix3d r = pair->a_T_b.linear();
+  const Eigen::Vector3d t = pair->a_T_b.translation();
+  std::vector<Eigen::Vector3d> where, normal;
+  std::vector<double> residual;
+  std::vector<int> k(1);
+  std::vector<float> k2(1);
+  for (const auto& p : *b.fine) {
+    const Eigen::Vector3d q = r * Eigen::Vector3d(p.x, p.y, p.z) + t;
+    pcl::PointNormal s;
+    s.x = static_cast<float>(q.x());
+    s.y = static_cast<float>(q.y());
+    s.z = static_cast<float>(q.z());
+    if (a.tree.nearestKSearch(s, 1, k, k2) != 1 || k2[0] > gate * gate) continue;
+    const auto& m = (*a.fine)[static_cast<size_t>(k[0])];
+    const Eigen::Vector3d n(m.normal_x, m.normal_y, m.normal_z);
+    const Eigen::Vector3d nb = r * Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z);
+    if (std::abs(n.dot(nb)) < std::cos(kPi / 4)) continue;
+    where.push_back(q);
+    normal.push_back(n);
+    residual.push_back(n.dot(q - Eigen::Vector3d(m.x, m.y, m.z)));
+  }
+  pair->correspondences = where.size();
+  pair->overlap = static_cast<double>(where.size()) /
+                  static_cast<double>(std::max<size_t>(1, std::min(a.fine->size(), b.fine->size())));
+  if (where.size() < 12) {
+    pair->rms_mm = 0.0;
+    pair->observed_directions = 0;
+    return;
+  }
+  double sum2 = 0.0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < where.size(); ++i) {
+    sum2 += residual[i] * residual[i];
+    centre += where[i];
+  }
+  centre /= static_cast<double>(where.size());
+  pair->rms_mm = 1e3 * std::sqrt(sum2 / static_cast<double>(where.size()));
+  double spread2 = 0.0;
+  for (const auto& q : where) spread2 += (q - centre).squaredNorm();
+  const double size = std::sqrt(spread2 / static_cast<double>(where.size()));
+  // The information about the left perturbation at the origin (for the covariance), and about
+  // one at the overlap's centre with the rotation scaled by its size (for the directions).
+  Matrix6 h = Matrix6::Zero(), hn = Matrix6::Zero();
+  for (size_t i = 0; i < where.size(); ++i) {
+    Eigen::Matrix<double, 6, 1> j, jn;
+    j << where[i].cross(normal[i]), normal[i];
+    jn << (where[i] - centre).cross(normal[i]) / size, normal[i];
+    h += j * j.transpose();
+    hn += jn * jn.transpose();
+  }
+  const double sigma2 = std::max(sum2 / std::max<double>(1.0, where.size() - 6.0), 1e-16);
+  const Eigen::SelfAdjointEigenSolver<Matrix6> eig(hn);
+  const double top = eig.eigenvalues().maxCoeff();
+  pair->observed_directions = 0;
+  for (int i = 0; i < 6; ++i) {
+    if (eig.eigenvalues()[i] > degenerate_ratio * top) ++pair->observed_directions;
+  }
+  pair->covariance = sigma2 * h.inverse();
+}
+
+// Overlap of b on a at a_T_b, cheaply, on the coarse samples: the fraction of b's within gate.
+double roughOverlap(const Prepared& a, const Prepared& b, const Rigid3& a_T_b, double gate) {
+  size_t near = 0;
+  std::vector<int> k(1);
+  std::vector<float> k2(1);
+  for (const auto& p : *b.coarse) {
+    const Eigen::Vector3d q = a_T_b * Eigen::Vector3d(p.x, p.y, p.z);
+    pcl::PointNormal s;
+    s.x = static_cast<float>(q.x());
+    s.y = static_cast<float>(q.y());
+    s.z = static_cast<float>(q.z());
+    if (a.tree.nearestKSearch(s, 1, k, k2) == 1 && k2[0] <= gate * gate) ++near;
+  }
+  return b.coarse->empty() ? 0.0 : static_cast<double>(near) / static_cast<double>(b.coarse->size());
+}
+
+// FPFH features of a voxel-filtered copy: the points and their descriptors.
+struct Features {
+  Cloud::Ptr points;
+  pcl::PointCloud<pcl::FPFHSignature33>::Ptr descriptors;
+};
+
+Features features(const Prepared& s, double voxel) {
+  Features f;
+  f.points = pcl::make_shared<Cloud>();
+  pcl::VoxelGrid<pcl::PointNormal> grid;
+  grid.setInputCloud(s.fine);
+  grid.setLeafSize(static_cast<float>(voxel), static_cast<float>(voxel), static_cast<float>(voxel));
+  grid.filter(*f.points);
+  f.descriptors = pcl::make_shared<pcl::PointCloud<pcl::FPFHSignature33>>();
+  pcl::FPFHEstimationOMP<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33> fpfh;
+  fpfh.setInputCloud(f.points);
+  fpfh.setInputNormals(f.points);
+  fpfh.setRadiusSearch(5.0 * voxel);
+  fpfh.compute(*f.descriptors);
+  return f;
+}
+
+// A coarse a_T_b from features, or nothing when too few agree.
+std::optional<Rigid3> featureAlignment(const Features& a, const Features& b, double voxel) {
+  pcl::SampleConsensusPrerejective<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33> sac;
+  sac.setInputSource(b.points);
+  sac.setSourceFeatures(b.descriptors);
+  sac.setInputTarget(a.points);
+  sac.setTargetFeatures(a.descriptors);
+  sac.setMaximumIterations(5000);
+  sac.setNumberOfSamples(3);
+  sac.setCorrespondenceRandomness(3);
+  sac.setSimilarityThreshold(0.9f);
+  sac.setMaxCorrespondenceDistance(static_cast<float>(1.5 * voxel));
+  sac.setInlierFraction(0.2f);
+  Cloud moved;
+  sac.align(moved);
+  if (!sac.hasConverged()) return std::nullopt;
+  return toRigid(sac.getFinalTransformation());
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void progress(const RegistrationOptions& o, const std::string& stage, size_t done, size_t total) {
+  if (o.progress) o.progress(stage, done, total);
+}
+
+}  // namespace
+
+ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
+                                     const RegistrationOptions& o) {
+  const size_t n = scans.size();
+  if (n < 2) throw std::invalid_argument("registration needs at least two scans; " +
+                                         std::to_string(n) + " given");
+  if (o.fixed >= n) throw std::invalid_argument("the fixed scan's index is out of range");
+  for (const RegistrationScan& s : scans) {
+    if (s.points.size() < 100) {
+      throw std::invalid_argument("scan '" + s.name + "' has " + std::to_string(s.points.size()) +
+                                  " points; registration needs at least 100");
+    }
+    for (const Point3& p : s.points) {
+      if (!p.allFinite()) {
+        throw std::invalid_argument("scan '" + s.name + "' has a point that is not finite (NaN or "
+                                    "infinite); remove such points first");
+      }
+    }
+  }
+  const auto start = std::chrono::steady_clock::now();
+  ScanRegistrationResult result;
+  result.registered.assign(n, false);
+  result.why_not.assign(n, "");
+
+  // The spacing and each scan prepared.
+  double spacing = o.spacing_m;
+  if (spacing <= 0.0) {
+    std::vector<double> each;
+    for (const auto& s : scans) each.push_back(medianSpacing(toPcl(s.points)));
+    std::nth_element(each.begin(), each.begin() + static_cast<long>(n / 2), each.end());
+    spacing = each[n / 2];
+  }
+  result.spacing_m = spacing;
+  std::vector<Prepared> prepared;
+  prepared.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    progress(o, "normals", i, n);
+    prepared.push_back(prepare(scans[i].points, o.max_points, 7u + static_cast<unsigned>(i)));
+  }
+  progress(o, "normals", n, n);
+  std::vector<double> extents;
+  for (const auto& p : prepared) extents.push_back(p.extent_m);
+  std::nth_element(extents.begin(), extents.begin() + static_cast<long>(n / 2), extents.end());
+  const double extent = extents[n / 2];
+  const double fine_gate = 3.0 * spacing;
+  const double max_offset = o.max_offset_m > 0.0 ? o.max_offset_m : 0.1 * extent;
+  // The gates: from the starting poses' offset down to three spacings, halving.
+  std::vector<double> gates;
+  for (double g = std::max(max_offset, fine_gate); g > fine_gate; g *= 0.5) gates.push_back(g);
+  gates.push_back(fine_gate);
+  const std::vector<double> refine = {4.0 * fine_gate, 2.0 * fine_gate, fine_gate};
+  {
+    std::ostringstream line;
+    line << n << " scans; point spacing " << fixed(1e3 * spacing, 3) << " mm, extent "
+         << fixed(extent, 3) << " m; ICP gates " << fixed(1e3 * gates.front(), 1) << " to "
+         << fixed(1e3 * fine_gate, 2) << " mm (" << fixed(secondsSince(start), 1) << " s)";
+    result.log.push_back(line.str());
+  }
+
+  // Starting poses: given, else found from features against the scans already placed.
+  std::vector<Rigid3> poses(n, Rigid3::Identity());
+  std::vector<bool> placed(n, false);
+  for (size_t i = 0; i < n; ++i) {
+    if (scans[i].initial) {
+      poses[i] = *scans[i].initial;
+      placed[i] = true;
+    }
+  }
+  if (!scans[o.fixed].initial) placed[o.fixed] = true;  // the fixed one defines the frame
+  if (std::count(placed.begin(), placed.end(), false) > 0) {
+    const double voxel = std::max(4.0 * spacing, extent / 60.0);
+    std::vector<Features> f(n);
+    for (size_t i = 0; i < n; ++i) {
+      progress(o, "features", i, n);
+      f[i] = features(prepared[i], voxel);
+    }
+    progress(o, "features", n, n);
+    // Each unplaced scan against the placed ones, the latest placed first: the first match that
+    // overlaps well places it (else the best that overlaps enough); passes repeat while any is
+    // placed, so a scan may be placed against one placed after it. Each pair is tried once.
+    std::vector<std::vector<bool>> tried(n, std::vector<bool>(n, false));
+    std::vector<size_t> order;
+    for (size_t i = 0; i < n; ++i) {
+      if (placed[i]) order.push_back(i);
+    }
+    for (bool grew = true; grew;) {
+      grew = false;
+      for (size_t j = 0; j < n; ++j) {
+        if (placed[j]) continue;
+        std::optional<std::pair<size_t, Rigid3>> best;
+        double best_overlap = 0.0;
+        for (auto it = order.rbegin(); it != order.rend(); ++it) {
+          const size_t i = *it;
+          if (tried[i][j]) continue;
+          tried[i][j] = true;
+          const auto coarse = featureAlignment(f[i], f[j], voxel);
+          if (!coarse) continue;
+          const Rigid3 i_T_j =
+              icp(prepared[i], prepared[j], *coarse, {3 * voxel, voxel, 2 * fine_gate}, fine_gate);
+          const double overlap = roughOverlap(prepared[i], prepared[j], i_T_j, 2 * fine_gate);
+          if (overlap > best_overlap) {
+            best_overlap = overlap;
+            best = std::make_pair(i, poses[i] * i_T_j);
+          }
+          if (overlap >= 2 * o.min_overlap) break;
+        }
+        if (!best || best_overlap < o.min_overlap) continue;
+        poses[j] = best->second;
+        placed[j] = grew = true;
+        order.push_back(j);
+        result.log.push_back("'" + scans[j].name + "' placed from features against '" +
+                             scans[best->first].name + "': " + fixed(100 * best_overlap, 1) +
+                             " % of it overlaps (" + fixed(secondsSince(start), 1) + " s)");
+      }
+    }
+    for (size_t j = 0; j < n; ++j) {
+      if (!placed[j]) {
+        result.why_not[j] = "no starting pose given, and its features match no other scan's "
+                            "well enough to place it (give it one with --initial)";
+      }
+    }
+  }
+  // Poses relative to the fixed scan's: it stays where it is.
+  const Rigid3 to_fixed = poses[o.fixed].inverse();
+  for (auto& p : poses) p = to_fixed * p;
+
+  for (int round = 0; round < std::max(1, o.rounds); ++round) {
+    // Every pair of placed scans: aligned from the current poses where they overlap.
+    std::vector<PairRegistration> pairs;
+    const size_t total = n * (n - 1) / 2;
+    size_t done = 0;
+    const std::vector<double>& schedule = round == 0 ? gates : refine;
+    for (size_t a = 0; a < n; ++a) {
+      for (size_t b = a + 1; b < n; ++b, ++done) {
+        progress(o, round == 0 ? "pairs" : "pairs again", done, total);
+        if (!placed[a] || !placed[b]) continue;
+        PairRegistration pair;
+        pair.a = a;
+        pair.b = b;
+        const Rigid3 start = poses[a].inverse() * poses[b];
+        if (roughOverlap(prepared[a], prepared[b], start, 2.0 * schedule.front()) < 0.5 * o.min_overlap &&
+            roughOverlap(prepared[b], prepared[a], start.inverse(), 2.0 * schedule.front()) <
+                0.5 * o.min_overlap) {
+          pair.why_not = "they do not overlap";
+          pairs.push_back(pair);
+          continue;
+        }
+        // The wide gates first; a pair that then barely overlaps is not refined further.
+        std::vector<double> wide, narrow;
+        for (const double g : schedule) (g > 4 * fine_gate ? wide : narrow).push_back(g);
+        pair.a_T_b = icp(prepared[a], prepared[b], start, wide, fine_gate);
+        const auto overlapping = [&](const Rigid3& a_T_b) {
+          return std::max(roughOverlap(prepared[a], prepared[b], a_T_b, 2 * fine_gate),
+                          roughOverlap(prepared[b], prepared[a], a_T_b.inverse(), 2 * fine_gate));
+        };
+        if (overlapping(pair.a_T_b) < 0.5 * o.min_overlap) {
+          pair.why_not = "they do not overlap (" + fixed(100 * overlapping(pair.a_T_b), 1) +
+                         " % after the coarse alignment)";
+          pairs.push_back(pair);
+          continue;
+        }
+        pair.a_T_b = icp(prepared[a], prepared[b], pair.a_T_b, narrow, fine_gate);
+        measurePair(prepared[a], prepared[b], fine_gate, o.degenerate_ratio, &pair);
+        if (pair.overlap < o.min_overlap) {
+          pair.why_not = "they overlap by " + fixed(100 * pair.overlap, 1) + " % (less than " +
+                         fixed(100 * o.min_overlap, 0) + " %)";
+        } else if (pair.observed_directions < 6) {
+          pair.why_not = "their overlap fixes only " + std::to_string(pair.observed_directions) +
+                         " of the 6 directions (one flat surface, or a surface of revolution)";
+        } else {
+          pair.used = true;
+        }
+        pairs.push_back(pair);
+      }
+    }
+    progress(o, round == 0 ? "pairs" : "pairs again", total, total);
+    // The scans joined to the fixed one through used pairs.
+    std::vector<bool> reached(n, false);
+    std::queue<size_t> next;
+    reached[o.fixed] = true;
+    next.push(o.fixed);
+    while (!next.empty()) {
+      const size_t s = next.front();
+      next.pop();
+      for (const auto& p : pairs) {
+        if (!p.used) continue;
+        const size_t other = p.a == s ? p.b : p.b == s ? p.a : n;
+        if (other < n && !reached[other]) {
+          reached[other] = true;
+          next.push(other);
+        }
+      }
+    }
+    std::vector<PoseGraphEdge> edges;
+    for (const auto& p : pairs) {
+      if (!p.used || !reached[p.a]) continue;
+      PoseGraphEdge e;
+      e.a = p.a;
+      e.b = p.b;
+      e.a_T_b = p.a_T_b;
+      e.information = p.covariance.inverse();
+      edges.push_back(e);
+    }
+    // Poses along a spanning tree first (the graph starts near its answer), then the graph.
+    std::vector<bool> set(n, false);
+    set[o.fixed] = true;
+    for (bool grew = true; grew;) {
+      grew = false;
+      for (const auto& e : edges) {
+        if (set[e.a] && !set[e.b]) {
+          poses[e.b] = poses[e.a] * e.a_T_b;
+          set[e.b] = grew = true;
+        } else if (set[e.b] && !set[e.a]) {
+          poses[e.a] = poses[e.b] * e.a_T_b.inverse();
+          set[e.a] = grew = true;
+        }
+      }
+    }
+    if (!edges.empty()) poses = solvePoseGraph(poses, edges, o.fixed);
+    size_t used = 0;
+    for (const auto& p : pairs) used += p.used ? 1 : 0;
+    result.log.push_back("round " + std::to_string(round + 1) + ": " + std::to_string(used) +
+                         " of " + std::to_string(pairs.size()) + " pairs used (" +
+                         fixed(secondsSince(start), 1) + " s)");
+    for (size_t i = 0; i < n; ++i) {
+      result.registered[i] = reached[i];
+      if (reached[i]) {
+        result.why_not[i].clear();
+      } else if (placed[i]) {
+        // The best reason its pairs give.
+        const PairRegistration* best = nullptr;
+        for (const auto& p : pairs) {
+          if ((p.a == i || p.b == i) && (!best || p.overlap > best->overlap)) best = &p;
+        }
+        std::string why = "it is joined to '" + scans[o.fixed].name + "' by no chain of overlapping scans";
+        if (best && best->overlap > 0.0) {
+          why += "; its best pair, with '" + scans[best->a == i ? best->b : best->a].name + "': " +
+                 best->why_not;
+        } else {
+          why += "; it overlaps no other scan";
+        }
+        result.why_not[i] = why;
+      }
+    }
+    result.pairs = pairs;
+  }
+  result.poses = poses;
+  return result;
+}
+
+}  // namespace scanner
