@@ -169,8 +169,8 @@ Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector
     icp.setMaxCorrespondenceDistance(gates[g]);
     const bool last = g + 1 == gates.size();
     icp.setMaximumIterations(last ? 30 : 20);
-    // Converged when a step moves the points by less than a thousandth of the finest gate.
-    const double step = 1e-3 * fine_gate;
+    // Converged when a step moves the points by less than a hundredth of the finest gate.
+    const double step = 1e-2 * fine_gate;
     icp.setTransformationEpsilon(step * step);
     icp.setTransformationRotationEpsilon(1.0 - 0.5 * std::pow(step / std::max(a.extent_m, 1e-3), 2));
     icp.setEuclideanFitnessEpsilon(1e-9);
@@ -443,6 +443,8 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
   for (int round = 0; round < std::max(1, o.rounds); ++round) {
     // Every pair of placed scans: aligned from the current poses where they overlap.
     std::vector<PairRegistration> pairs;
+    // After the first round, a pair found apart stays apart: the graph moves poses by far less.
+    const std::vector<PairRegistration> before = std::move(result.pairs);
     const size_t total = n * (n - 1) / 2;
     size_t done = 0;
     const std::vector<double>& schedule = round == 0 ? gates : refine;
@@ -454,6 +456,13 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
         pair.a = a;
         pair.b = b;
         const Rigid3 start = poses[a].inverse() * poses[b];
+        const auto earlier = std::find_if(before.begin(), before.end(), [&](const PairRegistration& p) {
+          return p.a == a && p.b == b;
+        });
+        if (earlier != before.end() && earlier->correspondences == 0) {
+          pairs.push_back(*earlier);
+          continue;
+        }
         if (roughOverlap(prepared[a], prepared[b], start, 2.0 * schedule.front()) < 0.5 * o.min_overlap &&
             roughOverlap(prepared[b], prepared[a], start.inverse(), 2.0 * schedule.front()) <
                 0.5 * o.min_overlap) {

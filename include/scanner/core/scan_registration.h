@@ -36,7 +36,7 @@ struct RegistrationOptions {
   double degenerate_ratio = 1e-3;  // a pair whose information's smallest eigenvalue (rotation
                                    // scaled by the overlap's size) is below this fraction of its
                                    // largest fixes fewer than six directions: not used
-  size_t max_points = 20000;    // per scan in the fine alignment (chosen at random, fixed seed)
+  size_t max_points = 10000;    // per scan in the fine alignment (chosen at random, fixed seed)
   int rounds = 2;               // pairwise alignment, then the graph: repeated
   // Called as the work goes: a stage's name, done, total (for a progress bar).
   std::function<void(const std::string& stage, size_t done, size_t total)> progress;
