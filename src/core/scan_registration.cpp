@@ -4,6 +4,7 @@
 #include "scanner/core/scan_registration.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -11,6 +12,8 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <mutex>
+#include <thread>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -445,59 +448,76 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
     std::vector<PairRegistration> pairs;
     // After the first round, a pair found apart stays apart: the graph moves poses by far less.
     const std::vector<PairRegistration> before = std::move(result.pairs);
-    const size_t total = n * (n - 1) / 2;
+    size_t total = 0;
+    for (size_t a = 0; a < n; ++a) {
+      for (size_t b = a + 1; b < n; ++b) total += placed[a] && placed[b] ? 1 : 0;
+    }
     size_t done = 0;
     const std::vector<double>& schedule = round == 0 ? gates : refine;
+    // One pair, aligned from the current poses where they overlap.
+    const auto alignPair = [&](size_t a, size_t b) {
+      PairRegistration pair;
+      pair.a = a;
+      pair.b = b;
+      const Rigid3 start = poses[a].inverse() * poses[b];
+      const auto earlier = std::find_if(before.begin(), before.end(), [&](const PairRegistration& p) {
+        return p.a == a && p.b == b;
+      });
+      if (earlier != before.end() && earlier->correspondences == 0) return *earlier;
+      if (roughOverlap(prepared[a], prepared[b], start, 2.0 * schedule.front()) < 0.5 * o.min_overlap &&
+          roughOverlap(prepared[b], prepared[a], start.inverse(), 2.0 * schedule.front()) <
+              0.5 * o.min_overlap) {
+        pair.why_not = "they do not overlap";
+        return pair;
+      }
+      // The wide gates first; a pair that then barely overlaps is not refined further.
+      std::vector<double> wide, narrow;
+      for (const double g : schedule) (g > 4 * fine_gate ? wide : narrow).push_back(g);
+      pair.a_T_b = icp(prepared[a], prepared[b], start, wide, fine_gate);
+      const double after_wide =
+          std::max(roughOverlap(prepared[a], prepared[b], pair.a_T_b, 2 * fine_gate),
+                   roughOverlap(prepared[b], prepared[a], pair.a_T_b.inverse(), 2 * fine_gate));
+      if (after_wide < 0.5 * o.min_overlap) {
+        pair.why_not = "they do not overlap (" + fixed(100 * after_wide, 1) +
+                       " % after the coarse alignment)";
+        return pair;
+      }
+      pair.a_T_b = icp(prepared[a], prepared[b], pair.a_T_b, narrow, fine_gate);
+      measurePair(prepared[a], prepared[b], fine_gate, o.degenerate_ratio, &pair);
+      if (pair.overlap < o.min_overlap) {
+        pair.why_not = "they overlap by " + fixed(100 * pair.overlap, 1) + " % (less than " +
+                       fixed(100 * o.min_overlap, 0) + " %)";
+      } else if (pair.observed_directions < 6) {
+        pair.why_not = "their overlap fixes only " + std::to_string(pair.observed_directions) +
+                       " of the 6 directions (one flat surface, or a surface of revolution)";
+      } else {
+        pair.used = true;
+      }
+      return pair;
+    };
+    // The pairs on every core: each reads the prepared scans and writes its own slot.
+    std::vector<std::pair<size_t, size_t>> todo;
     for (size_t a = 0; a < n; ++a) {
-      for (size_t b = a + 1; b < n; ++b, ++done) {
-        progress(o, round == 0 ? "pairs" : "pairs again", done, total);
-        if (!placed[a] || !placed[b]) continue;
-        PairRegistration pair;
-        pair.a = a;
-        pair.b = b;
-        const Rigid3 start = poses[a].inverse() * poses[b];
-        const auto earlier = std::find_if(before.begin(), before.end(), [&](const PairRegistration& p) {
-          return p.a == a && p.b == b;
-        });
-        if (earlier != before.end() && earlier->correspondences == 0) {
-          pairs.push_back(*earlier);
-          continue;
-        }
-        if (roughOverlap(prepared[a], prepared[b], start, 2.0 * schedule.front()) < 0.5 * o.min_overlap &&
-            roughOverlap(prepared[b], prepared[a], start.inverse(), 2.0 * schedule.front()) <
-                0.5 * o.min_overlap) {
-          pair.why_not = "they do not overlap";
-          pairs.push_back(pair);
-          continue;
-        }
-        // The wide gates first; a pair that then barely overlaps is not refined further.
-        std::vector<double> wide, narrow;
-        for (const double g : schedule) (g > 4 * fine_gate ? wide : narrow).push_back(g);
-        pair.a_T_b = icp(prepared[a], prepared[b], start, wide, fine_gate);
-        const auto overlapping = [&](const Rigid3& a_T_b) {
-          return std::max(roughOverlap(prepared[a], prepared[b], a_T_b, 2 * fine_gate),
-                          roughOverlap(prepared[b], prepared[a], a_T_b.inverse(), 2 * fine_gate));
-        };
-        if (overlapping(pair.a_T_b) < 0.5 * o.min_overlap) {
-          pair.why_not = "they do not overlap (" + fixed(100 * overlapping(pair.a_T_b), 1) +
-                         " % after the coarse alignment)";
-          pairs.push_back(pair);
-          continue;
-        }
-        pair.a_T_b = icp(prepared[a], prepared[b], pair.a_T_b, narrow, fine_gate);
-        measurePair(prepared[a], prepared[b], fine_gate, o.degenerate_ratio, &pair);
-        if (pair.overlap < o.min_overlap) {
-          pair.why_not = "they overlap by " + fixed(100 * pair.overlap, 1) + " % (less than " +
-                         fixed(100 * o.min_overlap, 0) + " %)";
-        } else if (pair.observed_directions < 6) {
-          pair.why_not = "their overlap fixes only " + std::to_string(pair.observed_directions) +
-                         " of the 6 directions (one flat surface, or a surface of revolution)";
-        } else {
-          pair.used = true;
-        }
-        pairs.push_back(pair);
+      for (size_t b = a + 1; b < n; ++b) {
+        if (placed[a] && placed[b]) todo.emplace_back(a, b);
       }
     }
+    std::vector<PairRegistration> slots(todo.size());
+    std::atomic<size_t> next_pair{0};
+    std::mutex progress_mutex;
+    const auto work = [&] {
+      for (size_t k = next_pair++; k < todo.size(); k = next_pair++) {
+        slots[k] = alignPair(todo[k].first, todo[k].second);
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(o, round == 0 ? "pairs" : "pairs again", ++done, total);
+      }
+    };
+    std::vector<std::thread> workers;
+    const size_t threads = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
+    for (size_t t = 1; t < threads; ++t) workers.emplace_back(work);
+    work();
+    for (auto& w : workers) w.join();
+    pairs = std::move(slots);
     progress(o, round == 0 ? "pairs" : "pairs again", total, total);
     // The scans joined to the fixed one through used pairs.
     std::vector<bool> reached(n, false);

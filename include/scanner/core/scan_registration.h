@@ -38,7 +38,8 @@ struct RegistrationOptions {
                                    // largest fixes fewer than six directions: not used
   size_t max_points = 10000;    // per scan in the fine alignment (chosen at random, fixed seed)
   int rounds = 2;               // pairwise alignment, then the graph: repeated
-  // Called as the work goes: a stage's name, done, total (for a progress bar).
+  // Called as the work goes: a stage's name, done, total (for a progress bar); from the pairs'
+  // worker threads too, one call at a time.
   std::function<void(const std::string& stage, size_t done, size_t total)> progress;
 };
 
