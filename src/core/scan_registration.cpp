@@ -47,8 +47,8 @@ std::string fixed(double v, int digits) {
 // One scan, prepared: its points with normals (from all its points), a sample for the fine
 // alignment and a smaller one for the coarse; its kd-tree over the fine sample.
 struct Prepared {
-  Cloud::Ptr fine, coarse;
-  pcl::KdTreeFLANN<pcl::PointNormal> tree, coarse_tree;
+  Cloud::Ptr full, fine, coarse;  // every point; a sample of max_points; a smaller one
+  pcl::KdTreeFLANN<pcl::PointNormal> full_tree, tree, coarse_tree;
   double extent_m = 0.0;
 };
 
@@ -117,9 +117,11 @@ Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned 
     all.push_back(p);
   }
   Prepared s;
+  s.full = pcl::make_shared<Cloud>(all);
   s.fine = sample(all, max_points, seed);
   s.coarse = sample(*s.fine, std::min<size_t>(4000, max_points), seed + 1);
   if (!s.fine->empty()) {
+    s.full_tree.setInputCloud(s.full);
     s.tree.setInputCloud(s.fine);
     s.coarse_tree.setInputCloud(s.coarse);
   }
@@ -167,7 +169,9 @@ Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector
         nearTarget(coarse ? a.coarse_tree : a.tree, coarse ? *b.coarse : *b.fine, a_T_b, gates[g]);
     if (source->size() < 30) break;  // nothing left to align: the pair is judged as it stands
     pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal, float> icp;
-    icp.setInputTarget(coarse ? a.coarse : a.fine);
+    // The narrow gates against every point of a: the tangent plane of a sample's point a
+    // millimetre away would bias a curved surface's fit towards its convex side.
+    icp.setInputTarget(coarse ? a.coarse : a.full);
     icp.setInputSource(source);
     icp.setMaxCorrespondenceDistance(gates[g]);
     const bool last = g + 1 == gates.size();
@@ -203,8 +207,8 @@ void measurePair(const Prepared& a, const Prepared& b, double gate, double degen
     s.x = static_cast<float>(q.x());
     s.y = static_cast<float>(q.y());
     s.z = static_cast<float>(q.z());
-    if (a.tree.nearestKSearch(s, 1, k, k2) != 1 || k2[0] > gate * gate) continue;
-    const auto& m = (*a.fine)[static_cast<size_t>(k[0])];
+    if (a.full_tree.nearestKSearch(s, 1, k, k2) != 1 || k2[0] > gate * gate) continue;
+    const auto& m = (*a.full)[static_cast<size_t>(k[0])];
     const Eigen::Vector3d n(m.normal_x, m.normal_y, m.normal_z);
     const Eigen::Vector3d nb = r * Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z);
     if (std::abs(n.dot(nb)) < std::cos(kPi / 4)) continue;
