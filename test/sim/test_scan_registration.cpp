@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -15,7 +14,6 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
-#include "scanner/core/cloud_comparison.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_files.h"
 #include "scanner/core/scan_registration.h"
@@ -80,21 +78,10 @@ TEST(ScanRegistration, TheBunnysTenScansFromNoStartingPoseLieOnTheReferenceMesh)
     std::printf("%-13s median distance to the reference mesh %.4f mm\n", b.scans[i].name.c_str(),
                 median);
     worst = std::max(worst, median);
-    if (std::getenv("REG_DIAG")) {
-      std::vector<Point3> placed, ref;
-      for (const Point3& q : b.scans[i].points) placed.push_back(b.result.poses[i] * q);
-      const auto mesh = sim::loadMeshFile(kReal + "/stanford_bunny/reference/bun_zipper.ply");
-      for (const auto& v : mesh.vertices) ref.push_back(v.cast<double>());
-      IcpOptions io;
-      io.max_correspondence_m = 0.002;
-      const IcpResult fit = alignToReference(placed, ref, Rigid3::Identity(), io);
-      std::printf("   aligned to the mesh alone: %.4f mm (moved %.4f mm)\n",
-                  medianToMeshMm(b, i, fit.reference_T_scan * b.result.poses[i]),
-                  1e3 * fit.reference_T_scan.translation().norm());
-    }
   }
-  // bun000, where it was scanned, lies 0.065 mm from the mesh: the measure's floor. The issue asks
-  // for well under 0.1 mm; the worst scan is at about 0.19 mm (bun180, top2): a guard, not the aim.
+  // bun000, where it was scanned, lies 0.065 mm from the mesh: the measure's floor; each scan ICP'd
+  // onto the mesh alone reaches 0.05 to 0.09 mm. The issue asks for well under 0.1 mm; the worst
+  // registered scan is at about 0.18 mm (top2): a guard, not the aim.
   EXPECT_LT(worst, 0.25);
   // The fixed scan stays where it is.
   EXPECT_TRUE(b.result.poses[0].isApprox(Rigid3::Identity()));
@@ -126,8 +113,12 @@ TEST(ScanRegistration, EachPairReportsItsOverlapResidualAndCovariance) {
   // bun000 and bun180 face away from each other: not a pair; bun000 and bun045 are.
   EXPECT_GE(used, 15u);
   for (const PairRegistration& p : b.result.pairs) {
-    if (p.a == 0 && p.b == 3) EXPECT_FALSE(p.used);
-    if (p.a == 0 && p.b == 1) EXPECT_TRUE(p.used);
+    if (p.a == 0 && p.b == 3) {
+      EXPECT_FALSE(p.used);
+    }
+    if (p.a == 0 && p.b == 1) {
+      EXPECT_TRUE(p.used);
+    }
   }
 }
 
