@@ -55,44 +55,45 @@ double cylinderDistance(const SceneObject& o, const Point3& p) {
   return std::abs(outside + inside);
 }
 
-double squaredPointTriangle(const Point3& p, const Point3& a, const Point3& b, const Point3& c) {
-  // Ericson, Real-Time Collision Detection, 5.1.5: the closest point by Voronoi region.
+// Ericson, Real-Time Collision Detection, 5.1.5: the closest point by Voronoi region.
+Point3 closestOnTriangle(const Point3& p, const Point3& a, const Point3& b, const Point3& c) {
   const Vector3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return ap.squaredNorm();
+  if (d1 <= 0 && d2 <= 0) return a;
   const Vector3 bp = p - b;
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return bp.squaredNorm();
+  if (d3 >= 0 && d4 <= d3) return b;
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 / (d1 - d3);
-    return (p - (a + v * ab)).squaredNorm();
-  }
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
   const Vector3 cp = p - c;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return cp.squaredNorm();
+  if (d6 >= 0 && d5 <= d6) return c;
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double w = d2 / (d2 - d6);
-    return (p - (a + w * ac)).squaredNorm();
-  }
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return (p - (b + w * (c - b))).squaredNorm();
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
   }
   const double denom = va + vb + vc;
   if (!(std::abs(denom) > 0)) {  // degenerate triangle: its edges are all there is
     const Vector3 bc = c - b;
-    auto segment = [&](const Point3& s, const Vector3& e) {
+    auto segment = [&](const Point3& s, const Vector3& e) -> Point3 {
       const double len2 = e.squaredNorm();
       const double t = len2 > 0 ? std::clamp((p - s).dot(e) / len2, 0.0, 1.0) : 0.0;
-      return (p - (s + t * e)).squaredNorm();
+      return s + t * e;
     };
-    return std::min({segment(a, ab), segment(a, ac), segment(b, bc)});
+    const Point3 candidates[3] = {segment(a, ab), segment(a, ac), segment(b, bc)};
+    const Point3* best = &candidates[0];
+    for (const Point3& q : candidates) {
+      if ((p - q).squaredNorm() < (p - *best).squaredNorm()) best = &q;
+    }
+    return *best;
   }
-  const double v = vb / denom, w = vc / denom;
-  return (p - (a + v * ab + w * ac)).squaredNorm();
+  return a + vb / denom * ab + vc / denom * ac;
+}
+
+double squaredPointTriangle(const Point3& p, const Point3& a, const Point3& b, const Point3& c) {
+  return (p - closestOnTriangle(p, a, b, c)).squaredNorm();
 }
 
 double meshBruteForce(const Mesh& mesh, const Point3& p) {
@@ -152,8 +153,9 @@ class TriangleGrid {
     }
   }
 
-  // The exact distance when it is below `bound`, else infinity.
-  double distance(const Point3& p, double bound) const {
+  // The exact distance when it is below `bound`, else infinity; the nearest triangle's index in
+  // `triangle` when asked.
+  double distance(const Point3& p, double bound, int* triangle = nullptr) const {
     if (items_.empty()) return kInf;
     const double to_box = (lo_ - p).cwiseMax(p - hi_).cwiseMax(0.0).norm();
     if (to_box >= bound) return kInf;
@@ -173,6 +175,7 @@ class TriangleGrid {
           if (d2 < best2) {
             best2 = d2;
             found = true;
+            if (triangle) *triangle = static_cast<int>(items_[i]);
           }
         }
       };
@@ -195,6 +198,8 @@ class TriangleGrid {
 
   // The centre of the mesh's bounding box.
   Point3 center() const { return 0.5 * (lo_ + hi_); }
+  // Triangle t's corners.
+  const Point3* corners(int t) const { return &corners_[3 * static_cast<size_t>(t)]; }
 
  private:
   Eigen::Vector3i cellOf(const Point3& p) const {
@@ -432,6 +437,28 @@ NearestSurface SceneDistance::nearest(const Point3& p) const {
     if (d < best.distance_m || (d == best.distance_m && index < best.object)) best = {index, d};
   }
   return best;
+}
+
+struct MeshDistance::Impl {
+  explicit Impl(const Mesh& mesh) : grid(mesh) {}
+  TriangleGrid grid;
+};
+
+MeshDistance::MeshDistance(const Mesh& mesh) {
+  if (mesh.triangles.empty()) throw std::invalid_argument("the mesh has no triangles");
+  impl_ = std::make_unique<Impl>(mesh);
+}
+
+MeshDistance::~MeshDistance() = default;
+
+double MeshDistance::signedDistance(const Point3& p, double max_distance_m) const {
+  int t = -1;
+  const double d = impl_->grid.distance(p, max_distance_m, &t);
+  if (!std::isfinite(d) || t < 0) return std::numeric_limits<double>::quiet_NaN();
+  const Point3* c = impl_->grid.corners(t);
+  const Vector3 normal = (c[1] - c[0]).cross(c[2] - c[0]);
+  const Point3 foot = closestOnTriangle(p, c[0], c[1], c[2]);
+  return normal.dot(p - foot) < 0.0 ? -d : d;
 }
 
 double SceneDistance::distance(int index, const Point3& p) const {

@@ -1,6 +1,8 @@
 // compare_to_reference end to end: the built binary (SCANNER_COMPARE_TO_REFERENCE) on PLY files,
 // the reference placed by its pose, the figures as JSON, the distance map, and bad input.
 #include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -94,6 +96,56 @@ TEST_F(CompareToReferenceTool, BadInputIsNamed) {
                     " --align best", &out),
             2);
   EXPECT_NE(out.find("--align takes none or icp"), std::string::npos) << out;
+}
+
+// A mesh as the reference: the floor's square as two triangles wound counter-clockwise seen from
+// above, the exact distance to them signed by their normal: the same figures as the cloud's.
+TEST_F(CompareToReferenceTool, AMeshReferenceIsMeasuredToItsTrianglesWithTheirSide) {
+  std::ofstream(path("floor.ply")) << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                                      "property float y\nproperty float z\nelement face 2\n"
+                                      "property list uchar int vertex_indices\nend_header\n"
+                                      "0 0 -1\n0.99 0 -1\n0.99 0.99 -1\n0 0.99 -1\n3 0 1 2\n3 0 2 3\n";
+  std::string out;
+  ASSERT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("floor.ply") +
+                    " --reference-pose " + path("pose.yaml") + " --align none --json --histogram " +
+                    path("hist.png") + " --range 0.01",
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"all\": {\"points\": 7921, \"mean_mm\": 2.60"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"below_5mm\": 0.89888, \"below_1cm\": 1.00000"), std::string::npos) << out;
+  const cv::Mat histogram = cv::imread(path("hist.png"));
+  EXPECT_EQ(histogram.cols, 960);
+  // Wound the other way, the floor faces down: the scan lies below it.
+  std::ofstream(path("floor_down.ply")) << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                                           "property float y\nproperty float z\nelement face 2\n"
+                                           "property list uchar int vertex_indices\nend_header\n"
+                                           "0 0 -1\n0.99 0 -1\n0.99 0.99 -1\n0 0.99 -1\n3 0 2 1\n3 0 3 2\n";
+  ASSERT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("floor_down.ply") +
+                    " --reference-pose " + path("pose.yaml") + " --align none --json", &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"all\": {\"points\": 7921, \"mean_mm\": -2.60"), std::string::npos) << out;
+}
+
+TEST_F(CompareToReferenceTool, AMeshWithoutFacesAndAScanInOtherUnitsAreRefused) {
+  std::string out;
+  std::ofstream(path("empty.stl")) << "solid empty\nendsolid empty\n";
+  EXPECT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("empty.stl"), &out), 2);
+  EXPECT_NE(out.find("empty.stl"), std::string::npos) << out;
+  // The scan in millimetres against the reference in metres.
+  std::vector<ScanPoint> mm = loadPly(path("scan.ply"));
+  for (ScanPoint& p : mm) {
+    p.x *= 1000.0f;
+    p.y *= 1000.0f;
+    p.z *= 1000.0f;
+  }
+  savePly(path("scan_mm.ply"), mm);
+  EXPECT_EQ(run("--cloud " + path("scan_mm.ply") + " --reference " + path("reference.ply") +
+                    " --align none", &out),
+            2);
+  EXPECT_NE(out.find("Their units differ"), std::string::npos) << out;
+  EXPECT_NE(out.find("the scan is 1"), std::string::npos) << out;
 }
 
 }  // namespace

@@ -19,11 +19,13 @@
 #include "scanner/core/scan_registration.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
+#include "../support/real_data.h"
 
 namespace scanner {
 namespace {
 
 const std::string kReal = std::string(SCANNER_SHARED_DATA) + "/real";
+using test_support::realData;
 const std::vector<std::string> kBunny = {"bun000", "bun045", "bun090", "bun180", "bun270",
                                          "bun315", "chin",   "ear_back", "top2", "top3"};
 
@@ -70,6 +72,7 @@ double medianToMeshMm(const Bunny& b, size_t scan, const Rigid3& pose) {
 }
 
 TEST(ScanRegistration, TheBunnysTenScansFromNoStartingPoseLieOnTheReferenceMesh) {
+  SCANNER_NEEDS_REAL_DATA(realData("stanford_bunny"));
   const Bunny& b = bunny();
   double worst = 0.0;
   for (size_t i = 0; i < b.scans.size(); ++i) {
@@ -93,6 +96,7 @@ TEST(ScanRegistration, TheBunnysTenScansFromNoStartingPoseLieOnTheReferenceMesh)
 }
 
 TEST(ScanRegistration, EachPairReportsItsOverlapResidualAndCovariance) {
+  SCANNER_NEEDS_REAL_DATA(realData("stanford_bunny"));
   const Bunny& b = bunny();
   size_t used = 0;
   for (const PairRegistration& p : b.result.pairs) {
@@ -125,6 +129,7 @@ TEST(ScanRegistration, EachPairReportsItsOverlapResidualAndCovariance) {
 // 3DTK's own convention: the pose file's degrees about x, y, z as EulerToMatrix4 builds its
 // column-major matrix; the points in centimetres; the no-returns and config.ini's clipping out.
 TEST(ScanFiles, A3dtkScanIsReadInMetresWithItsPoseAs3dtkAppliesIt) {
+  SCANNER_NEEDS_REAL_DATA(realData("3dtk_scans"));
   const ScanFile f = loadScanFile(kReal + "/3dtk_scans/scan001.3d");
   EXPECT_EQ(f.format, "3DTK");
   EXPECT_EQ(f.points.size() + f.dropped, 81360u);

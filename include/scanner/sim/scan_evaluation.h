@@ -33,6 +33,24 @@ double surfaceDistance(const SceneObject& object, const Point3& p);
 // Exact distance, metres, from p to the triangle (a, b, c).
 double pointTriangleDistance(const Point3& p, const Point3& a, const Point3& b, const Point3& c);
 
+// The signed distance to one mesh, as a reference model is compared: the exact distance to its
+// nearest triangle, positive on the side that triangle's normal (counter-clockwise winding)
+// points to. Thread-safe for queries.
+class MeshDistance {
+ public:
+  explicit MeshDistance(const Mesh& mesh);  // throws std::invalid_argument without triangles
+  ~MeshDistance();
+  MeshDistance(const MeshDistance&) = delete;
+  MeshDistance& operator=(const MeshDistance&) = delete;
+
+  // NaN when no triangle lies within max_distance_m.
+  double signedDistance(const Point3& p, double max_distance_m) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 struct NearestSurface {
   int object = -1;  // index into Scene::objects; -1 when the scene has no surface
   double distance_m = std::numeric_limits<double>::infinity();
