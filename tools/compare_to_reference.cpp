@@ -462,8 +462,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (args.has("json")) {
-    std::printf("{\"points\": %zu, \"not_covered\": %zu, \"at_edges\": %zu, \"alignment\": %s, "
-                "\"all\": %s, \"by_range\": [%s]}\n",
+    // The headline figures at the top ("points": those scored), then the details.
+    std::printf("{\"points\": %zu, \"mean_mm\": %.4f, \"median_abs_mm\": %.4f, \"rms_mm\": %.4f, "
+                "\"p95_abs_mm\": %.4f, \"scan_points\": %zu, \"not_covered\": %zu, "
+                "\"at_edges\": %zu, \"alignment\": %s, \"all\": %s, \"by_range\": [%s]}\n",
+                c.all.points, c.all.mean_mm, c.all.median_abs_mm, c.all.rms_mm, c.all.p95_abs_mm,
                 scan.size(), c.not_covered, c.at_edges, pose_json.c_str(),
                 statisticsJson(c.all).c_str(), bins_json.c_str());
   } else {

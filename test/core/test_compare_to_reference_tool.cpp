@@ -71,6 +71,9 @@ TEST_F(CompareToReferenceTool, TheFiguresCountTheWrongPointsAndTheMapIsWritten) 
   // (7,120 / 7,921 = 0.89888), all pass 1 cm.
   EXPECT_NE(out.find("\"all\": {\"points\": 7921, \"mean_mm\": 2.60"), std::string::npos) << out;
   EXPECT_NE(out.find("\"below_5mm\": 0.89888, \"below_1cm\": 1.00000"), std::string::npos) << out;
+  // The headline figures at the top: the points scored (all 7,921 of the scan's).
+  EXPECT_EQ(out.rfind("{\"points\": 7921, \"mean_mm\": 2.6", 0), 0u) << out;
+  EXPECT_NE(out.find("\"median_abs_mm\": 2.0000, \"rms_mm\": "), std::string::npos) << out;
   std::ifstream map(path("map.ply"), std::ios::binary);
   std::string header((std::istreambuf_iterator<char>(map)), {});
   EXPECT_NE(header.find("element vertex 7921"), std::string::npos);
