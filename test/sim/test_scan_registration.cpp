@@ -126,6 +126,29 @@ TEST(ScanRegistration, EachPairReportsItsOverlapResidualAndCovariance) {
   }
 }
 
+// PCL's own registration test aligns bun0.pcd to bun4.pcd (a few hundred points of bun000 and
+// bun045): from no starting pose, they come where the full scans' registration put bun045.
+TEST(ScanRegistration, PclsBunnyPairLandsWhereTheFullScansDid) {
+  SCANNER_NEEDS_REAL_DATA(realData("pcl_bunny"));
+  SCANNER_NEEDS_REAL_DATA(realData("stanford_bunny"));
+  std::vector<RegistrationScan> pair(2);
+  pair[0].name = "bun0.pcd";
+  pair[1].name = "bun4.pcd";
+  pair[0].points = loadScanFile(realData("pcl_bunny") + "/bun0.pcd").points;
+  pair[1].points = loadScanFile(realData("pcl_bunny") + "/bun4.pcd").points;
+  ASSERT_EQ(pair[0].points.size(), 397u);
+  ASSERT_EQ(pair[1].points.size(), 361u);
+  const ScanRegistrationResult r = registerScans(pair);
+  ASSERT_TRUE(r.registered[1]) << r.why_not[1];
+  const Rigid3& full = bunny().result.poses[1];
+  const Rigid3 d = full.inverse() * r.poses[1];
+  const double angle = radToDeg(Eigen::AngleAxisd(d.linear()).angle());
+  std::printf("bun4.pcd against bun045.ply's registration: %.3f deg, %.3f mm\n", angle,
+              1e3 * (r.poses[1].translation() - full.translation()).norm());
+  EXPECT_LT(angle, 0.5);
+  EXPECT_LT((r.poses[1].translation() - full.translation()).norm(), 0.002);
+}
+
 // 3DTK's own convention: the pose file's degrees about x, y, z as EulerToMatrix4 builds its
 // column-major matrix; the points in centimetres; the no-returns and config.ini's clipping out.
 TEST(ScanFiles, A3dtkScanIsReadInMetresWithItsPoseAs3dtkAppliesIt) {
