@@ -18,6 +18,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <pcl/common/common.h>
+#include <pcl/common/io.h>
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/filters/voxel_grid.h>
@@ -48,7 +49,8 @@ std::string fixed(double v, int digits) {
 // alignment and a smaller one for the coarse; its kd-tree over the fine sample.
 struct Prepared {
   Cloud::Ptr full, fine, coarse;  // every point; a sample of max_points; a smaller one
-  pcl::KdTreeFLANN<pcl::PointNormal> full_tree, tree, coarse_tree;
+  pcl::KdTreeFLANN<pcl::PointNormal> full_tree, coarse_tree;
+  double coarse_spacing_m = 0.0;  // the median nearest-neighbour distance within `coarse`
   double extent_m = 0.0;
 };
 
@@ -122,8 +124,10 @@ Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned 
   s.coarse = sample(*s.fine, std::min<size_t>(4000, max_points), seed + 1);
   if (!s.fine->empty()) {
     s.full_tree.setInputCloud(s.full);
-    s.tree.setInputCloud(s.fine);
     s.coarse_tree.setInputCloud(s.coarse);
+    pcl::PointCloud<pcl::PointXYZ>::Ptr xyz_coarse(new pcl::PointCloud<pcl::PointXYZ>);
+    pcl::copyPointCloud(*s.coarse, *xyz_coarse);
+    s.coarse_spacing_m = medianSpacing(xyz_coarse);
   }
   Eigen::Vector4f lo, hi;
   pcl::getMinMax3D(*s.fine, lo, hi);
@@ -158,15 +162,16 @@ Cloud::Ptr nearTarget(const pcl::KdTreeFLANN<pcl::PointNormal>& target, const Cl
   return out;
 }
 
-// Point-to-plane ICP of b onto a from a_T_b, through the gates (metres) from widest to narrowest;
-// the samples of few points while a gate is wider than four times `fine_gate`. Each gate aligns
-// only b's points then within it of a's.
+// Point-to-plane ICP of b onto a from a_T_b, through the gates (metres) from widest to narrowest:
+// the small samples while a gate is wider than four times `fine_gate` and than three spacings of
+// a's small sample (a large scan's sample of 4,000 points is sparse), then b's sample against every
+// point of a. Each gate aligns only b's points then within it of a's.
 Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector<double>& gates,
            double fine_gate) {
   for (size_t g = 0; g < gates.size(); ++g) {
-    const bool coarse = gates[g] > 4 * fine_gate;
-    const Cloud::Ptr source =
-        nearTarget(coarse ? a.coarse_tree : a.tree, coarse ? *b.coarse : *b.fine, a_T_b, gates[g]);
+    const bool coarse = gates[g] > std::max(4 * fine_gate, 3 * a.coarse_spacing_m);
+    const Cloud::Ptr source = nearTarget(coarse ? a.coarse_tree : a.full_tree,
+                                         coarse ? *b.coarse : *b.fine, a_T_b, gates[g]);
     if (source->size() < 30) break;  // nothing left to align: the pair is judged as it stands
     pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal, float> icp;
     // The narrow gates against every point of a: the tangent plane of a sample's point a
@@ -255,7 +260,8 @@ void measurePair(const Prepared& a, const Prepared& b, double gate, double degen
   pair->covariance = sigma2 * h.inverse();
 }
 
-// Overlap of b on a at a_T_b, cheaply, on the coarse samples: the fraction of b's within gate.
+// Overlap of b on a at a_T_b, cheaply: the fraction of b's small sample within gate of any of a's
+// points.
 double roughOverlap(const Prepared& a, const Prepared& b, const Rigid3& a_T_b, double gate) {
   size_t near = 0;
   std::vector<int> k(1);
@@ -266,7 +272,7 @@ double roughOverlap(const Prepared& a, const Prepared& b, const Rigid3& a_T_b, d
     s.x = static_cast<float>(q.x());
     s.y = static_cast<float>(q.y());
     s.z = static_cast<float>(q.z());
-    if (a.tree.nearestKSearch(s, 1, k, k2) == 1 && k2[0] <= gate * gate) ++near;
+    if (a.full_tree.nearestKSearch(s, 1, k, k2) == 1 && k2[0] <= gate * gate) ++near;
   }
   return b.coarse->empty() ? 0.0 : static_cast<double>(near) / static_cast<double>(b.coarse->size());
 }
