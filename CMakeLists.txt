@@ -169,11 +169,13 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
   # The residuals' tests read the core's internal header.
   target_include_directories(test_core PRIVATE src/core)
-  # The extract_lines tool is tested end to end by running it; test_core still links the core only.
-  add_dependencies(test_core extract_lines compare_to_reference)
+  # The extract_lines, compare_to_reference and register_scans tools are tested end to end by
+  # running them; test_core still links the core only.
+  add_dependencies(test_core extract_lines compare_to_reference register_scans)
   target_compile_definitions(test_core PRIVATE
     SCANNER_EXTRACT_LINES="$<TARGET_FILE:extract_lines>"
-    SCANNER_COMPARE_TO_REFERENCE="$<TARGET_FILE:compare_to_reference>")
+    SCANNER_COMPARE_TO_REFERENCE="$<TARGET_FILE:compare_to_reference>"
+    SCANNER_REGISTER_SCANS="$<TARGET_FILE:register_scans>")
 
   # The firmware's logic against a fake board; links the firmware library only.
   catkin_add_gtest(test_firmware firmware/test/test_firmware.cpp)

@@ -93,8 +93,9 @@ int main(int argc, char** argv) {
       ScanFile f = loadScanFile(path);
       if (f.points.empty()) throw std::runtime_error("scan '" + path + "' has no points");
       if (f.format != "3DTK" && f.dropped > 0 && !args.has("drop-invalid")) {
-        throw std::runtime_error("scan '" + path + "' has " + std::to_string(f.dropped) +
-                                 " points that are not finite (NaN or infinite); pass "
+        throw std::runtime_error("scan '" + path + "': " + std::to_string(f.dropped) + " of its " +
+                                 std::to_string(f.points.size() + f.dropped) +
+                                 " points are not finite (NaN or infinite); pass "
                                  "--drop-invalid to leave them out");
       }
       RegistrationScan s;

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstddef>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -220,10 +221,18 @@ std::vector<ScanPoint> loadPly(const std::string& path) {
   if (format == "ascii") {
     for (size_t i = 0; i < vertices; ++i) {
       for (const auto& p : props) {
-        double v;
-        if (!(in >> v)) {
+        // Word by word through strtod, which reads nan and inf as writers print them
+        // (a stream's >> does not): such a point is the caller's to refuse or drop.
+        std::string word;
+        if (!(in >> word)) {
           throw fail("the file ends after " + std::to_string(i) + " of " +
                      std::to_string(vertices) + " vertices");
+        }
+        char* end = nullptr;
+        const double v = std::strtod(word.c_str(), &end);
+        if (end == word.c_str() || *end != '\0') {
+          throw fail("vertex " + std::to_string(i) + " has '" + word + "' for " + p.name +
+                     ", which is not a number");
         }
         setField(&points[i], p.name, v);
       }

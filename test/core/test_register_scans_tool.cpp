@@ -1,0 +1,94 @@
+// register_scans end to end: the built binary (SCANNER_REGISTER_SCANS) on PCL's two real bunny
+// PCDs: the poses file and the merged cloud written; bad input refused with exit status 2 and
+// nothing written.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "scanner/core/scan_files.h"
+#include "../support/real_data.h"
+
+namespace scanner {
+namespace {
+
+namespace fs = std::filesystem;
+using test_support::realData;
+
+class RegisterScansTool : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("register_scans_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  int run(const std::string& args, std::string* out) const {
+    const std::string file = path("out.txt");
+    const int raw = std::system((std::string(SCANNER_REGISTER_SCANS) + " --quiet " + args + " >" +
+                                 file + " 2>&1").c_str());
+    std::stringstream ss;
+    ss << std::ifstream(file).rdbuf();
+    *out = ss.str();
+    return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  }
+  fs::path dir_;
+};
+
+TEST_F(RegisterScansTool, ThePosesAndTheMergedCloudAreWritten) {
+  SCANNER_NEEDS_REAL_DATA(realData("pcl_bunny"));
+  const std::string scans = realData("pcl_bunny") + "/bun0.pcd " + realData("pcl_bunny") + "/bun4.pcd";
+  std::string out;
+  ASSERT_EQ(run(scans + " --poses-out " + path("poses.yaml") + " --cloud-out " + path("merged.ply"),
+                &out),
+            0)
+      << out;
+  const std::vector<NamedPose> poses = loadScanPoses(path("poses.yaml"));
+  ASSERT_EQ(poses.size(), 2u);
+  EXPECT_EQ(poses[0].scan, "bun0.pcd");
+  EXPECT_TRUE(poses[0].pose.isApprox(Rigid3::Identity()));
+  // bun4 is bun045: about 34 degrees about y and 5 cm along -x from bun0.
+  EXPECT_NEAR(poses[1].pose.translation().x(), -0.052, 0.002);
+  EXPECT_NEAR(Eigen::AngleAxisd(poses[1].pose.linear()).angle(), 34.3 * M_PI / 180, 0.01);
+  std::ifstream merged(path("merged.ply"), std::ios::binary);
+  std::string header((std::istreambuf_iterator<char>(merged)), {});
+  EXPECT_NE(header.find("element vertex 758"), std::string::npos);
+  EXPECT_NE(header.find("property int scan"), std::string::npos);
+  // The poses it wrote start it again where it ended.
+  ASSERT_EQ(run(scans + " --initial " + path("poses.yaml") + " --max-offset-m 0.005", &out), 0) << out;
+}
+
+TEST_F(RegisterScansTool, BadInputIsRefusedAndNothingIsWritten) {
+  SCANNER_NEEDS_REAL_DATA(realData("pcl_bunny"));
+  const std::string scans = realData("pcl_bunny") + "/bun0.pcd " + realData("pcl_bunny") + "/bun4.pcd";
+  std::string out;
+  std::ofstream(path("other.yaml")) << "poses:\n  - scan: bun9.pcd\n    translation: [0, 0, 0]\n"
+                                       "    quaternion_xyzw: [0, 0, 0, 1]\n";
+  EXPECT_EQ(run(scans + " --initial " + path("other.yaml") + " --poses-out " + path("p.yaml"), &out), 2);
+  EXPECT_NE(out.find("names scan 'bun9.pcd', which is not among the scans given"), std::string::npos)
+      << out;
+  std::ofstream(path("typo.yaml")) << "poses:\n  - scan: bun4.pcd\n    translaton: [0, 0, 0]\n"
+                                      "    quaternion_xyzw: [0, 0, 0, 1]\n";
+  EXPECT_EQ(run(scans + " --initial " + path("typo.yaml"), &out), 2);
+  EXPECT_NE(out.find("'poses[0].translation' is missing"), std::string::npos) << out;
+  std::ofstream(path("not_a_cloud.ply")) << "hello\n";
+  EXPECT_EQ(run(realData("pcl_bunny") + "/bun0.pcd " + path("not_a_cloud.ply") + " --poses-out " +
+                    path("p.yaml"), &out),
+            2);
+  EXPECT_NE(out.find("not_a_cloud.ply"), std::string::npos) << out;
+  std::ofstream(path("nan.ply")) << "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n"
+                                    "property float y\nproperty float z\nend_header\n0 0 0\nnan 0 0\n";
+  EXPECT_EQ(run(realData("pcl_bunny") + "/bun0.pcd " + path("nan.ply"), &out), 2);
+  EXPECT_NE(out.find("not finite"), std::string::npos) << out;
+  EXPECT_EQ(run(realData("pcl_bunny") + "/bun0.pcd", &out), 2);
+  EXPECT_FALSE(fs::exists(path("p.yaml")));
+}
+
+}  // namespace
+}  // namespace scanner
