@@ -13,18 +13,18 @@
 #include <string>
 
 #include "scanner/core/scan_cloud.h"
+#include "../support/tool_run.h"
 
 namespace scanner {
 namespace {
 
 namespace fs = std::filesystem;
 
-class CompareToReferenceTool : public ::testing::Test {
+class CompareToReferenceTool : public test_support::ToolTest {
  protected:
+  CompareToReferenceTool() : ToolTest(SCANNER_COMPARE_TO_REFERENCE, "compare_to_reference_test") {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("compare_to_reference_test_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ToolTest::SetUp();
     // The reference: a 1 m square of the floor in its own frame, 1 m below where it was seen;
     // its pose puts it 2 m along x. The scan: the same floor in the scan's frame, 2 mm above it,
     // but one point in ten 8 mm above.
@@ -46,18 +46,6 @@ class CompareToReferenceTool : public ::testing::Test {
     savePly(path("scan.ply"), scan);
     std::ofstream(path("pose.yaml")) << "translation_m: [2.0, 0.0, 0.0]\nrpy_deg: [0.0, 0.0, 0.0]\n";
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  int run(const std::string& args, std::string* out) const {
-    const std::string file = path("out.txt");
-    const int raw = std::system((std::string(SCANNER_COMPARE_TO_REFERENCE) + " " + args + " >" +
-                                 file + " 2>&1").c_str());
-    std::stringstream ss;
-    ss << std::ifstream(file).rdbuf();
-    *out = ss.str();
-    return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  }
-  fs::path dir_;
 };
 
 TEST_F(CompareToReferenceTool, TheFiguresCountTheWrongPointsAndTheMapIsWritten) {

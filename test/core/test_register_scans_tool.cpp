@@ -2,17 +2,14 @@
 // PCDs: the poses file and the merged cloud written; bad input refused with exit status 2 and
 // nothing written.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include "scanner/core/scan_files.h"
 #include "../support/real_data.h"
+#include "../support/tool_run.h"
 
 namespace scanner {
 namespace {
@@ -20,25 +17,11 @@ namespace {
 namespace fs = std::filesystem;
 using test_support::realData;
 
-class RegisterScansTool : public ::testing::Test {
+// --quiet: no progress bar in the captured output.
+class RegisterScansTool : public test_support::ToolTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("register_scans_test_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  int run(const std::string& args, std::string* out) const {
-    const std::string file = path("out.txt");
-    const int raw = std::system((std::string(SCANNER_REGISTER_SCANS) + " --quiet " + args + " >" +
-                                 file + " 2>&1").c_str());
-    std::stringstream ss;
-    ss << std::ifstream(file).rdbuf();
-    *out = ss.str();
-    return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  }
-  fs::path dir_;
+  RegisterScansTool()
+      : ToolTest(std::string(SCANNER_REGISTER_SCANS) + " --quiet", "register_scans_test") {}
 };
 
 TEST_F(RegisterScansTool, ThePosesAndTheMergedCloudAreWritten) {
