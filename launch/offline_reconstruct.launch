@@ -26,6 +26,9 @@
        doc="a mobile scan's mount file (vehicle -> scanner_base); empty: the one the bag recorded"/>
   <arg name="rate" default="1" doc="playback speed; 1 replays in the scan's own time"/>
   <arg name="exit_when_done" default="true" doc="stop everything once the cloud is saved"/>
+  <arg name="image_queue_size" default="50"
+       doc="images the line extractor holds while it falls behind the replay (5 s at 10 frames a
+            second, 2.3 MB each at 1920x1200 mono); more are lost, and counted at the end"/>
 
   <arg name="recorded" value="bag:$(arg bag)"/>
   <arg name="calibration_source" value="$(eval recorded if calibration == '' else calibration)"/>
@@ -42,6 +45,9 @@
     <param name="settings" value="$(arg recorded)"/>
     <param if="$(eval coded_config != '')" name="coded_config" value="$(arg coded_config)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
+    <!-- A live scan keeps up with the camera by dropping the oldest images (4 queued); a replay
+         should see every frame the bag holds, so it queues more. -->
+    <param name="image_queue_size" value="$(arg image_queue_size)"/>
     <rosparam subst_value="true">$(arg line_extractor)</rosparam>
   </node>
   <node pkg="nodelet" type="nodelet" name="triangulator" output="screen" clear_params="true"

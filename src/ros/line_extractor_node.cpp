@@ -184,6 +184,17 @@ LineExtractorNode::~LineExtractorNode() {
                                      << " trigger(s) without a frame; " << s.no_trigger_source
                                      << " frame(s) with no trigger source, " << s.bad_images
                                      << " bad image(s)");
+  // The image subscriber drops the oldest image when its queue is full, silently; the triggers
+  // tell (the last may come after the camera's last frame).
+  if (s.pairing.triggers_unmatched > 1) {
+    ROS_WARN_STREAM("line_extractor: " << s.pairing.triggers_unmatched
+                                       << " trigger(s) had no image: the camera lost them, or this "
+                                          "node fell behind and its queue of "
+                                       << options_.image_queue_size
+                                       << " image(s) dropped them. A replay keeps every frame at a "
+                                          "slower rate (rate:=0.5) or a longer queue "
+                                          "(image_queue_size:=100); reconstruct_bag reads each one");
+  }
 }
 
 LineExtractorNode::Stats LineExtractorNode::stats() const {

@@ -171,7 +171,9 @@ class AccumulatorNode {
   ros::Publisher cloud_pub_, progress_pub_, calibration_pub_, settings_pub_, path_pub_;
   ros::ServiceServer save_srv_;
   ros::WallTimer timer_;
-  tf2_ros::Buffer tf_buffer_;
+  // As long as the navigation watch remembers: a frame that reaches the accumulator seconds after
+  // its moment (a replay on a loaded machine) still finds its pose (tf2's default keeps 10 s).
+  tf2_ros::Buffer tf_buffer_{ros::Duration(NavigationWatchOptions().history_s)};
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
   std::unique_ptr<tf2_ros::StaticTransformBroadcaster> static_broadcaster_;
