@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <queue>
 #include <random>
@@ -20,7 +21,9 @@
 #include <pcl/common/common.h>
 #include <pcl/common/io.h>
 #include <pcl/features/fpfh_omp.h>
-#include <pcl/features/normal_3d_omp.h>
+#include <pcl/common/centroid.h>
+#include <pcl/common/eigen.h>
+#include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
@@ -51,6 +54,7 @@ struct Prepared {
   Cloud::Ptr full, fine, coarse;  // every point; a sample of max_points; a smaller one
   pcl::KdTreeFLANN<pcl::PointNormal> full_tree, coarse_tree;
   double coarse_spacing_m = 0.0;  // the median nearest-neighbour distance within `coarse`
+  double spacing_m = 0.0;         // the surface's sampling (LocalSurface), the median
   double extent_m = 0.0;
 };
 
@@ -80,6 +84,52 @@ Cloud::Ptr sample(const Cloud& cloud, size_t n, unsigned seed) {
   return out;
 }
 
+// A point's normal from its neighbourhood, and the spacing of the surface's sampling there. The
+// 16 nearest neighbours, as PCL's normal estimation takes them, where they span a surface; where
+// they lie on one line (a laser scanner's profile: its points a millimetre apart along the line,
+// centimetres between lines), a radius doubled until the neighbourhood reaches across to the next
+// lines (up to 32 times the 16th neighbour's distance). The spacing is the nearest neighbour's
+// distance, or half the gap between the lines.
+struct LocalSurface {
+  Eigen::Vector3f normal = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  float curvature = 0.0f;
+  double spacing_m = 0.0;
+};
+
+LocalSurface localSurface(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                          const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, size_t i) {
+  constexpr int kNeighbours = 16;
+  constexpr float kFlat = 0.01f;  // the second eigenvalue below this of the largest: one line
+  LocalSurface out;
+  std::vector<int> k;
+  std::vector<float> k2;
+  if (tree.nearestKSearch(cloud[i], kNeighbours, k, k2) < 3) return out;
+  out.spacing_m = std::sqrt(static_cast<double>(k2[1]));
+  float radius = 2.0f * std::sqrt(k2.back());
+  for (int attempt = 0;; ++attempt) {
+    EIGEN_ALIGN16 Eigen::Matrix3f covariance;
+    Eigen::Vector4f centroid;
+    if (k.size() < 3 ||
+        pcl::computeMeanAndCovarianceMatrix(cloud, k, covariance, centroid) < 3) {
+      return out;
+    }
+    Eigen::Vector3f values;
+    pcl::eigen33(covariance, values);  // ascending
+    if (values[1] >= kFlat * values[2]) {
+      pcl::solvePlaneParameters(covariance, out.normal.x(), out.normal.y(), out.normal.z(),
+                                out.curvature);
+      pcl::flipNormalTowardsViewpoint(cloud[i], 0.0f, 0.0f, 0.0f, out.normal.x(), out.normal.y(),
+                                      out.normal.z());  // the scan's origin: where it was seen from
+      // Half the gap to the next line, which lies between half the radius and the radius.
+      if (attempt > 0) out.spacing_m = 0.375 * radius;
+      return out;
+    }
+    if (attempt == 4) return out;  // a line alone in space: no plane
+    radius *= 2.0f;
+    tree.radiusSearch(cloud[i], radius, k, k2);
+  }
+}
+
 // Median distance from a point to its nearest neighbour, over a sample of points.
 double medianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud) {
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
@@ -98,27 +148,45 @@ double medianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud) {
 
 Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned seed) {
   const auto xyz = toPcl(points);
-  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne;
-  ne.setInputCloud(xyz);
-  ne.setKSearch(16);
-  ne.setViewPoint(0.0f, 0.0f, 0.0f);  // the scan's own origin: where it was seen from
-  pcl::PointCloud<pcl::Normal> normals;
-  ne.compute(normals);
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(xyz);
+  std::vector<LocalSurface> local(xyz->size());
+  {
+    const size_t workers = std::max(1u, std::thread::hardware_concurrency());
+    std::vector<std::thread> threads;
+    for (size_t w = 0; w < workers; ++w) {
+      threads.emplace_back([&, w] {
+        for (size_t i = w; i < xyz->size(); i += workers) local[i] = localSurface(*xyz, tree, i);
+      });
+    }
+    for (auto& t : threads) t.join();
+  }
+  Prepared s;
+  {  // the surface's spacing: the median over a sample, as medianSpacing takes it
+    std::vector<double> d;
+    const size_t step = std::max<size_t>(1, xyz->size() / 2000);
+    for (size_t i = 0; i < xyz->size(); i += step) {
+      if (local[i].spacing_m > 0.0) d.push_back(local[i].spacing_m);
+    }
+    if (!d.empty()) {
+      std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+      s.spacing_m = d[d.size() / 2];
+    }
+  }
   Cloud all;
   all.reserve(points.size());
   for (size_t i = 0; i < xyz->size(); ++i) {
-    if (!std::isfinite(normals[i].normal_x)) continue;  // too few neighbours for a plane
+    if (!local[i].normal.allFinite()) continue;  // too few neighbours for a plane
     pcl::PointNormal p;
     p.x = (*xyz)[i].x;
     p.y = (*xyz)[i].y;
     p.z = (*xyz)[i].z;
-    p.normal_x = normals[i].normal_x;
-    p.normal_y = normals[i].normal_y;
-    p.normal_z = normals[i].normal_z;
-    p.curvature = normals[i].curvature;
+    p.normal_x = local[i].normal.x();
+    p.normal_y = local[i].normal.y();
+    p.normal_z = local[i].normal.z();
+    p.curvature = local[i].curvature;
     all.push_back(p);
   }
-  Prepared s;
   s.full = pcl::make_shared<Cloud>(all);
   s.fine = sample(all, max_points, seed);
   s.coarse = sample(*s.fine, std::min<size_t>(4000, max_points), seed + 1);
@@ -351,15 +419,7 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
   result.registered.assign(n, false);
   result.why_not.assign(n, "");
 
-  // The spacing and each scan prepared.
-  double spacing = o.spacing_m;
-  if (spacing <= 0.0) {
-    std::vector<double> each;
-    for (const auto& s : scans) each.push_back(medianSpacing(toPcl(s.points)));
-    std::nth_element(each.begin(), each.begin() + static_cast<long>(n / 2), each.end());
-    spacing = each[n / 2];
-  }
-  result.spacing_m = spacing;
+  // Each scan prepared, and the spacing.
   std::vector<Prepared> prepared;
   prepared.reserve(n);
   for (size_t i = 0; i < n; ++i) {
@@ -367,6 +427,14 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
     prepared.push_back(prepare(scans[i].points, o.max_points, 7u + static_cast<unsigned>(i)));
   }
   progress(o, "normals", n, n);
+  double spacing = o.spacing_m;
+  if (spacing <= 0.0) {
+    std::vector<double> each;
+    for (const auto& p : prepared) each.push_back(p.spacing_m);
+    std::nth_element(each.begin(), each.begin() + static_cast<long>(n / 2), each.end());
+    spacing = each[n / 2];
+  }
+  result.spacing_m = spacing;
   std::vector<double> extents;
   for (const auto& p : prepared) extents.push_back(p.extent_m);
   std::nth_element(extents.begin(), extents.begin() + static_cast<long>(n / 2), extents.end());
