@@ -70,6 +70,18 @@ std::string format(const char* f, double a) {
   return buf;
 }
 
+// The pair's least observed direction, in words: a slide along an axis, or a turn about one (the
+// larger part of the unit direction), and its information relative to the best observed.
+std::string weakestDirection(const scanner::PairRegistration& p) {
+  const scanner::Vector3 turn = p.weakest.head<3>(), slide = p.weakest.tail<3>();
+  const bool slides = slide.norm() >= turn.norm();
+  const scanner::Vector3 axis = (slides ? slide : turn).normalized();
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "%s [%.2f, %.2f, %.2f] at %.1e", slides ? "a slide along" :
+                "a turn about", axis.x(), axis.y(), axis.z(), p.weakest_ratio);
+  return buf;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -143,7 +155,8 @@ int main(int argc, char** argv) {
 
   std::ostringstream text;
   for (const std::string& line : r.log) text << line << "\n";
-  text << "pairs (overlap, residual RMS, pose sigma: rotation deg, translation mm):\n";
+  text << "pairs (overlap, residual RMS, pose sigma: rotation deg, translation mm; the least observed "
+          "direction, its information as a fraction of the most observed one's):\n";
   for (const PairRegistration& p : r.pairs) {
     text << "  " << scans[p.a].name << " - " << scans[p.b].name << ": ";
     if (p.correspondences > 0) {
@@ -151,7 +164,8 @@ int main(int argc, char** argv) {
       const double rot = radToDeg(std::sqrt(std::max(0.0, c(0, 0) + c(1, 1) + c(2, 2))));
       const double tra = 1e3 * std::sqrt(std::max(0.0, c(3, 3) + c(4, 4) + c(5, 5)));
       text << format("%.1f %%", 100 * p.overlap) << ", " << format("%.3f mm", p.rms_mm) << ", "
-           << format("%.5f deg", rot) << ", " << format("%.4f mm", tra);
+           << format("%.5f deg", rot) << ", " << format("%.4f mm", tra) << "; weakest "
+           << weakestDirection(p);
     }
     text << (p.used ? "" : std::string(p.correspondences > 0 ? "; " : "") + "not used: " + p.why_not)
          << "\n";

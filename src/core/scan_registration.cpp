@@ -55,6 +55,7 @@ struct Prepared {
   pcl::KdTreeFLANN<pcl::PointNormal> full_tree, coarse_tree;
   double coarse_spacing_m = 0.0;  // the median nearest-neighbour distance within `coarse`
   double spacing_m = 0.0;         // the surface's sampling (LocalSurface), the median
+  double nearest_m = 0.0;         // the median nearest-neighbour distance
   double extent_m = 0.0;
 };
 
@@ -94,6 +95,7 @@ struct LocalSurface {
   Eigen::Vector3f normal = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
   float curvature = 0.0f;
   double spacing_m = 0.0;
+  double nearest_m = 0.0;  // the nearest neighbour's distance
 };
 
 LocalSurface localSurface(const pcl::PointCloud<pcl::PointXYZ>& cloud,
@@ -104,7 +106,7 @@ LocalSurface localSurface(const pcl::PointCloud<pcl::PointXYZ>& cloud,
   std::vector<int> k;
   std::vector<float> k2;
   if (tree.nearestKSearch(cloud[i], kNeighbours, k, k2) < 3) return out;
-  out.spacing_m = std::sqrt(static_cast<double>(k2[1]));
+  out.spacing_m = out.nearest_m = std::sqrt(static_cast<double>(k2[1]));
   float radius = 2.0f * std::sqrt(k2.back());
   for (int attempt = 0;; ++attempt) {
     EIGEN_ALIGN16 Eigen::Matrix3f covariance;
@@ -163,14 +165,18 @@ Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned 
   }
   Prepared s;
   {  // the surface's spacing: the median over a sample, as medianSpacing takes it
-    std::vector<double> d;
+    std::vector<double> d, nearest;
     const size_t step = std::max<size_t>(1, xyz->size() / 2000);
     for (size_t i = 0; i < xyz->size(); i += step) {
       if (local[i].spacing_m > 0.0) d.push_back(local[i].spacing_m);
+      if (local[i].nearest_m > 0.0) nearest.push_back(local[i].nearest_m);
     }
     if (!d.empty()) {
       std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
       s.spacing_m = d[d.size() / 2];
+      std::nth_element(nearest.begin(), nearest.begin() + static_cast<long>(nearest.size() / 2),
+                       nearest.end());
+      s.nearest_m = nearest[nearest.size() / 2];
     }
   }
   Cloud all;
@@ -235,7 +241,7 @@ Cloud::Ptr nearTarget(const pcl::KdTreeFLANN<pcl::PointNormal>& target, const Cl
 // a's small sample (a large scan's sample of 4,000 points is sparse), then b's sample against every
 // point of a. Each gate aligns only b's points then within it of a's.
 Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector<double>& gates,
-           double fine_gate) {
+           double fine_gate, double converged_m) {
   for (size_t g = 0; g < gates.size(); ++g) {
     const bool coarse = gates[g] > std::max(4 * fine_gate, 3 * a.coarse_spacing_m);
     const Cloud::Ptr source = nearTarget(coarse ? a.coarse_tree : a.full_tree,
@@ -249,8 +255,7 @@ Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector
     icp.setMaxCorrespondenceDistance(gates[g]);
     const bool last = g + 1 == gates.size();
     icp.setMaximumIterations(last ? 30 : 20);
-    // Converged when a step moves the points by less than a hundredth of the finest gate.
-    const double step = 1e-2 * fine_gate;
+    const double step = converged_m;
     icp.setTransformationEpsilon(step * step);
     icp.setTransformationRotationEpsilon(1.0 - 0.5 * std::pow(step / std::max(a.extent_m, 1e-3), 2));
     icp.setEuclideanFitnessEpsilon(1e-9);
@@ -265,13 +270,15 @@ Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector
 }
 
 // The pair's own measure at a_T_b: b's fine points matched on a's surface within the gate and
-// with normals within 45 degrees; the residual, the overlap, the information and its directions.
-void measurePair(const Prepared& a, const Prepared& b, double gate, double degenerate_ratio,
-                 PairRegistration* pair) {
+// with normals within 45 degrees give the overlap; those within residual_gate (where a's tangent
+// plane is a's surface: the last ICP gate) the residual, the information and its directions.
+void measurePair(const Prepared& a, const Prepared& b, double gate, double residual_gate,
+                 double degenerate_ratio, PairRegistration* pair) {
   const Eigen::Matrix3d r = pair->a_T_b.linear();
   const Eigen::Vector3d t = pair->a_T_b.translation();
   std::vector<Eigen::Vector3d> where, normal;
   std::vector<double> residual;
+  size_t matched = 0;
   std::vector<int> k(1);
   std::vector<float> k2(1);
   for (const auto& p : *b.fine) {
@@ -285,12 +292,14 @@ void measurePair(const Prepared& a, const Prepared& b, double gate, double degen
     const Eigen::Vector3d n(m.normal_x, m.normal_y, m.normal_z);
     const Eigen::Vector3d nb = r * Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z);
     if (std::abs(n.dot(nb)) < std::cos(kPi / 4)) continue;
+    ++matched;
+    if (k2[0] > residual_gate * residual_gate) continue;
     where.push_back(q);
     normal.push_back(n);
     residual.push_back(n.dot(q - Eigen::Vector3d(m.x, m.y, m.z)));
   }
   pair->correspondences = where.size();
-  pair->overlap = static_cast<double>(where.size()) /
+  pair->overlap = static_cast<double>(matched) /
                   static_cast<double>(std::max<size_t>(1, std::min(a.fine->size(), b.fine->size())));
   if (where.size() < 12) {
     pair->rms_mm = 0.0;
@@ -325,6 +334,8 @@ void measurePair(const Prepared& a, const Prepared& b, double gate, double degen
   for (int i = 0; i < 6; ++i) {
     if (eig.eigenvalues()[i] > degenerate_ratio * top) ++pair->observed_directions;
   }
+  pair->weakest_ratio = top > 0.0 ? eig.eigenvalues()[0] / top : 0.0;  // ascending
+  pair->weakest = eig.eigenvectors().col(0);
   pair->covariance = sigma2 * h.inverse();
 }
 
@@ -440,17 +451,36 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
   std::nth_element(extents.begin(), extents.begin() + static_cast<long>(n / 2), extents.end());
   const double extent = extents[n / 2];
   const double fine_gate = 3.0 * spacing;
+  // ICP has converged when a step moves the points by less than a hundredth of three nearest-
+  // neighbour distances (the finest gate where the sampling is even; far finer than the gate
+  // across a line scan's profiles, where a hundredth of the gate stops half a millimetre short).
+  double converged, finest;
+  {
+    std::vector<double> each;
+    for (const auto& p : prepared) each.push_back(p.nearest_m);
+    std::nth_element(each.begin(), each.begin() + static_cast<long>(n / 2), each.end());
+    finest = 3.0 * each[n / 2];
+    converged = 1e-2 * std::min(fine_gate, finest);
+  }
   const double max_offset = o.max_offset_m > 0.0 ? o.max_offset_m : 0.1 * extent;
   // The gates: from the starting poses' offset down to three spacings, halving.
   std::vector<double> gates;
   for (double g = std::max(max_offset, fine_gate); g > fine_gate; g *= 0.5) gates.push_back(g);
   gates.push_back(fine_gate);
-  const std::vector<double> refine = {4.0 * fine_gate, 2.0 * fine_gate, fine_gate};
+  std::vector<double> refine = {4.0 * fine_gate, 2.0 * fine_gate, fine_gate};
+  // Across a line scan's profiles the nearest point of the other scan may lie centimetres away,
+  // and its tangent plane there misses a curved surface by millimetres (towards its convex side:
+  // the spheres and cylinders lift a scan). Last, only the points near the other's profiles:
+  // within three nearest-neighbour distances, where the sampling is even.
+  if (finest < 0.7 * fine_gate) {
+    gates.push_back(finest);
+    refine.push_back(finest);
+  }
   {
     std::ostringstream line;
     line << n << " scans; point spacing " << fixed(1e3 * spacing, 3) << " mm, extent "
          << fixed(extent, 3) << " m; ICP gates " << fixed(1e3 * gates.front(), 1) << " to "
-         << fixed(1e3 * fine_gate, 2) << " mm (" << fixed(secondsSince(start), 1) << " s)";
+         << fixed(1e3 * gates.back(), 2) << " mm (" << fixed(secondsSince(start), 1) << " s)";
     result.log.push_back(line.str());
   }
 
@@ -493,7 +523,8 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
           const auto coarse = featureAlignment(f[i], f[j], voxel);
           if (!coarse) continue;
           const Rigid3 i_T_j =
-              icp(prepared[i], prepared[j], *coarse, {3 * voxel, voxel, 2 * fine_gate}, fine_gate);
+              icp(prepared[i], prepared[j], *coarse, {3 * voxel, voxel, 2 * fine_gate}, fine_gate,
+                  converged);
           const double overlap = roughOverlap(prepared[i], prepared[j], i_T_j, 2 * fine_gate);
           if (overlap > best_overlap) {
             best_overlap = overlap;
@@ -551,7 +582,7 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
       // The wide gates first; a pair that then barely overlaps is not refined further.
       std::vector<double> wide, narrow;
       for (const double g : schedule) (g > 4 * fine_gate ? wide : narrow).push_back(g);
-      pair.a_T_b = icp(prepared[a], prepared[b], start, wide, fine_gate);
+      pair.a_T_b = icp(prepared[a], prepared[b], start, wide, fine_gate, converged);
       const double after_wide =
           std::max(roughOverlap(prepared[a], prepared[b], pair.a_T_b, 2 * fine_gate),
                    roughOverlap(prepared[b], prepared[a], pair.a_T_b.inverse(), 2 * fine_gate));
@@ -560,8 +591,9 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
                        " % after the coarse alignment)";
         return pair;
       }
-      pair.a_T_b = icp(prepared[a], prepared[b], pair.a_T_b, narrow, fine_gate);
-      measurePair(prepared[a], prepared[b], fine_gate, o.degenerate_ratio, &pair);
+      pair.a_T_b = icp(prepared[a], prepared[b], pair.a_T_b, narrow, fine_gate, converged);
+      measurePair(prepared[a], prepared[b], fine_gate, std::min(fine_gate, finest), o.degenerate_ratio,
+                  &pair);
       if (pair.overlap < o.min_overlap) {
         pair.why_not = "they overlap by " + fixed(100 * pair.overlap, 1) + " % (less than " +
                        fixed(100 * o.min_overlap, 0) + " %)";

@@ -1,10 +1,12 @@
 // Several scans into one frame (core/scan_registration.h) on real data: the Stanford bunny's ten
 // range scans registered from no starting pose at all, and checked against the reference mesh the
 // Stanford lab made from them (it shares bun000's frame); 3DTK's scans and poses read as 3DTK
-// reads them; scans that cannot be registered named, not misplaced. One shared registration.
+// reads them; scans that cannot be registered named, not misplaced; three static scans of the
+// simulator's tank from rough starting poses against the truth. One shared registration each.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -17,6 +19,8 @@
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_files.h"
 #include "scanner/core/scan_registration.h"
+#include "scanner/sim/renderer.h"
+#include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
 #include "../support/real_data.h"
@@ -147,6 +151,170 @@ TEST(ScanRegistration, PclsBunnyPairLandsWhereTheFullScansDid) {
               1e3 * (r.poses[1].translation() - full.translation()).norm());
   EXPECT_LT(angle, 0.5);
   EXPECT_LT((r.poses[1].translation() - full.translation()).norm(), 0.002);
+}
+
+// Three static scans of the default tank (config/scenes/tank_clear.yaml) from three places, as
+// the scanner takes them: the joint through a turn a degree a frame, the two lasers alternating,
+// each line where its sheet meets the scene and the camera sees it, in the base's frame, with the
+// depth noise of a triangulation (growing with the square of the range).
+struct Tank {
+  sim::Scene scene;
+  std::vector<Rigid3> truth;  // scene_T_base of each scan
+  std::vector<RegistrationScan> scans;
+  ScanRegistrationResult result;
+  double seconds = 0.0;
+};
+
+std::vector<Point3> staticScan(const sim::Renderer& renderer, const sim::RigConfig& rig,
+                               const Rigid3& scene_T_base, unsigned seed) {
+  std::mt19937 random(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const CameraModel& camera = renderer.camera();
+  std::vector<Point3> points;
+  for (int k = 0; k < 360; ++k) {
+    sim::FrameSpec spec;
+    spec.joint_angle_rad = degToRad(k + 0.5);
+    spec.scene_T_base = scene_T_base;
+    const int laser = rig.lasers[static_cast<size_t>(k % 2)].laser.id;
+    const std::vector<Point3> line = renderer.laserLineOnScene(spec, laser, 500);
+    std::vector<Ray> rays;
+    std::vector<Point3> candidates;
+    for (const Point3& p : line) {
+      if (const auto pixel = camera.project(p)) {
+        rays.push_back(camera.pixelToRay(*pixel));
+        candidates.push_back(p);
+      }
+    }
+    const auto hits = renderer.surfaceHits(spec, rays);
+    const Rigid3 base_T_camera = renderer.baseTCamera(spec.joint_angle_rad);
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      if (!hits[i] || (rays[i].at(hits[i]->t) - candidates[i]).norm() > 0.002) continue;
+      const double range = candidates[i].norm();
+      if (range > 6.0) continue;  // the triangulator's max_range_m
+      const double sigma = 0.00005 + 0.00002 * range * range;
+      points.push_back(base_T_camera * (candidates[i] * (1.0 + sigma * unit(random) / range)));
+    }
+  }
+  return points;
+}
+
+// A pose turned by `deg` about `axis` and moved by `m` along `along`: a rough starting pose.
+Rigid3 offBy(const Rigid3& pose, double deg, const Vector3& axis, double m, const Vector3& along) {
+  Rigid3 off = Rigid3::Identity();
+  off.linear() = Eigen::AngleAxisd(degToRad(deg), axis.normalized()).toRotationMatrix();
+  off.translation() = m * along.normalized();
+  return off * pose;
+}
+
+const Tank& tank() {
+  static const std::unique_ptr<Tank> t = [] {
+    auto t = std::make_unique<Tank>();
+    const std::string config = std::string(SCANNER_SOURCE_DIR) + "/config";
+    t->scene = sim::loadScene(config + "/scenes/tank_clear.yaml");
+    const sim::RigConfig rig = sim::loadRig(config + "/sim_rig.yaml");
+    const sim::Renderer renderer(t->scene, rig);
+    const std::vector<std::pair<Vector3, double>> places = {
+        {{0.0, 0.0, 0.0}, 0.0}, {{1.2, 0.5, 0.0}, 30.0}, {{-0.8, 1.0, 0.05}, -60.0}};
+    for (size_t i = 0; i < places.size(); ++i) {
+      Rigid3 pose = Rigid3::Identity();
+      pose.linear() = Eigen::AngleAxisd(degToRad(places[i].second), Vector3::UnitZ()).toRotationMatrix();
+      pose.translation() = places[i].first;
+      t->truth.push_back(pose);
+      RegistrationScan s;
+      s.name = "tank_" + std::to_string(i) + ".ply";
+      s.points = staticScan(renderer, rig, pose, 11u + static_cast<unsigned>(i));
+      t->scans.push_back(std::move(s));
+    }
+    // Rough poses in the first scan's frame: 10 degrees and 0.2 m off.
+    const Rigid3 fixed_T_scene = t->truth[0].inverse();
+    t->scans[1].initial = offBy(fixed_T_scene * t->truth[1], 10.0, {0.2, 0.3, 1.0}, 0.2, {1, -1, 0.3});
+    t->scans[2].initial = offBy(fixed_T_scene * t->truth[2], 10.0, {-0.3, 0.1, 1.0}, 0.2, {-1, -0.5, -0.2});
+    const auto start = std::chrono::steady_clock::now();
+    t->result = registerScans(t->scans);
+    t->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    for (const std::string& line : t->result.log) std::printf("%s\n", line.c_str());
+    return t;
+  }();
+  return *t;
+}
+
+// RMS distance (mm) of the scans' points, each scan placed in the scene by its pose, from the true
+// surfaces nearest them; every 5th point.
+double rmsToSceneMm(const Tank& t, const std::vector<Rigid3>& scene_T_scan,
+                    const std::vector<size_t>& which) {
+  const sim::SceneDistance distance(t.scene);
+  double sum = 0.0;
+  size_t n = 0;
+  for (const size_t i : which) {
+    for (size_t k = 0; k < t.scans[i].points.size(); k += 5, ++n) {
+      sum += std::pow(distance.nearest(scene_T_scan[i] * t.scans[i].points[k]).distance_m, 2);
+    }
+  }
+  return 1e3 * std::sqrt(sum / static_cast<double>(n));
+}
+
+TEST(ScanRegistration, TheTanksThreeStaticScansFromRoughPosesLandOnTheTruth) {
+  const Tank& t = tank();
+  std::printf("three static scans of %zu, %zu, %zu points registered in %.1f s\n",
+              t.scans[0].points.size(), t.scans[1].points.size(), t.scans[2].points.size(),
+              t.seconds);
+  std::vector<Rigid3> registered;
+  for (size_t i = 0; i < t.scans.size(); ++i) {
+    ASSERT_TRUE(t.result.registered[i]) << t.scans[i].name << ": " << t.result.why_not[i];
+    registered.push_back(t.truth[0] * t.result.poses[i]);
+    const Rigid3 d = t.truth[i].inverse() * registered[i];
+    const double deg = radToDeg(Eigen::AngleAxisd(d.linear()).angle());
+    const double mm = 1e3 * (registered[i].translation() - t.truth[i].translation()).norm();
+    std::printf("%s: %.3f mm, %.4f deg from the truth\n", t.scans[i].name.c_str(), mm, deg);
+    EXPECT_LT(mm, 0.5) << t.scans[i].name;
+    EXPECT_LT(deg, 0.02) << t.scans[i].name;
+  }
+  // The merged cloud as close to the truth as the scans placed at their true poses, each alone.
+  const double merged = rmsToSceneMm(t, registered, {0, 1, 2});
+  const double at_truth = rmsToSceneMm(t, t.truth, {0, 1, 2});
+  std::printf("merged RMS to the true surfaces %.3f mm; at the true poses %.3f mm; scans alone",
+              merged, at_truth);
+  double single = 0.0;
+  for (size_t i = 0; i < t.scans.size(); ++i) {
+    const double alone = rmsToSceneMm(t, t.truth, {i});
+    single = std::max(single, alone);
+    std::printf(" %.3f", alone);
+  }
+  std::printf(" mm\n");
+  EXPECT_LT(merged, 1.1 * at_truth);
+  EXPECT_LT(merged, 1.1 * single);
+  // The measure can fail: the second scan a millimetre and a fiftieth of a degree off.
+  std::vector<Rigid3> wrong = t.truth;
+  wrong[1] = offBy(wrong[1], 0.02, {0, 0, 1}, 0.001, {1, 0, 0});
+  EXPECT_GT(rmsToSceneMm(t, wrong, {1}), 1.1 * rmsToSceneMm(t, t.truth, {1}));
+}
+
+// From rough starting poses: each of the nine that move starts 5 degrees about a random axis and
+// 1 cm off where the registration from no pose put it (the default gate, a tenth of the bunny's
+// size, covers that), and lands on the mesh as well.
+TEST(ScanRegistration, TheBunnysTenScansFromRoughPosesLieOnTheReferenceMesh) {
+  SCANNER_NEEDS_REAL_DATA(realData("stanford_bunny"));
+  const Bunny& b = bunny();
+  std::vector<RegistrationScan> scans = b.scans;
+  std::mt19937 random(5);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  for (size_t i = 1; i < scans.size(); ++i) {
+    const Vector3 axis(unit(random), unit(random), unit(random));
+    const Vector3 along(unit(random), unit(random), unit(random));
+    scans[i].initial = offBy(b.result.poses[i], 5.0, axis, 0.01, along);
+  }
+  const ScanRegistrationResult r = registerScans(scans);
+  double worst = 0.0;
+  for (size_t i = 0; i < scans.size(); ++i) {
+    ASSERT_TRUE(r.registered[i]) << scans[i].name << ": " << r.why_not[i];
+    const double median = medianToMeshMm(b, i, r.poses[i]);
+    const double start = medianToMeshMm(b, i, scans[i].initial.value_or(Rigid3::Identity()));
+    std::printf("%-13s from %.2f mm at its rough pose to %.4f mm\n", scans[i].name.c_str(), start,
+                median);
+    if (i > 0) EXPECT_GT(start, 1.0) << scans[i].name;  // the rough pose is off the mesh
+    worst = std::max(worst, median);
+  }
+  EXPECT_LT(worst, 0.25);
 }
 
 // 3DTK's own convention: the pose file's degrees about x, y, z as EulerToMatrix4 builds its

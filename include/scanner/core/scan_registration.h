@@ -47,11 +47,17 @@ struct PairRegistration {
   size_t a = 0, b = 0;
   Rigid3 a_T_b = Rigid3::Identity();
   double overlap = 0.0;          // fraction of the smaller scan's points matched on the other
-  size_t correspondences = 0;
-  double rms_mm = 0.0;           // point-to-plane residuals of the matched points
+  size_t correspondences = 0;    // the matched points within the last ICP gate (of a line scan:
+                                 // those near the other's profiles), which the residual and the
+                                 // covariance are of
+  double rms_mm = 0.0;           // point-to-plane residuals of those points
   // Of a_T_b's left perturbation in a's frame: rotation (rad) then translation (m).
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   int observed_directions = 0;   // of 6: the information's eigenvalues above degenerate_ratio
+  // The least observed direction: its eigenvalue as a fraction of the largest, and the direction
+  // (rotation scaled by the overlap's size, then translation; unit length) in a's frame.
+  double weakest_ratio = 0.0;
+  Eigen::Matrix<double, 6, 1> weakest = Eigen::Matrix<double, 6, 1>::Zero();
   bool used = false;
   std::string why_not;           // when not used
 };
