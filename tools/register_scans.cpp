@@ -1,6 +1,7 @@
 // Several scans brought into one frame (core/scan_registration.h).
 //   rosrun scanner register_scans [--initial POSES.yaml] [--fixed NAME] [--poses-out POSES.yaml]
 //          [--cloud-out MERGED.ply] [--report FILE] [--max-offset-m M] [--min-overlap F]
+//          [--spacing-m M]
 //          [--drop-invalid] [--quiet] SCAN...
 // Scans: PLY, PCD, or 3DTK's .3d with its .pose beside (centimetres and degrees; its pose is the
 // scan's starting pose unless --initial gives one). A pose maps the scan's own coordinates into
@@ -38,6 +39,9 @@ const char* const kUsage =
     "  --max-offset-m M     how far the starting poses may put a point from where it belongs\n"
     "                       (default: a tenth of the scans' size)\n"
     "  --min-overlap F      the fraction of a scan that must overlap another for a pair (0.15)\n"
+    "  --spacing-m M        the scans' point spacing the ICP gates are made from (default:\n"
+    "                       measured, the median; a scan far sparser at range than near, as an\n"
+    "                       outdoor scan is, wants its far spacing)\n"
     "  --drop-invalid       leave out points that are not finite instead of refusing the scan\n"
     "  --quiet              no progress bar\n"
     "Poses file:\n"
@@ -88,7 +92,7 @@ int main(int argc, char** argv) {
   using namespace scanner;
   const tools::ToolArgs args(argc, argv, kUsage, {"drop-invalid", "quiet"},
                              {"initial", "fixed", "poses-out", "cloud-out", "report",
-                              "max-offset-m", "min-overlap"});
+                              "max-offset-m", "min-overlap", "spacing-m"});
   const std::vector<std::string>& paths = args.positional();
   if (paths.size() < 2) args.fail("give at least two scans");
   std::vector<RegistrationScan> scans;
@@ -139,6 +143,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   options.max_offset_m = args.number("max-offset-m", 0.0, 0.0, 1e3);
+  options.spacing_m = args.number("spacing-m", 0.0, 0.0, 1e3);
   options.min_overlap = args.number("min-overlap", options.min_overlap, 0.001, 1.0);
   ProgressBar bar(!args.has("quiet"));
   options.progress = [&](const std::string& stage, size_t done, size_t total) {

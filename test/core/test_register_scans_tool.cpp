@@ -45,6 +45,13 @@ TEST_F(RegisterScansTool, ThePosesAndTheMergedCloudAreWritten) {
   EXPECT_NE(header.find("property int scan"), std::string::npos);
   // The poses it wrote start it again where it ended.
   ASSERT_EQ(run(scans + " --initial " + path("poses.yaml") + " --max-offset-m 0.005", &out), 0) << out;
+  // A spacing given makes the gates: three of it the finest but for the nearest neighbours'.
+  ASSERT_EQ(run(scans + " --initial " + path("poses.yaml") + " --max-offset-m 0.02 --spacing-m 0.004",
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("point spacing 4.000 mm"), std::string::npos) << out;
+  EXPECT_NE(out.find("ICP gates 20.0 to"), std::string::npos) << out;
 }
 
 TEST_F(RegisterScansTool, BadInputIsRefusedAndNothingIsWritten) {
