@@ -6,15 +6,18 @@
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "scanner/core/yaml_strict.h"
 #include "scanner/sim/scene.h"
+#include "scanner/sim/scene_mesh.h"
 
 namespace scanner {
 namespace sim {
@@ -558,6 +561,34 @@ Mesh loadMeshFile(const std::string& path) {
   Mesh mesh = ext == "ply" ? loadPly(data, path) : loadStl(data, path);
   checkMesh(path, mesh);
   return mesh;
+}
+
+}  // namespace sim
+}  // namespace scanner
+
+namespace scanner {
+namespace sim {
+
+void saveStlFile(const Mesh& mesh, const std::string& path) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  char header[80] = {};
+  std::snprintf(header, sizeof(header), "binary STL written by scanner");
+  out.write(header, sizeof(header));
+  const uint32_t count = static_cast<uint32_t>(mesh.triangles.size());
+  out.write(reinterpret_cast<const char*>(&count), 4);
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3f& a = mesh.vertices[static_cast<size_t>(t[0])];
+    const Eigen::Vector3f& b = mesh.vertices[static_cast<size_t>(t[1])];
+    const Eigen::Vector3f& c = mesh.vertices[static_cast<size_t>(t[2])];
+    const Eigen::Vector3f n = (b - a).cross(c - a).normalized();
+    float record[12] = {n.x(), n.y(), n.z(), a.x(), a.y(), a.z(),
+                        b.x(), b.y(), b.z(), c.x(), c.y(), c.z()};
+    out.write(reinterpret_cast<const char*>(record), sizeof(record));
+    const uint16_t attributes = 0;
+    out.write(reinterpret_cast<const char*>(&attributes), 2);
+  }
+  if (!out) throw std::runtime_error("cannot write " + path + " (disk full?)");
 }
 
 }  // namespace sim

@@ -119,6 +119,39 @@ TEST_F(CompareToReferenceTool, AMeshReferenceIsMeasuredToItsTrianglesWithTheirSi
   EXPECT_NE(out.find("\"all\": {\"points\": 7921, \"mean_mm\": -2.60"), std::string::npos) << out;
 }
 
+// A simulator scene as the reference (scene_mesh writes its surfaces as an STL): the scan 2 mm
+// above the scene's floor, but one point in ten 8 mm, scores as against the floor's own mesh. A
+// scene with a calibration target is refused, nothing written.
+TEST_F(CompareToReferenceTool, ASimulatorSceneAsAMeshIsAReference) {
+  std::ofstream(path("scene.yaml"))
+      << "medium: {type: water, attenuation_per_m: [0.45, 0.07, 0.05], backscatter: 0.02}\n"
+         "ambient: [0.02, 0.03, 0.04]\n"
+         "objects:\n"
+         "  - {name: floor, type: plane, point: [0, 0, -1.0], normal: [0, 0, 1],\n"
+         "     albedo: [0.3, 0.3, 0.3]}\n"
+         "  - {name: ball, type: sphere, center: [0, 0, -0.5], radius: 0.1,\n"
+         "     albedo: [0.8, 0.8, 0.8]}\n";
+  std::string out;
+  const std::string scene_mesh = std::string(SCANNER_SCENE_MESH) + " ";
+  ASSERT_EQ(std::system((scene_mesh + path("scene.yaml") + " -o " + path("scene.stl") + " >" +
+                         path("mesh.txt") + " 2>&1").c_str()),
+            0);
+  ASSERT_EQ(run("--cloud " + path("scan.ply") + " --reference " + path("scene.stl") +
+                    " --align none --json",
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"all\": {\"points\": 7921, \"mean_mm\": 2.60"), std::string::npos) << out;
+  const int status = std::system((scene_mesh + std::string(SCANNER_SOURCE_DIR) +
+                                  "/config/scenes/calib_tank.yaml -o " + path("calib.stl") + " >" +
+                                  path("calib.txt") + " 2>&1").c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2);
+  std::stringstream text;
+  text << std::ifstream(path("calib.txt")).rdbuf();
+  EXPECT_NE(text.str().find("is a target"), std::string::npos) << text.str();
+  EXPECT_FALSE(fs::exists(path("calib.stl")));
+}
+
 TEST_F(CompareToReferenceTool, AMeshWithoutFacesAndAScanInOtherUnitsAreRefused) {
   std::string out;
   std::ofstream(path("empty.stl")) << "solid empty\nendsolid empty\n";

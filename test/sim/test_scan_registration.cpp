@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <string>
@@ -23,6 +24,7 @@
 #include "scanner/sim/rig.h"
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
+#include "scanner/sim/scene_mesh.h"
 #include "../support/real_data.h"
 
 namespace scanner {
@@ -287,6 +289,45 @@ TEST(ScanRegistration, TheTanksThreeStaticScansFromRoughPosesLandOnTheTruth) {
   std::vector<Rigid3> wrong = t.truth;
   wrong[1] = offBy(wrong[1], 0.02, {0, 0, 1}, 0.001, {1, 0, 0});
   EXPECT_GT(rmsToSceneMm(t, wrong, {1}), 1.1 * rmsToSceneMm(t, t.truth, {1}));
+}
+
+// The tank's own surfaces as a mesh (scene_mesh), written as STL and read back: a scan scored
+// against it as compare_to_reference scores it agrees with the scene's exact distances, point by
+// point, to within the tessellation's tolerance.
+TEST(ScanRegistration, TheTanksSceneAsAMeshScoresAScanAsTheSceneDoes) {
+  const Tank& t = tank();
+  const std::string path = testing::TempDir() + "/tank_clear_scene.stl";
+  sim::saveStlFile(sim::sceneMesh(t.scene, 2e-5, 20.0), path);
+  const sim::Mesh mesh = sim::loadMeshFile(path);
+  std::remove(path.c_str());
+  const sim::MeshDistance to_mesh(mesh);
+  const sim::SceneDistance to_scene(t.scene);
+  double worst = 0.0, sum_mesh = 0.0, sum_scene = 0.0;
+  size_t n = 0, negative = 0;
+  for (size_t k = 0; k < t.scans[0].points.size(); k += 20, ++n) {
+    const Point3 p = t.truth[0] * t.scans[0].points[k];
+    const double d = to_mesh.signedDistance(p, 0.05);
+    const double e = to_scene.nearest(p).distance_m;
+    ASSERT_TRUE(std::isfinite(d)) << p.transpose();
+    worst = std::max(worst, std::abs(std::abs(d) - e));
+    sum_mesh += d * d;
+    sum_scene += e * e;
+    if (d < 0) ++negative;
+  }
+  const double rms_mesh = 1e3 * std::sqrt(sum_mesh / n), rms_scene = 1e3 * std::sqrt(sum_scene / n);
+  std::printf("%zu triangles; %zu points: RMS %.4f mm to the mesh, %.4f mm to the scene, worst "
+              "difference %.4f mm; %.1f %% inside\n", mesh.triangles.size(), n, rms_mesh,
+              rms_scene, 1e3 * worst, 100.0 * negative / n);
+  EXPECT_LT(worst, 2.5e-5);
+  EXPECT_NEAR(rms_mesh, rms_scene, 0.01 * rms_scene);
+  // The noise falls on both sides: the mesh faces outward.
+  EXPECT_GT(negative, n / 4);
+  EXPECT_LT(negative, 3 * n / 4);
+  sim::Scene with_target = t.scene;
+  with_target.objects.push_back(sim::SceneObject());
+  with_target.objects.back().type = sim::SceneObject::Type::kTarget;
+  with_target.objects.back().label = "objects[99] (target)";
+  EXPECT_THROW(sim::sceneMesh(with_target, 2e-5, 20.0), std::invalid_argument);
 }
 
 // From rough starting poses: each of the nine that move starts 5 degrees about a random axis and
