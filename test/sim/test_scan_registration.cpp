@@ -26,6 +26,7 @@
 #include "scanner/sim/scene.h"
 #include "scanner/sim/scene_mesh.h"
 #include "../support/real_data.h"
+#include "../support/seen_laser_line.h"
 
 namespace scanner {
 namespace {
@@ -171,30 +172,18 @@ std::vector<Point3> staticScan(const sim::Renderer& renderer, const sim::RigConf
                                const Rigid3& scene_T_base, unsigned seed) {
   std::mt19937 random(seed);
   std::normal_distribution<double> unit(0.0, 1.0);
-  const CameraModel& camera = renderer.camera();
   std::vector<Point3> points;
   for (int k = 0; k < 360; ++k) {
     sim::FrameSpec spec;
     spec.joint_angle_rad = degToRad(k + 0.5);
     spec.scene_T_base = scene_T_base;
     const int laser = rig.lasers[static_cast<size_t>(k % 2)].laser.id;
-    const std::vector<Point3> line = renderer.laserLineOnScene(spec, laser, 500);
-    std::vector<Ray> rays;
-    std::vector<Point3> candidates;
-    for (const Point3& p : line) {
-      if (const auto pixel = camera.project(p)) {
-        rays.push_back(camera.pixelToRay(*pixel));
-        candidates.push_back(p);
-      }
-    }
-    const auto hits = renderer.surfaceHits(spec, rays);
     const Rigid3 base_T_camera = renderer.baseTCamera(spec.joint_angle_rad);
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      if (!hits[i] || (rays[i].at(hits[i]->t) - candidates[i]).norm() > 0.002) continue;
-      const double range = candidates[i].norm();
+    for (const Point3& p : test_support::seenLaserLine(renderer, spec, laser, 500)) {
+      const double range = p.norm();
       if (range > 6.0) continue;  // the triangulator's max_range_m
       const double sigma = 0.00005 + 0.00002 * range * range;
-      points.push_back(base_T_camera * (candidates[i] * (1.0 + sigma * unit(random) / range)));
+      points.push_back(base_T_camera * (p * (1.0 + sigma * unit(random) / range)));
     }
   }
   return points;
@@ -352,7 +341,9 @@ TEST(ScanRegistration, TheBunnysTenScansFromRoughPosesLieOnTheReferenceMesh) {
     const double start = medianToMeshMm(b, i, scans[i].initial.value_or(Rigid3::Identity()));
     std::printf("%-13s from %.2f mm at its rough pose to %.4f mm\n", scans[i].name.c_str(), start,
                 median);
-    if (i > 0) EXPECT_GT(start, 1.0) << scans[i].name;  // the rough pose is off the mesh
+    if (i > 0) {
+      EXPECT_GT(start, 1.0) << scans[i].name;  // the rough pose is off the mesh
+    }
     worst = std::max(worst, median);
   }
   EXPECT_LT(worst, 0.25);

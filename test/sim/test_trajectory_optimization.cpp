@@ -19,6 +19,7 @@
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
 #include "scanner/sim/trajectory.h"
+#include "../support/seen_laser_line.h"
 
 namespace scanner {
 namespace {
@@ -67,7 +68,6 @@ std::unique_ptr<Fixture> makeFixture(double wobble_deg, double time_offset_s,
   errors.time_offset_s = time_offset_s;
   const std::vector<sim::NavigationSample> nav = sim::navigationSamples(f->truth, errors);
   const sim::Renderer renderer(f->scene, rig);
-  const CameraModel& camera = renderer.camera();
   const Rigid3 base_T_camera = renderer.baseTCamera(kJoint_rad);
   std::mt19937 random(7);
   std::normal_distribution<double> noise(0.0, 0.0003);
@@ -79,27 +79,16 @@ std::unique_ptr<Fixture> makeFixture(double wobble_deg, double time_offset_s,
     sim::FrameSpec spec;
     spec.joint_angle_rad = kJoint_rad;
     spec.scene_T_base = f->truth.odomTScannerBase(t);
-    const std::vector<Point3> line = renderer.laserLineOnScene(spec, laser, 400);
     // Kept where the camera sees it: its pixel's ray meets the scene there first.
-    std::vector<Ray> rays;
-    std::vector<Point3> candidates;
-    for (const Point3& p : line) {
-      if (const auto pixel = camera.project(p)) {
-        rays.push_back(camera.pixelToRay(*pixel));
-        candidates.push_back(p);
-      }
-    }
-    const auto hits = renderer.surfaceHits(spec, rays);
+    const std::vector<Point3> seen = test_support::seenLaserLine(renderer, spec, laser, 400);
     // The sample stamped t measured the vehicle at t - time_offset_s.
     const Rigid3 placed_base = navigationAt(nav, t - time_offset_s) * f->truth.nominal_mount;
     PlacedFrame frame;
     frame.time_s = t;
     frame.joint_angle_rad = kJoint_rad;
     frame.base_T_camera = placed_base * base_T_camera;
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      if (!hits[i] || (rays[i].at(hits[i]->t) - candidates[i]).norm() > 0.002) continue;
-      const Point3 measured =
-          candidates[i] + Vector3(noise(random), noise(random), noise(random));
+    for (const Point3& q : seen) {
+      const Point3 measured = q + Vector3(noise(random), noise(random), noise(random));
       const Point3 world = frame.base_T_camera * measured;
       ScanPoint p;
       p.x = static_cast<float>(world.x());
