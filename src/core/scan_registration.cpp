@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -132,6 +133,13 @@ LocalSurface localSurface(const pcl::PointCloud<pcl::PointXYZ>& cloud,
   }
 }
 
+// The median of the values (the upper one of an even count); 0 for none.
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 // Median distance from a point to its nearest neighbour, over a sample of points.
 double medianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud) {
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
@@ -143,9 +151,7 @@ double medianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud) {
   for (size_t i = 0; i < cloud->size(); i += step) {
     if (tree.nearestKSearch((*cloud)[i], 2, k, k2) == 2) d.push_back(std::sqrt(k2[1]));
   }
-  if (d.empty()) return 0.0;
-  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-  return d[d.size() / 2];
+  return median(std::move(d));
 }
 
 Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned seed) {
@@ -171,13 +177,8 @@ Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned 
       if (local[i].spacing_m > 0.0) d.push_back(local[i].spacing_m);
       if (local[i].nearest_m > 0.0) nearest.push_back(local[i].nearest_m);
     }
-    if (!d.empty()) {
-      std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-      s.spacing_m = d[d.size() / 2];
-      std::nth_element(nearest.begin(), nearest.begin() + static_cast<long>(nearest.size() / 2),
-                       nearest.end());
-      s.nearest_m = nearest[nearest.size() / 2];
-    }
+    s.spacing_m = median(std::move(d));
+    s.nearest_m = median(std::move(nearest));
   }
   Cloud all;
   all.reserve(points.size());
@@ -255,9 +256,9 @@ Rigid3 icp(const Prepared& a, const Prepared& b, Rigid3 a_T_b, const std::vector
     icp.setMaxCorrespondenceDistance(gates[g]);
     const bool last = g + 1 == gates.size();
     icp.setMaximumIterations(last ? 30 : 20);
-    const double step = converged_m;
-    icp.setTransformationEpsilon(step * step);
-    icp.setTransformationRotationEpsilon(1.0 - 0.5 * std::pow(step / std::max(a.extent_m, 1e-3), 2));
+    icp.setTransformationEpsilon(converged_m * converged_m);
+    icp.setTransformationRotationEpsilon(
+        1.0 - 0.5 * std::pow(converged_m / std::max(a.extent_m, 1e-3), 2));
     icp.setEuclideanFitnessEpsilon(1e-9);
     auto median = pcl::make_shared<pcl::registration::CorrespondenceRejectorMedianDistance>();
     median->setMedianFactor(3.0);
@@ -438,30 +439,20 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
     prepared.push_back(prepare(scans[i].points, o.max_points, 7u + static_cast<unsigned>(i)));
   }
   progress(o, "normals", n, n);
-  double spacing = o.spacing_m;
-  if (spacing <= 0.0) {
+  // The median over the scans of one of their prepared figures.
+  const auto overScans = [&](double Prepared::*figure) {
     std::vector<double> each;
-    for (const auto& p : prepared) each.push_back(p.spacing_m);
-    std::nth_element(each.begin(), each.begin() + static_cast<long>(n / 2), each.end());
-    spacing = each[n / 2];
-  }
+    for (const auto& p : prepared) each.push_back(p.*figure);
+    return median(std::move(each));
+  };
+  const double spacing = o.spacing_m > 0.0 ? o.spacing_m : overScans(&Prepared::spacing_m);
   result.spacing_m = spacing;
-  std::vector<double> extents;
-  for (const auto& p : prepared) extents.push_back(p.extent_m);
-  std::nth_element(extents.begin(), extents.begin() + static_cast<long>(n / 2), extents.end());
-  const double extent = extents[n / 2];
+  const double extent = overScans(&Prepared::extent_m);
   const double fine_gate = 3.0 * spacing;
-  // ICP has converged when a step moves the points by less than a hundredth of three nearest-
-  // neighbour distances (the finest gate where the sampling is even; far finer than the gate
-  // across a line scan's profiles, where a hundredth of the gate stops half a millimetre short).
-  double converged, finest;
-  {
-    std::vector<double> each;
-    for (const auto& p : prepared) each.push_back(p.nearest_m);
-    std::nth_element(each.begin(), each.begin() + static_cast<long>(n / 2), each.end());
-    finest = 3.0 * each[n / 2];
-    converged = 1e-2 * std::min(fine_gate, finest);
-  }
+  // Three nearest-neighbour distances: the finest gate where the sampling is even. ICP has
+  // converged when a step moves the points by less than a hundredth of the finer of the two.
+  const double finest = 3.0 * overScans(&Prepared::nearest_m);
+  const double converged = 1e-2 * std::min(fine_gate, finest);
   const double max_offset = o.max_offset_m > 0.0 ? o.max_offset_m : 0.1 * extent;
   // The gates: from the starting poses' offset down to three spacings, halving.
   std::vector<double> gates;
