@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <queue>
@@ -53,6 +54,7 @@ std::string fixed(double v, int digits) {
 // alignment and a smaller one for the coarse; its kd-tree over the fine sample.
 struct Prepared {
   Cloud::Ptr full, fine, coarse;  // every point; a sample of max_points; a smaller one
+  std::vector<bool> full_boundary, fine_boundary;  // of each point: on the surface's edge
   pcl::KdTreeFLANN<pcl::PointNormal> full_tree, coarse_tree;
   double coarse_spacing_m = 0.0;  // the median nearest-neighbour distance within `coarse`
   double spacing_m = 0.0;         // the surface's sampling (LocalSurface), the median
@@ -70,20 +72,36 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr toPcl(const std::vector<Point3>& points) {
   return cloud;
 }
 
-Cloud::Ptr sample(const Cloud& cloud, size_t n, unsigned seed) {
-  auto out = pcl::make_shared<Cloud>();
-  if (cloud.size() <= n) {
-    *out = cloud;
-    return out;
-  }
-  std::vector<size_t> index(cloud.size());
+// Which of `size` points a sample of n takes: all of them, or n chosen at random, in order.
+std::vector<size_t> sampleIndices(size_t size, size_t n, unsigned seed) {
+  std::vector<size_t> index(size);
   std::iota(index.begin(), index.end(), 0);
+  if (size <= n) return index;
   std::mt19937 random(seed);
   std::shuffle(index.begin(), index.end(), random);
   index.resize(n);
   std::sort(index.begin(), index.end());
+  return index;
+}
+
+Cloud::Ptr sample(const Cloud& cloud, const std::vector<size_t>& index) {
+  auto out = pcl::make_shared<Cloud>();
+  out->reserve(index.size());
   for (const size_t i : index) out->push_back(cloud[i]);
   return out;
+}
+
+// work(k) for every k in [0, count), on every core (up to eight), each k once.
+void parallelFor(size_t count, const std::function<void(size_t)>& work) {
+  std::atomic<size_t> next{0};
+  const auto worker = [&] {
+    for (size_t k = next++; k < count; k = next++) work(k);
+  };
+  std::vector<std::thread> threads;
+  const size_t cores = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
+  for (size_t t = 1; t < std::min(cores, count); ++t) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
 }
 
 // A point's normal from its neighbourhood, and the spacing of the surface's sampling there. The
@@ -97,6 +115,7 @@ struct LocalSurface {
   float curvature = 0.0f;
   double spacing_m = 0.0;
   double nearest_m = 0.0;  // the nearest neighbour's distance
+  bool boundary = false;   // its neighbours lie to one side: the edge of the scanned surface
 };
 
 LocalSurface localSurface(const pcl::PointCloud<pcl::PointXYZ>& cloud,
@@ -123,6 +142,11 @@ LocalSurface localSurface(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                 out.curvature);
       pcl::flipNormalTowardsViewpoint(cloud[i], 0.0f, 0.0f, 0.0f, out.normal.x(), out.normal.y(),
                                       out.normal.z());  // the scan's origin: where it was seen from
+      // Inside the surface the neighbours' centroid lies near the point; on its edge, where a
+      // half disc of them remains, about 0.4 of the neighbourhood's reach away.
+      const Eigen::Vector3f off = centroid.head<3>() - cloud[i].getVector3fMap();
+      const float reach = attempt > 0 ? radius : std::sqrt(k2.back());
+      out.boundary = (off - off.dot(out.normal) * out.normal).norm() > 0.25f * reach;
       // Half the gap to the next line, which lies between half the radius and the radius.
       if (attempt > 0) out.spacing_m = 0.375 * radius;
       return out;
@@ -154,21 +178,15 @@ double medianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud) {
   return median(std::move(d));
 }
 
+constexpr double kEdgeBand = 5.0;  // spacings: the band along a surface's edge not matched jointly
+constexpr size_t kJointMatches = 1000;  // a scan's matches, for the joint refinement
+
 Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned seed) {
   const auto xyz = toPcl(points);
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(xyz);
   std::vector<LocalSurface> local(xyz->size());
-  {
-    const size_t workers = std::max(1u, std::thread::hardware_concurrency());
-    std::vector<std::thread> threads;
-    for (size_t w = 0; w < workers; ++w) {
-      threads.emplace_back([&, w] {
-        for (size_t i = w; i < xyz->size(); i += workers) local[i] = localSurface(*xyz, tree, i);
-      });
-    }
-    for (auto& t : threads) t.join();
-  }
+  parallelFor(xyz->size(), [&](size_t i) { local[i] = localSurface(*xyz, tree, i); });
   Prepared s;
   {  // the surface's spacing: the median over a sample, as medianSpacing takes it
     std::vector<double> d, nearest;
@@ -193,10 +211,27 @@ Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned 
     p.normal_z = local[i].normal.z();
     p.curvature = local[i].curvature;
     all.push_back(p);
+    s.full_boundary.push_back(local[i].boundary);
   }
   s.full = pcl::make_shared<Cloud>(all);
-  s.fine = sample(all, max_points, seed);
-  s.coarse = sample(*s.fine, std::min<size_t>(4000, max_points), seed + 1);
+  {  // the edge's band: a range scanner's points curl and scatter near its silhouette
+    const double band = kEdgeBand * s.spacing_m;
+    std::vector<bool> near_edge = s.full_boundary;
+    std::vector<int> k;
+    std::vector<float> k2;
+    pcl::KdTreeFLANN<pcl::PointNormal> tree_all;
+    tree_all.setInputCloud(s.full);
+    for (size_t i = 0; i < all.size(); ++i) {
+      if (!s.full_boundary[i]) continue;
+      tree_all.radiusSearch(all[i], band, k, k2);
+      for (const int j : k) near_edge[static_cast<size_t>(j)] = true;
+    }
+    s.full_boundary = std::move(near_edge);
+  }
+  const std::vector<size_t> fine = sampleIndices(all.size(), max_points, seed);
+  s.fine = sample(all, fine);
+  for (const size_t i : fine) s.fine_boundary.push_back(s.full_boundary[i]);
+  s.coarse = sample(*s.fine, sampleIndices(s.fine->size(), std::min<size_t>(4000, max_points), seed + 1));
   if (!s.fine->empty()) {
     s.full_tree.setInputCloud(s.full);
     s.coarse_tree.setInputCloud(s.coarse);
@@ -340,6 +375,38 @@ void measurePair(const Prepared& a, const Prepared& b, double gate, double resid
   pair->covariance = sigma2 * h.inverse();
 }
 
+// b's fine points on a's surface at a_T_b, for the joint refinement: within the gate of a point of
+// a's, with normals within 45 degrees; at most `limit` of them, spread over b's sample.
+std::vector<SurfaceMatch> surfaceMatches(const Prepared& a, const Prepared& b, const Rigid3& a_T_b,
+                                         double gate, size_t limit) {
+  std::vector<SurfaceMatch> out;
+  std::vector<int> k(1);
+  std::vector<float> k2(1);
+  const size_t step = std::max<size_t>(1, b.fine->size() / std::max<size_t>(1, limit));
+  for (size_t i = 0; i < b.fine->size(); i += step) {
+    if (b.fine_boundary[i]) continue;  // seen at a grazing angle, or cut off
+    const auto& p = (*b.fine)[i];
+    const Eigen::Vector3d pb(p.x, p.y, p.z);
+    const Eigen::Vector3d q = a_T_b * pb;
+    pcl::PointNormal s;
+    s.x = static_cast<float>(q.x());
+    s.y = static_cast<float>(q.y());
+    s.z = static_cast<float>(q.z());
+    if (a.full_tree.nearestKSearch(s, 1, k, k2) != 1 || k2[0] > gate * gate) continue;
+    if (a.full_boundary[static_cast<size_t>(k[0])]) continue;  // b's point may lie beyond a's edge
+    const auto& m = (*a.full)[static_cast<size_t>(k[0])];
+    const Eigen::Vector3d n(m.normal_x, m.normal_y, m.normal_z);
+    const Eigen::Vector3d nb = a_T_b.linear() * Eigen::Vector3d(p.normal_x, p.normal_y, p.normal_z);
+    if (std::abs(n.dot(nb)) < std::cos(kPi / 4)) continue;
+    SurfaceMatch match;
+    match.p_b = pb;
+    match.q_a = Eigen::Vector3d(m.x, m.y, m.z);
+    match.n_a = n;
+    out.push_back(match);
+  }
+  return out;
+}
+
 // Overlap of b on a at a_T_b, cheaply: the fraction of b's small sample within gate of any of a's
 // points.
 double roughOverlap(const Prepared& a, const Prepared& b, const Rigid3& a_T_b, double gate) {
@@ -396,6 +463,16 @@ std::optional<Rigid3> featureAlignment(const Features& a, const Features& b, dou
   sac.align(moved);
   if (!sac.hasConverged()) return std::nullopt;
   return toRigid(sac.getFinalTransformation());
+}
+
+// A used pair as an edge of the pose graph: its pose and its information.
+PoseGraphEdge edgeOf(const PairRegistration& p) {
+  PoseGraphEdge e;
+  e.a = p.a;
+  e.b = p.b;
+  e.a_T_b = p.a_T_b;
+  e.information = p.covariance.inverse();
+  return e;
 }
 
 double secondsSince(std::chrono::steady_clock::time_point start) {
@@ -604,20 +681,12 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
       }
     }
     std::vector<PairRegistration> slots(todo.size());
-    std::atomic<size_t> next_pair{0};
     std::mutex progress_mutex;
-    const auto work = [&] {
-      for (size_t k = next_pair++; k < todo.size(); k = next_pair++) {
-        slots[k] = alignPair(todo[k].first, todo[k].second);
-        const std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(o, round == 0 ? "pairs" : "pairs again", ++done, total);
-      }
-    };
-    std::vector<std::thread> workers;
-    const size_t threads = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
-    for (size_t t = 1; t < threads; ++t) workers.emplace_back(work);
-    work();
-    for (auto& w : workers) w.join();
+    parallelFor(todo.size(), [&](size_t k) {
+      slots[k] = alignPair(todo[k].first, todo[k].second);
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(o, round == 0 ? "pairs" : "pairs again", ++done, total);
+    });
     pairs = std::move(slots);
     progress(o, round == 0 ? "pairs" : "pairs again", total, total);
     // The scans joined to the fixed one through used pairs.
@@ -639,13 +708,7 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
     }
     std::vector<PoseGraphEdge> edges;
     for (const auto& p : pairs) {
-      if (!p.used || !reached[p.a]) continue;
-      PoseGraphEdge e;
-      e.a = p.a;
-      e.b = p.b;
-      e.a_T_b = p.a_T_b;
-      e.information = p.covariance.inverse();
-      edges.push_back(e);
+      if (p.used && reached[p.a]) edges.push_back(edgeOf(p));
     }
     // Poses along a spanning tree first (the graph starts near its answer), then the graph.
     std::vector<bool> set(n, false);
@@ -690,6 +753,65 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
     }
     result.pairs = pairs;
   }
+  // Last, every used pair's matches at once, both ways, each weighted by its pair's residual: the
+  // graph fuses each pair's own answer, this their evidence, so that a scan sits where all its
+  // neighbours' surfaces put it. Only points away from either scan's edge are matched (a range
+  // scanner's points curl near its silhouettes, and a point beyond the other's edge has no
+  // partner). When a scan is left with fewer than kJointMatches of them (line scans, whose
+  // profiles are all edge; scans of a few hundred points), the graph's poses are the answer.
+  // Matched again after each solve, until no scan moves a point by more than the convergence.
+  std::vector<const PairRegistration*> joint;
+  for (const auto& p : result.pairs) {
+    if (p.used && result.registered[p.a] && result.registered[p.b]) joint.push_back(&p);
+  }
+  const double match_gate = std::min(fine_gate, finest);
+  for (int round = 0; round < o.joint_rounds && !joint.empty(); ++round) {
+    progress(o, "joint", static_cast<size_t>(round), static_cast<size_t>(o.joint_rounds));
+    std::vector<std::vector<SurfaceMatch>> each(2 * joint.size());
+    parallelFor(each.size(), [&](size_t k) {
+      const PairRegistration& p = *joint[k / 2];
+      const size_t a = k % 2 == 0 ? p.a : p.b, b = k % 2 == 0 ? p.b : p.a;
+      each[k] = surfaceMatches(prepared[a], prepared[b], poses[a].inverse() * poses[b], match_gate,
+                               o.max_points / 2);
+      const double weight = 1.0 / std::max(1e-3 * p.rms_mm, 0.1 * match_gate);
+      for (auto& m : each[k]) {
+        m.a = a;
+        m.b = b;
+        m.weight = weight;
+      }
+    });
+    std::vector<SurfaceMatch> matches;
+    std::vector<size_t> per_scan(n, 0);
+    for (auto& e : each) {
+      for (const SurfaceMatch& m : e) ++per_scan[m.a], ++per_scan[m.b];
+      matches.insert(matches.end(), e.begin(), e.end());
+    }
+    size_t fewest = o.fixed == 0 ? 1 : 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (i != o.fixed && result.registered[i] && per_scan[i] < per_scan[fewest]) fewest = i;
+    }
+    if (per_scan[fewest] < kJointMatches) {
+      result.log.push_back("no joint refinement: '" + scans[fewest].name + "' has " +
+                           std::to_string(per_scan[fewest]) + " matches away from the scans' "
+                           "edges (fewer than " + std::to_string(kJointMatches) +
+                           "); the graph's poses are kept");
+      break;
+    }
+    const std::vector<Rigid3> solved = solveSurfaceMatches(poses, matches, {}, o.fixed);
+    double moved = 0.0;  // the most a point within a scan's extent moved
+    for (size_t i = 0; i < n; ++i) {
+      const Rigid3 d = poses[i].inverse() * solved[i];
+      moved = std::max(moved, d.translation().norm() +
+                                  Eigen::AngleAxisd(d.linear()).angle() * prepared[i].extent_m);
+    }
+    poses = solved;
+    result.log.push_back("joint refinement " + std::to_string(round + 1) + ": " +
+                         std::to_string(matches.size()) + " matches of " +
+                         std::to_string(joint.size()) + " pairs; the scans moved up to " +
+                         fixed(1e3 * moved, 4) + " mm (" + fixed(secondsSince(start), 1) + " s)");
+    if (moved < converged) break;
+  }
+  if (o.joint_rounds > 0 && !joint.empty()) progress(o, "joint", 1, 1);
   result.poses = poses;
   return result;
 }

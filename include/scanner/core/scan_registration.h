@@ -38,6 +38,9 @@ struct RegistrationOptions {
                                    // largest fixes fewer than six directions: not used
   size_t max_points = 10000;    // per scan in the fine alignment (chosen at random, fixed seed)
   int rounds = 2;               // pairwise alignment, then the graph: repeated
+  // Then every used pair's correspondences refined at once, the scans' poses together, matched
+  // again after each solve: at most this many times (0: the graph's poses are the answer).
+  int joint_rounds = 8;
   // Called as the work goes: a stage's name, done, total (for a progress bar); from the pairs'
   // worker threads too, one call at a time.
   std::function<void(const std::string& stage, size_t done, size_t total)> progress;
@@ -87,5 +90,23 @@ struct PoseGraphEdge {
 // The poses (fixed_T_scan) that best agree with every edge, the fixed one held (core/pose_graph.cpp).
 std::vector<Rigid3> solvePoseGraph(std::vector<Rigid3> poses, const std::vector<PoseGraphEdge>& edges,
                                    size_t fixed);
+
+// A point of scan b matched on scan a's surface: b's point and a's point with its normal, each in
+// its own scan's frame; the weight divides the distance along the normal (1 / its sigma).
+struct SurfaceMatch {
+  size_t a = 0, b = 0;
+  Vector3 p_b = Vector3::Zero();
+  Vector3 q_a = Vector3::Zero();
+  Vector3 n_a = Vector3::UnitZ();
+  double weight = 1.0;
+};
+
+// The poses that put every matched point on its plane, all scans together (point-to-plane, a Huber
+// loss at `huber` weighted distances), and agree with the edges (pairs whose own matches are too
+// few), the fixed one held (core/pose_graph.cpp). A scan that nothing touches keeps its pose.
+std::vector<Rigid3> solveSurfaceMatches(std::vector<Rigid3> poses,
+                                        const std::vector<SurfaceMatch>& matches,
+                                        const std::vector<PoseGraphEdge>& edges, size_t fixed,
+                                        double huber = 2.0);
 
 }  // namespace scanner
