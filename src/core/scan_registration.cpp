@@ -759,12 +759,14 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
   // scanner's points curl near its silhouettes, and a point beyond the other's edge has no
   // partner). When a scan is left with fewer than kJointMatches of them (line scans, whose
   // profiles are all edge; scans of a few hundred points), the graph's poses are the answer.
-  // Matched again after each solve, until no scan moves a point by more than the convergence.
+  // Matched again after each solve, until no scan moves a point by more than the convergence; one
+  // that has not settled by then is not taken either.
   std::vector<const PairRegistration*> joint;
   for (const auto& p : result.pairs) {
     if (p.used && result.registered[p.a] && result.registered[p.b]) joint.push_back(&p);
   }
   const double match_gate = std::min(fine_gate, finest);
+  const std::vector<Rigid3> from_graph = poses;
   for (int round = 0; round < o.joint_rounds && !joint.empty(); ++round) {
     progress(o, "joint", static_cast<size_t>(round), static_cast<size_t>(o.joint_rounds));
     std::vector<std::vector<SurfaceMatch>> each(2 * joint.size());
@@ -810,6 +812,11 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
                          std::to_string(joint.size()) + " pairs; the scans moved up to " +
                          fixed(1e3 * moved, 4) + " mm (" + fixed(secondsSince(start), 1) + " s)");
     if (moved < converged) break;
+    if (round + 1 == o.joint_rounds) {  // it has not settled: the matches do not hold the scans
+      poses = from_graph;
+      result.log.push_back("the joint refinement did not settle (the scans still moved up to " +
+                           fixed(1e3 * moved, 3) + " mm in its last round); the graph's poses are kept");
+    }
   }
   if (o.joint_rounds > 0 && !joint.empty()) progress(o, "joint", 1, 1);
   result.poses = poses;
