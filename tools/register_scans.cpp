@@ -74,18 +74,6 @@ std::string format(const char* f, double a) {
   return buf;
 }
 
-// The pair's least observed direction, in words: a slide along an axis, or a turn about one (the
-// larger part of the unit direction), and its information relative to the best observed.
-std::string weakestDirection(const scanner::PairRegistration& p) {
-  const scanner::Vector3 turn = p.weakest.head<3>(), slide = p.weakest.tail<3>();
-  const bool slides = slide.norm() >= turn.norm();
-  const scanner::Vector3 axis = (slides ? slide : turn).normalized();
-  char buf[160];
-  std::snprintf(buf, sizeof(buf), "%s [%.2f, %.2f, %.2f] at %.1e", slides ? "a slide along" :
-                "a turn about", axis.x(), axis.y(), axis.z(), p.weakest_ratio);
-  return buf;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -170,7 +158,7 @@ int main(int argc, char** argv) {
       const double tra = 1e3 * std::sqrt(std::max(0.0, c(3, 3) + c(4, 4) + c(5, 5)));
       text << format("%.1f %%", 100 * p.overlap) << ", " << format("%.3f mm", p.rms_mm) << ", "
            << format("%.5f deg", rot) << ", " << format("%.4f mm", tra) << "; weakest "
-           << weakestDirection(p);
+           << weakestDirectionText(p);
     }
     text << (p.used ? "" : std::string(p.correspondences > 0 ? "; " : "") + "not used: " + p.why_not)
          << "\n";

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <numeric>
@@ -485,6 +486,16 @@ void progress(const RegistrationOptions& o, const std::string& stage, size_t don
 
 }  // namespace
 
+std::string weakestDirectionText(const PairRegistration& p) {
+  const Vector3 turn = p.weakest.head<3>(), slide = p.weakest.tail<3>();
+  const bool slides = slide.norm() >= turn.norm();
+  const Vector3 axis = (slides ? slide : turn).normalized();
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "%s [%.2f, %.2f, %.2f] at %.1e", slides ? "a slide along" :
+                "a turn about", axis.x(), axis.y(), axis.z(), p.weakest_ratio);
+  return buf;
+}
+
 ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
                                      const RegistrationOptions& o) {
   const size_t n = scans.size();
@@ -623,8 +634,11 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
   for (int round = 0; round < std::max(1, o.rounds); ++round) {
     // Every pair of placed scans: aligned from the current poses where they overlap.
     std::vector<PairRegistration> pairs;
-    // After the first round, a pair found apart stays apart: the graph moves poses by far less.
+    // After the first round, a pair found apart stays apart: the graph moves poses by far less. So
+    // does a pair with a scan the graph did not place: it is still at its start, for which the
+    // later rounds' narrow gates are not meant.
     const std::vector<PairRegistration> before = std::move(result.pairs);
+    const std::vector<bool> reached_before = result.registered;
     size_t total = 0;
     for (size_t a = 0; a < n; ++a) {
       for (size_t b = a + 1; b < n; ++b) total += placed[a] && placed[b] ? 1 : 0;
@@ -640,7 +654,10 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
       const auto earlier = std::find_if(before.begin(), before.end(), [&](const PairRegistration& p) {
         return p.a == a && p.b == b;
       });
-      if (earlier != before.end() && earlier->correspondences == 0) return *earlier;
+      if (earlier != before.end() &&
+          (earlier->correspondences == 0 || !reached_before[a] || !reached_before[b])) {
+        return *earlier;
+      }
       if (roughOverlap(prepared[a], prepared[b], start, 2.0 * schedule.front()) < 0.5 * o.min_overlap &&
           roughOverlap(prepared[b], prepared[a], start.inverse(), 2.0 * schedule.front()) <
               0.5 * o.min_overlap) {
@@ -667,7 +684,10 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
                        fixed(100 * o.min_overlap, 0) + " %)";
       } else if (pair.observed_directions < 6) {
         pair.why_not = "their overlap fixes only " + std::to_string(pair.observed_directions) +
-                       " of the 6 directions (one flat surface, or a surface of revolution)";
+                       " of the 6 directions (the least fixed: " + weakestDirectionText(pair) +
+                       " in the frame of '" + scans[a].name + "'; one flat surface, a corridor, or a "
+                       "surface of revolution: give a pose along it from the navigation or a "
+                       "survey, and keep --max-offset-m below its error)";
       } else {
         pair.used = true;
       }

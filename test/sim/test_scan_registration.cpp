@@ -225,6 +225,11 @@ const Tank& tank() {
     t->result = registerScans(t->scans);
     t->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     for (const std::string& line : t->result.log) std::printf("%s\n", line.c_str());
+    for (const PairRegistration& p : t->result.pairs) {
+      std::printf("%s - %s: overlap %.3f, %.3f mm, weakest direction at %.2e of the strongest\n",
+                  t->scans[p.a].name.c_str(), t->scans[p.b].name.c_str(), p.overlap, p.rms_mm,
+                  p.weakest_ratio);
+    }
     return t;
   }();
   return *t;
@@ -348,6 +353,54 @@ TEST(ScanRegistration, TheBunnysTenScansFromRoughPosesLieOnTheReferenceMesh) {
     worst = std::max(worst, median);
   }
   EXPECT_LT(worst, 0.13);  // 0.1005 mm (top3) measured
+}
+
+// The towing tank's corridor: two static scans 3 m apart along it, the second from 10 degrees and
+// 0.2 m off. Its walls and floor fix everything but a slide along the tank; what fixes that (the
+// crate, the pipe's end, the gap in the wall) is a small part of the overlap, and ICP stops 0.18 m
+// along the tank. That pair is named with its slide and the scan left out, not placed on a guess.
+// From the true pose with a 2 cm gate (a navigation's pose) it is registered, within millimetres.
+TEST(ScanRegistration, TheCorridorsSlideIsNamedNotGuessed) {
+  const std::string config = std::string(SCANNER_SOURCE_DIR) + "/config";
+  const sim::Scene scene = sim::loadScene(config + "/scenes/towing_tank.yaml");
+  const sim::RigConfig rig = sim::loadRig(config + "/sim_rig.yaml");
+  const sim::Renderer renderer(scene, rig);
+  std::vector<Rigid3> truth(2, Rigid3::Identity());
+  truth[0].translation() = Vector3(1.5, 0.0, 0.0);
+  truth[1].translation() = Vector3(4.5, 0.0, 0.0);
+  truth[1].linear() = Eigen::AngleAxisd(degToRad(20.0), Vector3::UnitZ()).toRotationMatrix();
+  std::vector<RegistrationScan> scans(2);
+  for (size_t i = 0; i < 2; ++i) {
+    scans[i].name = "corridor_" + std::to_string(i) + ".ply";
+    scans[i].points = staticScan(renderer, rig, truth[i], 21u + static_cast<unsigned>(i));
+  }
+  const auto report = [](const char* start, const ScanRegistrationResult& r) {
+    for (const PairRegistration& p : r.pairs) {
+      std::printf("from %s: overlap %.3f, rms %.3f mm, weakest %s; %s\n", start, p.overlap,
+                  p.rms_mm, weakestDirectionText(p).c_str(), p.used ? "used" : p.why_not.c_str());
+    }
+  };
+  scans[1].initial = offBy(truth[0].inverse() * truth[1], 10.0, {0.2, 0.3, 1.0}, 0.2, {1, -1, 0.3});
+  const ScanRegistrationResult rough = registerScans(scans);
+  report("10 degrees and 0.2 m off", rough);
+  EXPECT_FALSE(rough.registered[1]);
+  EXPECT_NE(rough.why_not[1].find("fixes only 5 of the 6 directions"), std::string::npos)
+      << rough.why_not[1];
+  EXPECT_NE(rough.why_not[1].find("a slide along"), std::string::npos) << rough.why_not[1];
+  ASSERT_EQ(rough.pairs.size(), 1u);
+  EXPECT_GT(std::abs(rough.pairs[0].weakest[3]), 0.95);  // along the tank, in corridor_0's frame
+
+  scans[1].initial = truth[0].inverse() * truth[1];
+  RegistrationOptions near;
+  near.max_offset_m = 0.02;
+  const ScanRegistrationResult good = registerScans(scans, near);
+  report("the true pose", good);
+  ASSERT_TRUE(good.registered[1]) << good.why_not[1];
+  const Rigid3 e = (truth[0] * good.poses[1]).inverse() * truth[1];
+  std::printf("from the true pose: %.1f mm and %.4f deg from it\n", 1e3 * e.translation().norm(),
+              radToDeg(Eigen::AngleAxisd(e.linear()).angle()));
+  EXPECT_LT(e.translation().norm(), 0.01);
+  EXPECT_LT(radToDeg(Eigen::AngleAxisd(e.linear()).angle()), 0.01);
 }
 
 // 3DTK's own convention: the pose file's degrees about x, y, z as EulerToMatrix4 builds its

@@ -33,9 +33,11 @@ struct RegistrationOptions {
   double max_offset_m = 0.0;    // how far the starting poses may put a point from where it belongs;
                                 // 0: a tenth of the scans' median extent
   double min_overlap = 0.15;    // fraction of the smaller scan near the other's surface for a pair
-  double degenerate_ratio = 1e-3;  // a pair whose information's smallest eigenvalue (rotation
+  double degenerate_ratio = 5e-3;  // a pair whose information's smallest eigenvalue (rotation
                                    // scaled by the overlap's size) is below this fraction of its
-                                   // largest fixes fewer than six directions: not used
+                                   // largest fixes fewer than six directions: not used (a
+                                   // corridor's slide: 1.0e-3, 7.6e-3 from its true pose; the
+                                   // bunny's and the tank's weakest pairs: 1.4e-2 and 0.23)
   size_t max_points = 10000;    // per scan in the fine alignment (chosen at random, fixed seed)
   int rounds = 2;               // pairwise alignment, then the graph: repeated
   // Then every used pair's correspondences refined at once, the scans' poses together, matched
@@ -76,6 +78,11 @@ struct ScanRegistrationResult {
 
 // Throws std::invalid_argument for fewer than two scans, an empty scan, a point that is not
 // finite, or a fixed index out of range.
+// The pair's least observed direction in words: a slide along an axis or a turn about one (the
+// larger part of the unit direction), in a's frame, and its information as a fraction of the best
+// observed one's, e.g. "a slide along [1.00, -0.00, -0.03] at 1.5e-03".
+std::string weakestDirectionText(const PairRegistration& pair);
+
 ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
                                      const RegistrationOptions& options = {});
 
