@@ -3,6 +3,9 @@
 // nothing written.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -52,6 +55,34 @@ TEST_F(RegisterScansTool, ThePosesAndTheMergedCloudAreWritten) {
       << out;
   EXPECT_NE(out.find("point spacing 4.000 mm"), std::string::npos) << out;
   EXPECT_NE(out.find("ICP gates 20.0 to"), std::string::npos) << out;
+}
+
+// The progress bar: drawn on a terminal (script(1) gives the tool one), each stage redrawn in
+// place up to its total; not drawn into a file or a pipe.
+TEST(RegisterScansToolBar, AProgressBarOnATerminalAndNoneInAFile) {
+  SCANNER_NEEDS_REAL_DATA(realData("pcl_bunny"));
+  const std::string scans = realData("pcl_bunny") + "/bun0.pcd " + realData("pcl_bunny") + "/bun4.pcd";
+  const fs::path dir = fs::temp_directory_path() / ("register_scans_bar_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string terminal = (dir / "terminal.txt").string(), file = (dir / "file.txt").string();
+  const std::string command = std::string(SCANNER_REGISTER_SCANS) + " " + scans;
+  ASSERT_EQ(std::system(("script -qec '" + command + "' " + terminal + " >/dev/null 2>&1").c_str()), 0);
+  ASSERT_EQ(std::system((command + " >" + file + " 2>&1").c_str()), 0);
+  const auto read = [](const std::string& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const std::string on = read(terminal), off = read(file);
+  fs::remove_all(dir);
+  for (const char* stage : {"normals", "features", "pairs", "pairs again"}) {
+    const std::string done = std::string("\r") + stage;
+    EXPECT_NE(on.find(done), std::string::npos) << stage << " not drawn:\n" << on;
+  }
+  EXPECT_NE(on.find("[" + std::string(30, '#') + "] 1/1"), std::string::npos) << on;  // the pair, done
+  EXPECT_NE(on.find("] 0/2"), std::string::npos) << on;  // the normals, begun
+  EXPECT_EQ(off.find('\r'), std::string::npos) << off;
+  EXPECT_EQ(off.find("] 1/1"), std::string::npos) << off;
+  EXPECT_NE(off.find("pairs (overlap"), std::string::npos) << off;  // the report itself
 }
 
 TEST_F(RegisterScansTool, BadInputIsRefusedAndNothingIsWritten) {
