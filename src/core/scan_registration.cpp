@@ -144,10 +144,11 @@ LocalSurface localSurface(const pcl::PointCloud<pcl::PointXYZ>& cloud,
       pcl::flipNormalTowardsViewpoint(cloud[i], 0.0f, 0.0f, 0.0f, out.normal.x(), out.normal.y(),
                                       out.normal.z());  // the scan's origin: where it was seen from
       // Inside the surface the neighbours' centroid lies near the point; on its edge, where a
-      // half disc of them remains, about 0.4 of the neighbourhood's reach away.
+      // half disc of them remains, about 0.4 of the neighbourhood's reach away (a fifth of the
+      // reach is the limit: chosen on the bunny, as the edge band's five spacings were).
       const Eigen::Vector3f off = centroid.head<3>() - cloud[i].getVector3fMap();
       const float reach = attempt > 0 ? radius : std::sqrt(k2.back());
-      out.boundary = (off - off.dot(out.normal) * out.normal).norm() > 0.25f * reach;
+      out.boundary = (off - off.dot(out.normal) * out.normal).norm() > 0.2f * reach;
       // Half the gap to the next line, which lies between half the radius and the radius.
       if (attempt > 0) out.spacing_m = 0.375 * radius;
       return out;

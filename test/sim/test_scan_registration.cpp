@@ -91,9 +91,9 @@ TEST(ScanRegistration, TheBunnysTenScansFromNoStartingPoseLieOnTheReferenceMesh)
   }
   // bun000, where it was scanned, lies 0.065 mm from the mesh: the measure's floor; each scan ICP'd
   // onto the mesh alone reaches 0.05 to 0.09 mm. The issue asks for well under 0.1 mm: the worst
-  // scan is at 0.101 mm (top2). The pose graph alone left it at 0.175 mm; the joint refinement of
-  // every pair's matches away from the scans' edges is what this guards.
-  EXPECT_LT(worst, 0.13);
+  // scan is at 0.099 mm (ear_back). The pose graph alone left it at 0.175 mm (top2); the joint
+  // refinement of every pair's matches away from the scans' edges is what this guards.
+  EXPECT_LT(worst, 0.12);
   // The fixed scan stays where it is.
   EXPECT_TRUE(b.result.poses[0].isApprox(Rigid3::Identity()));
   // A measure that a misplaced scan fails: bun045 a millimetre and 0.2 degree off.
@@ -352,7 +352,7 @@ TEST(ScanRegistration, TheBunnysTenScansFromRoughPosesLieOnTheReferenceMesh) {
     }
     worst = std::max(worst, median);
   }
-  EXPECT_LT(worst, 0.13);  // 0.1005 mm (top3) measured
+  EXPECT_LT(worst, 0.12);  // 0.0989 mm (ear_back) measured
 }
 
 // The towing tank's corridor: two static scans 3 m apart along it, the second from 10 degrees and
