@@ -16,6 +16,17 @@
 namespace scanner {
 namespace {
 
+// a_T_b from the two poses' blocks (world_T_a and world_T_b: a quaternion and a translation each).
+template <typename T>
+void relativePose(const T* qa, const T* ta, const T* qb, const T* tb, Eigen::Quaternion<T>* q_ab,
+                  Eigen::Matrix<T, 3, 1>* t_ab) {
+  const Eigen::Map<const Eigen::Quaternion<T>> Qa(qa), Qb(qb);
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> Ta(ta), Tb(tb);
+  const Eigen::Quaternion<T> qa_inv = Qa.conjugate();
+  *q_ab = qa_inv * Qb;
+  *t_ab = qa_inv * (Tb - Ta);
+}
+
 struct EdgeCost {
   Eigen::Quaterniond q_meas;
   Eigen::Vector3d t_meas;
@@ -23,14 +34,10 @@ struct EdgeCost {
 
   template <typename T>
   bool operator()(const T* qa, const T* ta, const T* qb, const T* tb, T* residual) const {
-    using Q = Eigen::Quaternion<T>;
-    using V = Eigen::Matrix<T, 3, 1>;
-    const Eigen::Map<const Q> Qa(qa), Qb(qb);
-    const Eigen::Map<const V> Ta(ta), Tb(tb);
-    const Q qa_inv = Qa.conjugate();
-    const Q q_est = qa_inv * Qb;                  // a_T_b's rotation
-    const V t_est = qa_inv * (Tb - Ta);           // and translation
-    const Q dq = q_est * q_meas.cast<T>().conjugate();
+    Eigen::Quaternion<T> q_est;
+    Eigen::Matrix<T, 3, 1> t_est;
+    relativePose(qa, ta, qb, tb, &q_est, &t_est);
+    const Eigen::Quaternion<T> dq = q_est * q_meas.cast<T>().conjugate();
     Eigen::Matrix<T, 6, 1> e;
     // 2 vec(dq), signed so that the short way round is taken.
     const T sign = dq.w() < T(0) ? T(-1) : T(1);
@@ -49,11 +56,10 @@ struct MatchCost {
 
   template <typename T>
   bool operator()(const T* qa, const T* ta, const T* qb, const T* tb, T* residual) const {
-    using Q = Eigen::Quaternion<T>;
-    using V = Eigen::Matrix<T, 3, 1>;
-    const Eigen::Map<const Q> Qa(qa), Qb(qb);
-    const Eigen::Map<const V> Ta(ta), Tb(tb);
-    const V in_a = Qa.conjugate() * (Qb * p_b.cast<T>() + Tb - Ta);
+    Eigen::Quaternion<T> q_ab;
+    Eigen::Matrix<T, 3, 1> t_ab;
+    relativePose(qa, ta, qb, tb, &q_ab, &t_ab);
+    const Eigen::Matrix<T, 3, 1> in_a = q_ab * p_b.cast<T>() + t_ab;
     residual[0] = T(weight) * n_a.cast<T>().dot(in_a - q_a.cast<T>());
     return true;
   }

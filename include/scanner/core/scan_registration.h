@@ -1,11 +1,12 @@
 // Several scans of one object or site brought into one frame (rosrun scanner register_scans):
 // every overlapping pair aligned by PCL's point-to-plane ICP (coarse to fine, a median-distance
 // rejector), each pair's overlap, residual and pose covariance measured on its own
-// correspondences, then a pose graph (Ceres) over the pairs so that loops close, and the pairs
-// aligned again from the graph's poses. A scan without a starting pose is first placed by FPFH
-// features (PCL's SampleConsensusPrerejective) against the others. A scan that cannot be
-// registered (no overlap, or an overlap that fixes fewer than six directions, such as one flat
-// wall) is named with the reason and left out, never placed on a guess. PCL and Ceres stay inside
+// correspondences, then a pose graph (Ceres) over the pairs so that loops close, the pairs
+// aligned again from the graph's poses, and last every pair's matches refined at once. A scan
+// without a starting pose is first placed by FPFH features (PCL's SampleConsensusPrerejective)
+// against the others. A scan that cannot be registered (no overlap, or an overlap that fixes
+// fewer than six directions, such as one flat wall or a corridor) is named with the reason and
+// left out, never placed on a guess. PCL and Ceres stay inside
 // the .cpp files; this header carries Eigen only.
 #pragma once
 
@@ -76,13 +77,13 @@ struct ScanRegistrationResult {
   std::vector<std::string> log;
 };
 
-// Throws std::invalid_argument for fewer than two scans, an empty scan, a point that is not
-// finite, or a fixed index out of range.
 // The pair's least observed direction in words: a slide along an axis or a turn about one (the
 // larger part of the unit direction), in a's frame, and its information as a fraction of the best
 // observed one's, e.g. "a slide along [1.00, -0.00, -0.03] at 1.5e-03".
 std::string weakestDirectionText(const PairRegistration& pair);
 
+// Throws std::invalid_argument for fewer than two scans, an empty scan, a point that is not
+// finite, or a fixed index out of range.
 ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
                                      const RegistrationOptions& options = {});
 
@@ -99,7 +100,7 @@ std::vector<Rigid3> solvePoseGraph(std::vector<Rigid3> poses, const std::vector<
                                    size_t fixed);
 
 // A point of scan b matched on scan a's surface: b's point and a's point with its normal, each in
-// its own scan's frame; the weight divides the distance along the normal (1 / its sigma).
+// its own scan's frame; the distance along the normal is multiplied by the weight (1 / its sigma).
 struct SurfaceMatch {
   size_t a = 0, b = 0;
   Vector3 p_b = Vector3::Zero();
@@ -109,8 +110,9 @@ struct SurfaceMatch {
 };
 
 // The poses that put every matched point on its plane, all scans together (point-to-plane, a Huber
-// loss at `huber` weighted distances), and agree with the edges (pairs whose own matches are too
-// few), the fixed one held (core/pose_graph.cpp). A scan that nothing touches keeps its pose.
+// loss at `huber` weighted distances), and agree with the edges, the fixed one held
+// (core/pose_graph.cpp; solvePoseGraph is this without matches). A scan that nothing touches
+// keeps its pose.
 std::vector<Rigid3> solveSurfaceMatches(std::vector<Rigid3> poses,
                                         const std::vector<SurfaceMatch>& matches,
                                         const std::vector<PoseGraphEdge>& edges, size_t fixed,
