@@ -221,11 +221,10 @@ Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned 
     std::vector<bool> near_edge = s.full_boundary;
     std::vector<int> k;
     std::vector<float> k2;
-    pcl::KdTreeFLANN<pcl::PointNormal> tree_all;
-    tree_all.setInputCloud(s.full);
+    if (!s.full->empty()) s.full_tree.setInputCloud(s.full);
     for (size_t i = 0; i < all.size(); ++i) {
       if (!s.full_boundary[i]) continue;
-      tree_all.radiusSearch(all[i], band, k, k2);
+      s.full_tree.radiusSearch(all[i], band, k, k2);
       for (const int j : k) near_edge[static_cast<size_t>(j)] = true;
     }
     s.full_boundary = std::move(near_edge);
@@ -235,7 +234,6 @@ Prepared prepare(const std::vector<Point3>& points, size_t max_points, unsigned 
   for (const size_t i : fine) s.fine_boundary.push_back(s.full_boundary[i]);
   s.coarse = sample(*s.fine, sampleIndices(s.fine->size(), std::min<size_t>(4000, max_points), seed + 1));
   if (!s.fine->empty()) {
-    s.full_tree.setInputCloud(s.full);
     s.coarse_tree.setInputCloud(s.coarse);
     pcl::PointCloud<pcl::PointXYZ>::Ptr xyz_coarse(new pcl::PointCloud<pcl::PointXYZ>);
     pcl::copyPointCloud(*s.coarse, *xyz_coarse);
@@ -809,11 +807,12 @@ ScanRegistrationResult registerScans(const std::vector<RegistrationScan>& scans,
       for (const SurfaceMatch& m : e) ++per_scan[m.a], ++per_scan[m.b];
       matches.insert(matches.end(), e.begin(), e.end());
     }
-    size_t fewest = o.fixed == 0 ? 1 : 0;
+    size_t fewest = n;  // of the registered scans that move
     for (size_t i = 0; i < n; ++i) {
-      if (i != o.fixed && result.registered[i] && per_scan[i] < per_scan[fewest]) fewest = i;
+      if (i == o.fixed || !result.registered[i]) continue;
+      if (fewest == n || per_scan[i] < per_scan[fewest]) fewest = i;
     }
-    if (per_scan[fewest] < kJointMatches) {
+    if (fewest < n && per_scan[fewest] < kJointMatches) {
       result.log.push_back("no joint refinement: '" + scans[fewest].name + "' has " +
                            std::to_string(per_scan[fewest]) + " matches away from the scans' "
                            "edges (fewer than " + std::to_string(kJointMatches) +
