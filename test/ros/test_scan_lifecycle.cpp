@@ -12,6 +12,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -38,6 +39,15 @@ using test_support::copyBagWithout;
 using test_support::fileBytes;
 using test_support::run;
 using test_support::TimedRun;
+
+// The whole number just before `what` in `text` ("... 12 at a standstill"), or -1.
+int countBefore(const std::string& text, const std::string& what) {
+  const size_t at = text.find(what);
+  if (at == std::string::npos) return -1;
+  size_t begin = at;
+  while (begin > 0 && std::isdigit(static_cast<unsigned char>(text[begin - 1]))) --begin;
+  return begin == at ? -1 : std::stoi(text.substr(begin, at - begin));
+}
 
 bool exists(const std::string& path) {
   struct stat st;
@@ -246,8 +256,16 @@ TEST_F(ScanLifecycle, ABagWithoutRecordedSettingsRebuildsWithTheDefaults) {
                        "/older.bag (/scan_settings) by an unrecorded build"),
             std::string::npos)
       << older;
-  // Every frame at the standstill kept: more points than the scan, which left them out.
-  EXPECT_GT(loadPly(dir_ + "/older.ply").size(), loadPly(dir_ + "/old.ply").size()) << older;
+  // Every frame at a standstill kept. Whether the scan began with any depends on when the joint
+  // started against the camera, so the count is taken from the rebuild that left them out.
+  const int still = countBefore(out, " at a standstill");
+  ASSERT_GE(still, 0) << out;
+  EXPECT_NE(older.find(", 0 at a standstill"), std::string::npos) << older;
+  if (still > 0) {
+    EXPECT_GT(loadPly(dir_ + "/older.ply").size(), loadPly(dir_ + "/old.ply").size()) << older;
+  } else {
+    EXPECT_EQ(loadPly(dir_ + "/older.ply").size(), loadPly(dir_ + "/old.ply").size()) << older;
+  }
 }
 
 TEST_F(ScanLifecycle, ADamagedBagKeepsWhatCameBeforeTheDamage) {
