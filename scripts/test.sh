@@ -6,16 +6,21 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
 
 bash "$repo/scripts/install_deps.sh"
+build_start=$(date +%s)
 "$repo/scripts/build.sh" --tests "$ws"
+echo "test.sh: the build took $(( $(date +%s) - build_start )) s"
 
 cd "$ws"
 # shellcheck disable=SC1091
 set +u; source devel/setup.bash; set -u
 rm -rf build/test_results
+tests_start=$(date +%s)
 # Tests run one at a time: two cores, and the rostests each render full frames.
 catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 run_tests -j1 >"$ws/run_tests.log" 2>&1 || true
 grep -E "^\[ +(RUN|OK|FAILED|PASSED) +\]|FAILURE|Error" "$ws/run_tests.log" | tail -n 200 || true
 
+/usr/bin/python3 "$repo/scripts/slowest_tests.py" build/test_results 10 || true
+echo "test.sh: the tests took $(( $(date +%s) - tests_start )) s"
 summary=$(catkin_test_results build/test_results --all 2>&1 | tail -n 1 || true)
 echo "$summary"
 catkin_test_results build/test_results >/dev/null 2>&1 && ok=1 || ok=0
