@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/core/utility.hpp>
 
 #include "scanner/core/geometry.h"
@@ -274,6 +275,97 @@ Vector3 sheetAlong(const SimLaser& sl) {
   return sl.laser.plane.normal.cross(sl.central_direction).normalized();
 }
 
+// e^x for x <= 0 in four lanes, to a relative 2e-7 (Cephes' expf polynomial); 0 below -87.
+cv::v_float32x4 expNonPositive(cv::v_float32x4 x) {
+  x = cv::v_max(x, cv::v_setall_f32(-87.0f));
+  // x = n ln 2 + r, n the nearest whole number (truncation is towards zero, and fx <= 0).
+  const cv::v_int32x4 n = cv::v_trunc(x * cv::v_setall_f32(1.44269504088896341f) -
+                                      cv::v_setall_f32(0.5f));
+  const cv::v_float32x4 nf = cv::v_cvt_f32(n);
+  const cv::v_float32x4 r = (x - nf * cv::v_setall_f32(0.693359375f)) +
+                            nf * cv::v_setall_f32(2.12194440e-4f);
+  cv::v_float32x4 p = cv::v_setall_f32(1.9875691500e-4f);
+  for (float c : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f,
+                  5.0000001201e-1f}) {
+    p = p * r + cv::v_setall_f32(c);
+  }
+  p = p * r * r + r + cv::v_setall_f32(1.0f);
+  // 2^n from its exponent bits (n >= -126 here).
+  return p * cv::v_reinterpret_as_f32(cv::v_shl<23>(n + cv::v_setall_s32(127)));
+}
+
+// A frame's sheets as float arrays, one entry per sheet and padded with dark ones to a multiple
+// of kSheetBlock: backscatterAt for all of them along one ray, several sheets at a time. For
+// projectors of many sheets, whose backscatter is not tabulated per pixel.
+struct SheetArrays {
+  static constexpr size_t kSheetBlock = 4;  // trace's lanes
+  size_t count = 0;  // padded
+  std::vector<float> nx, ny, nz, d, sx, sy, sz, cx, cy, cz, ax, ay, az, tan_half_fan, beta,
+      min_obliquity, scale;
+
+  void add(const SimLaser& sl, const Vector3& along, double tan_half, double beta_per_m,
+           double backscatter) {
+    const Vector3& n = sl.laser.plane.normal;
+    push(n, sl.laser.plane.d, sl.origin_camera, sl.central_direction, along, tan_half, beta_per_m,
+         sl.sheet_sigma_m * kSqrt2Pi / kMaxSheetPathM, 0.25 * backscatter);
+  }
+  void pad() {
+    while (count % kSheetBlock != 0) {  // never crossed: a sheet behind every ray, dark
+      push(Vector3::UnitZ(), 0.0, Point3::Zero(), Vector3::UnitZ(), Vector3::UnitX(), 0.0, 0.0,
+           1.0, 0.0);
+    }
+  }
+  // Where the ray o + t d crosses each sheet and what it gathers there (backscatterAt, in float,
+  // four sheets at a time): ts and value per sheet (count of each), value 0 where it does not
+  // cross inside the fan before t_max.
+  void trace(const float* o, const float* dir, float t_max, float* ts, float* value) const {
+    using cv::v_float32x4;
+    const v_float32x4 ox = cv::v_setall_f32(o[0]), oy = cv::v_setall_f32(o[1]),
+                      oz = cv::v_setall_f32(o[2]), dx = cv::v_setall_f32(dir[0]),
+                      dy = cv::v_setall_f32(dir[1]), dz = cv::v_setall_f32(dir[2]);
+    const v_float32x4 zero = cv::v_setzero_f32(), tiny = cv::v_setall_f32(1e-12f),
+                      far = cv::v_setall_f32(t_max);
+    for (size_t k = 0; k < count; k += 4) {
+      const v_float32x4 n_x = cv::v_load(&nx[k]), n_y = cv::v_load(&ny[k]),
+                        n_z = cv::v_load(&nz[k]);
+      const v_float32x4 cos_g = n_x * dx + n_y * dy + n_z * dz;
+      const v_float32x4 t = zero - (n_x * ox + n_y * oy + n_z * oz + cv::v_load(&d[k])) / cos_g;
+      const v_float32x4 vx = ox + t * dx - cv::v_load(&sx[k]),
+                        vy = oy + t * dy - cv::v_load(&sy[k]),
+                        vz = oz + t * dz - cv::v_load(&sz[k]);
+      const v_float32x4 ahead =
+          vx * cv::v_load(&cx[k]) + vy * cv::v_load(&cy[k]) + vz * cv::v_load(&cz[k]);
+      const v_float32x4 across =
+          cv::v_abs(vx * cv::v_load(&ax[k]) + vy * cv::v_load(&ay[k]) + vz * cv::v_load(&az[k]));
+      const v_float32x4 r_p = cv::v_sqrt(vx * vx + vy * vy + vz * vz);
+      const v_float32x4 abs_cos = cv::v_abs(cos_g);
+      const v_float32x4 in = (abs_cos >= tiny) & (t > zero) & (t < far) & (ahead > zero) &
+                             (across <= ahead * cv::v_load(&tan_half_fan[k]));
+      const v_float32x4 gathered =
+          cv::v_load(&scale[k]) / (r_p * cv::v_max(abs_cos, cv::v_load(&min_obliquity[k])));
+      const v_float32x4 attenuation =
+          expNonPositive(cv::v_select(in, zero - cv::v_load(&beta[k]) * (r_p + t), zero));
+      cv::v_store(&value[k], cv::v_select(in, gathered * attenuation, zero));
+      cv::v_store(&ts[k], t);
+    }
+  }
+
+ private:
+  void push(const Vector3& n, double plane_d, const Point3& origin, const Vector3& central,
+            const Vector3& along, double tan_half, double beta_per_m, double obliquity_floor,
+            double k) {
+    for (auto [v, x] : {std::pair{&nx, n.x()}, {&ny, n.y()}, {&nz, n.z()}, {&d, plane_d},
+                        {&sx, origin.x()}, {&sy, origin.y()}, {&sz, origin.z()},
+                        {&cx, central.x()}, {&cy, central.y()}, {&cz, central.z()},
+                        {&ax, along.x()}, {&ay, along.y()}, {&az, along.z()},
+                        {&tan_half_fan, tan_half}, {&beta, beta_per_m},
+                        {&min_obliquity, obliquity_floor}, {&scale, k}}) {
+      v->push_back(static_cast<float>(x));
+    }
+    ++count;
+  }
+};
+
 // Whether a plane n . X + offset = 0 can be met by a ray of the cone (apex near origin_center):
 // some direction within half_angle of axis must point towards it.
 bool planeMeetsCone(const Vector3& n, double offset, const Point3& origin_center,
@@ -531,6 +623,9 @@ struct Renderer::Impl {
     Rigid3 base_T_camera;  // the camera in the scene's frame (scanner_base for a static scan)
     std::vector<FrameLaser> lasers;
     double ambient_scale;  // electrons of a white surface under ambient 1.0, before optics
+    // The lasers' sheets as float arrays (entry k is lasers[k]'s), when their backscatter is
+    // neither tabulated nor asked of the reference (FrameSpec::reference_backscatter).
+    SheetArrays sheets;
   };
 
   Frame prepare(const FrameSpec& spec) const {
@@ -661,6 +756,12 @@ struct Renderer::Impl {
       }
       f.lasers.push_back(std::move(fl));
     }
+    if (scene.medium.backscatter > 0 && backscatter_value.empty() && !spec.reference_backscatter) {
+      for (const FrameLaser& fl : f.lasers) {
+        f.sheets.add(*fl.laser, fl.along, fl.tan_half_fan, fl.beta, scene.medium.backscatter);
+      }
+      f.sheets.pad();
+    }
     return f;
   }
 
@@ -767,17 +868,28 @@ struct Renderer::Impl {
   // centre ray crosses it and what it gathers there, tabulated for a few lasers and computed
   // otherwise (crossings at or beyond t_max, which no ray of the pixel reaches, are left out).
   // Sub-pixel rays share their pixel's values: they vary far less than across a pixel.
+  struct Scratch;  // renderTile's, below
   struct Crossing {
     double t;      // along the ray
     double value;  // backscatterAt's
     size_t laser;  // into Frame::lasers
   };
   void pixelBackscatter(const Frame& f, int u, int v, double t_max,
-                        std::vector<Crossing>* crossings) const {
+                        Scratch& scratch) const {
+    std::vector<Crossing>* crossings = &scratch.crossings;
     crossings->clear();
     const double backscatter = scene.medium.backscatter;
     if (backscatter <= 0.0) return;
     const size_t pixel = static_cast<size_t>(v) * width + u;
+    if (f.sheets.count > 0) {
+      traceSheets(f, pixel, t_max, scratch);
+      for (size_t k = 0; k < f.lasers.size(); ++k) {
+        if (scratch.sheet_value[k] > 0) {
+          crossings->push_back({scratch.sheet_ts[k], scratch.sheet_value[k], k});
+        }
+      }
+      return;
+    }
     for (size_t k = 0; k < f.lasers.size(); ++k) {
       const FrameLaser& fl = f.lasers[k];
       double ts, value;
@@ -790,6 +902,32 @@ struct Renderer::Impl {
       }
       if (value > 0 && ts < t_max) crossings->push_back({ts, value, k});
     }
+  }
+
+  // The frame's sheets along the pixel's centre ray (SheetArrays::trace, into the scratch).
+  void traceSheets(const Frame& f, size_t pixel, double t_max, Scratch& scratch) const {
+    scratch.sheet_ts.resize(f.sheets.count);
+    scratch.sheet_value.resize(f.sheets.count);
+    f.sheets.trace(&ray_origin[3 * pixel], &ray_direction[3 * pixel],
+                   static_cast<float>(std::min(t_max, 1e30)), scratch.sheet_ts.data(),
+                   scratch.sheet_value.data());
+  }
+
+  // What the pixel's centre ray gathers from every sheet in front of its surface: the sum of
+  // backscatterElectrons over pixelBackscatter's crossings, without listing them where the
+  // sheets are traced as arrays.
+  Rgb centreBackscatter(const Frame& f, int u, int v, const Hit& hit, double optic,
+                        Scratch& scratch) const {
+    if (f.sheets.count == 0) {
+      pixelBackscatter(f, u, v, hit.t, scratch);
+      return backscatterElectrons(f, scratch.crossings, hit, optic);
+    }
+    traceSheets(f, static_cast<size_t>(v) * width + u, hit.t, scratch);
+    Rgb e = Rgb::Zero();
+    for (size_t k = 0; k < f.lasers.size(); ++k) {
+      e += static_cast<double>(scratch.sheet_value[k]) * f.lasers[k].electrons_scale;
+    }
+    return e * optic;
   }
 
   // The backscatter a ray gathers from the pixel's crossings in front of its surface.
@@ -848,6 +986,7 @@ struct Renderer::Impl {
     // tiles with a target.
     std::vector<int64_t> keys;
     std::vector<Crossing> crossings;  // of the pixel being shaded (pixelBackscatter)
+    std::vector<float> sheet_ts, sheet_value;  // and along its centre ray (traceSheets)
     std::vector<std::pair<Point3, Vector3>> rays;  // its sub-pixel rays
     std::vector<Hit> ray_hits;                      // and what they meet
   };
@@ -873,7 +1012,7 @@ struct Renderer::Impl {
                 &scratch.ray_hits[j]);
       t_max = std::max(t_max, scratch.ray_hits[j].t);
     }
-    pixelBackscatter(f, u, v, t_max, &scratch.crossings);
+    pixelBackscatter(f, u, v, t_max, scratch);
     total->setZero();
     laser->setZero();
     for (size_t j = 0; j < m; ++j) {
@@ -1016,15 +1155,13 @@ struct Renderer::Impl {
           }
           shadeSamples(f, candidates, with_meshes, u, v, lit, optic, scratch, &total, &laser);
         } else if (!lit) {
-          pixelBackscatter(f, u, v, hits[i].t, &scratch.crossings);
-          laser = backscatterElectrons(f, scratch.crossings, hits[i], optic);
+          laser = centreBackscatter(f, u, v, hits[i], optic, scratch);
           total = ambientElectrons(f, hits[i], optic) + laser;
         } else if (n <= 1) {
           const Point3 o = origin(u, v);
           const Vector3 d = direction(u, v);
-          pixelBackscatter(f, u, v, hits[i].t, &scratch.crossings);
           laser = surfaceLaserElectrons(f, o, d, hits[i], optic) +
-                  backscatterElectrons(f, scratch.crossings, hits[i], optic);
+                  centreBackscatter(f, u, v, hits[i], optic, scratch);
           total = ambientElectrons(f, hits[i], optic) + laser;
         } else {
           scratch.rays.clear();

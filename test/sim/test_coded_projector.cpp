@@ -582,6 +582,61 @@ TEST(CodedProjector, HueAgainstRange) {
 // (config/coded_decoder_sim.yaml). The frame's decoded magenta sheets move the expected magenta
 // to the hue they show, and decoded again with it, more of their centres decode than with the
 // hues held.
+// The 54 sheets' backscatter, traced per pixel in float four sheets at a time, against the
+// reference that traces each sheet in double (FrameSpec::reference_backscatter): the same
+// electrons, pixel by pixel, in murky water where the backscatter is a large part of the frame.
+TEST(CodedProjector, TheSheetsBackscatterIsTheReferencesToFloatPrecision) {
+  Scene scene = loadScene(kConfig + "/scenes/coded_white_block.yaml");
+  scene.medium.backscatter = 0.2;
+  scene.medium.attenuation_per_m = Rgb(0.6, 0.3, 0.3);
+  RigConfig rig = loadRig(kConfig + "/sim_rig_coded.yaml");
+  // The whole view at a sixth of the resolution: 320 x 200 rays.
+  Intrinsics& c = rig.camera;
+  c.width /= 6;
+  c.height /= 6;
+  c.fx /= 6;
+  c.fy /= 6;
+  c.cx = 0.5 * (c.width - 1);
+  c.cy = 0.5 * (c.height - 1);
+  rig.sensor.pixel_pitch_m *= 6;
+  const Renderer renderer(scene, rig);
+  FrameSpec frame;
+  frame.joint_angle_rad = kViewRad;
+  for (const SimLaser& l : rig.lasers) frame.lasers_on.push_back(l.laser.id);
+  cv::Mat laser, reference_laser;
+  const cv::Mat electrons = renderer.renderElectrons(frame, &laser);
+  frame.reference_backscatter = true;
+  const cv::Mat reference = renderer.renderElectrons(frame, &reference_laser);
+  // Without backscatter, to know how much of the frame it is.
+  scene.medium.backscatter = 0.0;
+  frame.reference_backscatter = false;
+  cv::Mat clear_laser;
+  Renderer(scene, rig).renderElectrons(frame, &clear_laser);
+  // Each pixel's difference as a fraction of its electrons and in units of its shot noise. Where a
+  // sheet meets a surface, its crossing lies at the surface's own distance, and float decides
+  // differently from double whether a sub-pixel ray meets it first: those pixels hold the
+  // stripe's light too, so their difference is a tiny part of them.
+  double backscatter = 0.0, largest = 0.0, worst = 0.0, worst_sigmas = 0.0;
+  for (int v = 0; v < reference.rows; ++v) {
+    for (int j = 0; j < reference.cols * 3; ++j) {
+      const double expected = reference_laser.ptr<float>(v)[j];
+      backscatter += expected - clear_laser.ptr<float>(v)[j];
+      largest = std::max(largest, expected - clear_laser.ptr<float>(v)[j]);
+      const double diff = std::abs(laser.ptr<float>(v)[j] - expected);
+      worst = std::max(worst, diff / std::max(1.0, expected));
+      const double total = reference.ptr<float>(v)[j];
+      worst_sigmas = std::max(worst_sigmas, std::abs(electrons.ptr<float>(v)[j] - total) /
+                                                std::sqrt(std::max(1.0, total)));
+    }
+  }
+  std::printf("  backscatter: %.3g electrons in all, at most %.1f in a pixel; the fast path's worst "
+              "difference %.2g of a pixel's electrons, %.2g of its shot noise\n",
+              backscatter, largest, worst, worst_sigmas);
+  ASSERT_GT(largest, 100.0);  // the sheets' glow is there to be compared
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst_sigmas, 0.05);
+}
+
 TEST(CodedProjector, HuesFollowTheRange) {
   const Scene scene = parseScene(R"(
 medium: {type: water, attenuation_per_m: [0.45, 0.07, 0.05], backscatter: 0.02}

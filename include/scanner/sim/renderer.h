@@ -42,6 +42,10 @@ struct FrameSpec {
   // Set by another thread to give the frame up (the simulator is stopping; a frame of many sheets
   // renders for seconds): the render then returns an empty image. Null: never.
   const std::atomic<bool>* cancel = nullptr;
+  // The sheets' backscatter of a many-sheet projector, which is traced per pixel in float arrays
+  // several sheets at a time, traced instead sheet by sheet in double: the reference the fast
+  // path is tested and benchmarked against (a few sheets are tabulated either way).
+  bool reference_backscatter = false;
 };
 
 // What a camera ray meets first at a joint angle: the distance along it (metres), the surface's
