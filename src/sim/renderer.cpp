@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 
 #include <opencv2/core/hal/intrin.hpp>
@@ -941,13 +942,15 @@ struct Renderer::Impl {
   }
 
   // Laser light reflected by the surface a ray meets: the sheet's Gaussian profile at the
-  // surface point, inside the fan, facing the projector and not in shadow.
-  Rgb surfaceLaserElectrons(const Frame& f, const Point3& o, const Vector3& d, const Hit& hit,
-                            double optic) const {
+  // surface point, inside the fan, facing the projector and not in shadow; of the frame's lasers
+  // those listed (the ones that may light the pixel, renderTile's pass 1).
+  Rgb surfaceLaserElectrons(const Frame& f, const std::vector<int>& lasers, const Point3& o,
+                            const Vector3& d, const Hit& hit, double optic) const {
     Rgb e = Rgb::Zero();
     if (hit.object < 0) return e;
     const Point3 p = o + hit.t * d;
-    for (const FrameLaser& fl : f.lasers) {
+    for (const int index : lasers) {
+      const FrameLaser& fl = f.lasers[static_cast<size_t>(index)];
       const SimLaser& sl = *fl.laser;
       const double s = fl.normal.dot(p) + fl.d;
       if (std::abs(s) >= kSheetReachSigmas * fl.sigma) continue;
@@ -980,8 +983,10 @@ struct Renderer::Impl {
   struct Scratch {
     std::vector<int> candidates;
     std::array<Hit, kTile * kTile> hits;
-    // Where each pixel's surface point lies from each sheet: a bit of kNear, kAhead, kBehind.
-    std::vector<uint8_t> sheet;
+    // Where each pixel's surface point lies from each sheet: near it, ahead or behind (a bit per
+    // sheet in each), and the sheets that may light the pixel being shaded.
+    std::vector<uint64_t> sheet_bits;
+    std::vector<int> lit, all_sheets;
     // What each pixel centre of the tile and a 1-pixel apron around it sees (textureKey), in
     // tiles with a target.
     std::vector<int64_t> keys;
@@ -990,6 +995,12 @@ struct Renderer::Impl {
     std::vector<std::pair<Point3, Vector3>> rays;  // its sub-pixel rays
     std::vector<Hit> ray_hits;                      // and what they meet
   };
+
+  // Whether two rays of a pixel or its neighbours meet one smooth surface: one object, facing
+  // the same way within a degree (not two faces of a box).
+  static bool sameSurface(const Hit& a, const Hit& b) {
+    return a.object == b.object && a.normal.dot(b.normal) > 0.99985;
+  }
 
   // Pixels whose centres see the same key see the same reflectance: one texture cell of one
   // quad, or one untextured object, or nothing.
@@ -1002,8 +1013,8 @@ struct Renderer::Impl {
   // The mean of a pixel's sub-pixel rays (scratch.rays): what each meets, lit by the sheets when
   // lit, with ambient light and the pixel's backscatter.
   void shadeSamples(const Frame& f, const std::vector<int>& candidates, bool with_meshes, int u,
-                    int v, bool lit, double optic, Scratch& scratch, Rgb* total,
-                    Rgb* laser) const {
+                    int v, const std::vector<int>& lit, const Hit& centre, double optic,
+                    Scratch& scratch, Rgb* total, Rgb* laser) const {
     const size_t m = scratch.rays.size();
     scratch.ray_hits.assign(m, Hit());
     double t_max = 0.0;
@@ -1018,7 +1029,13 @@ struct Renderer::Impl {
     for (size_t j = 0; j < m; ++j) {
       const Hit& h = scratch.ray_hits[j];
       Rgb l = backscatterElectrons(f, scratch.crossings, h, optic);
-      if (lit) l += surfaceLaserElectrons(f, scratch.rays[j].first, scratch.rays[j].second, h, optic);
+      if (!lit.empty()) {
+        // A sample that meets another surface than the pixel's centre (the pixel straddles an
+        // edge) may meet a sheet that no centre saw near: every sheet is looked for there.
+        const std::vector<int>& sheets = sameSurface(h, centre) ? lit : scratch.all_sheets;
+        l += surfaceLaserElectrons(f, sheets, scratch.rays[j].first, scratch.rays[j].second, h,
+                                   optic);
+      }
       *total += ambientElectrons(f, h, optic) + l;
       *laser += l;
     }
@@ -1054,10 +1071,13 @@ struct Renderer::Impl {
     const size_t nl = f.lasers.size();
     std::array<Hit, kTile * kTile>& hits = scratch.hits;
     // Pass 1 classifies each pixel's distance from each sheet: within its reach, or beyond it on
-    // either side (no surface: none of them).
-    constexpr uint8_t kNear = 1, kAhead = 2, kBehind = 4;
-    scratch.sheet.assign(static_cast<size_t>(tw * th) * std::max<size_t>(nl, 1), 0);
-    uint8_t* sheet = scratch.sheet.data();
+    // either side (no surface: none of them). Per pixel and class, a bit per laser: words words
+    // of near, then of ahead, then of behind.
+    const size_t words = (nl + 63) / 64;
+    scratch.all_sheets.resize(nl);
+    std::iota(scratch.all_sheets.begin(), scratch.all_sheets.end(), 0);
+    scratch.sheet_bits.assign(static_cast<size_t>(tw * th) * 3 * words, 0);
+    uint64_t* bits = scratch.sheet_bits.data();
     // Pass 1: what each pixel centre sees and its signed distance from every sheet.
     for (int v = tile.v0; v < tile.v1; ++v) {
       for (int u = tile.u0; u < tile.u1; ++u) {
@@ -1069,10 +1089,15 @@ struct Renderer::Impl {
         intersect(f, candidates, with_meshes, o, d, kInf, &h);
         if (h.object < 0) continue;
         const Point3 p = o + h.t * d;
+        uint64_t* near = bits + static_cast<size_t>(i) * 3 * words;
         for (size_t k = 0; k < nl; ++k) {
           const double dist = f.lasers[k].normal.dot(p) + f.lasers[k].d;
           const double reach = kSheetReachSigmas * f.lasers[k].sigma;
-          sheet[i * nl + k] = dist >= reach ? kAhead : dist <= -reach ? kBehind : kNear;
+          const size_t w = k >> 6;
+          const uint64_t bit = uint64_t{1} << (k & 63);
+          near[w] |= std::abs(dist) < reach ? bit : 0;
+          near[words + w] |= dist >= reach ? bit : 0;
+          near[2 * words + w] |= dist <= -reach ? bit : 0;
         }
       }
     }
@@ -1111,15 +1136,35 @@ struct Renderer::Impl {
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int lu = u - tile.u0, lv = v - tile.v0;
         const int i = lv * tw + lu;
-        // Lit when a sheet is within reach of the pixel or a neighbour, or passes between them.
-        bool lit = false;
-        for (size_t k = 0; k < nl && !lit; ++k) {
-          uint8_t seen = sheet[i * nl + k];
-          if (lu > 0) seen |= sheet[(i - 1) * nl + k];
-          if (lu + 1 < tw) seen |= sheet[(i + 1) * nl + k];
-          if (lv > 0) seen |= sheet[(i - tw) * nl + k];
-          if (lv + 1 < th) seen |= sheet[(i + tw) * nl + k];
-          lit = (seen & kNear) || (seen & (kAhead | kBehind)) == (kAhead | kBehind);
+        // Lit by each sheet within reach of the pixel or a neighbour, or passing between them.
+        std::vector<int>& lit = scratch.lit;
+        lit.clear();
+        for (size_t w = 0; w < words; ++w) {
+          uint64_t seen[3];
+          for (size_t c = 0; c < 3; ++c) {
+            const auto at = [&](int pixel) { return bits[(static_cast<size_t>(pixel) * 3 + c) * words + w]; };
+            seen[c] = at(i);
+            if (lu > 0) seen[c] |= at(i - 1);
+            if (lu + 1 < tw) seen[c] |= at(i + 1);
+            if (lv > 0) seen[c] |= at(i - tw);
+            if (lv + 1 < th) seen[c] |= at(i + tw);
+          }
+          for (uint64_t by = seen[0] | (seen[1] & seen[2]); by != 0; by &= by - 1) {
+            lit.push_back(static_cast<int>(64 * w + static_cast<size_t>(__builtin_ctzll(by))));
+          }
+        }
+        // Where the pixel and its neighbours do not see one smooth surface, a sub-pixel ray may
+        // meet a sheet that no centre saw near: a lit pixel there looks for every sheet.
+        if (!lit.empty() && lit.size() < nl) {
+          bool smooth = true;
+          for (const int other : {i - 1, i + 1, i - tw, i + tw}) {
+            if ((other == i - 1 && lu == 0) || (other == i + 1 && lu + 1 == tw) ||
+                (other == i - tw && lv == 0) || (other == i + tw && lv + 1 == th)) {
+              continue;
+            }
+            smooth &= sameSurface(hits[other], hits[i]);
+          }
+          if (!smooth) lit = scratch.all_sheets;
         }
         // Textured when a target's print may change inside the pixel.
         bool textured = false;
@@ -1142,7 +1187,7 @@ struct Renderer::Impl {
         if (textured) {
           // n x n stratified samples, each at its own x and y offset (n-rooks within the
           // strata): an edge along a pixel axis is then resolved to 1/n^2 of a pixel, not 1/n.
-          const int samples = std::max(nt, lit ? n : 1);
+          const int samples = std::max(nt, lit.empty() ? 1 : n);
           scratch.rays.clear();
           for (int sy = 0; sy < samples; ++sy) {
             for (int sx = 0; sx < samples; ++sx) {
@@ -1153,14 +1198,15 @@ struct Renderer::Impl {
               scratch.rays.emplace_back(o, d);
             }
           }
-          shadeSamples(f, candidates, with_meshes, u, v, lit, optic, scratch, &total, &laser);
-        } else if (!lit) {
+          shadeSamples(f, candidates, with_meshes, u, v, lit, hits[i], optic, scratch, &total,
+                       &laser);
+        } else if (lit.empty()) {
           laser = centreBackscatter(f, u, v, hits[i], optic, scratch);
           total = ambientElectrons(f, hits[i], optic) + laser;
         } else if (n <= 1) {
           const Point3 o = origin(u, v);
           const Vector3 d = direction(u, v);
-          laser = surfaceLaserElectrons(f, o, d, hits[i], optic) +
+          laser = surfaceLaserElectrons(f, lit, o, d, hits[i], optic) +
                   centreBackscatter(f, u, v, hits[i], optic, scratch);
           total = ambientElectrons(f, hits[i], optic) + laser;
         } else {
@@ -1173,7 +1219,8 @@ struct Renderer::Impl {
               scratch.rays.emplace_back(o, d);
             }
           }
-          shadeSamples(f, candidates, with_meshes, u, v, true, optic, scratch, &total, &laser);
+          shadeSamples(f, candidates, with_meshes, u, v, lit, hits[i], optic, scratch, &total,
+                       &laser);
         }
         out_row[u] = cv::Vec3f(total[0], total[1], total[2]);
         if (laser_row) laser_row[u] = cv::Vec3f(laser[0], laser[1], laser[2]);
