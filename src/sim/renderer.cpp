@@ -627,6 +627,11 @@ struct Renderer::Impl {
     // The lasers' sheets as float arrays (entry k is lasers[k]'s), when their backscatter is
     // neither tabulated nor asked of the reference (FrameSpec::reference_backscatter).
     SheetArrays sheets;
+    // The lasers' planes side by side, for the distance of each pixel's surface from them.
+    struct SheetPlane {
+      double nx, ny, nz, d, reach;
+    };
+    std::vector<SheetPlane> planes;
   };
 
   Frame prepare(const FrameSpec& spec) const {
@@ -756,6 +761,10 @@ struct Renderer::Impl {
                                             : fl.albedo.back());
       }
       f.lasers.push_back(std::move(fl));
+    }
+    for (const FrameLaser& fl : f.lasers) {
+      f.planes.push_back({fl.normal.x(), fl.normal.y(), fl.normal.z(), fl.d,
+                          kSheetReachSigmas * fl.sigma});
     }
     if (scene.medium.backscatter > 0 && backscatter_value.empty() && !spec.reference_backscatter) {
       for (const FrameLaser& fl : f.lasers) {
@@ -1090,14 +1099,19 @@ struct Renderer::Impl {
         if (h.object < 0) continue;
         const Point3 p = o + h.t * d;
         uint64_t* near = bits + static_cast<size_t>(i) * 3 * words;
-        for (size_t k = 0; k < nl; ++k) {
-          const double dist = f.lasers[k].normal.dot(p) + f.lasers[k].d;
-          const double reach = kSheetReachSigmas * f.lasers[k].sigma;
-          const size_t w = k >> 6;
-          const uint64_t bit = uint64_t{1} << (k & 63);
-          near[w] |= std::abs(dist) < reach ? bit : 0;
-          near[words + w] |= dist >= reach ? bit : 0;
-          near[2 * words + w] |= dist <= -reach ? bit : 0;
+        for (size_t w = 0; w < words; ++w) {
+          uint64_t in_reach = 0, ahead = 0, behind = 0;
+          for (size_t k = 64 * w; k < std::min(nl, 64 * w + 64); ++k) {
+            const Frame::SheetPlane& sp = f.planes[k];
+            const double dist = sp.nx * p.x() + sp.ny * p.y() + sp.nz * p.z() + sp.d;
+            const uint64_t bit = uint64_t{1} << (k & 63);
+            in_reach |= std::abs(dist) < sp.reach ? bit : 0;
+            ahead |= dist >= sp.reach ? bit : 0;
+            behind |= dist <= -sp.reach ? bit : 0;
+          }
+          near[w] = in_reach;
+          near[words + w] = ahead;
+          near[2 * words + w] = behind;
         }
       }
     }
