@@ -928,11 +928,23 @@ struct Renderer::Impl {
   // sheets are traced as arrays.
   Rgb centreBackscatter(const Frame& f, int u, int v, const Hit& hit, double optic,
                         Scratch& scratch) const {
+    if (scene.medium.backscatter <= 0.0) return Rgb::Zero();
+    const size_t pixel = static_cast<size_t>(v) * width + u;
+    if (!backscatter_value.empty()) {  // tabulated
+      Rgb e = Rgb::Zero();
+      for (const FrameLaser& fl : f.lasers) {
+        const float value = backscatter_value[fl.rig_index][pixel];
+        if (value > 0 && backscatter_t[fl.rig_index][pixel] < hit.t) {
+          e += value * optic * fl.electrons_scale;
+        }
+      }
+      return e;
+    }
     if (f.sheets.count == 0) {
       pixelBackscatter(f, u, v, hit.t, scratch);
       return backscatterElectrons(f, scratch.crossings, hit, optic);
     }
-    traceSheets(f, static_cast<size_t>(v) * width + u, hit.t, scratch);
+    traceSheets(f, pixel, hit.t, scratch);
     Rgb e = Rgb::Zero();
     for (size_t k = 0; k < f.lasers.size(); ++k) {
       e += static_cast<double>(scratch.sheet_value[k]) * f.lasers[k].electrons_scale;
