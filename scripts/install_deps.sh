@@ -5,8 +5,8 @@
 set -euo pipefail
 
 PACKAGES=(
-  # toolchain
-  build-essential cmake pkg-config git
+  # toolchain (ccache: a rebuild in another workspace reuses what an earlier build compiled)
+  build-essential cmake pkg-config git ccache
   # ROS 1 as Debian ships it
   ros-base-dev catkin ros-message-generation ros-environment
   libroscpp-dev libtf2-ros-dev libtf2-eigen-dev libtf2-geometry-msgs-dev
