@@ -367,6 +367,43 @@ struct SheetArrays {
   }
 };
 
+// The lasers' planes as float arrays, padded to whole blocks of four: where a surface point lies
+// from each sheet, within its reach (six sigmas) or beyond it ahead or behind, four sheets at a
+// time.
+struct SheetPlanes {
+  size_t count = 0;  // padded
+  std::vector<float> nx, ny, nz, d, reach;
+
+  void add(const Vector3& n, double plane_d, double reach_m) {
+    nx.push_back(static_cast<float>(n.x()));
+    ny.push_back(static_cast<float>(n.y()));
+    nz.push_back(static_cast<float>(n.z()));
+    d.push_back(static_cast<float>(plane_d));
+    reach.push_back(static_cast<float>(reach_m));
+    ++count;
+  }
+  void pad() {  // a NaN reach compares false: the padding is in no class
+    while (count % 4 != 0) add(Vector3::Zero(), 0.0, std::numeric_limits<double>::quiet_NaN());
+  }
+  // Bit k of out[w] (near), out[words + w] (ahead) and out[2 words + w] (behind), w = k / 64.
+  void classify(const Point3& p, size_t words, uint64_t* out) const {
+    using cv::v_float32x4;
+    const v_float32x4 px = cv::v_setall_f32(static_cast<float>(p.x())),
+                      py = cv::v_setall_f32(static_cast<float>(p.y())),
+                      pz = cv::v_setall_f32(static_cast<float>(p.z())), zero = cv::v_setzero_f32();
+    std::fill(out, out + 3 * words, uint64_t{0});
+    for (size_t k = 0; k < count; k += 4) {
+      const v_float32x4 dist = cv::v_load(&nx[k]) * px + cv::v_load(&ny[k]) * py +
+                               cv::v_load(&nz[k]) * pz + cv::v_load(&d[k]);
+      const v_float32x4 r = cv::v_load(&reach[k]);
+      const size_t w = k / 64, shift = k % 64;
+      out[w] |= static_cast<uint64_t>(cv::v_signmask(cv::v_abs(dist) < r)) << shift;
+      out[words + w] |= static_cast<uint64_t>(cv::v_signmask(dist >= r)) << shift;
+      out[2 * words + w] |= static_cast<uint64_t>(cv::v_signmask(dist <= zero - r)) << shift;
+    }
+  }
+};
+
 // Whether a plane n . X + offset = 0 can be met by a ray of the cone (apex near origin_center):
 // some direction within half_angle of axis must point towards it.
 bool planeMeetsCone(const Vector3& n, double offset, const Point3& origin_center,
@@ -627,11 +664,7 @@ struct Renderer::Impl {
     // The lasers' sheets as float arrays (entry k is lasers[k]'s), when their backscatter is
     // neither tabulated nor asked of the reference (FrameSpec::reference_backscatter).
     SheetArrays sheets;
-    // The lasers' planes side by side, for the distance of each pixel's surface from them.
-    struct SheetPlane {
-      double nx, ny, nz, d, reach;
-    };
-    std::vector<SheetPlane> planes;
+    SheetPlanes planes;
   };
 
   Frame prepare(const FrameSpec& spec) const {
@@ -763,9 +796,9 @@ struct Renderer::Impl {
       f.lasers.push_back(std::move(fl));
     }
     for (const FrameLaser& fl : f.lasers) {
-      f.planes.push_back({fl.normal.x(), fl.normal.y(), fl.normal.z(), fl.d,
-                          kSheetReachSigmas * fl.sigma});
+      f.planes.add(fl.normal, fl.d, kSheetReachSigmas * fl.sigma);
     }
+    f.planes.pad();
     if (scene.medium.backscatter > 0 && backscatter_value.empty() && !spec.reference_backscatter) {
       for (const FrameLaser& fl : f.lasers) {
         f.sheets.add(*fl.laser, fl.along, fl.tan_half_fan, fl.beta, scene.medium.backscatter);
@@ -1110,21 +1143,7 @@ struct Renderer::Impl {
         intersect(f, candidates, with_meshes, o, d, kInf, &h);
         if (h.object < 0) continue;
         const Point3 p = o + h.t * d;
-        uint64_t* near = bits + static_cast<size_t>(i) * 3 * words;
-        for (size_t w = 0; w < words; ++w) {
-          uint64_t in_reach = 0, ahead = 0, behind = 0;
-          for (size_t k = 64 * w; k < std::min(nl, 64 * w + 64); ++k) {
-            const Frame::SheetPlane& sp = f.planes[k];
-            const double dist = sp.nx * p.x() + sp.ny * p.y() + sp.nz * p.z() + sp.d;
-            const uint64_t bit = uint64_t{1} << (k & 63);
-            in_reach |= std::abs(dist) < sp.reach ? bit : 0;
-            ahead |= dist >= sp.reach ? bit : 0;
-            behind |= dist <= -sp.reach ? bit : 0;
-          }
-          near[w] = in_reach;
-          near[words + w] = ahead;
-          near[2 * words + w] = behind;
-        }
+        f.planes.classify(p, words, bits + static_cast<size_t>(i) * 3 * words);
       }
     }
     // Where a target is seen, the texture keys of the tile and of the pixels around it: the
