@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
         slow.reference_backscatter = true;
         const auto r0 = Clock::now();
         const cv::Mat expected = renderer.renderElectrons(slow);
-        reference_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - r0).count());
+        reference_ms.push_back(
+            std::chrono::duration<double, std::milli>(Clock::now() - r0).count());
         for (int v = 0; v < expected.rows; ++v) {
           const float* x = expected.ptr<float>(v);
           const float* y = electrons.ptr<float>(v);

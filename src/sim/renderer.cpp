@@ -662,7 +662,8 @@ struct Renderer::Impl {
     std::vector<FrameLaser> lasers;
     double ambient_scale;  // electrons of a white surface under ambient 1.0, before optics
     // The lasers' sheets as float arrays (entry k is lasers[k]'s), when their backscatter is
-    // neither tabulated nor asked of the reference (FrameSpec::reference_backscatter).
+    // neither tabulated nor asked of the reference (FrameSpec::reference_backscatter); and their
+    // planes, for which sheets each pixel's surface lies near.
     SheetArrays sheets;
     SheetPlanes planes;
   };
@@ -1125,8 +1126,8 @@ struct Renderer::Impl {
     const size_t nl = f.lasers.size();
     std::array<Hit, kTile * kTile>& hits = scratch.hits;
     // Pass 1 classifies each pixel's distance from each sheet: within its reach, or beyond it on
-    // either side (no surface: none of them). Per pixel and class, a bit per laser: words words
-    // of near, then of ahead, then of behind.
+    // either side (no surface: none of them). Per pixel, `words` 64-bit words of near bits (one
+    // per sheet), then as many of ahead, then of behind.
     const size_t words = (nl + 63) / 64;
     scratch.all_sheets.resize(nl);
     std::iota(scratch.all_sheets.begin(), scratch.all_sheets.end(), 0);
@@ -1181,18 +1182,20 @@ struct Renderer::Impl {
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int lu = u - tile.u0, lv = v - tile.v0;
         const int i = lv * tw + lu;
+        // The pixel's neighbours in the tile: left, right, above, below (-1: beyond the tile).
+        const int neighbours[4] = {lu > 0 ? i - 1 : -1, lu + 1 < tw ? i + 1 : -1,
+                                   lv > 0 ? i - tw : -1, lv + 1 < th ? i + tw : -1};
         // Lit by each sheet within reach of the pixel or a neighbour, or passing between them.
         std::vector<int>& lit = scratch.lit;
         lit.clear();
         for (size_t w = 0; w < words; ++w) {
           uint64_t seen[3];
           for (size_t c = 0; c < 3; ++c) {
-            const auto at = [&](int pixel) { return bits[(static_cast<size_t>(pixel) * 3 + c) * words + w]; };
-            seen[c] = at(i);
-            if (lu > 0) seen[c] |= at(i - 1);
-            if (lu + 1 < tw) seen[c] |= at(i + 1);
-            if (lv > 0) seen[c] |= at(i - tw);
-            if (lv + 1 < th) seen[c] |= at(i + tw);
+            const size_t word = c * words + w;
+            seen[c] = bits[static_cast<size_t>(i) * 3 * words + word];
+            for (const int other : neighbours) {
+              if (other >= 0) seen[c] |= bits[static_cast<size_t>(other) * 3 * words + word];
+            }
           }
           for (uint64_t by = seen[0] | (seen[1] & seen[2]); by != 0; by &= by - 1) {
             lit.push_back(static_cast<int>(64 * w + static_cast<size_t>(__builtin_ctzll(by))));
@@ -1201,15 +1204,12 @@ struct Renderer::Impl {
         // Where the pixel and its neighbours do not see one smooth surface, a sub-pixel ray may
         // meet a sheet that no centre saw near: a lit pixel there looks for every sheet.
         if (!lit.empty() && lit.size() < nl) {
-          bool smooth = true;
-          for (const int other : {i - 1, i + 1, i - tw, i + tw}) {
-            if ((other == i - 1 && lu == 0) || (other == i + 1 && lu + 1 == tw) ||
-                (other == i - tw && lv == 0) || (other == i + tw && lv + 1 == th)) {
-              continue;
+          for (const int other : neighbours) {
+            if (other >= 0 && !sameSurface(hits[other], hits[i])) {
+              lit = scratch.all_sheets;
+              break;
             }
-            smooth &= sameSurface(hits[other], hits[i]);
           }
-          if (!smooth) lit = scratch.all_sheets;
         }
         // Textured when a target's print may change inside the pixel.
         bool textured = false;

@@ -629,8 +629,8 @@ TEST(CodedProjector, TheSheetsBackscatterIsTheReferencesToFloatPrecision) {
                                                 std::sqrt(std::max(1.0, total)));
     }
   }
-  std::printf("  backscatter: %.3g electrons in all, at most %.1f in a pixel; the fast path's worst "
-              "difference %.2g of a pixel's electrons, %.2g of its shot noise\n",
+  std::printf("  backscatter: %.3g electrons in all, at most %.1f in a pixel; the fast path's "
+              "worst difference %.2g of a pixel's electrons, %.2g of its shot noise\n",
               backscatter, largest, worst, worst_sigmas);
   ASSERT_GT(largest, 100.0);  // the sheets' glow is there to be compared
   EXPECT_LT(worst, 1e-4);
