@@ -1,6 +1,10 @@
 // Benchmark (prints JSON; not a test): line extraction time for a 1920x1200 bgr8 frame holding
 // one laser line, rendered by the simulator, single-threaded; beside it, in the same process, the
-// baseline: a plain full-frame Steger (conversion and every filter over the whole image); and the
+// baselines: a plain full-frame Steger (conversion and every filter over the whole image) and the
+// per-row grey centroid most open-source scanners use (greyCentroidPeaks: cv::cvtColor to grey,
+// the centre of mass around each row's brightest pixel), each with its accuracy against the
+// line the simulator says the camera sees (the sheet's trace on the scene, projected: the
+// distance of each centre to that curve, px); and the
 // coded projector's extraction (coloured lines, decoding, pieces) of a frame with all 54 sheets
 // over the paper's white block (sim_rig_coded.yaml, coded_white_block.yaml, the decoder options
 // of coded_decoder_sim.yaml), and the same with Steger's ridges no fainter than the cross-line
@@ -9,19 +13,115 @@
 //                    [--coded-runs N] [--no-coded]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <unordered_map>
 #include <iostream>
+#include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
 
 #include "scanner/core/coded_decoding.h"
+#include "../test/support/seen_laser_line.h"
 #include "scanner/core/geometry.h"
+#include "scanner/core/line_estimators_baseline.h"
 #include "scanner/core/line_extraction.h"
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/sim/renderer.h"
 #include "scanner/sim/rig.h"
 #include "tool_args.h"
+
+namespace {
+
+using namespace scanner;
+
+// The true line in the image: dense samples of the sheet's trace on the scene that the camera
+// sees, projected, in the fan's order; consecutive samples under a pixel apart form the curve.
+class TrueLine {
+ public:
+  TrueLine(const sim::Renderer& renderer, const sim::FrameSpec& frame, int laser_id) {
+    for (const Point3& p : test_support::seenLaserLine(renderer, frame, laser_id, 40000)) {
+      if (const auto px = renderer.camera().project(p)) samples_.emplace_back(px->x(), px->y());
+    }
+    for (size_t i = 0; i < samples_.size(); ++i) cells_[cellKey(samples_[i])].push_back(i);
+  }
+  size_t samples() const { return samples_.size(); }
+
+  // Distance of a pixel position to the curve, px; infinity when no sample lies within 4 px.
+  double distance(double u, double v) const {
+    const cv::Point2d q(u, v);
+    double best = std::numeric_limits<double>::infinity();
+    const long cx = static_cast<long>(std::floor(u / kCell)), cy = static_cast<long>(std::floor(v / kCell));
+    for (long y = cy - 1; y <= cy + 1; ++y) {
+      for (long x = cx - 1; x <= cx + 1; ++x) {
+        const auto it = cells_.find(key(x, y));
+        if (it == cells_.end()) continue;
+        for (size_t i : it->second) {
+          best = std::min(best, cv::norm(samples_[i] - q));
+          for (size_t j : {i - 1, i + 1}) {  // the segments either side (size_t wraps to huge)
+            if (j < samples_.size() && cv::norm(samples_[j] - samples_[i]) < 1.0) {
+              best = std::min(best, segmentDistance(q, samples_[i], samples_[j]));
+            }
+          }
+        }
+      }
+    }
+    return best;
+  }
+
+ private:
+  static constexpr double kCell = 2.0;
+  static long key(long x, long y) { return y * 100000 + x; }
+  static long cellKey(const cv::Point2d& p) {
+    return key(static_cast<long>(std::floor(p.x / kCell)), static_cast<long>(std::floor(p.y / kCell)));
+  }
+  static double segmentDistance(const cv::Point2d& q, const cv::Point2d& a, const cv::Point2d& b) {
+    const cv::Point2d ab = b - a;
+    const double t = std::clamp((q - a).dot(ab) / ab.dot(ab), 0.0, 1.0);
+    return cv::norm(q - (a + t * ab));
+  }
+  std::vector<cv::Point2d> samples_;
+  std::unordered_map<long, std::vector<size_t>> cells_;
+};
+
+// How far a set of centres lies from the true line: the RMS and the median of the distances of
+// those within 1 px, and the share beyond 1 px (or farther than 4 px from any of it).
+struct Accuracy {
+  double rms_px = 0, median_px = 0, beyond_1px = 0;
+};
+
+Accuracy accuracyOf(const std::vector<LinePoint>& points, const TrueLine& truth) {
+  std::vector<double> near;
+  size_t far = 0;
+  for (const LinePoint& p : points) {
+    const double d = truth.distance(p.u, p.v);
+    if (d <= 1.0) {
+      near.push_back(d);
+    } else {
+      ++far;
+    }
+  }
+  Accuracy a;
+  if (points.empty()) return a;
+  a.beyond_1px = static_cast<double>(far) / points.size();
+  if (near.empty()) return a;
+  double sum2 = 0;
+  for (double d : near) sum2 += d * d;
+  a.rms_px = std::sqrt(sum2 / near.size());
+  std::nth_element(near.begin(), near.begin() + near.size() / 2, near.end());
+  a.median_px = near[near.size() / 2];
+  return a;
+}
+
+std::vector<LinePoint> allPoints(const LineDetections& d) {
+  std::vector<LinePoint> all;
+  for (const LinePolyline& l : d.lines) all.insert(all.end(), l.points.begin(), l.points.end());
+  return all;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace scanner;
@@ -53,23 +153,53 @@ int main(int argc, char** argv) {
     auto ms = [](Clock::time_point a, Clock::time_point b) {
       return std::chrono::duration<double, std::milli>(b - a).count();
     };
-    std::vector<double> times, baseline;
-    size_t points = 0, baseline_points = 0, regions = 0;
+    // The grey centroid scans across the line: along rows for a line nearer vertical.
+    const LineDetections first = extractor.extract(image, "bgr8");
+    double across_u = 0;
+    for (const LinePoint& p : allPoints(first)) across_u += std::abs(p.normal_u);
+    PeakEstimatorOptions centroid_options;
+    centroid_options.axis = across_u * 2 >= static_cast<double>(first.points())
+                                ? ScanAxis::kRows : ScanAxis::kColumns;
+    centroid_options.min_peak = options.segmentation.min_signal;
+    std::vector<double> times, baseline, centroid_times;
+    std::vector<LinePoint> ours, full_frame, centroid;
+    size_t regions = 0;
     for (int i = 0; i < runs; ++i) {
-      const auto a = Clock::now();
+      auto a = Clock::now();
       const LineDetections d = extractor.extract(image, "bgr8");
       times.push_back(ms(a, Clock::now()));
-      points = d.points();
+      if (i == 0) ours = allPoints(d);
       regions = d.regions.size();
+      a = Clock::now();
+      const std::vector<LinePoint> c = greyCentroidPeaks(image, centroid_options);
+      centroid_times.push_back(ms(a, Clock::now()));
+      if (i == 0) centroid = c;
       // The baseline runs once for every tenth run, interleaved, so both see the same load.
       if (with_baseline && i % 10 == 0) {
         const auto b = Clock::now();
         const cv::Mat signal = laserSignal(image, "bgr8", options.segmentation.color);
         const LineDetections full = extractFullFrame(signal, options.steger);
         baseline.push_back(ms(b, Clock::now()));
-        baseline_points = full.points();
+        if (i == 0) full_frame = allPoints(full);
       }
     }
+    const TrueLine truth(renderer, frame, frame.lasers_on.front());
+    const Accuracy ours_accuracy = accuracyOf(ours, truth),
+                   full_accuracy = accuracyOf(full_frame, truth),
+                   centroid_accuracy = accuracyOf(centroid, truth);
+    // The measure must be able to fail: the same centres a third of a pixel along their normals.
+    std::vector<LinePoint> shifted = ours;
+    for (LinePoint& p : shifted) {
+      p.u += p.normal_u / 3.0f;
+      p.v += p.normal_v / 3.0f;
+    }
+    const Accuracy shifted_accuracy = accuracyOf(shifted, truth);
+    auto accuracyJson = [](const std::string& name, const Accuracy& a) {
+      std::ostringstream o;
+      o << ", \"" << name << "_rms_px\": " << a.rms_px << ", \"" << name
+        << "_median_px\": " << a.median_px << ", \"" << name << "_beyond_1px\": " << a.beyond_1px;
+      return o.str();
+    };
     auto quantile = [](std::vector<double> v, double q) {
       std::sort(v.begin(), v.end());
       return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
@@ -118,9 +248,19 @@ int main(int argc, char** argv) {
                  "(simulator)\", \"threads\": 1, \"runs\": " << runs
               << ", \"median_ms\": " << median << ", \"p99_ms\": " << quantile(times, 0.99)
               << ", \"baseline_median_ms\": " << base << ", \"speedup\": " << base / median
-              << ", \"points\": " << points << ", \"baseline_points\": " << baseline_points
-              << ", \"regions\": " << regions << ", \"target_median_ms\": 5"
-              << ", \"target_speedup\": 10"
+              << ", \"centroid_median_ms\": " << quantile(centroid_times, 0.5)
+              << ", \"centroid_axis\": \""
+              << (centroid_options.axis == ScanAxis::kRows ? "rows" : "columns") << "\""
+              << ", \"vs_centroid\": " << median / quantile(centroid_times, 0.5)
+              << ", \"points\": " << ours.size() << ", \"baseline_points\": " << full_frame.size()
+              << ", \"centroid_points\": " << centroid.size()
+              << ", \"true_line_samples\": " << truth.samples()
+              << accuracyJson("accuracy", ours_accuracy)
+              << accuracyJson("baseline_accuracy", full_accuracy)
+              << accuracyJson("centroid_accuracy", centroid_accuracy)
+              << accuracyJson("shifted_third_px_accuracy", shifted_accuracy)
+              << ", \"regions\": " << regions << ", \"target\": \"no slower than the centroid, "
+              << "at least 10x the full-frame Steger\""
               << ", \"coded_image\": \"1920x1200 bgr8, 54 sheets over the white block\""
               << ", \"coded_runs\": " << (with_coded ? coded_runs : 0)
               << ", \"coded_median_ms\": " << quantile(coded_times, 0.5)

@@ -1,7 +1,10 @@
 #include "scanner/core/line_estimators_baseline.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
 
 namespace scanner {
 namespace {
@@ -86,6 +89,40 @@ std::vector<LinePoint> parabolaPeaks(const cv::Mat& signal, const PeakEstimatorO
     // A flat top (equal neighbours): the brightest pixel is the best the three points say.
     const double offset = curvature < 0 ? 0.5 * (a - c) / curvature : 0.0;
     points.push_back(makePoint(peak + offset, y, line[peak], 0.0f, options.axis));
+  }
+  return points;
+}
+
+std::vector<LinePoint> greyCentroidPeaks(const cv::Mat& image,
+                                         const PeakEstimatorOptions& options) {
+  if (image.type() != CV_8UC3 && image.type() != CV_8UC1) {
+    throw std::invalid_argument("the grey centroid needs a bgr8 or mono8 image (CV_8UC3, CV_8UC1)");
+  }
+  if (options.half_window < 1) throw std::invalid_argument("grey centroid half_window must be >= 1");
+  cv::Mat grey = image;
+  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  grey = scanned(grey, options.axis);
+  const int min_peak = static_cast<int>(std::ceil(options.min_peak));
+  const int threshold = static_cast<int>(options.threshold);
+  std::vector<LinePoint> points;
+  for (int y = 0; y < grey.rows; ++y) {
+    const uint8_t* line = grey.ptr<uint8_t>(y);
+    // The brightest level by a reduction the compiler vectorises, then its first pixel.
+    uint8_t top = 0;
+    for (int x = 0; x < grey.cols; ++x) top = std::max(top, line[x]);
+    if (top < min_peak) continue;
+    const int peak = static_cast<int>(std::find(line, line + grey.cols, top) - line);
+    int sum = 0, moment = 0;
+    for (int x = std::max(0, peak - options.half_window);
+         x <= std::min(grey.cols - 1, peak + options.half_window); ++x) {
+      const int w = line[x] - threshold;
+      if (w <= 0) continue;
+      sum += w;
+      moment += w * x;
+    }
+    if (sum <= 0) continue;
+    points.push_back(makePoint(static_cast<double>(moment) / sum, y, line[peak], 0.0f,
+                               options.axis));
   }
   return points;
 }

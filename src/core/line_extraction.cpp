@@ -4,7 +4,6 @@
 #include <cmath>
 #include <functional>
 #include <stdexcept>
-#include <unordered_map>
 
 #include <opencv2/imgproc.hpp>
 
@@ -296,27 +295,40 @@ Kernels gaussianKernels(double sigma) {
   return k;
 }
 
-// The Gaussian derivative images the per-pixel test needs.
+// The Gaussian derivative images the per-pixel test needs: the signal filtered along rows by
+// the Gaussian and its two derivatives, and the Hessian's diagonal (the rows' second derivative
+// smoothed down the columns, the Gaussian rows' second derivative down the columns). Their sum,
+// the trace, settles most pixels; the few that pass get the other three derivatives from the
+// row images by one column of taps each (columnAt).
 struct Filtered {
-  cv::Mat rx, ry, rxx, ryy, rxy;
-  Filtered view(const cv::Rect& r) const { return {rx(r), ry(r), rxx(r), ryy(r), rxy(r)}; }
+  cv::Mat row_g, row_g1, row_g2, rxx, ryy;
+  Filtered view(const cv::Rect& r) const {
+    return {row_g(r), row_g1(r), row_g2(r), rxx(r), ryy(r)};
+  }
 };
 
 Filtered filterAll(const cv::Mat& signal, const Kernels& k) {
-  cv::Mat row_g, row_g1, row_g2;
   Filtered f;
   const cv::Mat kt_g = k.g.t(), kt_g1 = k.g1.t(), kt_g2 = k.g2.t();
   const cv::Point anchor(-1, -1);
   const int border = cv::BORDER_REPLICATE;
-  cv::filter2D(signal, row_g, CV_32F, kt_g, anchor, 0, border);
-  cv::filter2D(signal, row_g1, CV_32F, kt_g1, anchor, 0, border);
-  cv::filter2D(signal, row_g2, CV_32F, kt_g2, anchor, 0, border);
-  cv::filter2D(row_g1, f.rx, CV_32F, k.g, anchor, 0, border);
-  cv::filter2D(row_g, f.ry, CV_32F, k.g1, anchor, 0, border);
-  cv::filter2D(row_g2, f.rxx, CV_32F, k.g, anchor, 0, border);
-  cv::filter2D(row_g, f.ryy, CV_32F, k.g2, anchor, 0, border);
-  cv::filter2D(row_g1, f.rxy, CV_32F, k.g1, anchor, 0, border);
+  cv::filter2D(signal, f.row_g, CV_32F, kt_g, anchor, 0, border);
+  cv::filter2D(signal, f.row_g1, CV_32F, kt_g1, anchor, 0, border);
+  cv::filter2D(signal, f.row_g2, CV_32F, kt_g2, anchor, 0, border);
+  cv::filter2D(f.row_g2, f.rxx, CV_32F, k.g, anchor, 0, border);
+  cv::filter2D(f.row_g, f.ryy, CV_32F, k.g2, anchor, 0, border);
   return f;
+}
+
+// The column filter of a row image at one pixel at least the kernel's radius from the image's
+// top and bottom: sum_j kernel(j) rows(y + j - radius, x), as cv::filter2D correlates.
+inline float columnAt(const cv::Mat& rows, int x, int y, const cv::Mat& kernel, int radius) {
+  const float* k = kernel.ptr<float>();
+  const size_t step = rows.step1();
+  const float* p = rows.ptr<float>(y - radius) + x;
+  float sum = 0.0f;
+  for (int j = 0; j <= 2 * radius; ++j) sum += k[j] * p[j * step];
+  return sum;
 }
 
 // Half-width of the window the refinement evaluates its kernels over, px: 3.5 sigma leaves
@@ -351,46 +363,64 @@ void axisWeights(double x, double sigma, int radius, int* first, double* g, doub
 
 // Derivatives at a sub-pixel point (coordinates of `signal`), evaluating the continuous
 // kernels there: exact anywhere, where the filtered images are exact only at pixel centres.
-// Pixels beyond the signal's border repeat the border.
+// Pixels beyond the signal's border repeat the border. Separably: each column of the window is
+// first weighed down the rows by the three y-kernels, then those three column sums across by
+// the x-kernels, in loops over a width padded to whole vectors (the padding weighs zero).
 Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigma, int radius) {
   constexpr int kMaxTaps = 2 * 70 + 2;  // sigma_px up to 20
+  constexpr int kPadded = kMaxTaps + 6;  // rounded up to a multiple of 8
   double gx[kMaxTaps], g1x[kMaxTaps], g2x[kMaxTaps];
   double gy[kMaxTaps], g1y[kMaxTaps], g2y[kMaxTaps];
   int x0, y0;
   axisWeights(x, sigma, radius, &x0, gx, g1x, g2x);
   axisWeights(y, sigma, radius, &y0, gy, g1y, g2y);
   const int n = 2 * radius + 2;
-  // The x-weights of a pixel side by side, so that each pixel is one short vector multiply-add.
-  float wx[kMaxTaps][4];
-  for (int i = 0; i < n; ++i) {
-    wx[i][0] = static_cast<float>(gx[i]);
-    wx[i][1] = static_cast<float>(g1x[i]);
-    wx[i][2] = static_cast<float>(g2x[i]);
-    wx[i][3] = 0.0f;
-  }
-  const bool inside = x0 >= 0 && x0 + n <= signal.cols;
-  float values[kMaxTaps];
-  Derivatives d{};
+  const int width = (n + 7) / 8 * 8;
+  alignas(32) float c0[kPadded], c1[kPadded], c2[kPadded], values[kPadded];
+  std::fill(c0, c0 + width, 0.0f);
+  std::fill(c1, c1 + width, 0.0f);
+  std::fill(c2, c2 + width, 0.0f);
+  const bool inside = x0 >= 0 && x0 + width <= signal.cols;
   for (int j = 0; j < n; ++j) {
     const float* row = signal.ptr<float>(std::clamp(y0 + j, 0, signal.rows - 1));
     const float* v = row + x0;
     if (!inside) {
-      for (int i = 0; i < n; ++i) values[i] = row[std::clamp(x0 + i, 0, signal.cols - 1)];
+      for (int i = 0; i < width; ++i) values[i] = row[std::clamp(x0 + i, 0, signal.cols - 1)];
       v = values;
     }
-    float sum[4] = {0, 0, 0, 0};
-    for (int i = 0; i < n; ++i) {
-      for (int c = 0; c < 4; ++c) sum[c] += v[i] * wx[i][c];
+    const float w0 = static_cast<float>(gy[j]), w1 = static_cast<float>(g1y[j]),
+                w2 = static_cast<float>(g2y[j]);
+    for (int i = 0; i < width; ++i) {
+      c0[i] += w0 * v[i];
+      c1[i] += w1 * v[i];
+      c2[i] += w2 * v[i];
     }
-    const double s0 = sum[0], s1 = sum[1], s2 = sum[2];
-    d.r += s0 * gy[j];
-    d.rx += s1 * gy[j];
-    d.ry += s0 * g1y[j];
-    d.rxx += s2 * gy[j];
-    d.rxy += s1 * g1y[j];
-    d.ryy += s0 * g2y[j];
   }
-  return d;
+  alignas(32) float wx0[kPadded], wx1[kPadded], wx2[kPadded];
+  for (int i = 0; i < width; ++i) {
+    const bool tap = i < n;
+    wx0[i] = tap ? static_cast<float>(gx[i]) : 0.0f;
+    wx1[i] = tap ? static_cast<float>(g1x[i]) : 0.0f;
+    wx2[i] = tap ? static_cast<float>(g2x[i]) : 0.0f;
+  }
+  // Eight partial sums per derivative, so that the sums vectorise as well.
+  float sums[6][8] = {};
+  for (int i = 0; i < width; i += 8) {
+    for (int l = 0; l < 8; ++l) {
+      sums[0][l] += wx0[i + l] * c0[i + l];
+      sums[1][l] += wx1[i + l] * c0[i + l];
+      sums[2][l] += wx0[i + l] * c1[i + l];
+      sums[3][l] += wx2[i + l] * c0[i + l];
+      sums[4][l] += wx1[i + l] * c1[i + l];
+      sums[5][l] += wx0[i + l] * c2[i + l];
+    }
+  }
+  double total[6];
+  for (int k = 0; k < 6; ++k) {
+    total[k] = 0;
+    for (int l = 0; l < 8; ++l) total[k] += sums[k][l];
+  }
+  return {total[0], total[1], total[2], total[3], total[4], total[5]};
 }
 
 // The curvature across the line (the most negative Hessian eigenvalue) and its unit direction.
@@ -421,10 +451,10 @@ bool ridgeDirection(double a, double b, double c, double* lambda, double* other,
 // Steger's test at every pixel of `core` (within `rect`, whose signal is given): a centre where
 // the gradient along the Hessian's strongest (negative) curvature direction vanishes within
 // the pixel.
-void stegerInRegion(const cv::Mat& signal, const Filtered& f, const cv::Rect& rect,
-                    const cv::Rect& core, double sigma, const StegerOptions& opt,
-                    std::vector<LinePoint>* points) {
-  const cv::Mat &rx = f.rx, &ry = f.ry, &rxx = f.rxx, &ryy = f.ryy, &rxy = f.rxy;
+void stegerInRegion(const cv::Mat& signal, const Filtered& f, const Kernels& k,
+                    const cv::Rect& rect, const cv::Rect& core, double sigma,
+                    const StegerOptions& opt, std::vector<LinePoint>* points) {
+  const cv::Mat &rxx = f.rxx, &ryy = f.ryy;
   const float min_strength = static_cast<float>(opt.min_strength);
   const float anisotropy = static_cast<float>(opt.min_anisotropy);
   const float sigma2 = static_cast<float>(sigma * sigma);
@@ -434,21 +464,21 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const cv::Rect& re
   constexpr double kHalfPixel = 0.5 + 1e-4;  // the refined centre is good to about 1e-5 px
   for (int y = core.y; y < core.y + core.height; ++y) {
     const int ly = y - rect.y;
-    const float* px = rx.ptr<float>(ly);
-    const float* py = ry.ptr<float>(ly);
     const float* pxx = rxx.ptr<float>(ly);
     const float* pyy = ryy.ptr<float>(ly);
-    const float* pxy = rxy.ptr<float>(ly);
     for (int x = core.x; x < core.x + core.width; ++x) {
       const int lx = x - rect.x;
-      const float a = pxx[lx], b = pxy[lx], c = pyy[lx];  // the Hessian at the pixel
+      const float a = pxx[lx], c = pyy[lx];  // the Hessian's diagonal at the pixel
       // A ridge has lambda <= -min_strength and |other| <= -lambda / anisotropy, so its trace
       // a + c is at most -min_strength (1 - 1 / anisotropy): most pixels stop here, sqrt-free.
       if (a + c > trace_limit) continue;
+      const float b = columnAt(f.row_g1, lx, ly, k.g1, k.radius);
       double lambda, other, nx, ny;
       if (!ridgeDirection(a, b, c, &lambda, &other, &nx, &ny)) continue;
       if (-lambda < min_strength || std::abs(other) * anisotropy > -lambda) continue;
-      double t = -(px[lx] * nx + py[lx] * ny) / lambda;
+      const float gx = columnAt(f.row_g1, lx, ly, k.g, k.radius);
+      const float gy = columnAt(f.row_g, lx, ly, k.g1, k.radius);
+      double t = -(gx * nx + gy * ny) / lambda;
       // Candidates whose first step lands near the pixel; the step is a Taylor estimate, biased
       // by t^3 / sigma^2 (0.2 px at t = 0.7 for a 1 px line), so it is refined by Newton steps
       // on derivatives evaluated exactly at the point reached.
@@ -489,50 +519,88 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const cv::Rect& re
   }
 }
 
+// An int per pixel of a frame, -1 where none was set, stored only for the 16 x 16 blocks that
+// hold one: a frame's few thousand centres touch a few hundred blocks, so this costs a fraction
+// of a full-frame grid to set up, and a look-up is two array reads, not a hash.
+class PixelIndex {
+ public:
+  explicit PixelIndex(const cv::Size& size)
+      : blocks_x_((size.width + kBlock - 1) / kBlock),
+        block_of_(static_cast<size_t>(blocks_x_) * ((size.height + kBlock - 1) / kBlock), -1) {}
+  // The value at a pixel inside the frame, -1 if none was set.
+  int find(int x, int y) const {
+    const int b = block_of_[blockIndex(x, y)];
+    return b < 0 ? -1 : values_[static_cast<size_t>(b) * kBlock * kBlock + offset(x, y)];
+  }
+  // The value at a pixel inside the frame, to be set.
+  int& at(int x, int y) {
+    int& b = block_of_[blockIndex(x, y)];
+    if (b < 0) {
+      b = static_cast<int>(values_.size() / (kBlock * kBlock));
+      values_.resize(values_.size() + kBlock * kBlock, -1);
+    }
+    return values_[static_cast<size_t>(b) * kBlock * kBlock + offset(x, y)];
+  }
+
+ private:
+  static constexpr int kBlock = 16;
+  size_t blockIndex(int x, int y) const {
+    return static_cast<size_t>(y / kBlock) * blocks_x_ + x / kBlock;
+  }
+  static int offset(int x, int y) { return (y % kBlock) * kBlock + x % kBlock; }
+  int blocks_x_;
+  std::vector<int> block_of_;
+  std::vector<int> values_;
+};
+
 // Links centres into polylines: from the strongest unused centre, walk both ways along the line
 // to the best next centre within reach whose normal turns little.
 std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::Size& size,
                                const StegerOptions& opt) {
   std::vector<LinePolyline> lines;
   if (points.empty()) return lines;
-  // One centre per pixel (the strongest), found by its rounded position. Sparse: a frame holds a
-  // few thousand centres, and a full-frame grid would cost more than the detection.
-  std::unordered_map<int64_t, int> grid;
-  grid.reserve(points.size() * 2);
-  auto key = [&](int x, int y) { return static_cast<int64_t>(y) * size.width + x; };
+  // One centre per pixel (the strongest), found by its rounded position.
+  PixelIndex grid(size);
   auto cellOf = [&](const LinePoint& p, int* x, int* y) {
     *x = std::clamp(static_cast<int>(std::lround(p.u)), 0, size.width - 1);
     *y = std::clamp(static_cast<int>(std::lround(p.v)), 0, size.height - 1);
   };
+  std::vector<std::pair<int, int>> cells;  // the occupied pixels, each once
+  cells.reserve(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
     int x, y;
     cellOf(points[i], &x, &y);
-    auto it = grid.emplace(key(x, y), static_cast<int>(i)).first;
-    if (points[it->second].strength < points[i].strength) it->second = static_cast<int>(i);
+    int& at = grid.at(x, y);
+    if (at < 0) {
+      cells.emplace_back(x, y);
+      at = static_cast<int>(i);
+    } else if (points[at].strength < points[i].strength) {
+      at = static_cast<int>(i);
+    }
   }
   // A centre on a pixel border is found from both sides, and rounding may put the twins into
   // neighbouring cells: keep one.
-  std::vector<int64_t> twins;
-  for (const auto& cell : grid) {
-    const LinePoint& p = points[cell.second];
-    int x, y;
-    cellOf(p, &x, &y);
+  std::vector<std::pair<int, int>> twins;
+  for (const auto& [x, y] : cells) {
+    const LinePoint& p = points[grid.at(x, y)];
     for (const auto& [dx, dy] : {std::pair<int, int>{1, 0}, {0, 1}, {1, 1}, {1, -1}}) {
-      const auto other = grid.find(key(x + dx, y + dy));
-      if (other == grid.end() || x + dx >= size.width || y + dy < 0 || y + dy >= size.height) {
-        continue;
-      }
-      const LinePoint& q = points[other->second];
+      if (x + dx >= size.width || y + dy < 0 || y + dy >= size.height) continue;
+      const int other = grid.find(x + dx, y + dy);
+      if (other < 0) continue;
+      const LinePoint& q = points[other];
       if (std::abs(p.u - q.u) < 0.05f && std::abs(p.v - q.v) < 0.05f) {
-        twins.push_back(q.strength <= p.strength ? other->first : cell.first);
+        twins.push_back(q.strength <= p.strength ? std::pair<int, int>{x + dx, y + dy}
+                                                 : std::pair<int, int>{x, y});
       }
     }
   }
-  for (int64_t t : twins) grid.erase(t);
+  for (const auto& [x, y] : twins) grid.at(x, y) = -1;
   std::vector<int> order;
-  order.reserve(grid.size());
-  for (const auto& cell : grid) order.push_back(cell.second);
-  // Strongest first; ties broken by index so that the result does not depend on hashing.
+  order.reserve(cells.size());
+  for (const auto& [x, y] : cells) {
+    if (grid.find(x, y) >= 0) order.push_back(grid.find(x, y));
+  }
+  // Strongest first; ties broken by index.
   std::sort(order.begin(), order.end(), [&](int a, int b) {
     return points[a].strength != points[b].strength ? points[a].strength > points[b].strength
                                                     : a < b;
@@ -551,10 +619,8 @@ std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::S
       const int cx = static_cast<int>(std::lround(p.u)), cy = static_cast<int>(std::lround(p.v));
       for (int y = std::max(0, cy - radius); y <= std::min(size.height - 1, cy + radius); ++y) {
         for (int x = std::max(0, cx - radius); x <= std::min(size.width - 1, cx + radius); ++x) {
-          const auto cell = grid.find(key(x, y));
-          if (cell == grid.end()) continue;
-          const int q = cell->second;
-          if (used[q]) continue;
+          const int q = grid.find(x, y);
+          if (q < 0 || used[q]) continue;
           const double wu = points[q].u - p.u, wv = points[q].v - p.v;
           const double dist = std::sqrt(wu * wu + wv * wv);
           if (dist > reach || dist < 1e-6) continue;
@@ -675,26 +741,50 @@ LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
                       const StegerOptions& opt) {
   const Kernels k = gaussianKernels(opt.sigma_px);
   const cv::Rect frame(0, 0, size.width, size.height);
-  // Every region, with a margin for the filters and for the refinement's window around a centre
-  // up to a pixel outside it, stacked into one canvas so that the filters run once: per call,
-  // OpenCV's set-up costs more than small regions' arithmetic. Each core is a margin away from
-  // its neighbours in the canvas, so nothing leaks between them.
+  // Every region gets a margin for the filters and for the refinement's window around a centre
+  // up to a pixel outside it.
   const int margin = std::max(k.radius, refineRadius(opt.sigma_px)) + 2;
-  std::vector<cv::Rect> rects;
-  int width = 0, height = 0;
+  // Neighbouring regions (a line's tiles in consecutive rows) share one block where that filters
+  // fewer pixels than apart: each region alone pays its margins, which double a 16-row strip.
+  // Each region's centres are still searched in its own core only, so the result is the same.
+  std::vector<cv::Rect> blocks;
+  std::vector<int> block_of;
   for (const cv::Rect& core : regions) {
     // Unclipped: beyond the frame the canvas repeats the border, as a full-frame filter does.
-    rects.emplace_back(core.x - margin, core.y - margin, core.width + 2 * margin,
-                       core.height + 2 * margin);
-    width = std::max(width, rects.back().width);
-    height += rects.back().height;
+    const cv::Rect padded(core.x - margin, core.y - margin, core.width + 2 * margin,
+                          core.height + 2 * margin);
+    int best = -1;
+    long best_growth = static_cast<long>(padded.area());  // what a block of its own costs
+    for (size_t b = 0; b < blocks.size(); ++b) {
+      if ((blocks[b] & padded).empty()) continue;
+      const long growth = static_cast<long>((blocks[b] | padded).area()) - blocks[b].area();
+      if (growth < best_growth) {
+        best_growth = growth;
+        best = static_cast<int>(b);
+      }
+    }
+    if (best < 0) {
+      block_of.push_back(static_cast<int>(blocks.size()));
+      blocks.push_back(padded);
+    } else {
+      block_of.push_back(best);
+      blocks[best] |= padded;
+    }
+  }
+  // The blocks stacked into one canvas, so that the filters run once: per call, OpenCV's set-up
+  // costs more than small blocks' arithmetic. Each core is a margin away from its block's edges,
+  // so nothing leaks between blocks.
+  int width = 0, height = 0;
+  for (const cv::Rect& b : blocks) {
+    width = std::max(width, b.width);
+    height += b.height;
   }
   std::vector<LinePoint> points;
-  if (!rects.empty()) {
+  if (!blocks.empty()) {
     cv::Mat canvas = cv::Mat::zeros(height, width, CV_32F);
     std::vector<cv::Rect> places;
     int y = 0;
-    for (const cv::Rect& r : rects) {
+    for (const cv::Rect& r : blocks) {
       places.emplace_back(0, y, r.width, r.height);
       const cv::Rect inside = r & frame;
       cv::copyMakeBorder(signal_of(inside), canvas(places.back()), inside.y - r.y,
@@ -703,9 +793,10 @@ LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
       y += r.height;
     }
     const Filtered f = filterAll(canvas, k);
-    for (size_t i = 0; i < rects.size(); ++i) {
-      stegerInRegion(canvas(places[i]), f.view(places[i]), rects[i], regions[i], opt.sigma_px,
-                     opt, &points);
+    for (size_t i = 0; i < regions.size(); ++i) {
+      const int b = block_of[i];
+      stegerInRegion(canvas(places[b]), f.view(places[b]), k, blocks[b], regions[i],
+                     opt.sigma_px, opt, &points);
     }
   }
   LineDetections d;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "../support/synthetic_stripes.h"
 #include "scanner/core/line_estimators_baseline.h"
@@ -170,6 +171,41 @@ TEST(BaselineEstimators, CentreOfMassAndParabolaOnKnownRows) {
   o.half_window = 0;
   EXPECT_THROW(centreOfMassPeaks(signal, o), std::invalid_argument);
   EXPECT_THROW(parabolaPeaks(cv::Mat::zeros(3, 3, CV_8U), o), std::invalid_argument);
+}
+
+TEST(BaselineEstimators, GreyCentroidOnKnownRowsOfAColourImage) {
+  // Grey levels 0 0 20 40 30 0 0 in row 0 (a brightest pixel of 40 at u = 3), 10 everywhere in
+  // row 1 (below min_peak: no centre). A grey pixel's BGR values are all its level.
+  cv::Mat grey = cv::Mat::zeros(2, 7, CV_8U);
+  const uint8_t row0[7] = {0, 0, 20, 40, 30, 0, 0};
+  for (int u = 0; u < 7; ++u) {
+    grey.at<uint8_t>(0, u) = row0[u];
+    grey.at<uint8_t>(1, u) = 10;
+  }
+  cv::Mat bgr;
+  cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+  PeakEstimatorOptions o;
+  o.min_peak = 25.0;
+  o.half_window = 3;
+  o.threshold = 10.0;  // weights 10, 30, 20
+  for (const cv::Mat& image : {grey, bgr}) {
+    const std::vector<LinePoint> c = greyCentroidPeaks(image, o);
+    ASSERT_EQ(c.size(), 1u);
+    EXPECT_NEAR(c[0].u, (2 * 10 + 3 * 30 + 4 * 20) / 60.0, 1e-6);
+    EXPECT_EQ(c[0].v, 0.0f);
+    EXPECT_EQ(c[0].strength, 40.0f);
+  }
+  // A window of one pixel either side still weighs all three.
+  o.half_window = 1;
+  EXPECT_NEAR(greyCentroidPeaks(grey, o).at(0).u, 190.0 / 60.0, 1e-6);
+  o.axis = ScanAxis::kColumns;
+  const cv::Mat column = grey.t();
+  EXPECT_NEAR(greyCentroidPeaks(column, o).at(0).v, 190.0 / 60.0, 1e-6);
+  EXPECT_EQ(greyCentroidPeaks(column, o).at(0).u, 0.0f);
+  o.half_window = 0;
+  EXPECT_THROW(greyCentroidPeaks(grey, o), std::invalid_argument);
+  o.half_window = 3;
+  EXPECT_THROW(greyCentroidPeaks(cv::Mat::zeros(3, 3, CV_32F), o), std::invalid_argument);
 }
 
 // ---- Steger's detector --------------------------------------------------------------------------

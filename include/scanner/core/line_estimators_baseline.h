@@ -40,4 +40,13 @@ std::vector<LinePoint> centreOfMassPeaks(const cv::Mat& signal,
 // normal = the scan direction. Throws std::invalid_argument for a signal not CV_32FC1.
 std::vector<LinePoint> parabolaPeaks(const cv::Mat& signal, const PeakEstimatorOptions& options);
 
+// The grey centroid as most open-source scanners compute it, straight from the camera's image:
+// the image to 8-bit grey (cv::cvtColor for bgr8; mono8 as it is), then per row (column) the
+// centre of mass of (grey - threshold)+ over +-half_window pixels around the brightest pixel,
+// when that reaches min_peak. In integers over the 8-bit image, the cheapest such estimator: the
+// speed baseline of bench_extraction (issue 20). strength = the peak grey level, width = 0,
+// normal = the scan direction. Throws std::invalid_argument for an image neither CV_8UC3 nor
+// CV_8UC1, or half_window < 1.
+std::vector<LinePoint> greyCentroidPeaks(const cv::Mat& image, const PeakEstimatorOptions& options);
+
 }  // namespace scanner
