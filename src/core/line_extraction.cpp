@@ -128,9 +128,8 @@ void contrastRow8(const uint8_t* in, int width, float* out) {
   }
 }
 
-// The signal of a rectangle of the source, as CV_32F.
-cv::Mat signalOf(const SignalSource& s, const cv::Rect& rect) {
-  cv::Mat out(rect.height, rect.width, CV_32F);
+// The signal of a rectangle of the source into `out` (CV_32F, the rectangle's size).
+void signalInto(const SignalSource& s, const cv::Rect& rect, cv::Mat out) {
   const int channels = s.image.channels();
   for (int y = 0; y < rect.height; ++y) {
     float* o = out.ptr<float>(y);
@@ -149,6 +148,11 @@ cv::Mat signalOf(const SignalSource& s, const cv::Rect& rect) {
       for (int x = 0; x < rect.width; ++x) o[x] = pixelSignal(in + x * channels, channels, s);
     }
   }
+}
+
+cv::Mat signalOf(const SignalSource& s, const cv::Rect& rect) {
+  cv::Mat out(rect.height, rect.width, CV_32F);
+  signalInto(s, rect, out);
   return out;
 }
 
@@ -341,78 +345,66 @@ struct Derivatives {
 };
 
 // The 1-D weights G(z), G'(z), G''(z) at z = x - i for the 2 * radius + 2 pixels i from
-// floor(x) - radius: the continuous kernels, by a recurrence of three exp calls.
-void axisWeights(double x, double sigma, int radius, int* first, double* g, double* g1,
-                 double* g2) {
+// floor(x) - radius: the continuous kernels, by a recurrence of three exp calls; zero from
+// there to `width`.
+void axisWeights(double x, double sigma, int radius, int width, int* first, float* g, float* g1,
+                 float* g2) {
   *first = static_cast<int>(std::floor(x)) - radius;
-  const double s2 = sigma * sigma;
+  const double s2 = sigma * sigma, inv_s2 = 1.0 / s2;
   const double z0 = x - *first;  // z_k = z0 - k
-  const double c = std::exp(-0.5 / s2);
-  double term = std::exp(-0.5 * z0 * z0 / s2) / (std::sqrt(2.0 * 3.14159265358979323846) * sigma);
-  double factor = std::exp(z0 / s2) * c;  // term_{k+1} / term_k = exp((2 z0 - 2k - 1) / 2 s2)
+  const double c = std::exp(-0.5 * inv_s2);
+  double term =
+      std::exp(-0.5 * z0 * z0 * inv_s2) / (std::sqrt(2.0 * 3.14159265358979323846) * sigma);
+  double factor = std::exp(z0 * inv_s2) * c;  // term_{k+1} / term_k = exp((2 z0 - 2k - 1) / 2 s2)
   const double c2 = c * c;
-  for (int k = 0; k < 2 * radius + 2; ++k) {
+  const int n = 2 * radius + 2;
+  for (int k = 0; k < n; ++k) {
     const double z = z0 - k;
-    g[k] = term;
-    g1[k] = -z / s2 * term;
-    g2[k] = (z * z / s2 - 1.0) / s2 * term;
+    g[k] = static_cast<float>(term);
+    g1[k] = static_cast<float>(-z * inv_s2 * term);
+    g2[k] = static_cast<float>((z * z * inv_s2 - 1.0) * inv_s2 * term);
     term *= factor;
     factor *= c2;
   }
+  for (int k = n; k < width; ++k) g[k] = g1[k] = g2[k] = 0.0f;
 }
 
-// Derivatives at a sub-pixel point (coordinates of `signal`), evaluating the continuous
-// kernels there: exact anywhere, where the filtered images are exact only at pixel centres.
-// Pixels beyond the signal's border repeat the border. Separably: each column of the window is
-// first weighed down the rows by the three y-kernels, then those three column sums across by
-// the x-kernels, in loops over a width padded to whole vectors (the padding weighs zero).
-Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigma, int radius) {
-  constexpr int kMaxTaps = 2 * 70 + 2;  // sigma_px up to 20
-  constexpr int kPadded = kMaxTaps + 6;  // rounded up to a multiple of 8
-  double gx[kMaxTaps], g1x[kMaxTaps], g2x[kMaxTaps];
-  double gy[kMaxTaps], g1y[kMaxTaps], g2y[kMaxTaps];
-  int x0, y0;
-  axisWeights(x, sigma, radius, &x0, gx, g1x, g2x);
-  axisWeights(y, sigma, radius, &y0, gy, g1y, g2y);
-  const int n = 2 * radius + 2;
-  const int width = (n + 7) / 8 * 8;
-  alignas(32) float c0[kPadded], c1[kPadded], c2[kPadded], values[kPadded];
-  std::fill(c0, c0 + width, 0.0f);
-  std::fill(c1, c1 + width, 0.0f);
-  std::fill(c2, c2 + width, 0.0f);
-  const bool inside = x0 >= 0 && x0 + width <= signal.cols;
+// The window's sums for derivativesAt: each column of the n x n window from (x0, y0) weighed
+// down the rows by the three y-kernels, then those three column sums across by the x-kernels,
+// over `w` columns, a multiple of 8 (the weights beyond n are zero), so that both loops
+// vectorise.
+Derivatives windowSums(const cv::Mat& signal, int x0, int y0, int n, int w,
+                       const float* const wx[3], const float* const wy[3]) {
+  constexpr int kMax = 2 * 70 + 8;  // sigma_px up to 20, padded
+  alignas(32) float c0[kMax], c1[kMax], c2[kMax], values[kMax];
+  std::fill(c0, c0 + w, 0.0f);
+  std::fill(c1, c1 + w, 0.0f);
+  std::fill(c2, c2 + w, 0.0f);
+  const bool inside = x0 >= 0 && x0 + w <= signal.cols;
   for (int j = 0; j < n; ++j) {
     const float* row = signal.ptr<float>(std::clamp(y0 + j, 0, signal.rows - 1));
     const float* v = row + x0;
     if (!inside) {
-      for (int i = 0; i < width; ++i) values[i] = row[std::clamp(x0 + i, 0, signal.cols - 1)];
+      for (int i = 0; i < w; ++i) values[i] = row[std::clamp(x0 + i, 0, signal.cols - 1)];
       v = values;
     }
-    const float w0 = static_cast<float>(gy[j]), w1 = static_cast<float>(g1y[j]),
-                w2 = static_cast<float>(g2y[j]);
-    for (int i = 0; i < width; ++i) {
+    const float w0 = wy[0][j], w1 = wy[1][j], w2 = wy[2][j];
+    for (int i = 0; i < w; ++i) {
       c0[i] += w0 * v[i];
       c1[i] += w1 * v[i];
       c2[i] += w2 * v[i];
     }
   }
-  alignas(32) float wx0[kPadded], wx1[kPadded], wx2[kPadded];
-  for (int i = 0; i < width; ++i) {
-    const bool tap = i < n;
-    wx0[i] = tap ? static_cast<float>(gx[i]) : 0.0f;
-    wx1[i] = tap ? static_cast<float>(g1x[i]) : 0.0f;
-    wx2[i] = tap ? static_cast<float>(g2x[i]) : 0.0f;
-  }
   // Eight partial sums per derivative, so that the sums vectorise as well.
   float sums[6][8] = {};
-  for (int i = 0; i < width; i += 8) {
+  for (int i = 0; i < w; i += 8) {
     for (int l = 0; l < 8; ++l) {
-      sums[0][l] += wx0[i + l] * c0[i + l];
-      sums[1][l] += wx1[i + l] * c0[i + l];
-      sums[2][l] += wx0[i + l] * c1[i + l];
-      sums[3][l] += wx2[i + l] * c0[i + l];
-      sums[4][l] += wx1[i + l] * c1[i + l];
-      sums[5][l] += wx0[i + l] * c2[i + l];
+      sums[0][l] += wx[0][i + l] * c0[i + l];
+      sums[1][l] += wx[1][i + l] * c0[i + l];
+      sums[2][l] += wx[0][i + l] * c1[i + l];
+      sums[3][l] += wx[2][i + l] * c0[i + l];
+      sums[4][l] += wx[1][i + l] * c1[i + l];
+      sums[5][l] += wx[0][i + l] * c2[i + l];
     }
   }
   double total[6];
@@ -421,6 +413,22 @@ Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigm
     for (int l = 0; l < 8; ++l) total[k] += sums[k][l];
   }
   return {total[0], total[1], total[2], total[3], total[4], total[5]};
+}
+
+// Derivatives at a sub-pixel point (coordinates of `signal`), evaluating the continuous
+// kernels there: exact anywhere, where the filtered images are exact only at pixel centres.
+// Pixels beyond the signal's border repeat the border.
+Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigma, int radius) {
+  constexpr int kPadded = 2 * 70 + 8;  // sigma_px up to 20, rounded up to a multiple of 8
+  int x0, y0;
+  const int n = 2 * radius + 2;
+  const int width = (n + 7) / 8 * 8;
+  alignas(32) float wx[3][kPadded], wy[3][kPadded];
+  axisWeights(x, sigma, radius, width, &x0, wx[0], wx[1], wx[2]);
+  axisWeights(y, sigma, radius, width, &y0, wy[0], wy[1], wy[2]);
+  const float* const px[3] = {wx[0], wx[1], wx[2]};
+  const float* const py[3] = {wy[0], wy[1], wy[2]};
+  return windowSums(signal, x0, y0, n, width, px, py);
 }
 
 // The curvature across the line (the most negative Hessian eigenvalue) and its unit direction.
@@ -736,7 +744,8 @@ void validate(const StegerOptions& s) {
 }
 
 // Steger in every region, each region's signal computed once with a margin for the filters.
-LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
+// signal_into(rect, out) writes the signal of a rectangle of the frame into `out`.
+LineDetections detect(const std::function<void(const cv::Rect&, cv::Mat)>& signal_into,
                       const cv::Size& size, std::vector<cv::Rect> regions,
                       const StegerOptions& opt) {
   const Kernels k = gaussianKernels(opt.sigma_px);
@@ -787,9 +796,15 @@ LineDetections detect(const std::function<cv::Mat(const cv::Rect&)>& signal_of,
     for (const cv::Rect& r : blocks) {
       places.emplace_back(0, y, r.width, r.height);
       const cv::Rect inside = r & frame;
-      cv::copyMakeBorder(signal_of(inside), canvas(places.back()), inside.y - r.y,
-                         r.br().y - inside.br().y, inside.x - r.x, r.br().x - inside.br().x,
-                         cv::BORDER_REPLICATE);
+      if (inside == r) {
+        signal_into(inside, canvas(places.back()));
+      } else {
+        cv::Mat signal(inside.size(), CV_32F);
+        signal_into(inside, signal);
+        cv::copyMakeBorder(signal, canvas(places.back()), inside.y - r.y,
+                           r.br().y - inside.br().y, inside.x - r.x, r.br().x - inside.br().x,
+                           cv::BORDER_REPLICATE);
+      }
       y += r.height;
     }
     const Filtered f = filterAll(canvas, k);
@@ -902,8 +917,8 @@ LineDetections LineExtractor::extract(const cv::Mat& image, const std::string& e
                     options_.segmentation.high_pass_sigma_px <= 0;
   std::vector<cv::Rect> regions = fast ? segmentColour8(source, options_.segmentation)
                                        : segment(sampled, size, options_.segmentation);
-  return detect([&](const cv::Rect& r) { return signalOf(source, r); }, size, std::move(regions),
-                options_.steger);
+  return detect([&](const cv::Rect& r, cv::Mat out) { signalInto(source, r, out); }, size,
+                std::move(regions), options_.steger);
 }
 
 LineDetections LineExtractor::extractFromSignal(const cv::Mat& signal) const {
@@ -915,14 +930,14 @@ LineDetections LineExtractor::extractFromSignal(const cv::Mat& signal) const {
     return out;
   };
   std::vector<cv::Rect> regions = segment(sampled, signal.size(), options_.segmentation);
-  return detect([&](const cv::Rect& r) { return signal(r).clone(); }, signal.size(),
+  return detect([&](const cv::Rect& r, cv::Mat out) { signal(r).copyTo(out); }, signal.size(),
                 std::move(regions), options_.steger);
 }
 
 LineDetections extractFullFrame(const cv::Mat& signal, const StegerOptions& options) {
   CV_Assert(signal.type() == CV_32F);
   validate(options);
-  return detect([&](const cv::Rect& r) { return signal(r).clone(); }, signal.size(),
+  return detect([&](const cv::Rect& r, cv::Mat out) { signal(r).copyTo(out); }, signal.size(),
                 {cv::Rect(0, 0, signal.cols, signal.rows)}, options);
 }
 
