@@ -54,15 +54,25 @@ bool fitsColor(const ObservedLine& line, int color) {
   return line.color >= 0 && (line.color == color || line.alt_color == color);
 }
 
+// The sheets that meet the ray in front: the first and the last whose range is a number.
+struct MetSheets {
+  int lo, hi;
+};
+MetSheets metSheets(const std::vector<float>& ranges) {
+  int lo = 0, hi = static_cast<int>(ranges.size()) - 1;
+  while (lo <= hi && std::isnan(ranges[static_cast<size_t>(lo)])) ++lo;
+  while (hi >= lo && std::isnan(ranges[static_cast<size_t>(hi)])) --hi;
+  return {lo, hi};
+}
+
 // The fractional sheet at which the line's ray meets range r (between the two sheets whose
 // ranges bracket it; the ranges run monotonically over the sheets that meet it in front). Up to
 // one sheet beyond the first or the last it is extrapolated (a surface's range followed to the
 // pattern's last line falls a little either side of it); NaN farther out.
-double sheetAtRange(const std::vector<float>& ranges, double r) {
+// `met` is metSheets(ranges), found once per line: the alignment asks it for many ranges.
+double sheetAtRange(const std::vector<float>& ranges, MetSheets met, double r) {
   constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-  int lo = 0, hi = static_cast<int>(ranges.size()) - 1;
-  while (lo <= hi && std::isnan(ranges[static_cast<size_t>(lo)])) ++lo;
-  while (hi >= lo && std::isnan(ranges[static_cast<size_t>(hi)])) --hi;
+  int lo = met.lo, hi = met.hi;
   if (hi <= lo || std::isnan(r)) return kNan;
   const double first = ranges[static_cast<size_t>(lo)], last = ranges[static_cast<size_t>(hi)];
   if (r < std::min(first, last) || r > std::max(first, last)) {
@@ -85,6 +95,10 @@ double sheetAtRange(const std::vector<float>& ranges, double r) {
   return a == b ? lo : lo + (r - a) / (b - a);
 }
 
+double sheetAtRange(const std::vector<float>& ranges, double r) {
+  return sheetAtRange(ranges, metSheets(ranges), r);
+}
+
 // Whether another place in the pattern fits every line of the run [a, b) (each its colour or
 // its second, within its band) as well as sheets sheet[a..b).
 bool placedUniquely(const ColorCode& code, const std::vector<ObservedLine>& lines,
@@ -103,6 +117,21 @@ bool placedUniquely(const ColorCode& code, const std::vector<ObservedLine>& line
   }
   return true;
 }
+
+// A rows x cols table in one allocation, read and written as t[i][j]: the alignment runs for
+// every decoded image row, and a vector per table row would cost more than its arithmetic.
+template <typename T>
+class Table {
+ public:
+  Table(int rows, int cols, T value)
+      : cols_(cols), cells_(static_cast<size_t>(rows) * cols, value) {}
+  T* operator[](int row) { return cells_.data() + static_cast<size_t>(row) * cols_; }
+  const T* operator[](int row) const { return cells_.data() + static_cast<size_t>(row) * cols_; }
+
+ private:
+  int cols_;
+  std::vector<T> cells_;
+};
 
 // One monotone alignment of the lines `which` (in order) to the sheets; sheet per entry or -1.
 std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine>& lines,
@@ -123,11 +152,9 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
   // range of that alignment's last matched line, column[i][s + 1] its column and slope[i][s + 1]
   // how its range changed from the match before it on the same surface (per px; 0 after an
   // edge or without the columns).
-  std::vector<std::vector<double>> cost(m + 1, std::vector<double>(sheets + 1, kInf));
-  std::vector<std::vector<int>> from(m + 1, std::vector<int>(sheets + 1, -2));
-  std::vector<std::vector<double>> range(m + 1, std::vector<double>(sheets + 1, kNoRange));
-  std::vector<std::vector<double>> column(m + 1, std::vector<double>(sheets + 1, kNoRange));
-  std::vector<std::vector<double>> slope(m + 1, std::vector<double>(sheets + 1, 0.0));
+  Table<double> cost(m + 1, sheets + 1, kInf), range(m + 1, sheets + 1, kNoRange),
+      column(m + 1, sheets + 1, kNoRange), slope(m + 1, sheets + 1, 0.0);
+  Table<int> from(m + 1, sheets + 1, -2);
   cost[0][0] = 0.0;
   // Cost of a match e sheets from where the last range puts it: none within the tolerance, then
   // growing with e up to a depth edge's.
@@ -154,11 +181,12 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
     // line, in sheets (with the geometry).
     std::fill(at.begin(), at.end(), std::numeric_limits<double>::quiet_NaN());
     if (geometry) {
+      const MetSheets met = metSheets(line.sheet_range_m);
       for (int s = 0; s < sheets; ++s) {
         if (!(cost[i][s + 1] < kInf)) continue;
         const double du = line.u - column[i][s + 1];
         const double r = range[i][s + 1] + (std::isnan(du) ? 0.0 : slope[i][s + 1] * du);
-        at[s] = sheetAtRange(line.sheet_range_m, r);
+        at[s] = sheetAtRange(line.sheet_range_m, met, r);
       }
     }
     // Matched to sheet t after the last matched s. Far back (s < t - near, and every s without
@@ -217,7 +245,7 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
       }
     }
   }
-  int state = static_cast<int>(std::min_element(cost[m].begin(), cost[m].end()) - cost[m].begin());
+  int state = static_cast<int>(std::min_element(cost[m], cost[m] + sheets + 1) - cost[m]);
   std::vector<int> sheet(m, -1);
   for (int i = m; i > 0; --i) {
     const int f = from[i][state];
@@ -317,28 +345,45 @@ std::vector<int> decodeDp(const ColorCode& code, const std::vector<ObservedLine>
   return out;
 }
 
-std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines, int row,
-                                      bool sheets_ascend_with_u) {
-  std::vector<RowCrossing> crossing;
+RowCrossingIndex::RowCrossingIndex(const std::vector<ColoredPolyline>& lines) : lines_(lines) {
+  // Each centre is within half a pixel of one row, or of two when it lies halfway between them.
+  // Among a line's centres the nearest to a row wins; of equals, the last in the line's order.
   for (size_t i = 0; i < lines.size(); ++i) {
-    // The centre nearest the row, if one lies within half a pixel of it.
-    float best = 0.5f;
-    size_t at = lines[i].points.size();
-    for (size_t k = 0; k < lines[i].points.size(); ++k) {
-      const float d = std::abs(lines[i].points[k].point.v - static_cast<float>(row));
-      if (d <= best) {
-        best = d;
-        at = k;
+    const std::vector<ColoredLinePoint>& points = lines[i].points;
+    for (size_t k = 0; k < points.size(); ++k) {
+      const float v = points[k].point.v;
+      if (!(std::abs(v) < 1e8f)) continue;
+      const int last = static_cast<int>(std::ceil(v + 0.5f));
+      for (int row = static_cast<int>(std::floor(v - 0.5f)); row <= last; ++row) {
+        const float d = std::abs(v - static_cast<float>(row));
+        if (d > 0.5f) continue;
+        std::vector<Nearest>& at = rows_[row];
+        if (at.empty() || at.back().line != i) {
+          at.push_back(Nearest{i, k, d});
+        } else if (d <= at.back().distance) {
+          at.back() = Nearest{i, k, d};
+        }
       }
     }
-    if (at < lines[i].points.size()) {
-      crossing.push_back(RowCrossing{i, at, lines[i].points[at].point.u});
-    }
+  }
+}
+
+std::vector<RowCrossing> RowCrossingIndex::crossings(int row, bool sheets_ascend_with_u) const {
+  std::vector<RowCrossing> crossing;
+  const auto it = rows_.find(row);
+  if (it == rows_.end()) return crossing;
+  for (const Nearest& n : it->second) {
+    crossing.push_back(RowCrossing{n.line, n.centre, lines_[n.line].points[n.centre].point.u});
   }
   std::sort(crossing.begin(), crossing.end(), [&](const RowCrossing& a, const RowCrossing& b) {
     return sheets_ascend_with_u ? a.u < b.u : a.u > b.u;
   });
   return crossing;
+}
+
+std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines, int row,
+                                      bool sheets_ascend_with_u) {
+  return RowCrossingIndex(lines).crossings(row, sheets_ascend_with_u);
 }
 
 namespace {
@@ -453,8 +498,9 @@ std::vector<DecodedPiece> decodeFrameLines(const ColorCode& code,
                                            const SheetBandRange& band) {
   validate(options);
   std::vector<std::vector<RowVote>> votes(lines.size());
+  const RowCrossingIndex index(lines);
   for (int row = 0; row < image_rows; row += options.row_step) {
-    const std::vector<RowCrossing> crossing = rowCrossings(lines, row, sheets_ascend_with_u);
+    const std::vector<RowCrossing> crossing = index.crossings(row, sheets_ascend_with_u);
     if (crossing.empty()) continue;
     std::vector<ObservedLine> observed;
     for (const RowCrossing& c : crossing) {

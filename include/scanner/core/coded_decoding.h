@@ -24,6 +24,7 @@
 #include <optional>
 #include <utility>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "scanner/core/calibration.h"
@@ -124,6 +125,23 @@ struct RowCrossing {
 };
 std::vector<RowCrossing> rowCrossings(const std::vector<ColoredPolyline>& lines, int row,
                                       bool sheets_ascend_with_u);
+
+// The same for many rows of one frame: each centre is filed under the rows it is near once, so
+// that a row's crossings cost the lines it crosses, not every centre of the frame. Keeps a
+// reference to `lines`, which must outlive it.
+class RowCrossingIndex {
+ public:
+  explicit RowCrossingIndex(const std::vector<ColoredPolyline>& lines);
+  std::vector<RowCrossing> crossings(int row, bool sheets_ascend_with_u) const;
+
+ private:
+  struct Nearest {
+    size_t line, centre;
+    float distance;
+  };
+  const std::vector<ColoredPolyline>& lines_;
+  std::unordered_map<int, std::vector<Nearest>> rows_;  // per row, by line (ascending)
+};
 
 // The centres [first, end) of lines[line], decoded as one sheet (-1: not decoded).
 struct DecodedPiece {
