@@ -14,6 +14,52 @@
 namespace scanner {
 namespace {
 
+// ---- The rows each line crosses ---------------------------------------------------------------
+
+ColoredPolyline lineThrough(const std::vector<std::pair<float, float>>& uv) {
+  ColoredPolyline line;
+  for (const auto& [u, v] : uv) {
+    ColoredLinePoint p;
+    p.point.u = u;
+    p.point.v = v;
+    line.points.push_back(p);
+  }
+  return line;
+}
+
+TEST(RowCrossings, NearestCentreWithinHalfAPixelOrderedAcrossTheImage) {
+  // Line 0 at u = 100: centres at v = 9.8, 10.2 (equally near row 10: the later wins) and 10.5
+  // (halfway between rows 10 and 11: near both, nearer neither). Line 1 at u = 50: v = 10.6 (row
+  // 11 only) and 12.0. Line 2 at u = 70: v = 14 only.
+  const std::vector<ColoredPolyline> lines = {
+      lineThrough({{100.0f, 9.8f}, {101.0f, 10.2f}, {102.0f, 10.5f}}),
+      lineThrough({{50.0f, 10.6f}, {51.0f, 12.0f}}),
+      lineThrough({{70.0f, 14.0f}})};
+  const RowCrossingIndex index(lines);
+  auto centres = [&](int row, bool ascending) {
+    std::vector<std::pair<size_t, size_t>> out;
+    const std::vector<RowCrossing> c = index.crossings(row, ascending);
+    // The index and the one-row function agree.
+    const std::vector<RowCrossing> one = rowCrossings(lines, row, ascending);
+    EXPECT_EQ(one.size(), c.size());
+    for (size_t k = 0; k < c.size() && k < one.size(); ++k) {
+      EXPECT_EQ(one[k].line, c[k].line);
+      EXPECT_EQ(one[k].centre, c[k].centre);
+      EXPECT_EQ(one[k].u, c[k].u);
+      out.emplace_back(c[k].line, c[k].centre);
+    }
+    return out;
+  };
+  using Crossings = std::vector<std::pair<size_t, size_t>>;
+  EXPECT_EQ(centres(10, true), (Crossings{{0, 1}}));  // 9.8 and 10.2 tie; 10.5 is farther
+  EXPECT_EQ(centres(11, true), (Crossings{{1, 0}, {0, 2}}));  // u 50 before u 102
+  EXPECT_EQ(centres(11, false), (Crossings{{0, 2}, {1, 0}}));
+  EXPECT_EQ(centres(12, true), (Crossings{{1, 1}}));
+  EXPECT_EQ(centres(13, true), Crossings{});
+  EXPECT_EQ(centres(14, true), (Crossings{{2, 0}}));
+  EXPECT_EQ(centres(9, true), Crossings{});  // 9.8 is 0.8 from it
+}
+
 struct Column {
   std::vector<ObservedLine> lines;
   std::vector<int> truth;  // sheet per line, -1 for an extra line
