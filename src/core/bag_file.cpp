@@ -54,6 +54,52 @@ class RecordHeader {
   size_t size_;
 };
 
+// XXH32 (the xxHash specification, the content checksum of an LZ4 frame). Debian's liblz4
+// verifies it at a fifth of the speed this loop reaches here (1.3 against 7 GB/s, one core), and
+// a revolution's bag holds 2.6 GB of images: the checksum was the larger part of decoding it.
+uint32_t xxh32(const uint8_t* p, size_t len) {
+  constexpr uint32_t kP1 = 2654435761u, kP2 = 2246822519u, kP3 = 3266489917u, kP4 = 668265263u,
+                     kP5 = 374761393u;
+  auto rotl = [](uint32_t x, int r) { return (x << r) | (x >> (32 - r)); };
+  auto read32 = [](const uint8_t* q) {
+    uint32_t v;
+    std::memcpy(&v, q, 4);  // little-endian, as the hosts this builds for
+    return v;
+  };
+  const uint8_t* const end = p + len;
+  uint32_t h;
+  if (len >= 16) {
+    uint32_t v1 = kP1 + kP2, v2 = kP2, v3 = 0, v4 = 0u - kP1;  // seed 0
+    for (; p + 16 <= end; p += 16) {
+      v1 = rotl(v1 + read32(p) * kP2, 13) * kP1;
+      v2 = rotl(v2 + read32(p + 4) * kP2, 13) * kP1;
+      v3 = rotl(v3 + read32(p + 8) * kP2, 13) * kP1;
+      v4 = rotl(v4 + read32(p + 12) * kP2, 13) * kP1;
+    }
+    h = rotl(v1, 1) + rotl(v2, 7) + rotl(v3, 12) + rotl(v4, 18);
+  } else {
+    h = kP5;
+  }
+  h += static_cast<uint32_t>(len);
+  for (; p + 4 <= end; p += 4) h = rotl(h + read32(p) * kP3, 17) * kP4;
+  for (; p < end; ++p) h = rotl(h + *p * kP5, 11) * kP1;
+  h ^= h >> 15;
+  h *= kP2;
+  h ^= h >> 13;
+  h *= kP3;
+  h ^= h >> 16;
+  return h;
+}
+
+// Whether an LZ4 frame carries a checksum of its content and none of its blocks (as rosbag's
+// roslz4 writes them): then the reader checks that one itself (xxh32) and lets liblz4 skip it.
+bool contentChecksumOnly(const std::vector<char>& frame) {
+  constexpr uint8_t kMagicLz4[4] = {0x04, 0x22, 0x4d, 0x18};
+  if (frame.size() < 7 || std::memcmp(frame.data(), kMagicLz4, 4) != 0) return false;
+  const auto flags = static_cast<uint8_t>(frame[4]);
+  return (flags & 0x04) != 0 && (flags & 0x10) == 0;  // content checksum, no block checksums
+}
+
 // Opens a bag and checks its magic; throws BagFileError naming the file.
 std::ifstream openBag(const std::string& path, uint64_t* size) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
@@ -206,6 +252,15 @@ void BagMessageStream::readLoop() {
       in.seekg(data_len, std::ios::cur);
       continue;
     }
+    {
+      // A buffer a decoded chunk handed back: its pages are mapped, and resizing it to a chunk of
+      // about its size fills little or nothing.
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!spare_.empty()) {
+        data.swap(spare_.back());
+        spare_.pop_back();
+      }
+    }
     data.resize(data_len);
     if (data_len > 0 && !in.read(data.data(), data_len)) {
       fail(k, "the file ends inside a chunk (it was cut off)");
@@ -254,13 +309,26 @@ void BagMessageStream::decodeLoop() {
     const Chunk* records = chunk.get();
     if (chunk->compression == "lz4") {
       plain.resize(chunk->size);
+      // A damaged chunk must be found, not read as garbage: by its checksum.
+      const bool own_checksum = contentChecksumOnly(chunk->data);
       LZ4F_decompressOptions_t opt{};
-      opt.skipChecksums = 0;  // a damaged chunk must be found, not read as garbage
+      opt.skipChecksums = own_checksum ? 1 : 0;
       size_t dst = plain.size(), src = chunk->data.size();
       LZ4F_resetDecompressionContext(lz4);
       const size_t r = LZ4F_decompress(lz4, plain.data(), &dst, chunk->data.data(), &src, &opt);
       if (LZ4F_isError(r) || dst != plain.size()) {
         problem = std::string("LZ4: ") + (LZ4F_isError(r) ? LZ4F_getErrorName(r) : "the chunk is short");
+      } else if (own_checksum) {
+        // The frame's last four bytes (src: how much of it was read) hold its content's XXH32.
+        uint32_t stored = 0;
+        if (r != 0 || src < 4) {
+          problem = "LZ4: the chunk's frame is not complete";
+        } else {
+          std::memcpy(&stored, chunk->data.data() + src - 4, 4);
+          if (stored != xxh32(reinterpret_cast<const uint8_t*>(plain.data()), plain.size())) {
+            problem = "LZ4: the chunk's content checksum is wrong";
+          }
+        }
       }
       decompressed.data.swap(plain);
       records = &decompressed;
@@ -295,6 +363,7 @@ void BagMessageStream::decodeLoop() {
     }
     std::lock_guard<std::mutex> lock(mutex_);
     decoded_.emplace(k, std::move(items));
+    if (spare_.size() < 4) spare_.push_back(std::move(chunk->data));
     cv_.notify_all();
   }
   LZ4F_freeDecompressionContext(lz4);

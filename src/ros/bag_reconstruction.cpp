@@ -58,6 +58,25 @@ boost::shared_ptr<Msg> deserialise(const uint8_t* data, uint32_t size) {
   return m;
 }
 
+// An image the same way, but its pixels copied once: ROS's deserialiser sizes the vector first,
+// which zero-fills it, and then copies (a revolution's bag holds 2.6 GB of pixels).
+template <>
+boost::shared_ptr<sensor_msgs::Image> deserialise(const uint8_t* data, uint32_t size) {
+  auto m = boost::make_shared<sensor_msgs::Image>();
+  ros::serialization::IStream stream(const_cast<uint8_t*>(data), size);
+  stream.next(m->header);
+  stream.next(m->height);
+  stream.next(m->width);
+  stream.next(m->encoding);
+  stream.next(m->is_bigendian);
+  stream.next(m->step);
+  uint32_t bytes = 0;
+  stream.next(bytes);
+  const uint8_t* pixels = stream.advance(bytes);  // throws when the message is shorter
+  m->data.assign(pixels, pixels + bytes);
+  return m;
+}
+
 // A frame on its way through: the image and its trigger, then its lines.
 struct Frame {
   sensor_msgs::ImageConstPtr image;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstring>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -140,6 +141,42 @@ TEST_F(BagFile, ADamagedChunkEndsTheStreamThereSayingWhere) {
   EXPECT_GT(r.counts.size(), 500u);
   EXPECT_LT(r.counts.size(), 1500u);
   for (size_t i = 0; i < r.counts.size(); ++i) ASSERT_EQ(r.counts[i], i);
+}
+
+// The LZ4 frames' content checksums are checked (the reader checks them itself, liblz4 skips
+// them): a chunk whose data decompress but whose checksum disagrees is damage, as for rosbag.
+TEST_F(BagFile, AnLz4ChunkWhoseChecksumDisagreesIsDamage) {
+  const std::string path = write("lz4.bag", rosbag::compression::LZ4);
+  std::string bytes = test_support::fileBytes(path);
+  // The records after the 13-byte magic: header length, header, data length, data.
+  std::vector<std::pair<size_t, uint32_t>> chunks;  // each LZ4 chunk's data: where, how long
+  for (size_t p = 13; p + 4 <= bytes.size();) {
+    uint32_t header_len = 0, data_len = 0;
+    std::memcpy(&header_len, bytes.data() + p, 4);
+    ASSERT_LE(p + 8 + header_len, bytes.size());
+    const std::string header = bytes.substr(p + 4, header_len);
+    std::memcpy(&data_len, bytes.data() + p + 4 + header_len, 4);
+    const size_t data_at = p + 8 + header_len;
+    if (header.find("compression=lz4") != std::string::npos) chunks.emplace_back(data_at, data_len);
+    p = data_at + data_len;
+  }
+  ASSERT_GT(chunks.size(), 10u);
+  // Each frame says it carries a content checksum (FLG bit 2), in its last four bytes.
+  const auto [at, length] = chunks[chunks.size() / 2];
+  EXPECT_EQ(static_cast<uint8_t>(bytes[at + 4]) & 0x04, 0x04);
+  bytes[at + length - 1] = static_cast<char>(bytes[at + length - 1] ^ 0x01);
+  std::ofstream(dir_ + "/checksum.bag", std::ios::binary) << bytes;
+  for (int threads : {1, 2}) {
+    const Read r = readBag(dir_ + "/checksum.bag", threads);
+    EXPECT_NE(r.problem.find("damaged in chunk"), std::string::npos) << r.problem;
+    EXPECT_NE(r.problem.find("content checksum is wrong"), std::string::npos) << r.problem;
+    // Everything before that chunk, in order, and nothing of it or after.
+    EXPECT_GT(r.counts.size(), 500u);
+    EXPECT_LT(r.counts.size(), 1500u);
+    for (size_t i = 0; i < r.counts.size(); ++i) ASSERT_EQ(r.counts[i], i);
+  }
+  // The bag as written reads whole.
+  EXPECT_EQ(readBag(path, 2).problem, "");
 }
 
 TEST_F(BagFile, ABagCutOffReadsUpToItsEnd) {

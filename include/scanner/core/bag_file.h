@@ -98,6 +98,7 @@ class BagMessageStream {
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<std::pair<size_t, std::shared_ptr<Chunk>>> raw_;  // read, not yet decoded
+  std::vector<std::vector<char>> spare_;  // decoded chunks' buffers, for the next reads
   std::map<size_t, std::deque<Item>> decoded_;                 // chunk -> its messages
   std::map<uint32_t, std::unique_ptr<BagConnection>> connections_;
   size_t connections_done_ = 0;  // every chunk below this one has registered its connections
