@@ -113,7 +113,7 @@ target_compile_definitions(optimize_trajectory PRIVATE SCANNER_SOURCE_DIR="${PRO
 
 # ROS-free command-line tools.
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
-    in_water_pinhole bench_pipeline reconstruct_turntable
+    in_water_pinhole bench_pipeline bench_growth reconstruct_turntable
     scan_eval compare_to_reference register_scans scene_mesh calibrate_camera calibrate_port calibrate_lasers
     calibrate_axis calibration_merge render_calibration_views)
   add_executable(${tool} tools/${tool}.cpp)

@@ -5,11 +5,16 @@
 // accumulated cloud. Wall time throughout (no simulated clock).
 //
 // Parameters (private): scene, rig (the simulator's files), frames (distinct frames pre-rendered
-// round a revolution, 72), rate_hz (41), duration_s (30).
+// round a revolution, 72), rate_hz (41), duration_s (30), report_every_s (0: only the end; else a
+// line per period while it plays: the frames lost so far, that period's latency percentiles and
+// the manager's resident memory, for a soak: scripts/soak.sh).
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -48,6 +53,7 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
     frames_ = p.integer("frames", 72, 2, 3600);
     rate_hz_ = p.inRange("rate_hz", 41.0, 1.0, 1000.0);
     duration_s_ = p.inRange("duration_s", 30.0, 1.0, 3600.0);
+    report_every_s_ = p.inRange("report_every_s", 0.0, 0.0, 3600.0);
     p.rejectUnknown();
     it_ = std::make_unique<image_transport::ImageTransport>(nh);
     image_pub_ = it_->advertise(topics::kImage, 4);
@@ -103,7 +109,14 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
     const auto t0 = std::chrono::steady_clock::now();
     const double wall0 = ros::WallTime::now().toSec();
     double copy_ms = 0;
+    const int report_every = report_every_s_ > 0
+                                 ? std::max(1, static_cast<int>(report_every_s_ * rate_hz_))
+                                 : 0;
+    size_t reported = 0;  // latencies already reported
     for (int i = 0; i < total && !stop_ && ros::ok(); ++i) {
+      if (report_every > 0 && i > 0 && i % report_every == 0) {
+        reported = report(i, frames_before, reported);
+      }
       std::this_thread::sleep_until(t0 + std::chrono::duration<double>(i * period));
       // Stamped on the schedule, as a hardware-triggered camera's frames are, even when this
       // thread publishes late: the pairing relies on exposures being a period apart.
@@ -149,7 +162,8 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
         "way: %ld\n"
         "  latency mid-exposure -> accumulated: median %.1f ms, p95 %.1f ms, max %.1f ms; %zu "
         "frames over 100 ms\n"
-        "  the player's own message fill: %.2f ms per frame\n",
+        "  the player's own message fill: %.2f ms per frame; the manager's resident memory "
+        "%.1f MB\n",
         total, total / played_s, played_s, static_cast<unsigned long>(accumulated),
         static_cast<unsigned long>(out),
         static_cast<unsigned long>(last ? last->dropped_frames : 0),
@@ -158,9 +172,43 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
         lat.empty() ? 0 : lat[std::min(lat.size() - 1, lat.size() * 95 / 100)],
         lat.empty() ? 0 : lat.back(),
         static_cast<size_t>(lat.end() - std::upper_bound(lat.begin(), lat.end(), 100.0)),
-        copy_ms / std::max(1, total));
+        copy_ms / std::max(1, total), residentMb());
     std::fflush(stdout);
     ros::requestShutdown();
+  }
+
+  // The manager's resident memory, MB (/proc/self/statm: the nodelets share its process).
+  static double residentMb() {
+    std::ifstream statm("/proc/self/statm");
+    long total = 0, resident = 0;
+    statm >> total >> resident;
+    return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e6;
+  }
+
+  // One soak line after `played` frames: the latencies since `from`; returns where they end.
+  size_t report(int played, uint64_t frames_before, size_t from) {
+    std::vector<double> window;
+    uint64_t out = 0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      window.assign(latencies_ms_.begin() + static_cast<std::ptrdiff_t>(from),
+                    latencies_ms_.end());
+      from = latencies_ms_.size();
+      out = last_ ? last_->frames + last_->dropped_frames - frames_before : 0;
+    }
+    std::sort(window.begin(), window.end());
+    auto at = [&](double q) {
+      return window.empty() ? 0.0
+                            : window[std::min(window.size() - 1,
+                                              static_cast<size_t>(q * window.size()))];
+    };
+    // Frames still on the way are not lost: about the latency's worth.
+    std::printf("soak: %.0f s played, %d frames, %lu through the accumulator; latency median "
+                "%.1f ms, p95 %.1f ms, p99 %.1f ms, max %.1f ms; resident %.1f MB\n",
+                played / rate_hz_, played, static_cast<unsigned long>(out), at(0.5), at(0.95),
+                at(0.99), window.empty() ? 0.0 : window.back(), residentMb());
+    std::fflush(stdout);
+    return from;
   }
 
   void encoderLoop() {
@@ -179,7 +227,7 @@ class BenchPlayerNodelet : public nodelet::Nodelet {
 
   std::string scene_, rig_;
   int frames_ = 72;
-  double rate_hz_ = 41, duration_s_ = 30;
+  double rate_hz_ = 41, duration_s_ = 30, report_every_s_ = 0;
   double speed_rad_s_ = 0, t_start_ = 0;
   std::unique_ptr<image_transport::ImageTransport> it_;
   image_transport::Publisher image_pub_;

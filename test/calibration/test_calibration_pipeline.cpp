@@ -21,13 +21,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The cross-line rig's whole calibration, run once for the tests that read it: its folder, or
+// empty when calibrate_sim.sh failed (its log beside the folder says why).
+const fs::path& crossLineRun() {
+  static const fs::path run = [] {
+    const fs::path out = fs::temp_directory_path() / "scanner_test_calibration_pipeline";
+    fs::remove_all(out);
+    const std::string command = "SCANNER_BIN='" + std::string(SCANNER_TOOLS_DIR) + "' bash '" +
+                                std::string(SCANNER_SOURCE_DIR) + "/scripts/calibrate_sim.sh' '" +
+                                out.string() + "' --no-scan > '" + out.string() + ".log' 2>&1";
+    return std::system(command.c_str()) == 0 ? out : fs::path();
+  }();
+  return run;
+}
+
 TEST(CalibrationPipeline, EveryEstimateMeetsItsFigureAgainstTheTruth) {
-  const fs::path out = fs::temp_directory_path() / "scanner_test_calibration_pipeline";
-  fs::remove_all(out);
-  const std::string command = "SCANNER_BIN='" + std::string(SCANNER_TOOLS_DIR) + "' bash '" +
-                              std::string(SCANNER_SOURCE_DIR) + "/scripts/calibrate_sim.sh' '" +
-                              out.string() + "' --no-scan > '" + out.string() + ".log' 2>&1";
-  ASSERT_EQ(std::system(command.c_str()), 0) << "see " << out.string() << ".log";
+  const fs::path out = crossLineRun();
+  ASSERT_FALSE(out.empty()) << "see " << fs::temp_directory_path().string()
+                            << "/scanner_test_calibration_pipeline.log";
   const Calibration truth = loadCalibration((out / "lasers" / "truth_calibration.yaml").string());
   const Calibration refractive = loadCalibration((out / "calibration_refractive.yaml").string());
   const CalibrationErrors e = calibrationErrors(refractive, truth);
@@ -57,8 +68,13 @@ TEST(CalibrationPipeline, EveryEstimateMeetsItsFigureAgainstTheTruth) {
 
 // The same chain for the coded projector (SCANNER_RIG=config/sim_rig_coded.yaml): all 54 sheets
 // from views of the L target with every sheet on, decoded against a design whose planes are off
-// by half a degree and 5 mm (they only say which line is which sheet), to the same figures.
+// by half a degree and 5 mm (they only say which line is which sheet), to the same figures. The
+// rig's camera, port and mount are the cross-line rig's, so the camera's and the fixture's views
+// and calibrations are that run's (SCANNER_VIEWS_FROM; the script checks one view renders the
+// same).
 TEST(CalibrationPipeline, EveryCodedSheetMeetsTheLaserFigures) {
+  const fs::path views = crossLineRun();
+  ASSERT_FALSE(views.empty()) << "the cross-line rig's calibration failed (its test says why)";
   const fs::path out = fs::temp_directory_path() / "scanner_test_calibration_pipeline_coded";
   fs::remove_all(out);
   fs::create_directories(out);
@@ -72,7 +88,8 @@ TEST(CalibrationPipeline, EveryCodedSheetMeetsTheLaserFigures) {
   std::ofstream((out / "design.yaml").string()) << calibrationToYaml(design);
   const std::string command =
       "SCANNER_BIN='" + std::string(SCANNER_TOOLS_DIR) + "' SCANNER_RIG='" + config +
-      "sim_rig_coded.yaml' SCANNER_CODED_DESIGN='" + (out / "design.yaml").string() + "' bash '" +
+      "sim_rig_coded.yaml' SCANNER_CODED_DESIGN='" + (out / "design.yaml").string() +
+      "' SCANNER_VIEWS_FROM='" + views.string() + "' bash '" +
       std::string(SCANNER_SOURCE_DIR) + "/scripts/calibrate_sim.sh' '" + out.string() +
       "' --no-scan > '" + out.string() + ".log' 2>&1";
   ASSERT_EQ(std::system(command.c_str()), 0) << "see " << out.string() << ".log";
@@ -116,6 +133,29 @@ int run(const std::string& command, std::string* output) {
   text << in.rdbuf();
   *output = text.str();
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Another rig's views are refused: here a folder whose first in-water view is not what this
+// rig renders (the cross-line run's first in-air view in its place).
+TEST(CalibrationPipeline, ViewsOfAnotherCameraAreNotReused) {
+  const fs::path views = crossLineRun();
+  ASSERT_FALSE(views.empty()) << "the cross-line rig's calibration failed (its test says why)";
+  const fs::path other = fs::temp_directory_path() / "scanner_test_other_views";
+  const fs::path out = fs::temp_directory_path() / "scanner_test_other_views_run";
+  fs::remove_all(other);
+  fs::remove_all(out);
+  fs::create_directories(other / "water");
+  fs::copy_file(views / "air" / "view_000.png", other / "water" / "view_000.png");
+  std::string text;
+  EXPECT_EQ(run("SCANNER_BIN='" + std::string(SCANNER_TOOLS_DIR) + "' SCANNER_VIEWS_FROM='" +
+                    other.string() + "' bash '" + std::string(SCANNER_SOURCE_DIR) +
+                    "/scripts/calibrate_sim.sh' '" + out.string() + "' --no-scan",
+                &text),
+            1);
+  EXPECT_NE(text.find("renders the camera's views unlike the rig of " + other.string()),
+            std::string::npos)
+      << text;
+  EXPECT_FALSE(fs::exists(out / "camera_air.yaml"));
 }
 
 TEST(CalibrationTools, BadInputGetsAClearErrorAndNoOutput) {
