@@ -15,6 +15,7 @@
 #include "scanner/core/camera_calibration.h"
 #include "scanner/ros/topics.h"
 #include "scanner/sim/rig.h"
+#include "../support/diagnostics.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
@@ -25,6 +26,7 @@ TEST(CalibrationCollector, KeepsViewsShowsThemAndSolves) {
   std::string output_dir, rig_path;
   ASSERT_TRUE(pnh.getParam("output_dir", output_dir));
   ASSERT_TRUE(pnh.getParam("rig", rig_path));
+  test_support::DiagnosticsCollector diagnostics(nh);
   sensor_msgs::Image debug;
   bool got_debug = false;
   ros::Subscriber sub = nh.subscribe<sensor_msgs::Image>(
@@ -55,11 +57,19 @@ TEST(CalibrationCollector, KeepsViewsShowsThemAndSolves) {
     test_support::spinUntil([] { return false; }, 0.2);
   }
 
-  // The revolution (18 s of simulated time at 20 deg/s) passes every grid.
+  // The revolution (18 s of simulated time at 20 deg/s) passes every grid: the simulator says
+  // when it is done, and the collector has a moment for the last frames it was sent.
   ros::ServiceClient calibrate =
       nh.serviceClient<std_srvs::Trigger>("calibration_collector/calibrate");
   ASSERT_TRUE(calibrate.waitForExistence(ros::Duration(30.0)));
-  test_support::spinUntil([] { return false; }, 60.0);
+  ASSERT_TRUE(test_support::spinUntil(
+      [&] {
+        const auto it = diagnostics.statuses().find("scanner_sim: simulation");
+        return it != diagnostics.statuses().end() && it->second.message == "done";
+      },
+      180.0))
+      << "the simulator did not finish its revolution";
+  test_support::spinUntil([] { return false; }, 3.0);
   std_srvs::Trigger call;
   ASSERT_TRUE(calibrate.call(call));
   EXPECT_TRUE(call.response.success) << call.response.message;
