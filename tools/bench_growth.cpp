@@ -73,13 +73,12 @@ std::string runOne(int points_per_frame, int revolutions, double voxel_m, const 
   const double resident_before = residentBytes();
   for (int k = 0; k < revolutions * kFramesPerRevolution; ++k) {
     const double angle = 2.0 * kPi * k / kFramesPerRevolution;
-    const double around = angle;  // where on the wall this frame looks
     for (int i = 0; i < points_per_frame; ++i) {
       const double y = -1.0 + 2.0 * i / (points_per_frame - 1);
       ScanPoint& p = frame[static_cast<size_t>(i)];
       p.x = static_cast<float>(noise(random));
       p.y = static_cast<float>(y + noise(random));
-      p.z = static_cast<float>(2.0 + 0.1 * std::sin(5.0 * y + 3.0 * around) + noise(random));
+      p.z = static_cast<float>(2.0 + 0.1 * std::sin(5.0 * y + 3.0 * angle) + noise(random));
       p.intensity = 40.0f;
       p.quality = 0.9f;
       p.laser_id = k % 2;

@@ -54,25 +54,15 @@ bool fitsColor(const ObservedLine& line, int color) {
   return line.color >= 0 && (line.color == color || line.alt_color == color);
 }
 
-// The sheets that meet the ray in front: the first and the last whose range is a number.
-struct MetSheets {
-  int lo, hi;
-};
-MetSheets metSheets(const std::vector<float>& ranges) {
-  int lo = 0, hi = static_cast<int>(ranges.size()) - 1;
-  while (lo <= hi && std::isnan(ranges[static_cast<size_t>(lo)])) ++lo;
-  while (hi >= lo && std::isnan(ranges[static_cast<size_t>(hi)])) --hi;
-  return {lo, hi};
-}
-
 // The fractional sheet at which the line's ray meets range r (between the two sheets whose
 // ranges bracket it; the ranges run monotonically over the sheets that meet it in front). Up to
 // one sheet beyond the first or the last it is extrapolated (a surface's range followed to the
 // pattern's last line falls a little either side of it); NaN farther out.
-// `met` is metSheets(ranges), found once per line: the alignment asks it for many ranges.
-double sheetAtRange(const std::vector<float>& ranges, MetSheets met, double r) {
+double sheetAtRange(const std::vector<float>& ranges, double r) {
   constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-  int lo = met.lo, hi = met.hi;
+  int lo = 0, hi = static_cast<int>(ranges.size()) - 1;
+  while (lo <= hi && std::isnan(ranges[static_cast<size_t>(lo)])) ++lo;
+  while (hi >= lo && std::isnan(ranges[static_cast<size_t>(hi)])) --hi;
   if (hi <= lo || std::isnan(r)) return kNan;
   const double first = ranges[static_cast<size_t>(lo)], last = ranges[static_cast<size_t>(hi)];
   if (r < std::min(first, last) || r > std::max(first, last)) {
@@ -93,10 +83,6 @@ double sheetAtRange(const std::vector<float>& ranges, MetSheets met, double r) {
   }
   const double a = ranges[static_cast<size_t>(lo)], b = ranges[static_cast<size_t>(hi)];
   return a == b ? lo : lo + (r - a) / (b - a);
-}
-
-double sheetAtRange(const std::vector<float>& ranges, double r) {
-  return sheetAtRange(ranges, metSheets(ranges), r);
 }
 
 // Whether another place in the pattern fits every line of the run [a, b) (each its colour or
@@ -181,12 +167,11 @@ std::vector<int> alignOnce(const ColorCode& code, const std::vector<ObservedLine
     // line, in sheets (with the geometry).
     std::fill(at.begin(), at.end(), std::numeric_limits<double>::quiet_NaN());
     if (geometry) {
-      const MetSheets met = metSheets(line.sheet_range_m);
       for (int s = 0; s < sheets; ++s) {
         if (!(cost[i][s + 1] < kInf)) continue;
         const double du = line.u - column[i][s + 1];
         const double r = range[i][s + 1] + (std::isnan(du) ? 0.0 : slope[i][s + 1] * du);
-        at[s] = sheetAtRange(line.sheet_range_m, met, r);
+        at[s] = sheetAtRange(line.sheet_range_m, r);
       }
     }
     // Matched to sheet t after the last matched s. Far back (s < t - near, and every s without
