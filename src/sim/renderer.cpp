@@ -467,7 +467,8 @@ struct Renderer::Impl {
   int width, height;
   // Per pixel, in camera_optical: where its ray leaves the port and where it goes (water side),
   // and the radiometric factor of the optics on its way (Fresnel at both port surfaces, the
-  // n^2 law of radiance across them, and cos^4 falloff).
+  // n^2 law of radiance across them, and cos^4 falloff). Stored by tile (cell()), as are the
+  // other per-pixel tables, so that a tile reads them from contiguous memory.
   std::vector<float> ray_origin, ray_direction, optics;
   double optics_centre = 1.0;
   struct Tile {
@@ -478,7 +479,14 @@ struct Renderer::Impl {
     double half_angle;
   };
   std::vector<Tile> tiles;
-  int tiles_x = 0;
+  int tiles_x;
+  size_t cells;  // entries of a per-pixel table: whole tiles, the image's edge tiles padded
+
+  // Where pixel (u, v) is in a per-pixel table: tile by tile, each tile row-major.
+  size_t cell(int u, int v) const {
+    return ((static_cast<size_t>(v / kTile) * tiles_x + static_cast<size_t>(u / kTile)) * kTile +
+            static_cast<size_t>(v % kTile)) * kTile + static_cast<size_t>(u % kTile);
+  }
   std::unique_ptr<MeshIntersector> meshes;
   std::vector<int> mesh_objects;  // scene object index of each mesh
   std::vector<std::pair<Point3, double>> mesh_bounds;  // in scanner_base
@@ -499,7 +507,9 @@ struct Renderer::Impl {
           return port;
         }()),
         width(rig.camera.width),
-        height(rig.camera.height) {
+        height(rig.camera.height),
+        tiles_x((width + kTile - 1) / kTile),
+        cells(static_cast<size_t>(tiles_x) * ((height + kTile - 1) / kTile) * kTile * kTile) {
     precomputeRays();
     precomputeTiles();
     std::vector<const Mesh*> mesh_list;
@@ -535,15 +545,14 @@ struct Renderer::Impl {
   }
 
   void precomputeRays() {
-    const size_t n = static_cast<size_t>(width) * height;
-    ray_origin.resize(3 * n);
-    ray_direction.resize(3 * n);
-    optics.resize(n);
+    ray_origin.resize(3 * cells);
+    ray_direction.resize(3 * cells);
+    optics.resize(cells);
     const auto& port = camera.port();
     cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         for (int u = 0; u < width; ++u) {
-          const size_t i = static_cast<size_t>(v) * width + u;
+          const size_t i = cell(u, v);
           const Ray ray = camera.pixelToRay(Pixel(u, v));
           const Eigen::Vector2d m = camera.undistortPixel(Pixel(u, v));
           const Vector3 air = Vector3(m.x(), m.y(), 1.0).normalized();
@@ -564,13 +573,12 @@ struct Renderer::Impl {
         }
       }
     });
-    optics_centre = optics[static_cast<size_t>(height / 2) * width + width / 2];
+    optics_centre = optics[cell(width / 2, height / 2)];
   }
 
   void precomputeBackscatter() {
-    const size_t n = static_cast<size_t>(width) * height;
-    backscatter_t.assign(rig.lasers.size(), std::vector<float>(n));
-    backscatter_value.assign(rig.lasers.size(), std::vector<float>(n));
+    backscatter_t.assign(rig.lasers.size(), std::vector<float>(cells));
+    backscatter_value.assign(rig.lasers.size(), std::vector<float>(cells));
     std::vector<Vector3> along;
     std::vector<double> tan_half_fan;
     for (const SimLaser& l : rig.lasers) {
@@ -580,7 +588,7 @@ struct Renderer::Impl {
     cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         for (int u = 0; u < width; ++u) {
-          const size_t i = static_cast<size_t>(v) * width + u;
+          const size_t i = cell(u, v);
           for (size_t k = 0; k < rig.lasers.size(); ++k) {
             double ts;
             backscatter_value[k][i] = static_cast<float>(backscatterAt(
@@ -594,7 +602,6 @@ struct Renderer::Impl {
   }
 
   void precomputeTiles() {
-    tiles_x = (width + kTile - 1) / kTile;
     const int tiles_y = (height + kTile - 1) / kTile;
     for (int ty = 0; ty < tiles_y; ++ty) {
       for (int tx = 0; tx < tiles_x; ++tx) {
@@ -633,11 +640,11 @@ struct Renderer::Impl {
   }
 
   Vector3 direction(int u, int v) const {
-    const float* p = &ray_direction[3 * (static_cast<size_t>(v) * width + u)];
+    const float* p = &ray_direction[3 * cell(u, v)];
     return Vector3(p[0], p[1], p[2]);
   }
   Point3 origin(int u, int v) const {
-    const float* p = &ray_origin[3 * (static_cast<size_t>(v) * width + u)];
+    const float* p = &ray_origin[3 * cell(u, v)];
     return Point3(p[0], p[1], p[2]);
   }
 
@@ -924,7 +931,7 @@ struct Renderer::Impl {
     crossings->clear();
     const double backscatter = scene.medium.backscatter;
     if (backscatter <= 0.0) return;
-    const size_t pixel = static_cast<size_t>(v) * width + u;
+    const size_t pixel = cell(u, v);
     if (f.sheets.count > 0) {
       traceSheets(f, pixel, t_max, scratch);
       for (size_t k = 0; k < f.lasers.size(); ++k) {
@@ -963,7 +970,7 @@ struct Renderer::Impl {
   Rgb centreBackscatter(const Frame& f, int u, int v, const Hit& hit, double optic,
                         Scratch& scratch) const {
     if (scene.medium.backscatter <= 0.0) return Rgb::Zero();
-    const size_t pixel = static_cast<size_t>(v) * width + u;
+    const size_t pixel = cell(u, v);
     if (!backscatter_value.empty()) {  // tabulated
       Rgb e = Rgb::Zero();
       for (const FrameLaser& fl : f.lasers) {
@@ -1226,8 +1233,7 @@ struct Renderer::Impl {
           }
           textured &= any_print;
         }
-        const size_t pixel = static_cast<size_t>(v) * width + u;
-        const double optic = optics[pixel];
+        const double optic = optics[cell(u, v)];
         Rgb total, laser;
         if (textured) {
           // n x n stratified samples, each at its own x and y offset (n-rooks within the
