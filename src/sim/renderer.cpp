@@ -1105,6 +1105,40 @@ struct Renderer::Impl {
     *laser /= static_cast<double>(m);
   }
 
+  // What each pixel centre of a tile sees where every candidate is an unbounded plane (most
+  // tiles: the floor and walls): intersect()'s hits, by intersectPrim's arithmetic, without its
+  // generality.
+  void nearestPlanes(const Frame& f, const std::vector<int>& candidates, const Tile& tile,
+                     Hit* hits) const {
+    constexpr double kEps = 1e-9;  // intersectPrim's
+    const int tw = tile.u1 - tile.u0;
+    for (int v = tile.v0; v < tile.v1; ++v) {
+      for (int u = tile.u0; u < tile.u1; ++u) {
+        const Point3 o = origin(u, v);
+        const Vector3 d = direction(u, v);
+        double best = kInf, best_denom = 0.0;
+        const Prim* nearest = nullptr;
+        for (const int c : candidates) {
+          const Prim& p = f.prims[c];
+          const double denom = p.axis.dot(d);
+          if (std::abs(denom) < 1e-15) continue;
+          const double t = -(p.axis.dot(o) + p.offset) / denom;
+          if (t <= kEps || t >= best) continue;
+          best = t;
+          best_denom = denom;
+          nearest = &p;
+        }
+        Hit& h = hits[(v - tile.v0) * tw + (u - tile.u0)];
+        h = Hit();
+        if (nearest) {
+          h.t = best;
+          h.normal = best_denom < 0 ? nearest->axis : Vector3(-nearest->axis);
+          h.object = nearest->object;
+        }
+      }
+    }
+  }
+
   void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out,
                   Scratch& scratch) const {
     std::vector<int>& candidates = scratch.candidates;
@@ -1141,14 +1175,21 @@ struct Renderer::Impl {
     scratch.sheet_bits.assign(static_cast<size_t>(tw * th) * 3 * words, 0);
     uint64_t* bits = scratch.sheet_bits.data();
     // Pass 1: what each pixel centre sees and its signed distance from every sheet.
+    const bool planes_only =
+        !with_meshes && std::all_of(candidates.begin(), candidates.end(), [&](int i) {
+          return f.prims[i].type == SceneObject::Type::kPlane;
+        });
+    if (planes_only) nearestPlanes(f, candidates, tile, hits.data());
     for (int v = tile.v0; v < tile.v1; ++v) {
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int i = (v - tile.v0) * tw + (u - tile.u0);
         Hit& h = hits[i];
-        h = Hit();
         const Point3 o = origin(u, v);
         const Vector3 d = direction(u, v);
-        intersect(f, candidates, with_meshes, o, d, kInf, &h);
+        if (!planes_only) {
+          h = Hit();
+          intersect(f, candidates, with_meshes, o, d, kInf, &h);
+        }
         if (h.object < 0) continue;
         const Point3 p = o + h.t * d;
         f.planes.classify(p, words, bits + static_cast<size_t>(i) * 3 * words);
@@ -1183,6 +1224,35 @@ struct Renderer::Impl {
     // the stripe's profile is the pixel-integrated one a real sensor records. Elsewhere no sheet
     // lights the pixel's surface and only ambient light and backscatter remain.
     const int n = rig.supersampling;
+    // Most tiles see no sheet near and none passing between their pixels (a pixel ahead of one
+    // and another behind it), and no print: then every pixel is shaded as the unlit, untextured
+    // pixels below are, in one plain loop.
+    bool any_lit = true;
+    if (words == 1) {
+      uint64_t near = 0, ahead = 0, behind = 0;
+      for (int i = 0; i < tw * th; ++i) {
+        near |= bits[3 * i];
+        ahead |= bits[3 * i + 1];
+        behind |= bits[3 * i + 2];
+      }
+      any_lit = (near | (ahead & behind)) != 0;
+    }
+    if (!any_lit && !(with_texture && nt > 1)) {
+      for (int v = tile.v0; v < tile.v1; ++v) {
+        cv::Vec3f* out_row = out.ptr<cv::Vec3f>(v);
+        cv::Vec3f* laser_row = laser_out ? laser_out->ptr<cv::Vec3f>(v) : nullptr;
+        const Hit* row_hits = &hits[(v - tile.v0) * tw];
+        for (int u = tile.u0; u < tile.u1; ++u) {
+          const Hit& h = row_hits[u - tile.u0];
+          const double optic = optics[cell(u, v)];
+          const Rgb laser = centreBackscatter(f, u, v, h, optic, scratch);
+          const Rgb total = ambientElectrons(f, h, optic) + laser;
+          out_row[u] = cv::Vec3f(total[0], total[1], total[2]);
+          if (laser_row) laser_row[u] = cv::Vec3f(laser[0], laser[1], laser[2]);
+        }
+      }
+      return;
+    }
     for (int v = tile.v0; v < tile.v1; ++v) {
       cv::Vec3f* out_row = out.ptr<cv::Vec3f>(v);
       cv::Vec3f* laser_row = laser_out ? laser_out->ptr<cv::Vec3f>(v) : nullptr;
