@@ -391,15 +391,20 @@ struct SheetPlanes {
     const v_float32x4 px = cv::v_setall_f32(static_cast<float>(p.x())),
                       py = cv::v_setall_f32(static_cast<float>(p.y())),
                       pz = cv::v_setall_f32(static_cast<float>(p.z())), zero = cv::v_setzero_f32();
-    std::fill(out, out + 3 * words, uint64_t{0});
-    for (size_t k = 0; k < count; k += 4) {
-      const v_float32x4 dist = cv::v_load(&nx[k]) * px + cv::v_load(&ny[k]) * py +
-                               cv::v_load(&nz[k]) * pz + cv::v_load(&d[k]);
-      const v_float32x4 r = cv::v_load(&reach[k]);
-      const size_t w = k / 64, shift = k % 64;
-      out[w] |= static_cast<uint64_t>(cv::v_signmask(cv::v_abs(dist) < r)) << shift;
-      out[words + w] |= static_cast<uint64_t>(cv::v_signmask(dist >= r)) << shift;
-      out[2 * words + w] |= static_cast<uint64_t>(cv::v_signmask(dist <= zero - r)) << shift;
+    for (size_t w = 0; w < words; ++w) {  // a word's bits gathered in registers, then stored
+      uint64_t near = 0, ahead = 0, behind = 0;
+      for (size_t k = 64 * w; k < std::min(count, 64 * (w + 1)); k += 4) {
+        const v_float32x4 dist = cv::v_load(&nx[k]) * px + cv::v_load(&ny[k]) * py +
+                                 cv::v_load(&nz[k]) * pz + cv::v_load(&d[k]);
+        const v_float32x4 r = cv::v_load(&reach[k]);
+        const size_t shift = k % 64;
+        near |= static_cast<uint64_t>(cv::v_signmask(cv::v_abs(dist) < r)) << shift;
+        ahead |= static_cast<uint64_t>(cv::v_signmask(dist >= r)) << shift;
+        behind |= static_cast<uint64_t>(cv::v_signmask(dist <= zero - r)) << shift;
+      }
+      out[w] = near;
+      out[words + w] = ahead;
+      out[2 * words + w] = behind;
     }
   }
 };
@@ -484,8 +489,8 @@ struct Renderer::Impl {
 
   // Where pixel (u, v) is in a per-pixel table: tile by tile, each tile row-major.
   size_t cell(int u, int v) const {
-    return ((static_cast<size_t>(v / kTile) * tiles_x + static_cast<size_t>(u / kTile)) * kTile +
-            static_cast<size_t>(v % kTile)) * kTile + static_cast<size_t>(u % kTile);
+    const size_t uu = static_cast<unsigned>(u), vv = static_cast<unsigned>(v);  // shifts, not divisions
+    return ((vv / kTile * tiles_x + uu / kTile) * kTile + vv % kTile) * kTile + uu % kTile;
   }
   std::unique_ptr<MeshIntersector> meshes;
   std::vector<int> mesh_objects;  // scene object index of each mesh
