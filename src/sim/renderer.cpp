@@ -1243,14 +1243,35 @@ struct Renderer::Impl {
       any_lit = (near | (ahead & behind)) != 0;
     }
     if (!any_lit && !(with_texture && nt > 1)) {
+      // centreBackscatter's tables, read here directly (the tile's cells are contiguous).
+      const bool tabulated = !backscatter_value.empty() && scene.medium.backscatter > 0.0;
+      std::array<const float*, kMaxTabulatedLasers> values{}, crossings{};
+      if (tabulated) {
+        for (size_t k = 0; k < nl; ++k) {
+          values[k] = backscatter_value[f.lasers[k].rig_index].data();
+          crossings[k] = backscatter_t[f.lasers[k].rig_index].data();
+        }
+      }
       for (int v = tile.v0; v < tile.v1; ++v) {
         cv::Vec3f* out_row = out.ptr<cv::Vec3f>(v);
         cv::Vec3f* laser_row = laser_out ? laser_out->ptr<cv::Vec3f>(v) : nullptr;
         const Hit* row_hits = &hits[(v - tile.v0) * tw];
+        const size_t row_cell = cell(tile.u0, v);
         for (int u = tile.u0; u < tile.u1; ++u) {
           const Hit& h = row_hits[u - tile.u0];
-          const double optic = optics[cell(u, v)];
-          const Rgb laser = centreBackscatter(f, u, v, h, optic, scratch);
+          const size_t c = row_cell + static_cast<size_t>(u - tile.u0);
+          const double optic = optics[c];
+          Rgb laser = Rgb::Zero();
+          if (tabulated) {
+            for (size_t k = 0; k < nl; ++k) {
+              const float value = values[k][c];
+              if (value > 0 && crossings[k][c] < h.t) {
+                laser += value * optic * f.lasers[k].electrons_scale;
+              }
+            }
+          } else {
+            laser = centreBackscatter(f, u, v, h, optic, scratch);
+          }
           const Rgb total = ambientElectrons(f, h, optic) + laser;
           out_row[u] = cv::Vec3f(total[0], total[1], total[2]);
           if (laser_row) laser_row[u] = cv::Vec3f(laser[0], laser[1], laser[2]);
