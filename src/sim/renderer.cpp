@@ -1050,6 +1050,10 @@ struct Renderer::Impl {
   struct Scratch {
     std::vector<int> candidates;
     std::array<Hit, kTile * kTile> hits;
+    // The tile's centre rays as arrays and the nearest plane each meets (nearestPlanes), and
+    // the surface points they see (sheetsMayLight); padded to whole vectors.
+    std::array<double, kTile * kTile + 4> ox, oy, oz, dx, dy, dz, near_t, near_denom, nearest;
+    std::array<float, kTile * kTile + 4> px, py, pz;
     // Where each pixel's surface point lies from each sheet: near it, ahead or behind (a bit per
     // sheet in each), and the sheets that may light the pixel being shaded.
     std::vector<uint64_t> sheet_bits;
@@ -1111,37 +1115,106 @@ struct Renderer::Impl {
   }
 
   // What each pixel centre of a tile sees where every candidate is an unbounded plane (most
-  // tiles: the floor and walls): intersect()'s hits, by intersectPrim's arithmetic, without its
-  // generality.
+  // tiles: the floor and walls): intersect()'s hits, by intersectPrim's arithmetic, two rays at
+  // a time.
   void nearestPlanes(const Frame& f, const std::vector<int>& candidates, const Tile& tile,
-                     Hit* hits) const {
+                     Scratch& scratch) const {
+    using cv::v_float64x2;
     constexpr double kEps = 1e-9;  // intersectPrim's
+    constexpr int kLanes = v_float64x2::nlanes;
     const int tw = tile.u1 - tile.u0;
+    const int np = tw * (tile.v1 - tile.v0), padded = (np + kLanes - 1) / kLanes * kLanes;
+    double *ox = scratch.ox.data(), *oy = scratch.oy.data(), *oz = scratch.oz.data(),
+           *dx = scratch.dx.data(), *dy = scratch.dy.data(), *dz = scratch.dz.data();
+    double *near_t = scratch.near_t.data(), *near_denom = scratch.near_denom.data(),
+           *nearest = scratch.nearest.data();  // a candidate's index, as a double: one lane width
     for (int v = tile.v0; v < tile.v1; ++v) {
       for (int u = tile.u0; u < tile.u1; ++u) {
-        const Point3 o = origin(u, v);
-        const Vector3 d = direction(u, v);
-        double best = kInf, best_denom = 0.0;
-        const Prim* nearest = nullptr;
-        for (const int c : candidates) {
-          const Prim& p = f.prims[c];
-          const double denom = p.axis.dot(d);
-          if (std::abs(denom) < 1e-15) continue;
-          const double t = -(p.axis.dot(o) + p.offset) / denom;
-          if (t <= kEps || t >= best) continue;
-          best = t;
-          best_denom = denom;
-          nearest = &p;
-        }
-        Hit& h = hits[(v - tile.v0) * tw + (u - tile.u0)];
-        h = Hit();
-        if (nearest) {
-          h.t = best;
-          h.normal = best_denom < 0 ? nearest->axis : Vector3(-nearest->axis);
-          h.object = nearest->object;
-        }
+        const int i = (v - tile.v0) * tw + (u - tile.u0);
+        const float* o = &ray_origin[3 * cell(u, v)];
+        const float* d = &ray_direction[3 * cell(u, v)];
+        ox[i] = o[0], oy[i] = o[1], oz[i] = o[2], dx[i] = d[0], dy[i] = d[1], dz[i] = d[2];
       }
     }
+    for (int i = np; i < padded; ++i) ox[i] = oy[i] = oz[i] = dx[i] = dy[i] = dz[i] = 0.0;
+    std::fill(near_t, near_t + padded, kInf);
+    std::fill(nearest, nearest + padded, -1.0);
+    std::fill(near_denom, near_denom + padded, 0.0);
+    const v_float64x2 zero = cv::v_setzero_f64(), eps = cv::v_setall_f64(kEps),
+                      parallel = cv::v_setall_f64(1e-15);
+    for (const int c : candidates) {
+      const Prim& p = f.prims[c];
+      const v_float64x2 ax = cv::v_setall_f64(p.axis.x()), ay = cv::v_setall_f64(p.axis.y()),
+                        az = cv::v_setall_f64(p.axis.z()), offset = cv::v_setall_f64(p.offset),
+                        index = cv::v_setall_f64(c);
+      for (int i = 0; i < padded; i += kLanes) {
+        const v_float64x2 denom =
+            ax * cv::v_load(dx + i) + ay * cv::v_load(dy + i) + az * cv::v_load(dz + i);
+        const v_float64x2 t =
+            (zero - ((ax * cv::v_load(ox + i) + ay * cv::v_load(oy + i) + az * cv::v_load(oz + i)) +
+                     offset)) / denom;
+        const v_float64x2 best = cv::v_load(near_t + i);
+        const v_float64x2 take = (cv::v_abs(denom) >= parallel) & (t > eps) & (t < best);
+        cv::v_store(near_t + i, cv::v_select(take, t, best));
+        cv::v_store(near_denom + i, cv::v_select(take, denom, cv::v_load(near_denom + i)));
+        cv::v_store(nearest + i, cv::v_select(take, index, cv::v_load(nearest + i)));
+      }
+    }
+    for (int i = 0; i < np; ++i) {
+      Hit& h = scratch.hits[i];
+      h = Hit();
+      if (nearest[i] < 0) continue;
+      const Prim& p = f.prims[static_cast<size_t>(nearest[i])];
+      h.t = near_t[i];
+      h.normal = near_denom[i] < 0 ? p.axis : Vector3(-p.axis);
+      h.object = p.object;
+    }
+  }
+
+  // Whether any sheet of the frame may light a pixel of the tile: some surface point seen
+  // within a sheet's reach, or one ahead of it and another behind it. SheetPlanes::classify over
+  // the whole tile, four pixels at a time, by its arithmetic; true where the sheets are too many
+  // for one word of bits.
+  bool sheetsMayLight(const Frame& f, const Tile& tile, Scratch& scratch) const {
+    using cv::v_float32x4;
+    const size_t nl = f.lasers.size();
+    if (nl > 64) return true;
+    const int tw = tile.u1 - tile.u0;
+    const int np = tw * (tile.v1 - tile.v0), padded = (np + 3) / 4 * 4;
+    float *px = scratch.px.data(), *py = scratch.py.data(), *pz = scratch.pz.data();
+    for (int v = tile.v0; v < tile.v1; ++v) {
+      for (int u = tile.u0; u < tile.u1; ++u) {
+        const int i = (v - tile.v0) * tw + (u - tile.u0);
+        const Hit& h = scratch.hits[i];
+        if (h.object < 0) {  // nothing seen: in no class, as a NaN compares
+          px[i] = py[i] = pz[i] = std::numeric_limits<float>::quiet_NaN();
+          continue;
+        }
+        const Point3 p = origin(u, v) + h.t * direction(u, v);
+        px[i] = static_cast<float>(p.x()), py[i] = static_cast<float>(p.y()),
+        pz[i] = static_cast<float>(p.z());
+      }
+    }
+    for (int i = np; i < padded; ++i) px[i] = py[i] = pz[i] = std::numeric_limits<float>::quiet_NaN();
+    const SheetPlanes& sp = f.planes;
+    uint64_t near = 0, ahead = 0, behind = 0;
+    for (size_t k = 0; k < nl; ++k) {
+      const v_float32x4 nx = cv::v_setall_f32(sp.nx[k]), ny = cv::v_setall_f32(sp.ny[k]),
+                        nz = cv::v_setall_f32(sp.nz[k]), d = cv::v_setall_f32(sp.d[k]),
+                        r = cv::v_setall_f32(sp.reach[k]), minus_r = cv::v_setzero_f32() - r;
+      v_float32x4 any_near = cv::v_setzero_f32(), any_ahead = any_near, any_behind = any_near;
+      for (int i = 0; i < padded; i += 4) {
+        const v_float32x4 dist =
+            nx * cv::v_load(px + i) + ny * cv::v_load(py + i) + nz * cv::v_load(pz + i) + d;
+        any_near = any_near | (cv::v_abs(dist) < r);
+        any_ahead = any_ahead | (dist >= r);
+        any_behind = any_behind | (dist <= minus_r);
+      }
+      near |= static_cast<uint64_t>(cv::v_check_any(any_near)) << k;
+      ahead |= static_cast<uint64_t>(cv::v_check_any(any_ahead)) << k;
+      behind |= static_cast<uint64_t>(cv::v_check_any(any_behind)) << k;
+    }
+    return (near | (ahead & behind)) != 0;
   }
 
   void renderTile(const Frame& f, const Tile& tile, cv::Mat& out, cv::Mat* laser_out,
@@ -1184,20 +1257,29 @@ struct Renderer::Impl {
         !with_meshes && std::all_of(candidates.begin(), candidates.end(), [&](int i) {
           return f.prims[i].type == SceneObject::Type::kPlane;
         });
-    if (planes_only) nearestPlanes(f, candidates, tile, hits.data());
-    for (int v = tile.v0; v < tile.v1; ++v) {
-      for (int u = tile.u0; u < tile.u1; ++u) {
-        const int i = (v - tile.v0) * tw + (u - tile.u0);
-        Hit& h = hits[i];
-        const Point3 o = origin(u, v);
-        const Vector3 d = direction(u, v);
-        if (!planes_only) {
+    if (planes_only) {
+      nearestPlanes(f, candidates, tile, scratch);
+    } else {
+      for (int v = tile.v0; v < tile.v1; ++v) {
+        for (int u = tile.u0; u < tile.u1; ++u) {
+          Hit& h = hits[(v - tile.v0) * tw + (u - tile.u0)];
           h = Hit();
-          intersect(f, candidates, with_meshes, o, d, kInf, &h);
+          intersect(f, candidates, with_meshes, origin(u, v), direction(u, v), kInf, &h);
         }
-        if (h.object < 0) continue;
-        const Point3 p = o + h.t * d;
-        f.planes.classify(p, words, bits + static_cast<size_t>(i) * 3 * words);
+      }
+    }
+    // Most tiles see no sheet near and none passing between their pixels (a pixel ahead of one
+    // and another behind it): their pixels' classes are all empty for pass 2's purposes.
+    const bool any_lit = sheetsMayLight(f, tile, scratch);
+    if (any_lit) {
+      for (int v = tile.v0; v < tile.v1; ++v) {
+        for (int u = tile.u0; u < tile.u1; ++u) {
+          const int i = (v - tile.v0) * tw + (u - tile.u0);
+          const Hit& h = hits[i];
+          if (h.object < 0) continue;
+          const Point3 p = origin(u, v) + h.t * direction(u, v);
+          f.planes.classify(p, words, bits + static_cast<size_t>(i) * 3 * words);
+        }
       }
     }
     // Where a target is seen, the texture keys of the tile and of the pixels around it: the
@@ -1229,19 +1311,8 @@ struct Renderer::Impl {
     // the stripe's profile is the pixel-integrated one a real sensor records. Elsewhere no sheet
     // lights the pixel's surface and only ambient light and backscatter remain.
     const int n = rig.supersampling;
-    // Most tiles see no sheet near and none passing between their pixels (a pixel ahead of one
-    // and another behind it), and no print: then every pixel is shaded as the unlit, untextured
-    // pixels below are, in one plain loop.
-    bool any_lit = true;
-    if (words == 1) {
-      uint64_t near = 0, ahead = 0, behind = 0;
-      for (int i = 0; i < tw * th; ++i) {
-        near |= bits[3 * i];
-        ahead |= bits[3 * i + 1];
-        behind |= bits[3 * i + 2];
-      }
-      any_lit = (near | (ahead & behind)) != 0;
-    }
+    // A tile that no sheet lights and where no print changes: every pixel is shaded as the
+    // unlit, untextured pixels below are, in one plain loop.
     if (!any_lit && !(with_texture && nt > 1)) {
       // centreBackscatter's tables, read here directly (the tile's cells are contiguous).
       const bool tabulated = !backscatter_value.empty() && scene.medium.backscatter > 0.0;
