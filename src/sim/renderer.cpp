@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <stdexcept>
 
@@ -75,6 +76,39 @@ struct Rng {
     pending >>= 16;
     return z;
   }
+};
+
+// Frame-sized images handed out again once their users have let them go, so that a frame does
+// not fault in tens of megabytes of fresh pages (glibc returns blocks this large to the kernel
+// when they are freed). A buffer is free when the pool holds its only reference; the pool keeps
+// at most kBuffers of them.
+class MatPool {
+ public:
+  cv::Mat get(int rows, int cols, int type) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (cv::Mat& m : buffers_) {
+      if (m.u && m.u->refcount == 1 && m.rows == rows && m.cols == cols && m.type() == type) {
+        return m;
+      }
+    }
+    cv::Mat m(rows, cols, type);
+    if (buffers_.size() < kBuffers) {
+      buffers_.push_back(m);
+    } else {  // all held: the oldest free one, if any, gives way
+      for (cv::Mat& old : buffers_) {
+        if (old.u && old.u->refcount == 1) {
+          old = m;
+          break;
+        }
+      }
+    }
+    return m;
+  }
+
+ private:
+  static constexpr size_t kBuffers = 4;
+  std::mutex mutex_;
+  std::vector<cv::Mat> buffers_;
 };
 
 // An object of the scene moved into camera_optical for one frame.
@@ -502,6 +536,7 @@ struct Renderer::Impl {
   static constexpr size_t kMaxTabulatedLasers = 8;
   std::vector<std::vector<float>> backscatter_t, backscatter_value;
   std::vector<double> laser_beta;  // per rig laser
+  mutable MatPool electrons_pool, image_pool;  // renderElectrons' and applySensor's outputs
 
   Impl(Scene s, RigConfig r)
       : scene(std::move(s)),
@@ -1523,7 +1558,7 @@ cv::Mat Renderer::renderElectrons(const FrameSpec& frame) const {
 
 cv::Mat Renderer::renderElectrons(const FrameSpec& spec, cv::Mat* laser) const {
   const Impl::Frame f = impl_->prepare(spec);
-  cv::Mat out(impl_->height, impl_->width, CV_32FC3);
+  cv::Mat out = impl_->electrons_pool.get(impl_->height, impl_->width, CV_32FC3);
   if (laser) laser->create(impl_->height, impl_->width, CV_32FC3);
   cv::parallel_for_(cv::Range(0, static_cast<int>(impl_->tiles.size())), [&](const cv::Range& r) {
     Impl::Scratch scratch;
@@ -1549,7 +1584,8 @@ cv::Mat Renderer::applySensor(const cv::Mat& electrons, PixelFormat format, uint
   const float read2 = static_cast<float>(s.read_noise_e * s.read_noise_e);
   // 8-bit outputs of a 12-bit sensor keep the top 8 bits; 16-bit ones carry 12 bits in the MSBs.
   const float out_scale = wide ? 65535.0f / full_scale : 255.0f / full_scale;
-  cv::Mat out(electrons.rows, electrons.cols, CV_MAKETYPE(wide ? CV_16U : CV_8U, channels));
+  cv::Mat out = impl_->image_pool.get(electrons.rows, electrons.cols,
+                                      CV_MAKETYPE(wide ? CV_16U : CV_8U, channels));
   const bool mono = format == PixelFormat::kMono8 || format == PixelFormat::kMono16;
   const int n = electrons.cols * channels;
   cv::parallel_for_(cv::Range(0, electrons.rows), [&](const cv::Range& rows) {
