@@ -713,6 +713,11 @@ struct Renderer::Impl {
     // planes, for which sheets each pixel's surface lies near.
     SheetArrays sheets;
     SheetPlanes planes;
+    // What may block a shadow ray (occluded()): the unbounded planes, and the bounding spheres
+    // of the other prims (meshes' too) as arrays, padded to whole vectors with spheres no
+    // segment reaches.
+    std::vector<int> unbounded, bounded;  // into prims; bounded: -1 in the padding
+    std::vector<double> bound_x, bound_y, bound_z, bound_r2;
   };
 
   Frame prepare(const FrameSpec& spec) const {
@@ -853,6 +858,25 @@ struct Renderer::Impl {
       }
       f.sheets.pad();
     }
+    for (size_t i = 0; i < f.prims.size(); ++i) {
+      const Prim& p = f.prims[i];
+      if (!p.bounded) {
+        f.unbounded.push_back(static_cast<int>(i));
+        continue;
+      }
+      f.bounded.push_back(static_cast<int>(i));
+      f.bound_x.push_back(p.bound_center.x());
+      f.bound_y.push_back(p.bound_center.y());
+      f.bound_z.push_back(p.bound_center.z());
+      f.bound_r2.push_back(p.bound_radius * p.bound_radius);
+    }
+    while (f.bounded.size() % cv::v_float64x2::nlanes != 0) {
+      f.bounded.push_back(-1);
+      f.bound_x.push_back(0.0);
+      f.bound_y.push_back(0.0);
+      f.bound_z.push_back(0.0);
+      f.bound_r2.push_back(-1.0);  // no squared distance is below it
+    }
     return f;
   }
 
@@ -919,17 +943,37 @@ struct Renderer::Impl {
     const double len = seg.norm();
     const Vector3 d = seg / len;
     Hit h;
-    for (const Prim& prim : f.prims) {
-      if (prim.type == SceneObject::Type::kMesh) continue;
-      if (prim.bounded) {
-        // Skip objects whose bounding sphere is far from the segment.
-        const double along = std::clamp((prim.bound_center - p).dot(d), 0.0, len);
-        if ((p + along * d - prim.bound_center).squaredNorm() > prim.bound_radius * prim.bound_radius)
-          continue;
-      }
-      if (intersectPrim(prim, p, d, len, &h)) return true;
+    for (const int i : f.unbounded) {
+      if (intersectPrim(f.prims[i], p, d, len, &h)) return true;
     }
-    if (meshes && !f.mesh_prims.empty()) {
+    // Objects whose bounding sphere the segment passes through, two spheres at a time.
+    using cv::v_float64x2;
+    constexpr int kLanes = v_float64x2::nlanes;
+    const v_float64x2 px = cv::v_setall_f64(p.x()), py = cv::v_setall_f64(p.y()),
+                      pz = cv::v_setall_f64(p.z()), dx = cv::v_setall_f64(d.x()),
+                      dy = cv::v_setall_f64(d.y()), dz = cv::v_setall_f64(d.z()),
+                      zero = cv::v_setzero_f64(), far = cv::v_setall_f64(len);
+    bool near_mesh = false;
+    for (size_t k = 0; k < f.bounded.size(); k += kLanes) {
+      const v_float64x2 cx = cv::v_load(&f.bound_x[k]) - px, cy = cv::v_load(&f.bound_y[k]) - py,
+                        cz = cv::v_load(&f.bound_z[k]) - pz;
+      const v_float64x2 along = cv::v_min(cv::v_max(cx * dx + cy * dy + cz * dz, zero), far);
+      const v_float64x2 ex = along * dx - cx, ey = along * dy - cy, ez = along * dz - cz;
+      const v_float64x2 within = ex * ex + ey * ey + ez * ez <= cv::v_load(&f.bound_r2[k]);
+      if (!cv::v_check_any(within)) continue;
+      double mask[kLanes];
+      cv::v_store(mask, cv::v_reinterpret_as_f64(within));
+      for (int j = 0; j < kLanes; ++j) {
+        if (mask[j] == 0.0) continue;  // all bits clear; a set lane is a NaN's bits
+        const Prim& prim = f.prims[f.bounded[k + j]];
+        if (prim.type == SceneObject::Type::kMesh) {
+          near_mesh = true;
+        } else if (intersectPrim(prim, p, d, len, &h)) {
+          return true;
+        }
+      }
+    }
+    if (near_mesh && meshes) {
       const Ray base_ray{f.base_T_camera * p, f.base_T_camera.linear() * d};
       if (meshes->occluded(base_ray, 0.0, len)) return true;
     }
