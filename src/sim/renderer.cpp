@@ -1239,29 +1239,37 @@ struct Renderer::Impl {
         cv::v_store(nearest + i, cv::v_select(take, index, cv::v_load(nearest + i)));
       }
     }
+    // The hits, and the surface points for sheetsMayLight (o + t d, as it computes them).
+    float *px = scratch.px.data(), *py = scratch.py.data(), *pz = scratch.pz.data();
     for (int i = 0; i < np; ++i) {
       Hit& h = scratch.hits[i];
       h = Hit();
-      if (nearest[i] < 0) continue;
+      if (nearest[i] < 0) {
+        px[i] = py[i] = pz[i] = std::numeric_limits<float>::quiet_NaN();
+        continue;
+      }
       const Prim& p = f.prims[static_cast<size_t>(nearest[i])];
       h.t = near_t[i];
       h.normal = near_denom[i] < 0 ? p.axis : Vector3(-p.axis);
       h.object = p.object;
+      px[i] = static_cast<float>(ox[i] + h.t * dx[i]);
+      py[i] = static_cast<float>(oy[i] + h.t * dy[i]);
+      pz[i] = static_cast<float>(oz[i] + h.t * dz[i]);
     }
   }
 
   // Whether any sheet of the frame may light a pixel of the tile: some surface point seen
   // within a sheet's reach, or one ahead of it and another behind it. SheetPlanes::classify over
   // the whole tile, four pixels at a time, by its arithmetic; true where the sheets are too many
-  // for one word of bits.
-  bool sheetsMayLight(const Frame& f, const Tile& tile, Scratch& scratch) const {
+  // for one word of bits. points_ready: the points are in the scratch already (nearestPlanes).
+  bool sheetsMayLight(const Frame& f, const Tile& tile, bool points_ready, Scratch& scratch) const {
     using cv::v_float32x4;
     const size_t nl = f.lasers.size();
     if (nl > 64) return true;
     const int tw = tile.u1 - tile.u0;
     const int np = tw * (tile.v1 - tile.v0), padded = (np + 3) / 4 * 4;
     float *px = scratch.px.data(), *py = scratch.py.data(), *pz = scratch.pz.data();
-    for (int v = tile.v0; v < tile.v1; ++v) {
+    for (int v = tile.v0; v < (points_ready ? tile.v0 : tile.v1); ++v) {
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int i = (v - tile.v0) * tw + (u - tile.u0);
         const Hit& h = scratch.hits[i];
@@ -1349,7 +1357,7 @@ struct Renderer::Impl {
     }
     // Most tiles see no sheet near and none passing between their pixels (a pixel ahead of one
     // and another behind it): their pixels' classes are all empty for pass 2's purposes.
-    const bool any_lit = sheetsMayLight(f, tile, scratch);
+    const bool any_lit = sheetsMayLight(f, tile, planes_only, scratch);
     if (any_lit) {
       for (int v = tile.v0; v < tile.v1; ++v) {
         for (int u = tile.u0; u < tile.u1; ++u) {
