@@ -76,6 +76,19 @@ struct Rng {
     pending >>= 16;
     return z;
   }
+  // n deviates into z: the same ones as n calls of gaussian(), whole draws without its branch.
+  void gaussians(float* z, int n) {
+    int i = 0;
+    for (; left > 0 && i < n; ++i) z[i] = gaussian();
+    for (; i + 4 <= n; i += 4) {
+      const uint64_t w = next();
+      z[i] = quantiles[w & 0xFFFF];
+      z[i + 1] = quantiles[(w >> 16) & 0xFFFF];
+      z[i + 2] = quantiles[(w >> 32) & 0xFFFF];
+      z[i + 3] = quantiles[w >> 48];
+    }
+    for (; i < n; ++i) z[i] = gaussian();
+  }
 };
 
 // Frame-sized images handed out again once their users have let them go, so that a frame does
@@ -1662,7 +1675,7 @@ cv::Mat Renderer::applySensor(const cv::Mat& electrons, PixelFormat format, uint
         // rows started v times that constant apart would replay each other's draws.
         Rng rng(Rng(seed * 0x2545F4914F6CDD1Dull + static_cast<uint64_t>(v) * 0x9E3779B97F4A7C15ull)
                     .next());
-        for (int i = 0; i < n; ++i) z[i] = rng.gaussian();
+        rng.gaussians(z.data(), n);
         for (int i = 0; i < n; ++i) e[i] += z[i] * std::sqrt(std::max(e[i], 0.0f) + read2);
       }
       for (int i = 0; i < n; ++i) {
@@ -1688,7 +1701,8 @@ cv::Mat Renderer::render(const FrameSpec& frame, PixelFormat format, uint64_t se
                          bool noise) const {
   const double contrast = impl_->rig.sensor.speckle_contrast;
   const bool speckle = noise && contrast > 0.0;
-  cv::Mat laser;
+  cv::Mat laser;  // from the pool, which renderElectrons' create() then keeps
+  if (speckle) laser = impl_->electrons_pool.get(impl_->height, impl_->width, CV_32FC3);
   cv::Mat electrons = renderElectrons(frame, speckle ? &laser : nullptr);
   if (electrons.empty()) return cv::Mat();  // cancelled
   if (!speckle) return applySensor(electrons, format, seed, noise);
