@@ -514,6 +514,38 @@ TEST_F(RendererTest, WithoutLasersOnlyAmbientLightScaledByAlbedo) {
   EXPECT_LE(maxAbs(lit - laser_e - dim), 1e-4 * maxAbs(dim));
 }
 
+// The renderer hands a frame's memory out again once its user has let the frame go (no fresh
+// pages a frame): a frame still held is never written into, and a frame rendered into memory
+// used before is the whole frame, as rendered into fresh memory.
+TEST_F(RendererTest, FramesStillHeldAreNeverReusedAndReusedMemoryHoldsTheWholeFrame) {
+  coarsenCamera(6);
+  scene_.objects = {wall(Point3(0, 0, 2.0), Vector3(0, 0, -1))};
+  const Renderer renderer(scene_, rig_);
+  FrameSpec dark;
+  dark.joint_angle_rad = kJointAngleRad;
+  cv::Mat lit = renderer.renderElectrons(laserFrame(0));
+  const cv::Mat lit_copy = lit.clone();
+  const cv::Mat unlit = renderer.renderElectrons(dark);
+  ASSERT_GT(maxAbs(lit - unlit), 100.0);
+  EXPECT_EQ(maxAbs(lit - lit_copy), 0.0);  // still held, so untouched
+  const uchar* memory = lit.data;
+  lit.release();
+  const cv::Mat again = renderer.renderElectrons(dark);
+  EXPECT_EQ(again.data, memory) << "the memory let go was not used again";
+  EXPECT_EQ(maxAbs(again - unlit), 0.0);  // every pixel rendered: none of the lit frame is left
+  // The sensor's images alike.
+  cv::Mat image = renderer.applySensor(lit_copy, PixelFormat::kBgr8, 3, true);
+  const cv::Mat image_copy = image.clone();
+  const cv::Mat other = renderer.applySensor(unlit, PixelFormat::kBgr8, 3, true);
+  EXPECT_EQ(cv::norm(image, image_copy, cv::NORM_INF), 0.0);
+  const uchar* image_memory = image.data;
+  image.release();
+  const cv::Mat image_again = renderer.applySensor(lit_copy, PixelFormat::kBgr8, 3, true);
+  EXPECT_EQ(image_again.data, image_memory);
+  EXPECT_EQ(cv::norm(image_again, image_copy, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(other, image_copy, cv::NORM_INF), 0.0);
+}
+
 TEST_F(RendererTest, BackscatterLightsRaysThatCrossTheSheetInsideTheFan) {
   coarsenCamera(6);  // 320 x 200 over the whole view
   const SimLaser& l = laser(0);
