@@ -107,7 +107,7 @@ class MatPool {
     cv::Mat m(rows, cols, type);
     if (buffers_.size() < kBuffers) {
       buffers_.push_back(m);
-    } else {  // all held: the oldest free one, if any, gives way
+    } else {  // the pool is full: a free buffer of another size, if any, gives way
       for (cv::Mat& old : buffers_) {
         if (old.u && old.u->refcount == 1) {
           old = m;
@@ -1068,16 +1068,7 @@ struct Renderer::Impl {
                         Scratch& scratch) const {
     if (scene.medium.backscatter <= 0.0) return Rgb::Zero();
     const size_t pixel = cell(u, v);
-    if (!backscatter_value.empty()) {  // tabulated
-      Rgb e = Rgb::Zero();
-      for (const FrameLaser& fl : f.lasers) {
-        const float value = backscatter_value[fl.rig_index][pixel];
-        if (value > 0 && backscatter_t[fl.rig_index][pixel] < hit.t) {
-          e += value * optic * fl.electrons_scale;
-        }
-      }
-      return e;
-    }
+    if (!backscatter_value.empty()) return tabulatedBackscatter(f, pixel, hit.t, optic);
     if (f.sheets.count == 0) {
       pixelBackscatter(f, u, v, hit.t, scratch);
       return backscatterElectrons(f, scratch.crossings, hit, optic);
@@ -1088,6 +1079,16 @@ struct Renderer::Impl {
       e += static_cast<double>(scratch.sheet_value[k]) * f.lasers[k].electrons_scale;
     }
     return e * optic;
+  }
+
+  // centreBackscatter from the tables, for the pixel at `cell` whose surface lies at t.
+  Rgb tabulatedBackscatter(const Frame& f, size_t cell, double t, double optic) const {
+    Rgb e = Rgb::Zero();
+    for (const FrameLaser& fl : f.lasers) {
+      const float value = backscatter_value[fl.rig_index][cell];
+      if (value > 0 && backscatter_t[fl.rig_index][cell] < t) e += value * optic * fl.electrons_scale;
+    }
+    return e;
   }
 
   // The backscatter a ray gathers from the pixel's crossings in front of its surface.
@@ -1414,15 +1415,7 @@ struct Renderer::Impl {
     // A tile that no sheet lights and where no print changes: every pixel is shaded as the
     // unlit, untextured pixels below are, in one plain loop.
     if (!any_lit && !(with_texture && nt > 1)) {
-      // centreBackscatter's tables, read here directly (the tile's cells are contiguous).
       const bool tabulated = !backscatter_value.empty() && scene.medium.backscatter > 0.0;
-      std::array<const float*, kMaxTabulatedLasers> values{}, crossings{};
-      if (tabulated) {
-        for (size_t k = 0; k < nl; ++k) {
-          values[k] = backscatter_value[f.lasers[k].rig_index].data();
-          crossings[k] = backscatter_t[f.lasers[k].rig_index].data();
-        }
-      }
       for (int v = tile.v0; v < tile.v1; ++v) {
         cv::Vec3f* out_row = out.ptr<cv::Vec3f>(v);
         cv::Vec3f* laser_row = laser_out ? laser_out->ptr<cv::Vec3f>(v) : nullptr;
@@ -1432,17 +1425,8 @@ struct Renderer::Impl {
           const Hit& h = row_hits[u - tile.u0];
           const size_t c = row_cell + static_cast<size_t>(u - tile.u0);
           const double optic = optics[c];
-          Rgb laser = Rgb::Zero();
-          if (tabulated) {
-            for (size_t k = 0; k < nl; ++k) {
-              const float value = values[k][c];
-              if (value > 0 && crossings[k][c] < h.t) {
-                laser += value * optic * f.lasers[k].electrons_scale;
-              }
-            }
-          } else {
-            laser = centreBackscatter(f, u, v, h, optic, scratch);
-          }
+          const Rgb laser = tabulated ? tabulatedBackscatter(f, c, h.t, optic)
+                                      : centreBackscatter(f, u, v, h, optic, scratch);
           const Rgb total = ambientElectrons(f, h, optic) + laser;
           out_row[u] = cv::Vec3f(total[0], total[1], total[2]);
           if (laser_row) laser_row[u] = cv::Vec3f(laser[0], laser[1], laser[2]);
