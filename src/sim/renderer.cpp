@@ -1224,8 +1224,9 @@ struct Renderer::Impl {
     for (int v = tile.v0; v < tile.v1; ++v) {
       for (int u = tile.u0; u < tile.u1; ++u) {
         const int i = (v - tile.v0) * tw + (u - tile.u0);
-        const float* o = &ray_origin[3 * cell(u, v)];
-        const float* d = &ray_direction[3 * cell(u, v)];
+        const size_t c = cell(u, v);
+        const float* o = &ray_origin[3 * c];
+        const float* d = &ray_direction[3 * c];
         ox[i] = o[0], oy[i] = o[1], oz[i] = o[2], dx[i] = d[0], dy[i] = d[1], dz[i] = d[2];
       }
     }
@@ -1283,17 +1284,19 @@ struct Renderer::Impl {
     const int tw = tile.u1 - tile.u0;
     const int np = tw * (tile.v1 - tile.v0), padded = (np + 3) / 4 * 4;
     float *px = scratch.px.data(), *py = scratch.py.data(), *pz = scratch.pz.data();
-    for (int v = tile.v0; v < (points_ready ? tile.v0 : tile.v1); ++v) {
-      for (int u = tile.u0; u < tile.u1; ++u) {
-        const int i = (v - tile.v0) * tw + (u - tile.u0);
-        const Hit& h = scratch.hits[i];
-        if (h.object < 0) {  // nothing seen: in no class, as a NaN compares
-          px[i] = py[i] = pz[i] = std::numeric_limits<float>::quiet_NaN();
-          continue;
+    if (!points_ready) {
+      for (int v = tile.v0; v < tile.v1; ++v) {
+        for (int u = tile.u0; u < tile.u1; ++u) {
+          const int i = (v - tile.v0) * tw + (u - tile.u0);
+          const Hit& h = scratch.hits[i];
+          if (h.object < 0) {  // nothing seen: in no class, as a NaN compares
+            px[i] = py[i] = pz[i] = std::numeric_limits<float>::quiet_NaN();
+            continue;
+          }
+          const Point3 p = origin(u, v) + h.t * direction(u, v);
+          px[i] = static_cast<float>(p.x()), py[i] = static_cast<float>(p.y()),
+          pz[i] = static_cast<float>(p.z());
         }
-        const Point3 p = origin(u, v) + h.t * direction(u, v);
-        px[i] = static_cast<float>(p.x()), py[i] = static_cast<float>(p.y()),
-        pz[i] = static_cast<float>(p.z());
       }
     }
     for (int i = np; i < padded; ++i) px[i] = py[i] = pz[i] = std::numeric_limits<float>::quiet_NaN();
@@ -1372,15 +1375,11 @@ struct Renderer::Impl {
     // Most tiles see no sheet near and none passing between their pixels (a pixel ahead of one
     // and another behind it): their pixels' classes are all empty for pass 2's purposes.
     const bool any_lit = sheetsMayLight(f, tile, planes_only, scratch);
-    if (any_lit) {
-      for (int v = tile.v0; v < tile.v1; ++v) {
-        for (int u = tile.u0; u < tile.u1; ++u) {
-          const int i = (v - tile.v0) * tw + (u - tile.u0);
-          const Hit& h = hits[i];
-          if (h.object < 0) continue;
-          const Point3 p = origin(u, v) + h.t * direction(u, v);
-          f.planes.classify(p, words, bits + static_cast<size_t>(i) * 3 * words);
-        }
+    if (any_lit) {  // each pixel's classes, from the surface points sheetsMayLight had
+      for (int i = 0; i < tw * th; ++i) {
+        if (hits[i].object < 0) continue;
+        const Point3 p(scratch.px[i], scratch.py[i], scratch.pz[i]);  // floats, as classify takes
+        f.planes.classify(p, words, bits + static_cast<size_t>(i) * 3 * words);
       }
     }
     // Where a target is seen, the texture keys of the tile and of the pixels around it: the
