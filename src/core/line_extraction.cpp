@@ -311,11 +311,45 @@ struct Filtered {
   }
 };
 
+// The working memory of detect() on one thread, kept from call to call: a frame's canvas and
+// its five filtered images are about 1 MB each, and allocating them afresh costs a page fault per
+// 4 KB touched whenever the C library maps large blocks straight from the kernel (as glibc does
+// until a freed block of that size raises its threshold), which doubled the extraction's time.
+// Canvases larger than kMaxKeptPixels (a full frame's baseline) are allocated per call instead.
+struct DetectScratch {
+  static constexpr long kMaxKeptPixels = 1 << 20;
+  cv::Mat canvas, row_g, row_g1, row_g2, rxx, ryy;
+};
+
+DetectScratch& detectScratch() {
+  thread_local DetectScratch scratch;
+  return scratch;
+}
+
+// A rows x cols CV_32F view of `buffer`, which grows to hold it; a fresh matrix when the view
+// would be larger than the scratch keeps.
+cv::Mat scratchView(cv::Mat* buffer, int rows, int cols) {
+  if (static_cast<long>(rows) * cols > DetectScratch::kMaxKeptPixels) {
+    return cv::Mat(rows, cols, CV_32F);
+  }
+  if (buffer->rows < rows || buffer->cols < cols) {
+    buffer->create(std::max(rows, buffer->rows), std::max(cols, buffer->cols), CV_32F);
+  }
+  return (*buffer)(cv::Rect(0, 0, cols, rows));
+}
+
 Filtered filterAll(const cv::Mat& signal, const Kernels& k) {
+  DetectScratch& scratch = detectScratch();
   Filtered f;
+  for (auto [view, buffer] : {std::pair{&f.row_g, &scratch.row_g}, {&f.row_g1, &scratch.row_g1},
+                              {&f.row_g2, &scratch.row_g2}, {&f.rxx, &scratch.rxx},
+                              {&f.ryy, &scratch.ryy}}) {
+    *view = scratchView(buffer, signal.rows, signal.cols);  // filter2D writes into a view this size
+  }
   const cv::Mat kt_g = k.g.t(), kt_g1 = k.g1.t(), kt_g2 = k.g2.t();
   const cv::Point anchor(-1, -1);
-  const int border = cv::BORDER_REPLICATE;
+  // Isolated: the canvas may be a view of a larger buffer, whose other pixels are not its.
+  const int border = cv::BORDER_REPLICATE | cv::BORDER_ISOLATED;
   cv::filter2D(signal, f.row_g, CV_32F, kt_g, anchor, 0, border);
   cv::filter2D(signal, f.row_g1, CV_32F, kt_g1, anchor, 0, border);
   cv::filter2D(signal, f.row_g2, CV_32F, kt_g2, anchor, 0, border);
@@ -790,11 +824,13 @@ LineDetections detect(const std::function<void(const cv::Rect&, cv::Mat)>& signa
   }
   std::vector<LinePoint> points;
   if (!blocks.empty()) {
-    cv::Mat canvas = cv::Mat::zeros(height, width, CV_32F);
+    cv::Mat canvas = scratchView(&detectScratch().canvas, height, width);
     std::vector<cv::Rect> places;
     int y = 0;
     for (const cv::Rect& r : blocks) {
       places.emplace_back(0, y, r.width, r.height);
+      // Zeros right of a narrower block, as a fresh canvas would hold (the filters read them).
+      canvas(cv::Rect(r.width, y, width - r.width, r.height)).setTo(0.0f);
       const cv::Rect inside = r & frame;
       if (inside == r) {
         signal_into(inside, canvas(places.back()));

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include <opencv2/imgproc.hpp>
 
@@ -174,6 +175,32 @@ TEST_F(LineExtraction, SegmentedAndFullFrameAgree) {
       extractFullFrame(laserSignal(image, "bgr8", LaserColor::kGreen), options_.steger);
   EXPECT_EQ(fast.points(), full.points());
   EXPECT_NEAR(meanDistance(fast, 210.4, 150, 60.0), meanDistance(full, 210.4, 150, 60.0), 1e-6);
+}
+
+// The extractor keeps its working memory from call to call (per thread): what an earlier, larger
+// frame left there must not reach a later one's centres.
+TEST_F(LineExtraction, WorkingMemoryKeptBetweenCallsChangesNoCentre) {
+  const cv::Mat small = greenStripe(cv::Size(200, 150), 90.6, 75, 25.0, 1.5);
+  cv::Mat large = greenStripe(cv::Size(640, 480), 300.2, 240, -40.0, 2.5);
+  cv::max(large, greenStripe(cv::Size(640, 480), 120.7, 240, 10.0, 1.2), large);
+  const LineExtractor extractor(options_);
+  auto centres = [&](const cv::Mat& image) {
+    std::vector<cv::Point2f> out;
+    for (const auto& line : extractor.extract(image, "bgr8").lines) {
+      for (const auto& p : line.points) out.emplace_back(p.u, p.v);
+    }
+    return out;
+  };
+  const std::vector<cv::Point2f> first = centres(small);
+  ASSERT_GT(first.size(), 100u);
+  ASSERT_GT(centres(large).size(), first.size());
+  EXPECT_EQ(centres(small), first);
+  // On another thread, with its own memory, while this one works on the large frame.
+  std::vector<cv::Point2f> other;
+  std::thread worker([&] { other = centres(small); });
+  centres(large);
+  worker.join();
+  EXPECT_EQ(other, first);
 }
 
 TEST_F(LineExtraction, ImpossibleOptionsAreRejected) {
