@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <stdexcept>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace scanner {
@@ -378,20 +380,35 @@ struct Derivatives {
   double r, rx, ry, rxx, rxy, ryy;
 };
 
+// The continuous Gaussian of one scale, as the refinement evaluates it, its constants computed
+// once per frame rather than at every point.
+struct Refinement {
+  explicit Refinement(double sigma_px)
+      : sigma(sigma_px),
+        radius(refineRadius(sigma_px)),
+        inv_s2(1.0 / (sigma_px * sigma_px)),
+        c(std::exp(-0.5 * inv_s2)),
+        norm(std::sqrt(2.0 * 3.14159265358979323846) * sigma_px) {}
+  double sigma;
+  int radius;     // half-width of the window, px
+  double inv_s2;  // 1 / sigma^2
+  double c;       // exp(-1 / (2 sigma^2))
+  double norm;    // the Gaussian's normalisation, sqrt(2 pi) sigma
+};
+
 // The 1-D weights G(z), G'(z), G''(z) at z = x - i for the 2 * radius + 2 pixels i from
-// floor(x) - radius: the continuous kernels, by a recurrence of three exp calls; zero from
-// there to `width`.
-void axisWeights(double x, double sigma, int radius, int width, int* first, float* g, float* g1,
+// floor(x) - radius: the continuous kernels, by a recurrence of two exp calls; zero from there
+// to `width`.
+void axisWeights(double x, const Refinement& r, int width, int* first, float* g, float* g1,
                  float* g2) {
-  *first = static_cast<int>(std::floor(x)) - radius;
-  const double s2 = sigma * sigma, inv_s2 = 1.0 / s2;
+  *first = static_cast<int>(std::floor(x)) - r.radius;
+  const double inv_s2 = r.inv_s2;
   const double z0 = x - *first;  // z_k = z0 - k
-  const double c = std::exp(-0.5 * inv_s2);
-  double term =
-      std::exp(-0.5 * z0 * z0 * inv_s2) / (std::sqrt(2.0 * 3.14159265358979323846) * sigma);
+  const double c = r.c;
+  double term = std::exp(-0.5 * z0 * z0 * inv_s2) / r.norm;
   double factor = std::exp(z0 * inv_s2) * c;  // term_{k+1} / term_k = exp((2 z0 - 2k - 1) / 2 s2)
   const double c2 = c * c;
-  const int n = 2 * radius + 2;
+  const int n = 2 * r.radius + 2;
   for (int k = 0; k < n; ++k) {
     const double z = z0 - k;
     g[k] = static_cast<float>(term);
@@ -452,14 +469,14 @@ Derivatives windowSums(const cv::Mat& signal, int x0, int y0, int n, int w,
 // Derivatives at a sub-pixel point (coordinates of `signal`), evaluating the continuous
 // kernels there: exact anywhere, where the filtered images are exact only at pixel centres.
 // Pixels beyond the signal's border repeat the border.
-Derivatives derivativesAt(const cv::Mat& signal, double x, double y, double sigma, int radius) {
+Derivatives derivativesAt(const cv::Mat& signal, double x, double y, const Refinement& r) {
   constexpr int kPadded = 2 * 70 + 8;  // sigma_px up to 20, rounded up to a multiple of 8
   int x0, y0;
-  const int n = 2 * radius + 2;
+  const int n = 2 * r.radius + 2;
   const int width = (n + 7) / 8 * 8;
   alignas(32) float wx[3][kPadded], wy[3][kPadded];
-  axisWeights(x, sigma, radius, width, &x0, wx[0], wx[1], wx[2]);
-  axisWeights(y, sigma, radius, width, &y0, wy[0], wy[1], wy[2]);
+  axisWeights(x, r, width, &x0, wx[0], wx[1], wx[2]);
+  axisWeights(y, r, width, &y0, wy[0], wy[1], wy[2]);
   const float* const px[3] = {wx[0], wx[1], wx[2]};
   const float* const py[3] = {wy[0], wy[1], wy[2]};
   return windowSums(signal, x0, y0, n, width, px, py);
@@ -501,30 +518,26 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const Kernels& k,
   const float anisotropy = static_cast<float>(opt.min_anisotropy);
   const float sigma2 = static_cast<float>(sigma * sigma);
   const float trace_limit = -min_strength * (1.0f - 1.0f / anisotropy);
-  const int refine_radius = refineRadius(sigma);
+  const Refinement refinement(sigma);
   // A centre exactly on a pixel border belongs to both neighbours; rounding must not drop it.
   constexpr double kHalfPixel = 0.5 + 1e-4;  // the refined centre is good to about 1e-5 px
   for (int y = core.y; y < core.y + core.height; ++y) {
     const int ly = y - rect.y;
     const float* pxx = rxx.ptr<float>(ly);
     const float* pyy = ryy.ptr<float>(ly);
-    for (int x = core.x; x < core.x + core.width; ++x) {
-      const int lx = x - rect.x;
-      const float a = pxx[lx], c = pyy[lx];  // the Hessian's diagonal at the pixel
-      // A ridge has lambda <= -min_strength and |other| <= -lambda / anisotropy, so its trace
-      // a + c is at most -min_strength (1 - 1 / anisotropy): most pixels stop here, sqrt-free.
-      if (a + c > trace_limit) continue;
+    // The pixel at lx of this row, whose trace already passed.
+    auto candidate = [&](int lx, float a, float c) {
       const float b = columnAt(f.row_g1, lx, ly, k.g1, k.radius);
       double lambda, other, nx, ny;
-      if (!ridgeDirection(a, b, c, &lambda, &other, &nx, &ny)) continue;
-      if (-lambda < min_strength || std::abs(other) * anisotropy > -lambda) continue;
+      if (!ridgeDirection(a, b, c, &lambda, &other, &nx, &ny)) return;
+      if (-lambda < min_strength || std::abs(other) * anisotropy > -lambda) return;
       const float gx = columnAt(f.row_g1, lx, ly, k.g, k.radius);
       const float gy = columnAt(f.row_g, lx, ly, k.g1, k.radius);
       double t = -(gx * nx + gy * ny) / lambda;
       // Candidates whose first step lands near the pixel; the step is a Taylor estimate, biased
       // by t^3 / sigma^2 (0.2 px at t = 0.7 for a 1 px line), so it is refined by Newton steps
       // on derivatives evaluated exactly at the point reached.
-      if (std::abs(t * nx) > 0.65 || std::abs(t * ny) > 0.65) continue;
+      if (std::abs(t * nx) > 0.65 || std::abs(t * ny) > 0.65) return;
       double cu = lx + t * nx, cv = ly + t * ny;
       Derivatives d{};
       bool ridge = true;
@@ -532,7 +545,7 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const Kernels& k,
       // cubically here (the error after a step of t is about t^3 / sigma^2), so a step below
       // 0.02 px leaves under 1e-5 px and needs no successor.
       for (int iter = 0; iter < 2; ++iter) {
-        d = derivativesAt(signal, cu, cv, sigma, refine_radius);
+        d = derivativesAt(signal, cu, cv, refinement);
         if (!ridgeDirection(d.rxx, d.rxy, d.ryy, &lambda, &other, &nx, &ny)) {
           ridge = false;
           break;
@@ -544,8 +557,8 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const Kernels& k,
         if (std::abs(t) < 0.02 || std::abs(cu - lx) > 0.6 || std::abs(cv - ly) > 0.6) break;
       }
       // Each pixel keeps the centre that falls inside it, so a crossing is found once per pixel.
-      if (!ridge || std::abs(cu - lx) > kHalfPixel || std::abs(cv - ly) > kHalfPixel) continue;
-      if (-lambda < min_strength) continue;
+      if (!ridge || std::abs(cu - lx) > kHalfPixel || std::abs(cv - ly) > kHalfPixel) return;
+      if (-lambda < min_strength) return;
       LinePoint p;
       p.u = static_cast<float>(rect.x + cu);
       p.v = static_cast<float>(rect.y + cv);
@@ -557,6 +570,21 @@ void stegerInRegion(const cv::Mat& signal, const Filtered& f, const Kernels& k,
       p.normal_u = static_cast<float>(nx);
       p.normal_v = static_cast<float>(ny);
       points->push_back(p);
+    };
+    // A ridge has lambda <= -min_strength and |other| <= -lambda / anisotropy, so its trace
+    // a + c is at most -min_strength (1 - 1 / anisotropy): most pixels stop there, four at a
+    // time and sqrt-free.
+    const int x0 = core.x - rect.x, x_end = x0 + core.width;
+    const cv::v_float32x4 limit = cv::v_setall_f32(trace_limit);
+    int lx = x0;
+    for (; lx + 4 <= x_end; lx += 4) {
+      if (cv::v_check_all(cv::v_load(pxx + lx) + cv::v_load(pyy + lx) > limit)) continue;
+      for (int i = lx; i < lx + 4; ++i) {
+        if (!(pxx[i] + pyy[i] > trace_limit)) candidate(i, pxx[i], pyy[i]);
+      }
+    }
+    for (; lx < x_end; ++lx) {
+      if (!(pxx[lx] + pyy[lx] > trace_limit)) candidate(lx, pxx[lx], pyy[lx]);
     }
   }
 }
@@ -713,6 +741,37 @@ std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::S
   return lines;
 }
 
+// Solves the symmetric positive definite 3 x 3 system m x = b by Cholesky's method, as
+// cv::solve(DECOMP_CHOLESKY) does (false for a pivot under the machine epsilon), without its
+// per-call set-up, which cost more than the arithmetic for every centre of every frame.
+bool solveSymmetric3(const double m[3][3], const double b[3], double x[3]) {
+  double l[3][3] = {};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      double s = m[i][j];
+      for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
+      if (i == j) {
+        if (s < std::numeric_limits<double>::epsilon()) return false;
+        l[i][i] = std::sqrt(s);
+      } else {
+        l[i][j] = s / l[j][j];
+      }
+    }
+  }
+  double y[3];
+  for (int i = 0; i < 3; ++i) {
+    double s = b[i];
+    for (int k = 0; k < i; ++k) s -= l[i][k] * y[k];
+    y[i] = s / l[i][i];
+  }
+  for (int i = 2; i >= 0; --i) {
+    double s = y[i];
+    for (int k = i + 1; k < 3; ++k) s -= l[k][i] * x[k];
+    x[i] = s / l[i][i];
+  }
+  return true;
+}
+
 // Smoothing along a curved line moves its ridge towards the centre of curvature by
 // kappa sigma^2 / 2 (the mean of kappa s^2 / 2 over the kernel along the line). kappa is taken
 // from the polyline itself, a parabola fitted to the centres within `reach` px of each, which
@@ -746,10 +805,8 @@ void finishPolylines(double sigma, const StegerOptions& opt, std::vector<LinePol
         }
       }
       if (count < 5) continue;
-      const cv::Matx33d a(m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1],
-                          m[2][2]);
-      cv::Vec3d c;
-      if (!cv::solve(a, cv::Vec3d(b[0], b[1], b[2]), c, cv::DECOMP_CHOLESKY)) continue;
+      double c[3];
+      if (!solveSymmetric3(m, b, c)) continue;
       const double kappa = 2.0 * c[2];  // the centres bend towards +n with this curvature
       corrected[i].u -= static_cast<float>(0.5 * sigma * sigma * kappa * nx);
       corrected[i].v -= static_cast<float>(0.5 * sigma * sigma * kappa * ny);
