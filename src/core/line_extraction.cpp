@@ -124,7 +124,30 @@ inline float pixelSignal(const T* px, int channels, const SignalSource& s) {
 // The contrast signal of 8-bit colour pixels, channels fixed at compile time (see markColour8).
 template <int kLaser, int kOtherA, int kOtherB>
 void contrastRow8(const uint8_t* in, int width, float* out) {
-  for (int x = 0; x < width; ++x, in += 3) {
+  // Sixteen pixels at a time, in the same integers; then the rest one by one.
+  int x = 0;
+  const cv::v_int16x8 full = cv::v_setall_s16(255), saturated = cv::v_setall_s16(510),
+                      zero = cv::v_setzero_s16();
+  const cv::v_float32x4 half = cv::v_setall_f32(0.5f);
+  for (; x + 16 <= width; x += 16, in += 48, out += 16) {
+    cv::v_uint8x16 c[3];
+    cv::v_load_deinterleave(in, c[0], c[1], c[2]);
+    cv::v_uint16x8 laser[2], a[2], b[2];
+    cv::v_expand(c[kLaser], laser[0], laser[1]);
+    cv::v_expand(c[kOtherA], a[0], a[1]);
+    cv::v_expand(c[kOtherB], b[0], b[1]);
+    for (int h = 0; h < 2; ++h) {
+      const cv::v_int16x8 l = cv::v_reinterpret_as_s16(laser[h]);
+      cv::v_int16x8 v = l + l - cv::v_reinterpret_as_s16(a[h]) - cv::v_reinterpret_as_s16(b[h]);
+      v = cv::v_select(l == full, saturated, cv::v_max(v, zero));
+      cv::v_int32x4 lo, hi;
+      cv::v_expand(v, lo, hi);
+      cv::v_store(out + 8 * h, cv::v_cvt_f32(lo) * half);
+      cv::v_store(out + 8 * h + 4, cv::v_cvt_f32(hi) * half);
+    }
+  }
+  width -= x;
+  for (x = 0; x < width; ++x, in += 3) {
     const int v = in[kLaser] == 255 ? 510 : 2 * in[kLaser] - in[kOtherA] - in[kOtherB];
     out[x] = v > 0 ? 0.5f * static_cast<float>(v) : 0.0f;
   }
@@ -614,10 +637,14 @@ class PixelIndex {
 
  private:
   static constexpr int kBlock = 16;
+  // Unsigned: the pixels are inside the frame, and the divisions become shifts.
   size_t blockIndex(int x, int y) const {
-    return static_cast<size_t>(y / kBlock) * blocks_x_ + x / kBlock;
+    return static_cast<size_t>(static_cast<unsigned>(y) / kBlock) * blocks_x_ +
+           static_cast<unsigned>(x) / kBlock;
   }
-  static int offset(int x, int y) { return (y % kBlock) * kBlock + x % kBlock; }
+  static unsigned offset(int x, int y) {
+    return (static_cast<unsigned>(y) % kBlock) * kBlock + static_cast<unsigned>(x) % kBlock;
+  }
   int blocks_x_;
   std::vector<int> block_of_;
   std::vector<int> values_;
@@ -680,6 +707,10 @@ std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::S
   const int radius = static_cast<int>(std::ceil(reach));
   const double min_cos = std::cos(opt.max_link_angle_deg * 3.14159265358979323846 / 180.0);
 
+  // How far a centre may lie from the middle of the pixel it is filed under: half a pixel's
+  // diagonal, and a little for the centres on a pixel border that kHalfPixel keeps.
+  constexpr double kCellReach = 0.75;
+  const double reach_pixel2 = (reach + kCellReach) * (reach + kCellReach);
   auto walk = [&](int start, double dir_u, double dir_v, std::vector<int>* out) {
     int current = start;
     for (;;) {
@@ -689,6 +720,10 @@ std::vector<LinePolyline> link(const std::vector<LinePoint>& points, const cv::S
       const int cx = static_cast<int>(std::lround(p.u)), cy = static_cast<int>(std::lround(p.v));
       for (int y = std::max(0, cy - radius); y <= std::min(size.height - 1, cy + radius); ++y) {
         for (int x = std::max(0, cx - radius); x <= std::min(size.width - 1, cx + radius); ++x) {
+          // A centre lies within kCellReach of its pixel's middle, so a pixel behind us or
+          // beyond reach by more than that holds none that could pass the tests below.
+          const double ou = x - p.u, ov = y - p.v;
+          if (ou * dir_u + ov * dir_v < -kCellReach || ou * ou + ov * ov > reach_pixel2) continue;
           const int q = grid.find(x, y);
           if (q < 0 || used[q]) continue;
           const double wu = points[q].u - p.u, wv = points[q].v - p.v;
@@ -871,34 +906,68 @@ LineDetections detect(const std::function<void(const cv::Rect&, cv::Mat)>& signa
       blocks[best] |= padded;
     }
   }
-  // The blocks stacked into one canvas, so that the filters run once: per call, OpenCV's set-up
+  // The blocks packed into one canvas, so that the filters run once: per call, OpenCV's set-up
   // costs more than small blocks' arithmetic. Each core is a margin away from its block's edges,
-  // so nothing leaks between blocks.
-  int width = 0, height = 0;
-  for (const cv::Rect& b : blocks) {
-    width = std::max(width, b.width);
-    height += b.height;
+  // so nothing leaks between blocks side by side. They go tallest first, left to right, in
+  // shelves: stacked one under another, the narrower ones' rows were padded to the widest and
+  // filtered too (a quarter of the canvas, for a diagonal line). The shelves' width is the one
+  // of a few multiples of the widest block's that gives the smallest canvas.
+  std::vector<int> tallest_first(blocks.size());
+  for (size_t b = 0; b < blocks.size(); ++b) tallest_first[b] = static_cast<int>(b);
+  std::stable_sort(tallest_first.begin(), tallest_first.end(),
+                   [&](int a, int b) { return blocks[a].height > blocks[b].height; });
+  int widest = 0;
+  for (const cv::Rect& b : blocks) widest = std::max(widest, b.width);
+  std::vector<cv::Rect> places(blocks.size());
+  std::vector<cv::Rect> gaps;  // canvas no block covers
+  // Places the blocks in shelves `width` wide; the canvas's height.
+  auto pack = [&](int width) {
+    places.assign(blocks.size(), cv::Rect());
+    gaps.clear();
+    int shelf_y = 0, shelf_height = 0, x = 0;
+    for (const int b : tallest_first) {
+      const cv::Rect& r = blocks[b];
+      if (x + r.width > width) {
+        gaps.emplace_back(x, shelf_y, width - x, shelf_height);
+        shelf_y += shelf_height;
+        shelf_height = 0;
+        x = 0;
+      }
+      if (shelf_height == 0) shelf_height = r.height;  // the shelf's first block is its tallest
+      places[b] = cv::Rect(x, shelf_y, r.width, r.height);
+      gaps.emplace_back(x, shelf_y + r.height, r.width, shelf_height - r.height);
+      x += r.width;
+    }
+    gaps.emplace_back(x, shelf_y, width - x, shelf_height);
+    return shelf_y + shelf_height;
+  };
+  int width = widest;
+  long best_area = -1;
+  for (int m = 1; m <= 4; ++m) {
+    const long area = static_cast<long>(pack(m * widest)) * m * widest;
+    if (best_area < 0 || area < best_area) {
+      best_area = area;
+      width = m * widest;
+    }
   }
+  const int height = pack(width);
   std::vector<LinePoint> points;
   if (!blocks.empty()) {
     cv::Mat canvas = scratchView(&detectScratch().canvas, height, width);
-    std::vector<cv::Rect> places;
-    int y = 0;
-    for (const cv::Rect& r : blocks) {
-      places.emplace_back(0, y, r.width, r.height);
-      // Zeros right of a narrower block, as a fresh canvas would hold (the filters read them).
-      canvas(cv::Rect(r.width, y, width - r.width, r.height)).setTo(0.0f);
+    // Zeros where no block is, as a fresh canvas would hold (the filters read them).
+    for (const cv::Rect& gap : gaps) canvas(gap).setTo(0.0f);
+    for (size_t b = 0; b < blocks.size(); ++b) {
+      const cv::Rect& r = blocks[b];
       const cv::Rect inside = r & frame;
       if (inside == r) {
-        signal_into(inside, canvas(places.back()));
+        signal_into(inside, canvas(places[b]));
       } else {
         cv::Mat signal(inside.size(), CV_32F);
         signal_into(inside, signal);
-        cv::copyMakeBorder(signal, canvas(places.back()), inside.y - r.y,
+        cv::copyMakeBorder(signal, canvas(places[b]), inside.y - r.y,
                            r.br().y - inside.br().y, inside.x - r.x, r.br().x - inside.br().x,
                            cv::BORDER_REPLICATE);
       }
-      y += r.height;
     }
     const Filtered f = filterAll(canvas, k);
     for (size_t i = 0; i < regions.size(); ++i) {
