@@ -342,8 +342,8 @@ struct Filtered {
 // until a freed block of that size raises its threshold), which doubled the extraction's time.
 // Canvases larger than kMaxKeptPixels (a full frame's baseline) are allocated per call instead.
 struct DetectScratch {
-  static constexpr long kMaxKeptPixels = 1 << 20;
-  cv::Mat canvas, row_g, row_g1, row_g2, rxx, ryy;
+  static constexpr size_t kMaxKeptPixels = 1 << 20;
+  std::vector<float> canvas, row_g, row_g1, row_g2, rxx, ryy;
 };
 
 DetectScratch& detectScratch() {
@@ -351,16 +351,14 @@ DetectScratch& detectScratch() {
   return scratch;
 }
 
-// A rows x cols CV_32F view of `buffer`, which grows to hold it; a fresh matrix when the view
-// would be larger than the scratch keeps.
-cv::Mat scratchView(cv::Mat* buffer, int rows, int cols) {
-  if (static_cast<long>(rows) * cols > DetectScratch::kMaxKeptPixels) {
-    return cv::Mat(rows, cols, CV_32F);
-  }
-  if (buffer->rows < rows || buffer->cols < cols) {
-    buffer->create(std::max(rows, buffer->rows), std::max(cols, buffer->cols), CV_32F);
-  }
-  return (*buffer)(cv::Rect(0, 0, cols, rows));
+// A continuous rows x cols CV_32F matrix over `buffer`, which grows to hold it (rows packed
+// tightly, whatever size came before); a matrix of its own when it would be larger than the
+// scratch keeps.
+cv::Mat scratchView(std::vector<float>* buffer, int rows, int cols) {
+  const size_t n = static_cast<size_t>(rows) * static_cast<size_t>(cols);
+  if (n > DetectScratch::kMaxKeptPixels) return cv::Mat(rows, cols, CV_32F);
+  if (buffer->size() < n) buffer->resize(n);
+  return cv::Mat(rows, cols, CV_32F, buffer->data());
 }
 
 Filtered filterAll(const cv::Mat& signal, const Kernels& k) {
@@ -373,8 +371,7 @@ Filtered filterAll(const cv::Mat& signal, const Kernels& k) {
   }
   const cv::Mat kt_g = k.g.t(), kt_g1 = k.g1.t(), kt_g2 = k.g2.t();
   const cv::Point anchor(-1, -1);
-  // Isolated: the canvas may be a view of a larger buffer, whose other pixels are not its.
-  const int border = cv::BORDER_REPLICATE | cv::BORDER_ISOLATED;
+  const int border = cv::BORDER_REPLICATE;
   cv::filter2D(signal, f.row_g, CV_32F, kt_g, anchor, 0, border);
   cv::filter2D(signal, f.row_g1, CV_32F, kt_g1, anchor, 0, border);
   cv::filter2D(signal, f.row_g2, CV_32F, kt_g2, anchor, 0, border);
