@@ -115,7 +115,7 @@ target_compile_definitions(optimize_trajectory PRIVATE SCANNER_SOURCE_DIR="${PRO
 foreach(tool render_frame sim_benchmark bench_extraction bench_line_accuracy extract_lines
     in_water_pinhole bench_pipeline bench_growth reconstruct_turntable
     scan_eval compare_to_reference register_scans scene_mesh calibrate_camera calibrate_port calibrate_lasers
-    calibrate_axis calibration_merge render_calibration_views)
+    calibrate_axis calibration_merge render_calibration_views convert_cloud)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} scanner_sim)
   target_compile_definitions(${tool} PRIVATE SCANNER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -128,7 +128,7 @@ install(TARGETS scanner_core scanner_sim scanner_devices scanner_ros scanner_sim
   line_extractor_node triangulator_node accumulator_node scan_recorder reconstruct_bag images_to_bag
   calibration_collector_node trigger_sync laser_controller joint_driver
   render_frame sim_benchmark render_calibration_views
-  bench_extraction extract_lines scan_eval compare_to_reference register_scans scene_mesh
+  bench_extraction extract_lines scan_eval compare_to_reference register_scans scene_mesh convert_cloud
   optimize_trajectory
   calibrate_camera calibrate_port calibrate_lasers calibrate_axis calibration_merge
   reconstruct_turntable firmware_emulator
@@ -170,14 +170,16 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_core PRIVATE ${SCANNER_TEST_DEFS})
   # The residuals' tests read the core's internal header.
   target_include_directories(test_core PRIVATE src/core)
-  # The extract_lines, compare_to_reference, register_scans and scene_mesh tools are tested end to end by
+  # The extract_lines, compare_to_reference, register_scans, scene_mesh and convert_cloud tools are tested end to end by
   # running them; test_core still links the core only.
-  add_dependencies(test_core extract_lines compare_to_reference register_scans scene_mesh)
+  add_dependencies(test_core extract_lines compare_to_reference register_scans scene_mesh
+    convert_cloud)
   target_compile_definitions(test_core PRIVATE
     SCANNER_EXTRACT_LINES="$<TARGET_FILE:extract_lines>"
     SCANNER_COMPARE_TO_REFERENCE="$<TARGET_FILE:compare_to_reference>"
     SCANNER_REGISTER_SCANS="$<TARGET_FILE:register_scans>"
-    SCANNER_SCENE_MESH="$<TARGET_FILE:scene_mesh>")
+    SCANNER_SCENE_MESH="$<TARGET_FILE:scene_mesh>"
+    SCANNER_CONVERT_CLOUD="$<TARGET_FILE:convert_cloud>")
 
   # The firmware's logic against a fake board; links the firmware library only.
   catkin_add_gtest(test_firmware firmware/test/test_firmware.cpp)

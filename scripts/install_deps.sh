@@ -21,6 +21,8 @@ PACKAGES=(
   libyaml-cpp-dev libgtest-dev googletest liblz4-dev libbz2-dev
   # headless display and screenshots for rviz and rendered frames
   xvfb x11-apps imagemagick
+  # a venv for the PyPI packages tests read files with (scripts/python_deps.sh)
+  python3-venv python3-pip
 )
 
 missing=()

@@ -6,6 +6,7 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/workspace.sh"
 
 bash "$repo/scripts/install_deps.sh"
+bash "$repo/scripts/python_deps.sh"
 build_start=$(date +%s)
 "$repo/scripts/build.sh" --tests "$ws"
 echo "test.sh: the build took $(( $(date +%s) - build_start )) s"

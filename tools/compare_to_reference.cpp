@@ -31,6 +31,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_comparison.h"
 #include "scanner/core/cloud_render.h"
 #include "scanner/core/geometry.h"
@@ -279,6 +280,18 @@ int main(int argc, char** argv) {
                               "max-gap-m", "max-distance-m", "report", "picture", "view-right",
                               "view-up", "histogram"});
   const std::string cloud_path = args.get("cloud");
+  // The distance map is a coloured PLY (a distance and a colour per point): another name would
+  // get PLY bytes under it.
+  bool map_is_ply = true;
+  try {
+    map_is_ply = !args.has("output") || cloudFormatFor(args.get("output")) == CloudFormat::kPly;
+  } catch (const std::invalid_argument&) {
+    map_is_ply = false;
+  }
+  if (!map_is_ply) {
+    args.fail("--output " + args.get("output") +
+              ": the distance map is written as a coloured PLY; end the name with .ply");
+  }
   const std::vector<std::string> refs = args.all("reference");
   const std::vector<std::string> poses = args.all("reference-pose");
   const std::string align = args.get("align", "icp");

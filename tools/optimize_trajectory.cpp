@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_filters.h"
 #include "scanner/core/files.h"
 #include "scanner/core/geometry.h"
@@ -41,7 +42,7 @@ const char* const kUsage =
     "  --cloud FILE          a mobile scan's cloud (its .frames.csv and .trajectory.csv beside)\n"
     "  --bag FILE            or its bag: rebuilt first (reconstruct_bag), from the navigation\n"
     "                        and the mount it recorded\n"
-    "  --output FILE         the corrected cloud (PLY; PCD, frames and trajectory beside it)\n"
+    "  --output FILE         the corrected cloud (.ply, .las or .pcd; PCD, frames and trajectory beside it)\n"
     "  --mount FILE          the mount the scan was placed with (default: a bag's recorded\n"
     "                        one, else config/mounts/towing_carriage.yaml)\n"
     "  --report FILE         also the report as JSON\n"
@@ -153,7 +154,7 @@ int main(int argc, char** argv) {
     }
     if (args.has("true-path")) true_path = loadPoses(args.get("true-path"));
     if (args.has("true-mount")) true_mount = loadMount(args.get("true-mount"));
-    prepareOutputFile(output, "the corrected cloud");
+    prepareCloudOutput(output, "the corrected cloud");
   } catch (const std::exception& e) {
     std::cerr << "optimize_trajectory: " << e.what() << "\n";
     return 2;

@@ -11,6 +11,7 @@
 #include <opencv2/core/utility.hpp>
 #include <ros/time.h>
 
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_filters.h"
 #include "scanner/core/scan_frames.h"
 #include "scanner/core/yaml_strict.h"
@@ -20,10 +21,11 @@
 namespace {
 
 const char* kUsage =
-    "usage: reconstruct_bag BAG -o FILE.ply [--calibration FILE] [--threads N]\n"
+    "usage: reconstruct_bag BAG -o FILE.{ply,las,pcd} [--calibration FILE] [--threads N]\n"
     "         [--set STAGE.KEY=VALUE ...] [--settings STAGE=FILE.yaml ...]\n"
     "         [--revolutions R] [--coded-config FILE] [--mount FILE]\n"
-    "  Rebuilds the cloud of a scan from its bag: FILE.ply and FILE.pcd. Each stage starts from\n"
+    "  Rebuilds the cloud of a scan from its bag: FILE in the format its extension names, and\n"
+    "  FILE.pcd beside it. Each stage starts from\n"
     "  the settings the scan recorded (the defaults for a bag recorded before they were), and\n"
     "  any of them may be overridden; what differs from the recording is printed.\n"
     "  STAGE: line_extractor, triangulator or accumulator; KEY: the node's parameter name\n"
@@ -69,6 +71,8 @@ int main(int argc, char** argv) {
   options.mount_path = args.get("mount", "");
   options.threads = args.integer("threads", options.threads, 1, 64);
   try {
+    // Before the bag is read: a name the cloud cannot be written under says so at once.
+    prepareCloudOutput(output, "the cloud");
     if (args.has("coded-config")) {
       const std::string file = args.get("coded-config");
       options.line_extractor.push_back({readTextFile(file, "coded line extractor file"), file});

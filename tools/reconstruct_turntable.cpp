@@ -17,6 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_render.h"
 #include "scanner/core/line_extraction_config.h"
 #include "scanner/core/turntable.h"
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
                         "min-height-mm", "max-height-mm", "image-step", "render", "overlays",
                         "overlay-step"});
   try {
+    prepareCloudOutput(args.get("output"), "the cloud");
     const CameraModel camera = tools::loadCameraModel(args.get("camera"), "");
     const CalibrationParts laser_part = loadCalibrationParts(args.get("lasers"));
     const int laser_id = args.integer("laser-id", 0, 0, 1 << 20);
@@ -232,7 +234,7 @@ int main(int argc, char** argv) {
     std::vector<int> view_of_point;
     const std::vector<ScanPoint> cloud =
         placeTurntableViews(axis, views, sign, volume, &view_of_point);
-    savePly(args.get("output"), cloud);
+    saveCloud(args.get("output"), cloud);
     report << views.size() << " photos, " << cloud.size() << " points in the volume; wrote "
            << args.get("output") << "\n";
 

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/geometry.h"
 #include "scanner/core/scan_files.h"
 #include "scanner/core/scan_registration.h"
@@ -34,7 +35,8 @@ const char* const kUsage =
     "                       placed from their features\n"
     "  --fixed NAME         the scan that stays where it is (default: the first)\n"
     "  --poses-out FILE     the registered poses (POSES.yaml)\n"
-    "  --cloud-out FILE     the registered scans merged (PLY; each point keeps its scan index)\n"
+    "  --cloud-out FILE     the registered scans merged (.ply, .las or .pcd; each point keeps its\n"
+    "                       scan index: PLY's scan, LAS's point source id, PCD's laser_id)\n"
     "  --report FILE        the report as text in FILE too\n"
     "  --max-offset-m M     how far the starting poses may put a point from where it belongs\n"
     "                       (default: a tenth of the scans' size)\n"
@@ -86,6 +88,7 @@ int main(int argc, char** argv) {
   std::vector<RegistrationScan> scans;
   RegistrationOptions options;
   try {
+    if (args.has("cloud-out")) prepareCloudOutput(args.get("cloud-out"), "the merged cloud");
     std::map<std::string, size_t> index;
     for (const std::string& path : paths) {
       const std::string name = baseName(path);
@@ -192,7 +195,20 @@ int main(int argc, char** argv) {
           which.push_back(static_cast<int32_t>(i));
         }
       }
-      saveMergedPly(args.get("cloud-out"), points, which);
+      // PLY: x y z and the scan's index; LAS and PCD: the index as the point source (laser_id).
+      const std::string cloud_out = args.get("cloud-out");
+      if (cloudFormatFor(cloud_out) == CloudFormat::kPly) {
+        saveMergedPly(cloud_out, points, which);
+      } else {
+        std::vector<ScanPoint> merged(points.size());
+        for (size_t k = 0; k < points.size(); ++k) {
+          merged[k].x = static_cast<float>(points[k].x());
+          merged[k].y = static_cast<float>(points[k].y());
+          merged[k].z = static_cast<float>(points[k].z());
+          merged[k].laser_id = which[k];
+        }
+        saveCloud(cloud_out, merged);
+      }
     }
     if (args.has("report")) {
       std::ofstream report(args.get("report"));

@@ -3,6 +3,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_filters.h"
 #include "scanner/core/files.h"
 #include "scanner/core/scan_cloud.h"
@@ -16,21 +17,21 @@ std::string pcdPathFor(const std::string& ply_path) {
   return p.string();
 }
 
-std::string saveScanCloud(const std::string& ply_path, std::vector<ScanPoint> points,
+std::string saveScanCloud(const std::string& path, std::vector<ScanPoint> points,
                           const std::vector<PlacedFrame>& frames,
                           const OutlierFilterOptions& outliers, bool pcd, size_t* saved) {
-  prepareOutputFile(ply_path, "the cloud");
+  prepareCloudOutput(path, "the cloud");
   size_t removed = 0;
   if (outliers.mean_k > 0) points = removeStatisticalOutliers(points, outliers, &removed);
-  savePly(ply_path, points);
+  saveCloud(path, points);
   std::ostringstream m;
-  m << "saved " << points.size() << " points to " << ply_path;
-  if (pcd) {
-    savePcd(pcdPathFor(ply_path), points);
-    m << " and " << pcdPathFor(ply_path);
+  m << "saved " << points.size() << " points to " << path;
+  if (pcd && cloudFormatFor(path) != CloudFormat::kPcd) {
+    savePcd(pcdPathFor(path), points);
+    m << " and " << pcdPathFor(path);
   }
-  const std::string frames_path = framesPathFor(ply_path);
-  saveFrames(frames_path, frames, std::filesystem::path(ply_path).filename().string());
+  const std::string frames_path = framesPathFor(path);
+  saveFrames(frames_path, frames, std::filesystem::path(path).filename().string());
   m << ", their " << frames.size() << " frames to " << frames_path;
   if (outliers.mean_k > 0) m << " (" << removed << " statistical outliers removed)";
   if (saved) *saved = points.size();

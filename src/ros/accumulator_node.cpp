@@ -12,6 +12,7 @@
 #include <std_msgs/String.h>
 
 #include "scanner/ScanProgress.h"
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/files.h"
 #include "scanner/core/scan_frames.h"
 #include "scanner/core/vehicle_mount.h"
@@ -66,7 +67,7 @@ AccumulatorNodeOptions readAccumulatorNodeOptions(const ros::NodeHandle& private
     }
   }
   // Before the scan starts, so that a scan never finds out at its end where it cannot save.
-  if (!o.output.empty()) prepareOutputFile(o.output, "the cloud");
+  if (!o.output.empty()) prepareCloudOutput(o.output, "the cloud");
   o.calibration = loadCalibrationSource(o.calibration_path);
   return o;
 }

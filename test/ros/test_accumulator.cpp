@@ -14,6 +14,8 @@
 #include <sensor_msgs/PointCloud2.h>
 
 #include "scanner/SaveCloud.h"
+#include "scanner/core/cloud_files.h"
+#include "scanner/core/las_file.h"
 #include "scanner/ScanProgress.h"
 #include "scanner/core/calibration.h"
 #include "scanner/core/geometry.h"
@@ -138,6 +140,27 @@ TEST_F(AccumulatorNodeTest, PlacesFramesCountsBadOnesAndSavesOnSigint) {
     EXPECT_NEAR((Point3(saved[i].x, saved[i].y, saved[i].z) - truth[i]).norm(), 0.0, 2e-6) << i;
     EXPECT_EQ(saved[i].laser_id, 0);
   }
+  // The name's extension says the format: LAS 1.4 here, the same points to its 0.1 mm.
+  SaveCloud las;
+  las.request.path = output_ + ".service.las";
+  ASSERT_TRUE(save.call(las));
+  ASSERT_TRUE(las.response.success) << las.response.message;
+  EXPECT_EQ(readLasHeader(las.request.path).points, 19u);
+  const auto from_las = loadCloud(las.request.path);
+  ASSERT_EQ(from_las.size(), truth.size());
+  for (size_t i = 0; i < truth.size(); ++i) {
+    EXPECT_NEAR((Point3(from_las[i].x, from_las[i].y, from_las[i].z) - truth[i]).norm(), 0.0,
+                0.5e-4 * std::sqrt(3.0) + 1e-6) << i;
+    EXPECT_EQ(from_las[i].time, saved[i].time) << i;
+  }
+  // A name it cannot write is refused, with the ones it can, and nothing is written.
+  SaveCloud unknown;
+  unknown.request.path = output_ + ".service.xyz";
+  ASSERT_TRUE(save.call(unknown));
+  EXPECT_FALSE(unknown.response.success);
+  EXPECT_NE(unknown.response.message.find(".las"), std::string::npos) << unknown.response.message;
+  struct stat none;
+  EXPECT_NE(stat(unknown.request.path.c_str(), &none), 0);
   SaveCloud nowhere;
   nowhere.request.path = "/dev/null/x.ply";  // under a file: no folder can be made
   ASSERT_TRUE(save.call(nowhere));

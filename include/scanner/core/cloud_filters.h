@@ -25,14 +25,16 @@ std::vector<ScanPoint> removeStatisticalOutliers(const std::vector<ScanPoint>& p
 struct PlacedFrame;
 
 // A scan's cloud as the accumulator node and the offline reconstruction save it: the outliers
-// removed (options.mean_k > 0), binary PLY at ply_path and, with pcd, PCD beside it, and the
-// frames that made it in the frames file beside them (scan_frames.h), the folder made first.
-// Returns what it did, for the log ("saved N points to A and B, their F frames to C (M
-// statistical outliers removed)"). Throws std::runtime_error naming the file and the reason.
-std::string saveScanCloud(const std::string& ply_path, std::vector<ScanPoint> points,
+// removed (options.mean_k > 0), at `path` in the format its extension says (.ply, .pcd or .las:
+// cloud_files.h) and, with pcd, a PCD beside it (unless it is one), and the frames that made it
+// in the frames file beside them (scan_frames.h), the folder made first. Returns what it did, for
+// the log ("saved N points to A and B, their F frames to C (M statistical outliers removed)").
+// Throws std::invalid_argument for an extension it cannot write (before writing anything), or
+// std::runtime_error naming the file and the reason.
+std::string saveScanCloud(const std::string& path, std::vector<ScanPoint> points,
                           const std::vector<PlacedFrame>& frames,
                           const OutlierFilterOptions& outliers, bool pcd, size_t* saved = nullptr);
-// The PCD beside a PLY: the same name ending .pcd.
-std::string pcdPathFor(const std::string& ply_path);
+// The PCD beside a cloud file: the same name ending .pcd.
+std::string pcdPathFor(const std::string& path);
 
 }  // namespace scanner
