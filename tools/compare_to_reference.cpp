@@ -31,10 +31,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_comparison.h"
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_render.h"
 #include "scanner/core/geometry.h"
+#include "scanner/core/las_file.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/scan_files.h"
 #include "scanner/core/scan_frames.h"
@@ -87,6 +88,7 @@ std::vector<scanner::ScanPoint> loadCloud(const std::string& path, const char* w
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".ply") return scanner::loadPly(path);
+  if (ext == ".las") return scanner::loadLas(path);
   std::vector<scanner::ScanPoint> out;
   for (const scanner::Point3& p : scanner::loadScanFile(path).points) {
     scanner::ScanPoint q;

@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
       scan.path = std::move(r.path);
       scan.vehicle_T_base = r.vehicle_T_base;
     } else {
-      scan.points = loadPly(cloud_path);
+      scan.points = loadCloud(cloud_path);
       scan.frames = loadFrames(framesPathFor(cloud_path));
       try {
         scan.path = loadPoses(trajectoryPathFor(cloud_path));

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "scanner/core/cloud_files.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/scan_frames.h"
 #include "scanner/core/trajectory_optimization.h"
@@ -149,7 +150,7 @@ int main(int argc, char** argv) {
                        "'; give the PLY the accumulator saved with --cloud");
     }
     try {
-      cloud = loadPly(args.cloud);
+      cloud = loadCloud(args.cloud);
     } catch (const std::runtime_error& e) {
       throw InputError(std::string(e.what()) +
                        "; --cloud needs a PLY with float or double x y z vertices");

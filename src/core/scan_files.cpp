@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "scanner/core/geometry.h"
+#include "scanner/core/las_file.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/yaml_strict.h"
 
@@ -123,11 +124,21 @@ ScanFile loadScanFile(const std::string& path) {
   } else if (ext == ".pcd") {
     f.format = "PCD";
     f.points = loadPcdPoints(path, &f.dropped);
+  } else if (ext == ".las") {
+    f.format = "LAS";
+    for (const ScanPoint& p : loadLas(path)) {
+      const Point3 q(p.x, p.y, p.z);
+      if (q.allFinite()) {
+        f.points.push_back(q);
+      } else {
+        ++f.dropped;
+      }
+    }
   } else if (ext == ".3d") {
     f = load3dtk(path);
   } else {
     throw std::runtime_error("scan '" + path + "': unknown extension '" + ext +
-                             "'; give a .ply, .pcd or 3DTK .3d scan");
+                             "'; give a .ply, .pcd, .las or 3DTK .3d scan");
   }
   return f;
 }

@@ -15,6 +15,7 @@
 #include "scanner/core/cloud_files.h"
 #include "scanner/core/cloud_filters.h"
 #include "scanner/core/las_file.h"
+#include "scanner/core/scan_files.h"
 #include "scanner/core/scan_frames.h"
 #include "../support/real_data.h"
 #include "../support/tool_run.h"
@@ -175,6 +176,20 @@ TEST_F(CloudFiles, RealCloudsConvertedToLasReadTheSameInLaspy) {
                         std::abs(double{ply[i].z} - original[i].z)});
     }
     EXPECT_LE(worst, 0.5e-4 + 1e-6);
+  }
+}
+
+// The tools that take others' scans (register_scans, compare_to_reference) read LAS as well.
+TEST_F(CloudFiles, ALasScanIsReadWhereverAPlyOrPcdIs) {
+  SCANNER_NEEDS_REAL_DATA(realData("pcl_bunny"));
+  const std::string bunny = realData("pcl_bunny") + "/bun4.pcd";
+  std::string out;
+  ASSERT_EQ(run(bunny + " " + path("bun4.las"), &out), 0) << out;
+  const ScanFile pcd = loadScanFile(bunny), las = loadScanFile(path("bun4.las"));
+  EXPECT_EQ(las.format, "LAS");
+  ASSERT_EQ(las.points.size(), pcd.points.size());
+  for (size_t i = 0; i < las.points.size(); ++i) {
+    EXPECT_LE((las.points[i] - pcd.points[i]).cwiseAbs().maxCoeff(), 0.5e-4 + 1e-6) << i;
   }
 }
 

@@ -18,10 +18,10 @@ struct ScanFile {
   // A pose the file carries (a 3DTK `.pose` beside a `.3d`): world_T_scan, metres.
   std::optional<Rigid3> own_pose;
   size_t dropped = 0;          // points left out: not finite, 3DTK's no-returns or clipping
-  std::string format;          // "PLY", "PCD", "3DTK"
+  std::string format;          // "PLY", "PCD", "LAS", "3DTK"
 };
 
-// By the extension (.ply, .pcd, .3d). Throws std::runtime_error naming the path and what is wrong
+// By the extension (.ply, .pcd, .las, .3d). Throws std::runtime_error naming the path and what is wrong
 // (not a cloud, unreadable, an unknown extension).
 ScanFile loadScanFile(const std::string& path);
 
