@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,8 @@
 #include <ros/time.h>
 
 #include "scanner/core/calibration.h"
+#include "scanner/core/cloud_files.h"
+#include "scanner/core/las_file.h"
 #include "scanner/core/scan_cloud.h"
 #include "scanner/core/stage_settings.h"
 #include "scanner/ros/recorded_scan.h"
@@ -90,9 +93,9 @@ class ScanLifecycle : public ::testing::Test {
     // Its replay on the same master, whose parameter server still holds the scan's.
     replay_ = test_support::runTimed(env_ + kLaunch + "offline_reconstruct.launch bag:=" + bag_ +
                                      " output:=" + dir_ + "/replay.ply");
-    // And a scan after the replay, whose parameters are still there too.
+    // And a scan after the replay, whose parameters are still there too, saved as LAS.
     again_ = test_support::runTimed(env_ + kLaunch + "rotate_scan.launch rviz:=false "
-                                    "revolutions:=0.02 output:=" + dir_ + "/again.ply");
+                                    "revolutions:=0.02 output:=" + dir_ + "/again.las");
   }
   static void TearDownTestSuite() {
     delete master_;
@@ -181,9 +184,53 @@ TEST_F(ScanLifecycle, TheReplayOnTheSameMasterGivesTheLiveCloud) {
   }
 }
 
+// output:=scan.las writes LAS 1.4 (and the PCD beside it), the same points to its 0.1 mm.
 TEST_F(ScanLifecycle, AScanAfterTheReplayOnTheSameMasterRuns) {
   expectCleanEnd(again_, "rotate_scan.launch after offline_reconstruct.launch");
-  EXPECT_GT(loadPly(dir_ + "/again.ply").size(), 1000u) << again_.tail();
+  const LasHeader h = readLasHeader(dir_ + "/again.las");
+  EXPECT_EQ(h.version_minor, 4);
+  EXPECT_EQ(h.point_format, 6);
+  const std::vector<ScanPoint> las = loadCloud(dir_ + "/again.las");
+  const std::vector<ScanPoint> pcd = loadCloud(dir_ + "/again.pcd");
+  EXPECT_GT(las.size(), 1000u) << again_.tail();
+  EXPECT_EQ(h.points, las.size());
+  ASSERT_EQ(las.size(), pcd.size());
+  for (size_t i = 0; i < las.size(); i += 97) {
+    EXPECT_NEAR(las[i].x, pcd[i].x, 0.5e-4 + 1e-6) << i;
+    EXPECT_NEAR(las[i].z, pcd[i].z, 0.5e-4 + 1e-6) << i;
+    EXPECT_EQ(las[i].time, pcd[i].time) << i;
+    EXPECT_EQ(las[i].laser_id, pcd[i].laser_id) << i;
+  }
+}
+
+// A cloud name the tools cannot write stops the scan at start-up, naming the ones they can; so
+// does reconstruct_bag, before it reads the bag. -o scan.las gives the live cloud's points.
+TEST_F(ScanLifecycle, ACloudNameOfNoFormatStopsTheScanAndTheRebuildAtOnce) {
+  const std::string out = launch("rotate_scan.launch rviz:=false output:=" + dir_ + "/scan.xyz");
+  EXPECT_NE(out.find("'.xyz' is not a format the scanner writes; end the name with .ply"),
+            std::string::npos)
+      << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
+  EXPECT_NE(out.find("all processes on machine have died"), std::string::npos)
+      << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
+  EXPECT_FALSE(exists(dir_ + "/scan.xyz"));
+  int status = 0;
+  std::string said = reconstruct(bag_ + " -o " + dir_ + "/offline.xyz", &status);
+  EXPECT_EQ(status, 2) << said;
+  EXPECT_NE(said.find(".las (LAS 1.4)"), std::string::npos) << said;
+  EXPECT_EQ(said.find("points from"), std::string::npos) << said;  // the bag was not read
+  said = reconstruct(bag_ + " -o " + dir_ + "/offline.las", &status);
+  ASSERT_EQ(status, 0) << said;
+  const std::vector<ScanPoint> las = loadCloud(dir_ + "/offline.las"),
+                               live = loadPly(dir_ + "/live.ply");
+  ASSERT_EQ(las.size(), live.size());
+  double worst = 0;
+  for (size_t i = 0; i < las.size(); ++i) {
+    worst = std::max({worst, std::abs(double{las[i].x} - live[i].x),
+                      std::abs(double{las[i].y} - live[i].y),
+                      std::abs(double{las[i].z} - live[i].z)});
+    ASSERT_EQ(las[i].time, live[i].time) << i;
+  }
+  EXPECT_LE(worst, 0.5e-4 + 1e-6);
 }
 
 TEST_F(ScanLifecycle, ReconstructBagGivesTheLiveCloudBitForBit) {
