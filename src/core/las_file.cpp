@@ -78,7 +78,9 @@ void saveLas(const std::string& path, const std::vector<ScanPoint>& points) {
     }
   }
   // The stored coordinates, and the header's bounds from them (what a reader gets back).
-  auto stored = [&](double v, int k) { return static_cast<int32_t>(std::lround((v - offset[k]) / kScale)); };
+  auto stored = [&](double v, int k) {
+    return static_cast<int32_t>(std::lround((v - offset[k]) / kScale));
+  };
   std::array<int32_t, 3> qlo{0, 0, 0}, qhi{0, 0, 0};
   for (size_t i = 0; i < points.size(); ++i) {
     const double xyz[3] = {points[i].x, points[i].y, points[i].z};

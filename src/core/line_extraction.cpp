@@ -404,12 +404,10 @@ struct Derivatives {
 // once per frame rather than at every point.
 struct Refinement {
   explicit Refinement(double sigma_px)
-      : sigma(sigma_px),
-        radius(refineRadius(sigma_px)),
+      : radius(refineRadius(sigma_px)),
         inv_s2(1.0 / (sigma_px * sigma_px)),
         c(std::exp(-0.5 * inv_s2)),
         norm(std::sqrt(2.0 * 3.14159265358979323846) * sigma_px) {}
-  double sigma;
   int radius;     // half-width of the window, px
   double inv_s2;  // 1 / sigma^2
   double c;       // exp(-1 / (2 sigma^2))

@@ -97,7 +97,9 @@ std::vector<ScanPoint> loadPcdScanPoints(const std::string& path) {
   for (size_t i = 0; i < n; ++i) {
     const uint8_t* r = blob.data.data() + i * blob.point_step;
     double v[7];
-    for (int k = 0; k < 7; ++k) v[k] = offset[k] < 0 ? std::nan("") : fieldValue(r + offset[k], type[k]);
+    for (int k = 0; k < 7; ++k) {
+      v[k] = offset[k] < 0 ? std::nan("") : fieldValue(r + offset[k], type[k]);
+    }
     ScanPoint& p = points[i];
     p.x = static_cast<float>(v[0]);
     p.y = static_cast<float>(v[1]);

@@ -111,9 +111,9 @@ ScanFile loadScanFile(const std::string& path) {
   }
   const std::string ext = lowerExtension(path);
   ScanFile f;
-  if (ext == ".ply") {
-    f.format = "PLY";
-    for (const ScanPoint& p : loadPly(path)) {
+  // The finite points of a cloud; the others counted as dropped.
+  auto keepFinite = [&f](const std::vector<ScanPoint>& cloud) {
+    for (const ScanPoint& p : cloud) {
       const Point3 q(p.x, p.y, p.z);
       if (q.allFinite()) {
         f.points.push_back(q);
@@ -121,19 +121,16 @@ ScanFile loadScanFile(const std::string& path) {
         ++f.dropped;
       }
     }
+  };
+  if (ext == ".ply") {
+    f.format = "PLY";
+    keepFinite(loadPly(path));
   } else if (ext == ".pcd") {
     f.format = "PCD";
     f.points = loadPcdPoints(path, &f.dropped);
   } else if (ext == ".las") {
     f.format = "LAS";
-    for (const ScanPoint& p : loadLas(path)) {
-      const Point3 q(p.x, p.y, p.z);
-      if (q.allFinite()) {
-        f.points.push_back(q);
-      } else {
-        ++f.dropped;
-      }
-    }
+    keepFinite(loadLas(path));
   } else if (ext == ".3d") {
     f = load3dtk(path);
   } else {

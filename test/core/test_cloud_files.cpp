@@ -17,6 +17,7 @@
 #include "scanner/core/las_file.h"
 #include "scanner/core/scan_files.h"
 #include "scanner/core/scan_frames.h"
+#include "../support/cloud_agreement.h"
 #include "../support/real_data.h"
 #include "../support/tool_run.h"
 
@@ -167,15 +168,8 @@ TEST_F(CloudFiles, RealCloudsConvertedToLasReadTheSameInLaspy) {
     expectLaspyAgrees(path("real.las"), original);
     // And back: LAS to PLY keeps the points to the LAS file's precision.
     ASSERT_EQ(run(path("real.las") + " " + path("back.ply"), &out), 0) << out;
-    const std::vector<ScanPoint> ply = loadPly(path("back.ply"));
-    ASSERT_EQ(ply.size(), original.size());
-    double worst = 0;
-    for (size_t i = 0; i < ply.size(); ++i) {
-      worst = std::max({worst, std::abs(double{ply[i].x} - original[i].x),
-                        std::abs(double{ply[i].y} - original[i].y),
-                        std::abs(double{ply[i].z} - original[i].z)});
-    }
-    EXPECT_LE(worst, 0.5e-4 + 1e-6);
+    EXPECT_LE(test_support::largestCoordinateDifference(loadPly(path("back.ply")), original),
+              0.5e-4 + 1e-6);
   }
 }
 

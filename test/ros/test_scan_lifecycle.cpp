@@ -33,6 +33,7 @@
 #include "scanner/core/stage_settings.h"
 #include "scanner/ros/recorded_scan.h"
 #include "../support/bags.h"
+#include "../support/cloud_agreement.h"
 #include "../support/processes.h"
 
 namespace scanner {
@@ -223,14 +224,8 @@ TEST_F(ScanLifecycle, ACloudNameOfNoFormatStopsTheScanAndTheRebuildAtOnce) {
   const std::vector<ScanPoint> las = loadCloud(dir_ + "/offline.las"),
                                live = loadPly(dir_ + "/live.ply");
   ASSERT_EQ(las.size(), live.size());
-  double worst = 0;
-  for (size_t i = 0; i < las.size(); ++i) {
-    worst = std::max({worst, std::abs(double{las[i].x} - live[i].x),
-                      std::abs(double{las[i].y} - live[i].y),
-                      std::abs(double{las[i].z} - live[i].z)});
-    ASSERT_EQ(las[i].time, live[i].time) << i;
-  }
-  EXPECT_LE(worst, 0.5e-4 + 1e-6);
+  EXPECT_LE(test_support::largestCoordinateDifference(las, live), 0.5e-4 + 1e-6);
+  for (size_t i = 0; i < las.size(); ++i) ASSERT_EQ(las[i].time, live[i].time) << i;
 }
 
 TEST_F(ScanLifecycle, ReconstructBagGivesTheLiveCloudBitForBit) {

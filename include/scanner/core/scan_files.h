@@ -21,8 +21,8 @@ struct ScanFile {
   std::string format;          // "PLY", "PCD", "LAS", "3DTK"
 };
 
-// By the extension (.ply, .pcd, .las, .3d). Throws std::runtime_error naming the path and what is wrong
-// (not a cloud, unreadable, an unknown extension).
+// By the extension (.ply, .pcd, .las, .3d). Throws std::runtime_error naming the path and what is
+// wrong (not a cloud, unreadable, an unknown extension).
 ScanFile loadScanFile(const std::string& path);
 
 // 3DTK's pose: the translation (cm) and the rotations about x, y and z (degrees) of a `.pose`
