@@ -49,7 +49,8 @@
   <arg name="mount" default="$(find scanner)/config/mounts/towing_carriage.yaml"
        doc="the scanner on the vehicle as the pipeline is told (vehicle -> scanner_base)"/>
   <arg name="output" default="$(env HOME)/.ros/scanner/mobile_scan.ply"
-       doc="the cloud file (binary PLY; the PCD, frames and trajectory files beside it)"/>
+       doc="the cloud file (.ply, .las or .pcd by its extension; the PCD, frames and trajectory
+            files beside it)"/>
   <arg name="joint_deg" default="90"
        doc="the joint's angle: 90 looks to the vehicle's left (+y), 0 ahead"/>
   <arg name="sweep_deg" default="0"

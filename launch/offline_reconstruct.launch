@@ -13,7 +13,8 @@
      The same cloud, faster, in one process: rosrun scanner reconstruct_bag BAG -o FILE.ply -->
 <launch>
   <arg name="bag" doc="the bag to replay"/>
-  <arg name="output" doc="the cloud file (binary PLY; the PCD is written beside it)"/>
+  <arg name="output" doc="the cloud file (.ply, .las or .pcd by its extension; the PCD is
+       written beside it)"/>
   <arg name="calibration" default="" doc="a calibration YAML; empty: the one recorded in the bag"/>
   <arg name="coded_config" default=""
        doc="a coded projector's decoder options over the recorded ones

@@ -1,7 +1,7 @@
 <!-- The scanner's main job: one command, a calibrated 360-degree cloud, live in rviz and in a file.
 
        roslaunch scanner rotate_scan.launch [sim:=true] [projector:=cross_line|coded]
-                 [scene:=FILE] [calibration:=FILE] [output:=FILE.ply] [revolutions:=1]
+                 [scene:=FILE] [calibration:=FILE] [output:=FILE.{ply,las,pcd}] [revolutions:=1]
                  [speed_deg_s:=20] [rviz:=auto]
 
      projector:=coded is the single-shot coded projector: every sheet fires in every frame and
@@ -14,7 +14,7 @@
      scanner_sim. The image chain runs as nodelets in one manager, so camera frames are never
      copied between processes: (scanner_sim, or the camera driver) -> line_extractor ->
      triangulator -> accumulator. The accumulator places each frame with the encoder angle at its exposure and saves
-     the cloud (binary PLY, and PCD beside it) when the revolutions are done, then everything stops
+     the cloud (in the format output's extension names, PCD beside it) when the revolutions are done, then everything stops
      and a summary is printed. Ctrl-C saves what the scan has so far. -->
 <launch>
   <arg name="sim" default="true"
@@ -50,7 +50,8 @@
        default="$(eval find('scanner') + '/config/coded_decoder_sim.yaml' if coded else '')"
        doc="coded projector: the line extractor's decoder parameters (decoder, hues_deg, ...)"/>
   <arg name="output" default="$(env HOME)/.ros/scanner/scan.ply"
-       doc="the cloud file (binary PLY); the PCD is written beside it; empty: not saved"/>
+       doc="the cloud file, in the format its extension names: .ply (binary PLY), .las (LAS 1.4)
+            or .pcd; a PCD is written beside a PLY or LAS; empty: not saved"/>
   <arg name="revolutions" default="1" doc="joint revolutions, then the scan is saved; 0: until Ctrl-C"/>
   <arg name="speed_deg_s" default="20" doc="joint speed, deg/s"/>
   <arg name="frame_rate_hz" default="20" doc="camera frame rate (the trigger's)"/>
