@@ -82,6 +82,7 @@ TEST(ImagesToBag, SimulatedFramesWithAnglesReconstructAccurately) {
     }
   }
   EXPECT_LT(eval.inliers.rms_mm, 1.0);
+  test_support::removeUnlessFailed(dir, ::testing::Test::HasFailure());
 }
 
 TEST(ImagesToBag, TheRealTurntableSequenceBecomesABag) {
@@ -142,6 +143,7 @@ TEST(ImagesToBag, TheRealTurntableSequenceBecomesABag) {
                 &out),
             2);
   EXPECT_NE(out.find("line 2: 'angle_rad' is 'zero'"), std::string::npos) << out;
+  test_support::removeUnlessFailed(dir, ::testing::Test::HasFailure());
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include "scanner/sim/scan_evaluation.h"
 #include "scanner/sim/scene.h"
 #include "../support/diagnostics.h"
+#include "../support/processes.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
@@ -141,5 +142,12 @@ int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "test_rotate_scan");
   ros::NodeHandle nh;
-  return RUN_ALL_TESTS();
+  const int result = RUN_ALL_TESTS();
+  // The scan's files (cloud, PCD, frames, bag, the rebuild) go once every test passed.
+  std::string output;
+  if (ros::NodeHandle("~").getParam("output", output) && output.size() > 4) {
+    scanner::test_support::removeFilesStartingWith(output.substr(0, output.size() - 4),
+                                                   result != 0);
+  }
+  return result;
 }

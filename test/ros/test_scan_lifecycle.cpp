@@ -70,6 +70,12 @@ void expectCleanEnd(const TimedRun& r, const std::string& what) {
       << what << ": not every node stopped on its own\n" << r.tail();
 }
 
+// Whether a test of the suite being torn down failed (its folder is then kept).
+bool suiteFailed() {
+  const ::testing::TestSuite* suite = ::testing::UnitTest::GetInstance()->current_test_suite();
+  return suite == nullptr || suite->Failed();
+}
+
 class ScanLifecycle : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -101,6 +107,7 @@ class ScanLifecycle : public ::testing::Test {
   static void TearDownTestSuite() {
     delete master_;
     master_ = nullptr;
+    test_support::removeUnlessFailed(dir_, suiteFailed());
   }
   std::string reconstruct(const std::string& args, int* status) {
     std::string out;
@@ -419,6 +426,7 @@ TEST(ScanOwnMaster, ALaunchThatStartsItsOwnMasterEndsToo) {
   EXPECT_GE(r.timeOf("lasers disarmed"), 0.0) << r.tail();
   EXPECT_GE(r.timeOf("shutting down processing monitor"), 0.0) << r.tail();
   EXPECT_GT(loadPly(dir + "/own.ply").size(), 1000u);
+  test_support::removeUnlessFailed(dir, HasFailure());
 }
 
 // The paths a scan may end by, with the simulator slowed on purpose (each frame at least
@@ -441,6 +449,7 @@ class SlowScan : public ::testing::Test {
   static void TearDownTestSuite() {
     delete master_;
     master_ = nullptr;
+    test_support::removeUnlessFailed(dir_, suiteFailed());
   }
   static std::string dir_, env_;
   static test_support::Background* master_;

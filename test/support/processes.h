@@ -53,6 +53,26 @@ inline std::string freshFolder(const std::string& name) {
   return path;
 }
 
+// Removes what a test run wrote, once it passed: a folder of its own (freshFolder), or the files
+// whose names start with `stem` in its folder (a rostest's anonymous output: stem.ply, stem.pcd,
+// stem.frames.csv, stem.ply.bag, stem_offline.ply ...). A failed run keeps them to look at. The
+// tests run again and again on one machine: each run's scans and bags would pile up in /tmp.
+inline void removeUnlessFailed(const std::string& folder, bool failed) {
+  std::error_code ignored;
+  if (!failed && !folder.empty()) std::filesystem::remove_all(folder, ignored);
+}
+inline void removeFilesStartingWith(const std::string& stem, bool failed) {
+  if (failed || stem.empty()) return;
+  const std::filesystem::path p(stem);
+  const std::string name = p.filename().string();
+  std::error_code ignored;
+  for (const auto& entry : std::filesystem::directory_iterator(p.parent_path(), ignored)) {
+    if (entry.path().filename().string().rfind(name, 0) == 0) {
+      std::filesystem::remove_all(entry.path(), ignored);
+    }
+  }
+}
+
 // A TCP port nothing listens on now (the kernel's choice), for a master of a test's own.
 inline int freePort() {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
