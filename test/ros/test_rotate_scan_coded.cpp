@@ -24,6 +24,7 @@
 #include "scanner/sim/scene.h"
 #include "../support/diagnostics.h"
 #include "../support/processes.h"
+#include "../support/rostest_cleanup.h"
 #include "../support/ros_spin.h"
 
 namespace scanner {
@@ -145,12 +146,5 @@ int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "test_rotate_scan_coded");
   ros::NodeHandle nh;
-  const int result = RUN_ALL_TESTS();
-  // The scan's files (cloud, PCD, frames, bag, the rebuild) go once every test passed.
-  std::string output;
-  if (ros::NodeHandle("~").getParam("output", output) && output.size() > 4) {
-    scanner::test_support::removeFilesStartingWith(output.substr(0, output.size() - 4),
-                                                   result != 0);
-  }
-  return result;
+  return scanner::test_support::runTestsThenRemoveTheScan();
 }
